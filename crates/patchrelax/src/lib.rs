@@ -1,1 +1,53 @@
-//! core
+//! # patchrelax — Patch-based Surface Relaxation
+//!
+//! A pure-Rust implementation of de Goes, Sheffler, Comet, Martinez, Kutt, *Patch-based Surface Relaxation*
+//! (SIGGRAPH 2018 Talks), following the project's specification `ALGORITHM.md`. No USD, no I/O: plain data in,
+//! plain data out, f64 inside.
+//!
+//! | file | part of the method |
+//! |---|---|
+//! | [`stencil`] | §2 ordered edge stars, boundary flags, frozen irregular stars |
+//! | [`star`] | §1 spokes of one star measured on a point set |
+//! | [`decal`] | §3 decal map (length-preserving, angle-normalised polar chart) |
+//! | [`weights`] | §4 span-aware weights `w = |c̲|(f̄ − f̲)` and their fallbacks |
+//! | [`frame`] | §5 orthonormal frames, `R_i`, the `fit` rotation |
+//! | [`rest`] | §8 rest precompute: weights, anchors, rest offsets in rest frames |
+//! | [`displacement`] | §6 3D displacement `d = v − α R v̂`, blended with §7 |
+//! | [`surface`] | §7 surface-constrained lift |
+//! | [`relax`] | §8 Jacobi loop |
+//! | [`settings`] | §1/§12 parameters |
+//!
+//! ```
+//! use patchrelax::{Rest, Settings, Stencils, relax};
+//! // One quad split into a 3×3 grid of points; pose = rest shifted: relaxing with α = 1 keeps it.
+//! let counts = [4, 4, 4, 4];
+//! let indices = [0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7];
+//! let rest: Vec<[f32; 3]> = (0..9).map(|v| [(v % 3) as f32, (v / 3) as f32, 0.0]).collect();
+//! let stencils = Stencils::from_polygons(&counts, &indices, rest.len()).unwrap();
+//! let settings = Settings::default();
+//! let prepared = Rest::new(&stencils, &rest, &settings).unwrap();
+//! let mut pose: Vec<[f32; 3]> = rest.iter().map(|p| [p[0] + 1.0, p[1], p[2]]).collect();
+//! let stats = relax(&stencils, &prepared, &mut pose, &settings).unwrap();
+//! assert_eq!(stats.iterations, 20);
+//! assert!((pose[4][0] - 2.0).abs() < 1e-6);
+//! ```
+
+pub mod decal;
+pub mod displacement;
+pub mod error;
+pub mod frame;
+pub mod points;
+pub mod relax;
+pub mod rest;
+pub mod settings;
+pub mod star;
+pub mod stencil;
+pub mod surface;
+pub mod weights;
+
+pub use error::{Error, Result};
+pub use points::Point;
+pub use relax::{Stats, relax};
+pub use rest::Rest;
+pub use settings::{Anchor, RotationMode, Settings};
+pub use stencil::Stencils;

@@ -1,0 +1,198 @@
+//! Orthonormal vertex frames and the rotation `R_i` carrying rest directions to pose directions (ALGORITHM.md §5).
+//!
+//! `frames` mode: `F = [t b n]` from the wedge-sum normal and the anchor spoke's tangent projection, `R = F F̂ᵀ`.
+//! `fit` mode: the rotation closest to the spoke cross-covariance `C = Σ e_k ê_kᵀ + ℓ² n n̂ᵀ` (Kabsch), computed
+//! with Horn's quaternion method, which returns a proper rotation directly.
+
+use crate::decal::EPS;
+use glam::{DMat3, DQuat, DVec3};
+
+/// Unnormalised star normal `Σ e_k × e_{k+1}` over consecutive non-degenerate spokes (cyclic for interior stars).
+#[inline]
+pub fn wedge_normal(spokes: &[DVec3], degenerate: &[bool], boundary: bool) -> DVec3 {
+    let mut sum = DVec3::ZERO;
+    let mut first = None;
+    let mut previous: Option<DVec3> = None;
+    for (e, d) in spokes.iter().zip(degenerate) {
+        if *d {
+            continue;
+        }
+        if let Some(p) = previous {
+            sum += p.cross(*e);
+        } else {
+            first = Some(*e);
+        }
+        previous = Some(*e);
+    }
+    if !boundary {
+        if let (Some(p), Some(f)) = (previous, first) {
+            sum += p.cross(f);
+        }
+    }
+    sum
+}
+
+/// Newell normal (twice the vector area) of a polygon.
+#[inline]
+pub fn newell_normal(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
+    let mut sum = DVec3::ZERO;
+    let mut it = points.clone();
+    let Some(first) = it.next() else { return sum };
+    let mut previous = first;
+    for p in it {
+        sum += previous.cross(p);
+        previous = p;
+    }
+    sum + previous.cross(first)
+}
+
+/// Unit normal of a star: the wedge sum, else `fallback()` (Newell sum of incident faces, A11), or `None` when both
+/// vanish (`‖n‖ ≤ ε ℓ²`, A26/A29).
+#[inline]
+pub fn star_normal(wedge: DVec3, mean_length: f64, fallback: impl FnOnce() -> DVec3) -> Option<DVec3> {
+    let tiny = EPS * mean_length * mean_length;
+    let n = if wedge.length() > tiny { wedge } else { fallback() };
+    (n.length() > tiny).then(|| n.normalize())
+}
+
+/// Orthonormal frame `[t b n]` from a unit normal and the anchor spoke, or `None` when the anchor spoke is degenerate
+/// or parallel to the normal (A29).
+#[inline]
+pub fn frame(normal: DVec3, anchor: DVec3, mean_length: f64) -> Option<DMat3> {
+    let tangent = anchor - anchor.dot(normal) * normal;
+    let len = tangent.length();
+    if len <= EPS * mean_length {
+        return None;
+    }
+    let t = tangent / len;
+    Some(DMat3::from_cols(t, normal.cross(t), normal))
+}
+
+/// Rotation `R` maximising `tr(Rᵀ C)` for the cross-covariance `C = Σ target·sourceᵀ` (Horn 1987).
+///
+/// `c` holds `C` column-major (`c.col(j)[i] = Σ target_i source_j`). Always proper (det +1); identity for `C = 0`.
+pub fn fit_rotation(c: DMat3) -> DMat3 {
+    // S_ab = Σ source_a target_b = C[b][a] (row b, column a) = c.col(a)[b].
+    let s = |a: usize, b: usize| c.col(a)[b];
+    let (sxx, sxy, sxz) = (s(0, 0), s(0, 1), s(0, 2));
+    let (syx, syy, syz) = (s(1, 0), s(1, 1), s(1, 2));
+    let (szx, szy, szz) = (s(2, 0), s(2, 1), s(2, 2));
+    let n = [
+        [sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
+        [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
+        [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
+        [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
+    ];
+    if c.to_cols_array().iter().all(|x| *x == 0.0) {
+        return DMat3::IDENTITY;
+    }
+    let q = largest_eigenvector4(n);
+    let quat = DQuat::from_xyzw(q[1], q[2], q[3], q[0]);
+    if !quat.is_finite() || quat.length_squared() < 0.5 {
+        return DMat3::IDENTITY;
+    }
+    DMat3::from_quat(quat.normalize())
+}
+
+/// Eigenvector of the largest eigenvalue of a symmetric 4×4 matrix (cyclic Jacobi).
+fn largest_eigenvector4(mut a: [[f64; 4]; 4]) -> [f64; 4] {
+    let mut v = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+    let scale: f64 = a.iter().flatten().map(|x| x.abs()).sum::<f64>().max(f64::MIN_POSITIVE);
+    for _sweep in 0..16 {
+        let off: f64 = (0..4).flat_map(|p| (p + 1..4).map(move |q| (p, q))).map(|(p, q)| a[p][q] * a[p][q]).sum();
+        if off.sqrt() <= 1e-15 * scale {
+            break;
+        }
+        for p in 0..4 {
+            for q in p + 1..4 {
+                if a[p][q].abs() <= 1e-300 {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..4 {
+                    let (akp, akq) = (a[k][p], a[k][q]);
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for k in 0..4 {
+                    let (apk, aqk) = (a[p][k], a[q][k]);
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+                for row in v.iter_mut() {
+                    let (vp, vq) = (row[p], row[q]);
+                    row[p] = c * vp - s * vq;
+                    row[q] = s * vp + c * vq;
+                }
+            }
+        }
+    }
+    let best = (1..4).fold(0, |b, i| if a[i][i] > a[b][b] { i } else { b });
+    [v[0][best], v[1][best], v[2][best], v[3][best]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spokes() -> Vec<DVec3> {
+        vec![
+            DVec3::new(1.0, 0.1, 0.3),
+            DVec3::new(0.2, 0.9, -0.2),
+            DVec3::new(-1.3, 0.2, 0.4),
+            DVec3::new(-0.1, -0.8, 0.1),
+        ]
+    }
+
+    #[test]
+    fn fit_rotation_recovers_a_rigid_rotation() {
+        let q = DQuat::from_axis_angle(DVec3::new(0.3, -1.0, 0.4).normalize(), 2.4);
+        let r = DMat3::from_quat(q);
+        let src = spokes();
+        let mut c = DMat3::ZERO;
+        for s in &src {
+            let t = r * *s;
+            c += DMat3::from_cols(t * s.x, t * s.y, t * s.z);
+        }
+        let fit = fit_rotation(c);
+        assert!((fit - r).to_cols_array().iter().all(|x| x.abs() < 1e-12), "{fit:?} vs {r:?}");
+    }
+
+    #[test]
+    fn fit_rotation_of_a_reflection_is_proper() {
+        let src = spokes();
+        let mut c = DMat3::ZERO;
+        for s in &src {
+            let t = DVec3::new(s.x, s.y, -s.z);
+            c += DMat3::from_cols(t * s.x, t * s.y, t * s.z);
+        }
+        assert!((fit_rotation(c).determinant() - 1.0).abs() < 1e-12);
+        assert_eq!(fit_rotation(DMat3::ZERO), DMat3::IDENTITY);
+    }
+
+    #[test]
+    fn frames_rotate_with_the_star() {
+        let e = spokes();
+        let deg = [false; 4];
+        let n = star_normal(wedge_normal(&e, &deg, false), 1.0, || DVec3::ZERO).unwrap();
+        let f = frame(n, e[0], 1.0).unwrap();
+        let q = DMat3::from_quat(DQuat::from_axis_angle(DVec3::new(1.0, 1.0, 0.0).normalize(), 0.9));
+        let moved: Vec<DVec3> = e.iter().map(|s| q * *s).collect();
+        let n2 = star_normal(wedge_normal(&moved, &deg, false), 1.0, || DVec3::ZERO).unwrap();
+        let f2 = frame(n2, moved[0], 1.0).unwrap();
+        let r = f2 * f.transpose();
+        assert!((r - q).to_cols_array().iter().all(|x| x.abs() < 1e-13));
+    }
+
+    #[test]
+    fn degenerate_normal_and_anchor_are_reported() {
+        assert!(star_normal(DVec3::ZERO, 1.0, || DVec3::ZERO).is_none());
+        assert!(frame(DVec3::Z, DVec3::new(0.0, 0.0, 2.0), 1.0).is_none());
+        let planar = newell_normal([DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y].into_iter());
+        assert!((planar - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-15);
+    }
+}

@@ -1,0 +1,100 @@
+//! The relaxation loop (ALGORITHM.md §8): Jacobi iterations, double-buffered, parallel over vertices with rayon.
+//!
+//! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
+//! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
+
+use crate::displacement::update;
+use crate::error::Result;
+use crate::points::{Point, check_points};
+use crate::rest::Rest;
+use crate::settings::Settings;
+use crate::star::Star;
+use crate::stencil::Stencils;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Vertices per rayon task.
+const CHUNK: usize = 1024;
+
+/// What one relaxation did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Stats {
+    /// Iterations run (fewer than requested when the tolerance stopped the loop).
+    pub iterations: u32,
+    /// Longest single-vertex step of the last iteration, in mean rest edge lengths.
+    pub last_step: f64,
+    /// True when the stopping tolerance was reached.
+    pub converged: bool,
+    /// Vertices that never move (frozen stars or no rest chart).
+    pub frozen_vertices: usize,
+    /// Vertex-iterations skipped because the pose star had no frame (A29).
+    pub skipped_updates: u64,
+}
+
+/// Relax `points` in place against `rest` (§8). Points may be `[f32; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; the
+/// computation runs in f64. Fails on invalid settings, a wrong point count or non-finite points.
+pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
+    settings.validate(stencils.len())?;
+    rest.check_compatible(settings)?;
+    let mut x = check_points("pose", points, stencils.len())?;
+    let stats = relax_points(stencils, rest, &mut x, settings);
+    for (p, q) in points.iter_mut().zip(&x) {
+        *p = P::from_dvec3(*q);
+    }
+    Ok(stats)
+}
+
+/// The loop on validated f64 points.
+pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    let mut y = x.clone();
+    let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
+    let mut stats = Stats {
+        frozen_vertices: (0..stencils.len()).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count(),
+        ..Stats::default()
+    };
+    let mask = s.mask.as_deref();
+    for _ in 0..s.iterations {
+        let current: &[DVec3] = x;
+        let (max_step, skipped) = y
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map_init(Star::default, |star, (c, out)| {
+                let mut max_step: f64 = 0.0;
+                let mut skipped = 0u64;
+                for (k, yi) in out.iter_mut().enumerate() {
+                    let i = c * CHUNK + k;
+                    let xi = current[i];
+                    let m = mask.map_or(1.0, |m| m[i]);
+                    if m == 0.0 || (s.pin_boundary && stencils.is_boundary(i)) {
+                        *yi = xi;
+                        continue;
+                    }
+                    match update(stencils, rest, current, i, s, star) {
+                        Some(target) => {
+                            let step = m * (target - xi);
+                            *yi = xi + step;
+                            max_step = max_step.max(step.length());
+                        }
+                        None => {
+                            *yi = xi;
+                            skipped += 1;
+                        }
+                    }
+                }
+                (max_step, skipped)
+            })
+            .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
+        std::mem::swap(x, &mut y);
+        stats.iterations += 1;
+        stats.last_step = max_step / unit;
+        stats.skipped_updates += skipped;
+        if s.tolerance.is_some_and(|t| stats.last_step <= t) {
+            stats.converged = true;
+            break;
+        }
+    }
+    stats.skipped_updates =
+        stats.skipped_updates.saturating_sub(stats.frozen_vertices as u64 * stats.iterations as u64);
+    stats
+}

@@ -1,0 +1,300 @@
+//! Rest ("baseline patch layout") data precomputed once per rest shape (ALGORITHM.md §8 precompute, A16).
+//!
+//! Per vertex: the span-aware weights of the rest chart (§4), the anchor spoke (A9, §13), the rest offset
+//! `v̂ = Σ w ê` stored in the rest frame's coordinates so each iteration only builds the pose frame (§5–§6), and the
+//! 2D rest offset `v̂^2D = Σ w û` in anchor-aligned chart coordinates for the surface mode (§7).
+
+use crate::decal::EPS;
+use crate::error::{Error, Result};
+use crate::frame::{newell_normal, star_normal, wedge_normal};
+use crate::points::{Point, check_points};
+use crate::settings::{Anchor, RotationMode, Settings};
+use crate::star::Star;
+use crate::stencil::Stencils;
+use crate::weights::span_weights;
+use glam::{DMat3, DVec2, DVec3};
+use rayon::prelude::*;
+
+/// The rest star has no chart: the vertex never moves (A27).
+pub(crate) const NO_CHART: u8 = 1;
+/// The rest star has no frame (vanishing normal or anchor): the vertex moves only when α = 0 (A29).
+pub(crate) const NO_FRAME: u8 = 2;
+
+/// Rest-dependent data, built once and reused for every frame relaxed against this rest.
+#[derive(Debug, Clone)]
+pub struct Rest {
+    pub(crate) rotation_mode: RotationMode,
+    pub(crate) anchor_rule: Anchor,
+    /// Span-aware weights, one per spoke, in the stencils' flat spoke order.
+    pub(crate) weights: Vec<f64>,
+    /// Anchor spoke position within each ring.
+    pub(crate) anchor: Vec<u16>,
+    /// `v̂`: rest-frame coordinates (`frames`) or world coordinates (`fit`).
+    pub(crate) offset: Vec<DVec3>,
+    /// `v̂^2D`: anchor-aligned chart coordinates (`frames`) or raw chart coordinates (`fit`).
+    pub(crate) offset2d: Vec<DVec2>,
+    pub(crate) flags: Vec<u8>,
+    /// `fit` mode only: rest points, rest normals and rest chart points (per spoke).
+    pub(crate) fit: Option<FitRest>,
+    pub(crate) mean_edge_length: f64,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct FitRest {
+    pub points: Vec<DVec3>,
+    pub normals: Vec<DVec3>,
+    pub chart: Vec<DVec2>,
+}
+
+/// Per-vertex result of the rest precompute.
+struct VertexRest {
+    anchor: u16,
+    offset: DVec3,
+    offset2d: DVec2,
+    flags: u8,
+    normal: DVec3,
+}
+
+impl Rest {
+    /// Precompute the rest data of `rest_points` on `stencils` for the rotation mode and anchor rule of `settings`.
+    pub fn new<P: Point>(stencils: &Stencils, rest_points: &[P], settings: &Settings) -> Result<Self> {
+        let points = check_points("rest", rest_points, stencils.len())?;
+        Self::from_dvec3(stencils, points, settings)
+    }
+
+    fn from_dvec3(stencils: &Stencils, points: Vec<DVec3>, settings: &Settings) -> Result<Self> {
+        let n = stencils.len();
+        let mut weights = vec![0.0; stencils.spoke_count()];
+        let mut fit_chart = match settings.rotation_mode {
+            RotationMode::Fit => vec![DVec2::ZERO; stencils.spoke_count()],
+            RotationMode::Frames => Vec::new(),
+        };
+        // Split the per-spoke arrays at vertex boundaries in blocks so rayon tasks own disjoint parts.
+        let blocks = vertex_blocks(stencils, 4096);
+        let mut weight_parts = split_by(&mut weights, &blocks, stencils);
+        let mut chart_parts: Vec<Option<&mut [DVec2]>> = if fit_chart.is_empty() {
+            blocks.iter().map(|_| None).collect()
+        } else {
+            split_by(&mut fit_chart, &blocks, stencils).into_iter().map(Some).collect()
+        };
+        let per_vertex: Vec<VertexRest> = blocks
+            .par_iter()
+            .zip(weight_parts.par_iter_mut())
+            .zip(chart_parts.par_iter_mut())
+            .flat_map_iter(|((&(lo, hi), w), chart)| {
+                let mut star = Star::default();
+                let base = stencils.ring_offset(lo);
+                let mut out = Vec::with_capacity(hi - lo);
+                for i in lo..hi {
+                    let (a, b) = (stencils.ring_offset(i) - base, stencils.ring_offset(i + 1) - base);
+                    let chart = chart.as_deref_mut().map(|c| &mut c[a..b]);
+                    out.push(vertex_rest(stencils, &points, i, settings, &mut star, &mut w[a..b], chart));
+                }
+                out.into_iter()
+            })
+            .collect();
+        drop(weight_parts);
+        drop(chart_parts);
+        let edges = stencils.edges();
+        let mean_edge_length = if edges.is_empty() {
+            0.0
+        } else {
+            edges.iter().map(|&(a, b)| (points[a as usize] - points[b as usize]).length()).sum::<f64>()
+                / edges.len() as f64
+        };
+        let mut rest = Rest {
+            rotation_mode: settings.rotation_mode,
+            anchor_rule: settings.anchor,
+            weights,
+            anchor: Vec::with_capacity(n),
+            offset: Vec::with_capacity(n),
+            offset2d: Vec::with_capacity(n),
+            flags: Vec::with_capacity(n),
+            fit: None,
+            mean_edge_length,
+        };
+        let mut normals = Vec::new();
+        for v in per_vertex {
+            rest.anchor.push(v.anchor);
+            rest.offset.push(v.offset);
+            rest.offset2d.push(v.offset2d);
+            rest.flags.push(v.flags);
+            if settings.rotation_mode == RotationMode::Fit {
+                normals.push(v.normal);
+            }
+        }
+        if settings.rotation_mode == RotationMode::Fit {
+            rest.fit = Some(FitRest { points, normals, chart: fit_chart });
+        }
+        Ok(rest)
+    }
+
+    /// Span-aware weights of vertex `i`, in ring order (§4).
+    pub fn weights<'a>(&'a self, stencils: &Stencils, i: usize) -> &'a [f64] {
+        &self.weights[stencils.ring_offset(i)..stencils.ring_offset(i + 1)]
+    }
+
+    /// Anchor spoke of vertex `i` (position in its ring).
+    pub fn anchor(&self, i: usize) -> usize {
+        self.anchor[i] as usize
+    }
+
+    /// True when vertex `i`'s rest star has no chart (the vertex never moves).
+    pub fn has_chart(&self, i: usize) -> bool {
+        self.flags[i] & NO_CHART == 0
+    }
+
+    /// Mean rest edge length (the unit of the stopping tolerance and of reports).
+    pub fn mean_edge_length(&self) -> f64 {
+        self.mean_edge_length
+    }
+
+    /// Rotation mode this rest was built for.
+    pub fn rotation_mode(&self) -> RotationMode {
+        self.rotation_mode
+    }
+
+    /// Anchor rule this rest was built for.
+    pub fn anchor_rule(&self) -> Anchor {
+        self.anchor_rule
+    }
+
+    /// Heap bytes held by the rest data.
+    pub fn heap_bytes(&self) -> usize {
+        let fit = self.fit.as_ref().map_or(0, |f| 24 * (f.points.len() + f.normals.len()) + 16 * f.chart.len());
+        8 * self.weights.len()
+            + 2 * self.anchor.len()
+            + 24 * self.offset.len()
+            + 16 * self.offset2d.len()
+            + self.flags.len()
+            + fit
+    }
+
+    /// Refuse settings that need rest data this `Rest` was not built with.
+    pub(crate) fn check_compatible(&self, settings: &Settings) -> Result<()> {
+        if settings.rotation_mode != self.rotation_mode {
+            return Err(Error::BadSetting {
+                name: "rotationMode",
+                value: f64::NAN,
+                reason: "differs from the rotation mode the rest was built with",
+            });
+        }
+        if settings.anchor != self.anchor_rule {
+            return Err(Error::BadSetting {
+                name: "anchor",
+                value: f64::NAN,
+                reason: "differs from the anchor rule the rest was built with",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Rest data of one vertex; writes its weights (and `fit` chart) into the given slices.
+fn vertex_rest(
+    stencils: &Stencils,
+    points: &[DVec3],
+    i: usize,
+    settings: &Settings,
+    star: &mut Star,
+    w: &mut [f64],
+    fit_chart: Option<&mut [DVec2]>,
+) -> VertexRest {
+    let frozen =
+        VertexRest { anchor: 0, offset: DVec3::ZERO, offset2d: DVec2::ZERO, flags: NO_CHART, normal: DVec3::Z };
+    if stencils.is_frozen(i) || !star.measure(stencils, points, i) {
+        w.iter_mut().for_each(|x| *x = 0.0);
+        return frozen;
+    }
+    let boundary = stencils.is_boundary(i);
+    if !star.decal(boundary) {
+        w.iter_mut().for_each(|x| *x = 0.0);
+        return frozen;
+    }
+    span_weights(&star.chart, &star.degenerate, star.mean_length, w);
+    let offset: DVec3 = star.spokes.iter().zip(w.iter()).map(|(e, w)| *e * *w).sum();
+    let offset2d: DVec2 = star.chart.iter().zip(w.iter()).map(|(u, w)| *u * *w).sum();
+    let normal = star_normal(wedge_normal(&star.spokes, &star.degenerate, boundary), star.mean_length, || {
+        face_normal_sum(stencils, points, i)
+    });
+    let first = star.degenerate.iter().position(|d| !d).unwrap_or(0);
+    let anchor = match (settings.anchor, normal) {
+        (Anchor::Tangential, Some(n)) => {
+            most_tangential(&star.spokes, &star.lengths, &star.degenerate, n).unwrap_or(first)
+        }
+        _ => first,
+    };
+    if let Some(c) = fit_chart {
+        c.copy_from_slice(&star.chart);
+    }
+    let mut flags = 0;
+    let frame = normal.and_then(|n| crate::frame::frame(n, star.spokes[anchor], star.mean_length));
+    let (offset, offset2d) = match (settings.rotation_mode, frame) {
+        (RotationMode::Frames, Some(f)) => {
+            (f.transpose() * offset, DVec2::from_angle(-star.angles[anchor]).rotate(offset2d))
+        }
+        (RotationMode::Frames, None) => {
+            flags |= NO_FRAME;
+            (DMat3::IDENTITY * offset, offset2d)
+        }
+        (RotationMode::Fit, _) => {
+            if normal.is_none() {
+                flags |= NO_FRAME;
+            }
+            (offset, offset2d)
+        }
+    };
+    VertexRest {
+        anchor: anchor.min(u16::MAX as usize) as u16,
+        offset,
+        offset2d,
+        flags,
+        normal: normal.unwrap_or(DVec3::Z),
+    }
+}
+
+/// The non-degenerate spoke with the largest tangential fraction `‖e − (e·n)n‖ / ‖e‖` (§13 lead 1); ties go to the
+/// earlier spoke in ring order.
+fn most_tangential(spokes: &[DVec3], lengths: &[f64], degenerate: &[bool], n: DVec3) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for k in 0..spokes.len() {
+        if degenerate[k] {
+            continue;
+        }
+        let fraction = (spokes[k] - spokes[k].dot(n) * n).length() / lengths[k];
+        if best.is_none_or(|(_, b)| fraction > b * (1.0 + EPS)) {
+            best = Some((k, fraction));
+        }
+    }
+    best.map(|(k, _)| k)
+}
+
+/// Sum of the Newell normals of the faces around vertex `i` (A11 fallback).
+pub(crate) fn face_normal_sum(stencils: &Stencils, points: &[DVec3], i: usize) -> DVec3 {
+    stencils
+        .vertex_faces(i)
+        .iter()
+        .map(|&f| newell_normal(stencils.face(f as usize).iter().map(|&v| points[v as usize])))
+        .sum()
+}
+
+/// Contiguous vertex ranges of about `size` vertices.
+pub(crate) fn vertex_blocks(stencils: &Stencils, size: usize) -> Vec<(usize, usize)> {
+    let n = stencils.len();
+    (0..n.div_ceil(size)).map(|b| (b * size, ((b + 1) * size).min(n))).collect()
+}
+
+/// Split a per-spoke array into the spoke ranges of the given vertex blocks.
+pub(crate) fn split_by<'a, T>(
+    mut data: &'a mut [T],
+    blocks: &[(usize, usize)],
+    stencils: &Stencils,
+) -> Vec<&'a mut [T]> {
+    let mut parts = Vec::with_capacity(blocks.len());
+    for &(lo, hi) in blocks {
+        let (head, tail) = data.split_at_mut(stencils.ring_offset(hi) - stencils.ring_offset(lo));
+        parts.push(head);
+        data = tail;
+    }
+    parts
+}

@@ -1,0 +1,108 @@
+//! Parameters of the relaxation (ALGORITHM.md §1, §12) and their validation.
+
+use crate::error::{Error, Result};
+
+/// How the per-vertex rotation `R_i` that carries the rest offset onto the pose is estimated (§5, A10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RotationMode {
+    /// `R_i = F_i F̂_iᵀ` from orthonormal frames (normal + anchor spoke tangent). The talk's reading.
+    #[default]
+    Frames,
+    /// Best-fit rotation (Kabsch with a normal regulariser) of the pose spokes onto the rest spokes.
+    Fit,
+}
+
+/// Which spoke defines the frame tangent and the decal chart's x-axis (A9, §13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Anchor {
+    /// The first non-degenerate rest spoke in ring order (the literal §5).
+    First,
+    /// The rest spoke with the largest tangential fraction `‖ê − (ê·n̂)n̂‖ / ‖ê‖` (§13 lead 1):
+    /// a spoke nearly parallel to the normal cannot swing the frame.
+    #[default]
+    Tangential,
+}
+
+/// All settings of one relaxation. `Settings::default()` is the stable production configuration;
+/// [`Settings::literal`] is §3–§8 exactly as the talk describes it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, rename_all = "camelCase")]
+pub struct Settings {
+    /// Number of Jacobi iterations `K` (default 20).
+    pub iterations: u32,
+    /// Rest-layout blend `α`: 0 = span-aware smoothing, 1 = transfer the rest layout (default 1).
+    pub alpha: f64,
+    /// Surface blend `β ∈ [0, 1]`: 0 = pure 3D update, 1 = pure surface-constrained update (default 0).
+    pub surface_blend: f64,
+    /// Step `τ` (default ½, the talk's value).
+    pub step: f64,
+    /// Keep boundary vertices where they are (default false).
+    pub pin_boundary: bool,
+    /// Rotation estimate (default frames).
+    pub rotation_mode: RotationMode,
+    /// Anchor spoke rule (default tangential; literal: first).
+    pub anchor: Anchor,
+    /// Stop early when the longest step of an iteration is at most `tolerance` × mean edge length.
+    pub tolerance: Option<f64>,
+    /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
+    pub mask: Option<Vec<f64>>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            iterations: 20,
+            alpha: 1.0,
+            surface_blend: 0.0,
+            step: 0.5,
+            pin_boundary: false,
+            rotation_mode: RotationMode::Frames,
+            anchor: Anchor::Tangential,
+            tolerance: None,
+            mask: None,
+        }
+    }
+}
+
+impl Settings {
+    /// The method exactly as ALGORITHM.md §3–§8 states it (reference behaviour, not stabilised).
+    pub fn literal() -> Self {
+        Settings { anchor: Anchor::First, ..Settings::default() }
+    }
+
+    /// Check ranges; `point_count` validates the mask length.
+    pub fn validate(&self, point_count: usize) -> Result<()> {
+        let finite = |name, value: f64| {
+            if value.is_finite() { Ok(()) } else { Err(Error::BadSetting { name, value, reason: "must be finite" }) }
+        };
+        finite("alpha", self.alpha)?;
+        finite("surfaceBlend", self.surface_blend)?;
+        finite("step", self.step)?;
+        if !(0.0..=1.0).contains(&self.surface_blend) {
+            return Err(Error::BadSetting {
+                name: "surfaceBlend",
+                value: self.surface_blend,
+                reason: "must lie in [0, 1]",
+            });
+        }
+        if self.step <= 0.0 || self.step > 1.0 {
+            return Err(Error::BadSetting { name: "step", value: self.step, reason: "must lie in (0, 1]" });
+        }
+        if let Some(t) = self.tolerance {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });
+            }
+        }
+        if let Some(mask) = &self.mask {
+            if mask.len() != point_count {
+                return Err(Error::PointCountMismatch { what: "mask", expected: point_count, got: mask.len() });
+            }
+            if let Some((vertex, &value)) = mask.iter().enumerate().find(|(_, m)| !(0.0..=1.0).contains(*m)) {
+                return Err(Error::BadMask { vertex, value });
+            }
+        }
+        Ok(())
+    }
+}
