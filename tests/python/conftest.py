@@ -222,6 +222,24 @@ def build_usdz(root):
     return SimpleNamespace(path=usdz, prim="/Model/grid", times=[1.0, 2.0, 3.0], rest=rest)
 
 
+_open_stages = []
+
+
+def open_prim(path, prim_path):
+    """A prim of a freshly opened stage; the stage (which a prim does not keep alive) is held until
+    the test ends."""
+    stage = Usd.Stage.Open(str(path))
+    assert stage, f"pxr cannot open {path}"
+    _open_stages.append(stage)
+    return stage.GetPrimAtPath(str(prim_path))
+
+
+@pytest.fixture(autouse=True)
+def _release_stages():
+    yield
+    _open_stages.clear()
+
+
 # ---------------------------------------------------------------- running the CLI
 
 
