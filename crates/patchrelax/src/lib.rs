@@ -32,10 +32,12 @@
 //! assert!((pose[4][0] - 2.0).abs() < 1e-6);
 //! ```
 
+pub mod baselines;
 pub mod decal;
 pub mod displacement;
 pub mod error;
 pub mod frame;
+pub mod metrics;
 pub mod points;
 pub mod relax;
 pub mod rest;
