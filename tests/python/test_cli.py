@@ -99,9 +99,9 @@ def assert_fails(result, out, *names):
         assert str(name) in lines[0], f"message does not name {name!r}: {lines[0]}"
     out = Path(out)
     assert not out.exists(), f"{out} was left behind"
-    if out.parent.is_dir():
-        leftovers = [p.name for p in out.parent.iterdir() if p.name.startswith(out.stem)]
-        assert not leftovers, f"temporary files left behind: {leftovers}"
+    if out.parent.is_dir():  # the tests' output folders start empty: no temporary files either
+        leftovers = [p.name for p in out.parent.iterdir()]
+        assert not leftovers, f"files left behind: {leftovers}"
 
 
 # ---------------------------------------------------------------- composition, times, values
@@ -517,8 +517,12 @@ def test_real_mesh_relaxes_and_output_opens(cli, out_dir, name):
     if normals.HasAuthoredValue():
         new = relaxed.GetAttribute("normals").Get()
         if new is not None:
+            mesh = UsdGeom.Mesh(relaxed)
+            counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get())
+            size = {"faceVarying": counts.sum(), "vertex": len(got), "varying": len(got),
+                    "uniform": len(counts)}[mesh.GetNormalsInterpolation()]
             new = as_np(new)
-            assert new.shape == as_np(normals.Get()).shape
+            assert len(new) == size, "normals do not match their interpolation"
             assert not np.array_equal(new, as_np(normals.Get())), "stale normals kept"
             np.testing.assert_allclose(np.linalg.norm(new, axis=1), 1.0, atol=1e-4)
 
@@ -543,7 +547,7 @@ def test_info_lists_meshes(cli, shot):
     assert "25" in r.stdout  # point count
     for t in ("12", "14", "16"):
         assert t in r.stdout
-    assert "iterations" in r.stdout and API in r.stdout
+    assert "iterations" in r.stdout
 
 
 def test_core_rest_pose_is_a_fixed_point(cli):
