@@ -51,5 +51,5 @@ pub use error::{Error, Result};
 pub use points::Point;
 pub use relax::{Stats, relax};
 pub use rest::Rest;
-pub use settings::{Anchor, RotationMode, Settings};
+pub use settings::{Anchor, BoundaryWeights, RotationMode, Settings, SurfaceMode};
 pub use stencil::Stencils;

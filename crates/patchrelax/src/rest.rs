@@ -8,7 +8,7 @@ use crate::decal::EPS;
 use crate::error::{Error, Result};
 use crate::frame::{newell_normal, star_normal, wedge_normal};
 use crate::points::{Point, check_points};
-use crate::settings::{Anchor, RotationMode, Settings};
+use crate::settings::{Anchor, BoundaryWeights, RotationMode, Settings};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::weights::span_weights;
@@ -34,6 +34,11 @@ pub struct Rest {
     /// `v̂^2D`: anchor-aligned chart coordinates (`frames`) or raw chart coordinates (`fit`).
     pub(crate) offset2d: Vec<DVec2>,
     pub(crate) flags: Vec<u8>,
+    pub(crate) boundary_rule: BoundaryWeights,
+    /// Literal half-disk weights of boundary stars whose transfer weights are mirrored (per vertex: start in
+    /// `half_disk`, or `u32::MAX` when the star uses one set of weights).
+    pub(crate) half_disk_start: Vec<u32>,
+    pub(crate) half_disk: Vec<f64>,
     /// `fit` mode only: rest points, rest normals and rest chart points (per spoke).
     pub(crate) fit: Option<FitRest>,
     pub(crate) mean_edge_length: f64,
@@ -53,6 +58,7 @@ struct VertexRest {
     offset2d: DVec2,
     flags: u8,
     normal: DVec3,
+    half_disk: Option<Vec<f64>>,
 }
 
 impl Rest {
@@ -110,6 +116,9 @@ impl Rest {
             offset: Vec::with_capacity(n),
             offset2d: Vec::with_capacity(n),
             flags: Vec::with_capacity(n),
+            boundary_rule: settings.boundary_weights,
+            half_disk_start: Vec::with_capacity(n),
+            half_disk: Vec::new(),
             fit: None,
             mean_edge_length,
         };
@@ -119,6 +128,13 @@ impl Rest {
             rest.offset.push(v.offset);
             rest.offset2d.push(v.offset2d);
             rest.flags.push(v.flags);
+            match v.half_disk {
+                Some(w) => {
+                    rest.half_disk_start.push(rest.half_disk.len() as u32);
+                    rest.half_disk.extend_from_slice(&w);
+                }
+                None => rest.half_disk_start.push(u32::MAX),
+            }
             if settings.rotation_mode == RotationMode::Fit {
                 normals.push(v.normal);
             }
@@ -129,9 +145,37 @@ impl Rest {
         Ok(rest)
     }
 
-    /// Span-aware weights of vertex `i`, in ring order (§4).
+    /// Span-aware weights of vertex `i` in ring order (§4): the weights of its own chart, used for the smoothing
+    /// share of the update (all of it at α = 0).
     pub fn weights<'a>(&'a self, stencils: &Stencils, i: usize) -> &'a [f64] {
+        self.half_disk_weights(i).unwrap_or_else(|| self.transfer_weights(stencils, i))
+    }
+
+    /// Weights of the rest-layout transfer term `v − R v̂` of vertex `i`: equal to [`Rest::weights`] except on
+    /// boundary stars with [`BoundaryWeights::Mirrored`].
+    pub fn transfer_weights<'a>(&'a self, stencils: &Stencils, i: usize) -> &'a [f64] {
         &self.weights[stencils.ring_offset(i)..stencils.ring_offset(i + 1)]
+    }
+
+    /// Literal half-disk weights of boundary vertex `i` when its transfer weights are mirrored (§13 fix), else
+    /// `None` (the star has a single set of weights, [`Rest::weights`]).
+    #[inline]
+    pub fn half_disk_weights(&self, i: usize) -> Option<&[f64]> {
+        let start = self.half_disk_start[i];
+        (start != u32::MAX).then(|| {
+            let start = start as usize;
+            let len = self.half_disk_len(i);
+            &self.half_disk[start..start + len]
+        })
+    }
+
+    fn half_disk_len(&self, i: usize) -> usize {
+        let start = self.half_disk_start[i] as usize;
+        let next = self.half_disk_start[i + 1..]
+            .iter()
+            .find(|&&s| s != u32::MAX)
+            .map_or(self.half_disk.len(), |&s| s as usize);
+        next - start
     }
 
     /// Anchor spoke of vertex `i` (position in its ring).
@@ -167,6 +211,8 @@ impl Rest {
             + 24 * self.offset.len()
             + 16 * self.offset2d.len()
             + self.flags.len()
+            + 4 * self.half_disk_start.len()
+            + 8 * self.half_disk.len()
             + fit
     }
 
@@ -177,6 +223,13 @@ impl Rest {
                 name: "rotationMode",
                 value: f64::NAN,
                 reason: "differs from the rotation mode the rest was built with",
+            });
+        }
+        if settings.boundary_weights != self.boundary_rule {
+            return Err(Error::BadSetting {
+                name: "boundaryWeights",
+                value: f64::NAN,
+                reason: "differs from the boundary weights the rest was built with",
             });
         }
         if settings.anchor != self.anchor_rule {
@@ -200,8 +253,14 @@ fn vertex_rest(
     w: &mut [f64],
     fit_chart: Option<&mut [DVec2]>,
 ) -> VertexRest {
-    let frozen =
-        VertexRest { anchor: 0, offset: DVec3::ZERO, offset2d: DVec2::ZERO, flags: NO_CHART, normal: DVec3::Z };
+    let frozen = VertexRest {
+        anchor: 0,
+        offset: DVec3::ZERO,
+        offset2d: DVec2::ZERO,
+        flags: NO_CHART,
+        normal: DVec3::Z,
+        half_disk: None,
+    };
     if stencils.is_frozen(i) || !star.measure(stencils, points, i) {
         w.iter_mut().for_each(|x| *x = 0.0);
         return frozen;
@@ -212,6 +271,9 @@ fn vertex_rest(
         return frozen;
     }
     span_weights(&star.chart, &star.degenerate, star.mean_length, w);
+    let half_disk = (boundary && settings.boundary_weights == BoundaryWeights::Mirrored)
+        .then(|| mirrored_weights(&star.chart, &star.degenerate, star.mean_length, w))
+        .flatten();
     let offset: DVec3 = star.spokes.iter().zip(w.iter()).map(|(e, w)| *e * *w).sum();
     let offset2d: DVec2 = star.chart.iter().zip(w.iter()).map(|(u, w)| *u * *w).sum();
     let normal = star_normal(wedge_normal(&star.spokes, &star.degenerate, boundary), star.mean_length, || {
@@ -250,7 +312,34 @@ fn vertex_rest(
         offset2d,
         flags,
         normal: normal.unwrap_or(DVec3::Z),
+        half_disk,
     }
+}
+
+/// Transfer weights of a boundary star from its half-disk chart mirrored across the boundary (§13 fix).
+///
+/// The chart's inner spokes are reflected across the x-axis (the boundary line of the half-disk), span-aware weights
+/// are computed on the full disk, and each reflected spoke's weight is folded back onto its original. On a straight
+/// boundary of a grid this gives the inward spoke weight ½ and the two boundary spokes ½ of their 1D interpolation.
+/// Replaces `w` by the mirrored weights and returns the literal ones, or `None` when the star has no inner spoke.
+fn mirrored_weights(chart: &[DVec2], degenerate: &[bool], mean_length: f64, w: &mut [f64]) -> Option<Vec<f64>> {
+    let n = chart.len();
+    if n < 3 {
+        return None;
+    }
+    let mut full: Vec<DVec2> = chart.to_vec();
+    let mut full_degenerate: Vec<bool> = degenerate.to_vec();
+    for k in 1..n - 1 {
+        full.push(DVec2::new(chart[k].x, -chart[k].y));
+        full_degenerate.push(degenerate[k]);
+    }
+    let mut full_w = vec![0.0; full.len()];
+    span_weights(&full, &full_degenerate, mean_length, &mut full_w);
+    let literal = w.to_vec();
+    for k in 0..n {
+        w[k] = full_w[k] + if k > 0 && k < n - 1 { full_w[n + k - 1] } else { 0.0 };
+    }
+    Some(literal)
 }
 
 /// The non-degenerate spoke with the largest tangential fraction `‖e − (e·n)n‖ / ‖e‖` (§13 lead 1); ties go to the

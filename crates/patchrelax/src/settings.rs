@@ -25,6 +25,33 @@ pub enum Anchor {
     Tangential,
 }
 
+/// How the surface-constrained (volume control) target of §7 is formed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SurfaceMode {
+    /// The 3D step with its component along the pose vertex normal removed: motion in the tangent plane, so the
+    /// step cannot shrink the surface to first order, and the normal direction keeps its 3D restoring force through
+    /// the `(1 − β)` share. Stable on every mesh of the §13 table (see the crate docs).
+    #[default]
+    Tangent,
+    /// §7 literally: the displacement recomputed in the pose decal chart and lifted onto the star's wedge
+    /// triangles. Neutral along the normal, so on curved meshes the surface drifts with K (§13).
+    Lift,
+}
+
+/// Weights of boundary stars (§4, A1, A18, §13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BoundaryWeights {
+    /// The rest-layout transfer of a boundary star uses weights computed on its half-disk chart mirrored across the
+    /// boundary (folded back onto the real spokes), which couples boundary loops to the interior; the smoothing
+    /// share `(1 − α)` keeps the literal half-disk weights, so boundaries still slide at α = 0.
+    #[default]
+    Mirrored,
+    /// The half-disk chart's own weights for everything (§4 literally; inward spokes get ~0 weight, A1).
+    HalfDisk,
+}
+
 /// All settings of one relaxation. `Settings::default()` is the stable production configuration;
 /// [`Settings::literal`] is §3–§8 exactly as the talk describes it.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -44,6 +71,10 @@ pub struct Settings {
     pub rotation_mode: RotationMode,
     /// Anchor spoke rule (default tangential; literal: first).
     pub anchor: Anchor,
+    /// Surface-constrained target (default tangent; literal: lift).
+    pub surface_mode: SurfaceMode,
+    /// Boundary star weights (default mirrored; literal: half-disk).
+    pub boundary_weights: BoundaryWeights,
     /// Stop early when the longest step of an iteration is at most `tolerance` × mean edge length.
     pub tolerance: Option<f64>,
     /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
@@ -60,6 +91,8 @@ impl Default for Settings {
             pin_boundary: false,
             rotation_mode: RotationMode::Frames,
             anchor: Anchor::Tangential,
+            surface_mode: SurfaceMode::Tangent,
+            boundary_weights: BoundaryWeights::Mirrored,
             tolerance: None,
             mask: None,
         }
@@ -69,7 +102,12 @@ impl Default for Settings {
 impl Settings {
     /// The method exactly as ALGORITHM.md §3–§8 states it (reference behaviour, not stabilised).
     pub fn literal() -> Self {
-        Settings { anchor: Anchor::First, ..Settings::default() }
+        Settings {
+            anchor: Anchor::First,
+            surface_mode: SurfaceMode::Lift,
+            boundary_weights: BoundaryWeights::HalfDisk,
+            ..Settings::default()
+        }
     }
 
     /// Check ranges; `point_count` validates the mask length.

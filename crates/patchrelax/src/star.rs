@@ -21,6 +21,8 @@ pub struct Star {
     pub angles: Vec<f64>,
     /// Mean non-degenerate spoke length ℓ (0 when every spoke is degenerate).
     pub mean_length: f64,
+    /// Position of the centre vertex.
+    pub center: DVec3,
 }
 
 impl Star {
@@ -32,6 +34,7 @@ impl Star {
         self.spokes.clear();
         self.lengths.clear();
         let xi = points[i];
+        self.center = xi;
         for &j in ring {
             let e = points[j as usize] - xi;
             self.spokes.push(e);

@@ -1,0 +1,56 @@
+//! Reproduce the stability table of ALGORITHM.md §13: pose = rest + Gaussian noise (σ = 0.05 mean edge), α = 1,
+//! K iterations; prints max |x − rest| / mean edge per mesh, rotation mode, boundary handling and surface blend.
+//!
+//! `cargo run --release -p patchrelax --example stability -- [K] [literal|default]`
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{Rng, mean_edge, read_usda};
+use patchrelax::{Rest, RotationMode, Settings, Stencils, relax};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let k: u32 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(400);
+    let base = match args.get(2).map(String::as_str) {
+        Some("literal") => Settings::literal(),
+        _ => Settings::default(),
+    };
+    println!("K = {k}, base = {:?}", base.anchor);
+    println!("{:<22} {:<7} {:<7} {:>8} {:>8} {:>8}", "mesh", "rot", "bound", "b=0", "b=0.8", "b=1");
+    for name in ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"] {
+        let mesh = read_usda(name);
+        let st = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.points.len()).unwrap();
+        let l = mean_edge(&st, &mesh.points);
+        let mut rng = Rng::new(7);
+        let noisy: Vec<_> = mesh.points.iter().map(|p| *p + 0.05 * l * rng.gaussian3()).collect();
+        for rot in [RotationMode::Frames, RotationMode::Fit] {
+            for pin in [false, true] {
+                let mut row = Vec::new();
+                for beta in [0.0, 0.8, 1.0] {
+                    let s = Settings {
+                        iterations: k,
+                        rotation_mode: rot,
+                        pin_boundary: pin,
+                        surface_blend: beta,
+                        ..base.clone()
+                    };
+                    let rest = Rest::new(&st, &mesh.points, &s).unwrap();
+                    let mut x = noisy.clone();
+                    relax(&st, &rest, &mut x, &s).unwrap();
+                    let err = x.iter().zip(&mesh.points).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max) / l;
+                    row.push(err);
+                }
+                println!(
+                    "{:<22} {:<7} {:<7} {:>8.3} {:>8.3} {:>8.3}",
+                    name,
+                    format!("{rot:?}"),
+                    if pin { "pinned" } else { "free" },
+                    row[0],
+                    row[1],
+                    row[2]
+                );
+            }
+        }
+    }
+}
