@@ -1,1 +1,74 @@
-fn main() {}
+//! `patchrelax`: Pixar's patch-based surface relaxation for USD stages, from the command line.
+//!
+//! Subcommands: `relax` (stage in, new layer out), `info` (what a stage holds), `core` (the relaxation without
+//! USD, JSON in and out), `demo` (a self-contained example scene) and `bench` (an end-to-end timing run).
+//! Errors print one line on stderr and exit with status 1; usage errors exit with status 2.
+
+mod bench;
+mod core_cmd;
+mod demo;
+mod info;
+mod progress;
+mod relax;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Patch-based surface relaxation (de Goes et al., SIGGRAPH 2018) for USD meshes.
+///
+/// Relaxed points are written as a new layer of overrides; input files are never modified.
+#[derive(Parser, Debug)]
+#[command(name = "patchrelax", version, about, long_about = None, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+const EXAMPLES: &str = "\
+Examples:
+  patchrelax relax shot.usda -o shot.relaxed.usda --preview shot.preview.usda
+  patchrelax info shot.usda
+  patchrelax core case.json -o result.json
+  patchrelax demo demo-out/
+  patchrelax bench --vertices 100000 --frames 48";
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    Relax(relax::RelaxArgs),
+    Info(info::InfoArgs),
+    Core(core_cmd::CoreArgs),
+    Demo(demo::DemoArgs),
+    Bench(bench::BenchArgs),
+}
+
+/// An error at the command's edge: one line for the user.
+pub type CliResult<T = ()> = Result<T, String>;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Relax(args) => relax::run(args),
+        Command::Info(args) => info::run(args),
+        Command::Core(args) => core_cmd::run(args),
+        Command::Demo(args) => demo::run(args),
+        Command::Bench(args) => bench::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("patchrelax: error: {}", message.replace('\n', " "));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Size rayon's global pool (`--threads`); 0 or absent keeps rayon's default (one thread per core).
+pub fn init_threads(threads: Option<usize>) -> CliResult {
+    if let Some(n) = threads.filter(|&n| n > 0) {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| format!("cannot start {n} threads: {e}"))?;
+    }
+    Ok(())
+}

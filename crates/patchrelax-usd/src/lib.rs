@@ -1,1 +1,38 @@
-//! USD stage processor.
+//! # patchrelax-usd — patch-based surface relaxation for USD stages
+//!
+//! Opens a composed stage with the pure-Rust `openusd` crate, packs each selected Mesh's topology, posed points
+//! (every stage time sample) and rest points into plain arrays, calls the [`patchrelax`] core, and writes the
+//! relaxed points as a **new** `.usda` layer of `over`s; the input files are never touched.
+//!
+//! | file | concept |
+//! |---|---|
+//! | [`read`] | opening the stage, finding meshes, topology, composed `points` per time sample |
+//! | [`schema`] | `PatchRelaxAPI` settings with the schema's fallbacks, command-line overrides |
+//! | [`layout`] | the rest layout: rest prim, rest time, rest attribute, current frame; the mask primvar |
+//! | [`derived`] | `extent` and normals recomputed from the relaxed points |
+//! | [`write`] | the output layer |
+//! | [`preview`] | the preview root layer sublayering output over input |
+//! | [`process`] | the relax job tying it together, frames in parallel |
+//! | [`report`] | the job report (`--report`) |
+//! | [`scene`] | authoring small input scenes (demo, bench, tests) |
+//! | [`info`] | a summary of a stage's meshes and settings (`patchrelax info`) |
+//! | [`atomic`] | temporary-file-then-rename output |
+//! | [`error`] | errors naming file, prim, attribute, time |
+
+pub mod atomic;
+pub mod derived;
+pub mod error;
+pub mod info;
+pub mod layout;
+pub mod preview;
+pub mod process;
+pub mod read;
+pub mod report;
+pub mod scene;
+pub mod schema;
+pub mod write;
+
+pub use error::{Error, Result};
+pub use process::{Job, Progress, run};
+pub use report::Report;
+pub use schema::{Layout, Overrides, PrimSettings, RestOverride};

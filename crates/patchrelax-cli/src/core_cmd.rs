@@ -1,0 +1,58 @@
+//! `patchrelax core`: one relaxation without USD, for independent checks. Input JSON:
+//! `{"faceVertexCounts": [..], "faceVertexIndices": [..], "rest": [[x,y,z], ..], "pose": [[x,y,z], ..],
+//! "settings": {..}}` (float32 points; `settings` uses the core's camelCase names, missing fields take the core
+//! defaults); output `{"points": [[x,y,z], ..]}` with the float32 results.
+
+use crate::CliResult;
+use clap::Args;
+use patchrelax::{Rest, Settings, Stencils, relax};
+use patchrelax_usd::atomic::Staged;
+use std::path::PathBuf;
+
+const EXAMPLES: &str = "\
+Examples:
+  patchrelax core case.json -o result.json
+
+case.json:
+  {\"faceVertexCounts\": [4, 4, 4, 4], \"faceVertexIndices\": [0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7],
+   \"rest\": [[0,0,0], [1,0,0], ...], \"pose\": [[0,0,0.1], ...],
+   \"settings\": {\"iterations\": 20, \"alpha\": 1.0, \"surfaceBlend\": 0.0, \"step\": 0.5,
+                \"pinBoundary\": false, \"rotationMode\": \"frames\", \"mask\": null}}";
+
+/// Run the core relaxation on JSON input (no USD), writing the relaxed points as JSON.
+#[derive(Args, Debug)]
+#[command(after_help = EXAMPLES)]
+pub struct CoreArgs {
+    /// Input JSON (topology, rest, pose, settings).
+    pub input: PathBuf,
+    /// Output JSON (`{"points": [[x, y, z], ...]}`).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// Deserialize field `$name` of `$doc` (a macro so the CLI needs no direct serde dependency).
+macro_rules! field {
+    ($doc:expr, $name:literal, $file:expr) => {{
+        let v = $doc.get($name).ok_or_else(|| format!("{}: missing field \"{}\"", $file, $name))?;
+        serde_json::from_value(v.clone()).map_err(|e| format!("{}: field \"{}\": {e}", $file, $name))?
+    }};
+}
+
+pub fn run(args: CoreArgs) -> CliResult {
+    let file = args.input.display().to_string();
+    let text = std::fs::read_to_string(&args.input).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{file}: not JSON: {e}"))?;
+    let counts: Vec<i32> = field!(doc, "faceVertexCounts", file);
+    let indices: Vec<i32> = field!(doc, "faceVertexIndices", file);
+    let rest: Vec<[f32; 3]> = field!(doc, "rest", file);
+    let mut pose: Vec<[f32; 3]> = field!(doc, "pose", file);
+    let settings: Settings = match doc.get("settings") {
+        None | Some(serde_json::Value::Null) => Settings::default(),
+        Some(_) => field!(doc, "settings", file),
+    };
+    let stencils = Stencils::from_polygons(&counts, &indices, pose.len()).map_err(|e| format!("{file}: {e}"))?;
+    let prepared = Rest::new(&stencils, &rest, &settings).map_err(|e| format!("{file}: {e}"))?;
+    relax(&stencils, &prepared, &mut pose, &settings).map_err(|e| format!("{file}: {e}"))?;
+    let out = serde_json::to_vec(&serde_json::json!({ "points": pose })).map_err(|e| e.to_string())?;
+    Staged::write(&args.output, |w| w.write_all(&out)).and_then(Staged::commit).map_err(|e| e.to_string())
+}

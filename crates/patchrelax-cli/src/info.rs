@@ -1,0 +1,170 @@
+//! `patchrelax info`: the meshes of a stage, their point counts and time samples, and the PatchRelaxAPI settings a
+//! relax run would use.
+
+use crate::CliResult;
+use clap::Args;
+use patchrelax_usd::info::{MeshInfo, StageInfo};
+use patchrelax_usd::read::LayerMetadata;
+use std::path::PathBuf;
+
+const EXAMPLES: &str = "\
+Examples:
+  patchrelax info shot.usda
+  patchrelax info asset.usdz --json";
+
+/// Show the meshes of a stage, their time samples and PatchRelaxAPI settings.
+#[derive(Args, Debug)]
+#[command(after_help = EXAMPLES)]
+pub struct InfoArgs {
+    /// Input stage (.usda, .usdc, .usd, .usdz).
+    pub input: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: InfoArgs) -> CliResult {
+    let info = patchrelax_usd::info::info(&args.input).map_err(|e| e.to_string())?;
+    if args.json {
+        let text = serde_json::to_string_pretty(&to_json(&info)).map_err(|e| e.to_string())?;
+        println!("{text}");
+    } else {
+        print!("{}", to_text(&info));
+    }
+    Ok(())
+}
+
+fn num(x: f64) -> String {
+    format!("{x}")
+}
+
+fn times_text(times: &[f64]) -> String {
+    match times.len() {
+        0 => "no time samples (default value)".to_owned(),
+        n if n <= 12 => format!(
+            "{n} time sample{}: {}",
+            if n == 1 { "" } else { "s" },
+            times.iter().map(|t| num(*t)).collect::<Vec<_>>().join(", ")
+        ),
+        n => format!(
+            "{n} time samples: {}, {}, … {}, {}",
+            num(times[0]),
+            num(times[1]),
+            num(times[n - 2]),
+            num(times[n - 1])
+        ),
+    }
+}
+
+fn metadata_text(m: &LayerMetadata) -> String {
+    let mut parts = Vec::new();
+    let mut add = |k: &str, v: Option<String>| {
+        if let Some(v) = v {
+            parts.push(format!("{k} {v}"));
+        }
+    };
+    add("timeCodesPerSecond", m.time_codes_per_second.map(num));
+    add("framesPerSecond", m.frames_per_second.map(num));
+    add("startTimeCode", m.start_time_code.map(num));
+    add("endTimeCode", m.end_time_code.map(num));
+    add("upAxis", m.up_axis.clone());
+    add("metersPerUnit", m.meters_per_unit.map(num));
+    add("defaultPrim", m.default_prim.clone());
+    if parts.is_empty() { "no layer metadata".to_owned() } else { parts.join(", ") }
+}
+
+fn mesh_text(m: &MeshInfo) -> String {
+    let mut s = format!("  {}", m.path);
+    if m.has_api {
+        s.push_str("  [PatchRelaxAPI]");
+    }
+    s.push('\n');
+    let points = match &m.points {
+        Ok(n) => format!("{n} points"),
+        Err(e) => format!("points unreadable ({e})"),
+    };
+    let faces = match &m.faces {
+        Ok(n) => format!("{n} faces"),
+        Err(e) => format!("topology unreadable ({e})"),
+    };
+    s.push_str(&format!("      {points}, {faces}, {}\n", times_text(&m.times)));
+    if let Some(instance) = &m.instance {
+        s.push_str(&format!("      under instance {instance}: cannot be relaxed in place\n"));
+    }
+    match &m.settings {
+        None => {}
+        Some(Err(e)) => s.push_str(&format!("      settings invalid: {e}\n")),
+        Some(Ok(p)) => {
+            s.push_str(&format!(
+                "      iterations {}, alpha {}, surfaceBlend {}, step {}, pinBoundary {}, rotationMode {}\n",
+                p.iterations,
+                num(p.alpha),
+                num(p.surface_blend),
+                num(p.step),
+                p.pin_boundary,
+                match p.rotation_mode {
+                    patchrelax::RotationMode::Frames => "frames",
+                    patchrelax::RotationMode::Fit => "fit",
+                }
+            ));
+            let rest = match p.layout {
+                patchrelax_usd::Layout::Current => "current frame".to_owned(),
+                patchrelax_usd::Layout::RestPrim => match &p.rest_prim {
+                    Some(r) => format!("prim {r}{}", p.rest_time.map(|t| format!(" at time {t}")).unwrap_or_default()),
+                    None => "prim (no patchRelax:restPrim target!)".to_owned(),
+                },
+                patchrelax_usd::Layout::RestTime => match p.rest_time {
+                    Some(t) => format!("points at time {t}"),
+                    None => "points at the earliest sample".to_owned(),
+                },
+                patchrelax_usd::Layout::RestAttr => format!("attribute {}", p.rest_attr),
+            };
+            let mask = if p.mask_primvar.is_empty() { "none".to_owned() } else { p.mask_primvar.clone() };
+            s.push_str(&format!("      layout {} (rest: {rest}), mask {mask}\n", p.layout.token()));
+        }
+    }
+    s
+}
+
+fn to_text(info: &StageInfo) -> String {
+    let mut s = format!("{}\n  {}\n", info.file, metadata_text(&info.metadata));
+    let with_api = info.meshes.iter().filter(|m| m.has_api).count();
+    s.push_str(&format!("meshes: {} ({with_api} with PatchRelaxAPI)\n", info.meshes.len()));
+    for m in &info.meshes {
+        s.push_str(&mesh_text(m));
+    }
+    s
+}
+
+fn to_json(info: &StageInfo) -> serde_json::Value {
+    let m = &info.metadata;
+    let meshes: Vec<serde_json::Value> = info
+        .meshes
+        .iter()
+        .map(|x| {
+            serde_json::json!({
+                "path": x.path,
+                "patchRelaxAPI": x.has_api,
+                "instance": x.instance,
+                "points": x.points.as_ref().ok(),
+                "faces": x.faces.as_ref().ok(),
+                "timeSamples": x.times,
+                "settings": x.settings.as_ref().and_then(|s| s.as_ref().ok()),
+                "settingsError": x.settings.as_ref().and_then(|s| s.as_ref().err()),
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "file": info.file,
+        "metadata": {
+            "timeCodesPerSecond": m.time_codes_per_second,
+            "framesPerSecond": m.frames_per_second,
+            "startTimeCode": m.start_time_code,
+            "endTimeCode": m.end_time_code,
+            "upAxis": m.up_axis,
+            "metersPerUnit": m.meters_per_unit,
+            "defaultPrim": m.default_prim,
+        },
+        "meshes": meshes,
+    })
+}

@@ -1,0 +1,174 @@
+//! `patchrelax relax`: relax the meshes of a stage and write the result as a new layer.
+
+use crate::progress::Progress;
+use crate::{CliResult, init_threads};
+use clap::{ArgGroup, Args, ValueEnum};
+use patchrelax::RotationMode;
+use patchrelax_usd::{Job, Overrides, Report, RestOverride};
+use std::path::PathBuf;
+
+const EXAMPLES: &str = "\
+Examples:
+  # every Mesh applying PatchRelaxAPI, settings from the schema attributes
+  patchrelax relax shot.usda -o shot.relaxed.usda
+  # one mesh, rest from another prim, preview layer for usdview
+  patchrelax relax shot.usda -o out.usda --prim /World/Char/Geo/body --rest-prim /World/Char/Rest --preview view.usda
+  # modeling mode: span-aware smoothing of the current shape
+  patchrelax relax model.usda -o smooth.usda --prim /Model/mesh --rest-current --alpha 0 --iterations 10
+  # frames 1001..1010 only, with a JSON report, on 4 threads
+  patchrelax relax anim.usdc -o fix.usda --frames 1001:1010 --report fix.json --threads 4
+
+The output is a new .usda layer of `over`s (points, extent and authored normals per time sample); sublayer it
+over the input, or use --preview. Command-line settings override the PatchRelaxAPI attributes.";
+
+/// Relax meshes and write the relaxed points as a new layer.
+#[derive(Args, Debug)]
+#[command(after_help = EXAMPLES)]
+#[command(group(ArgGroup::new("rest").args(["rest_prim", "rest_time", "rest_attr", "rest_current"])))]
+pub struct RelaxArgs {
+    /// Input stage (.usda, .usdc, .usd, .usdz).
+    pub input: PathBuf,
+    /// Output layer (.usda; .usdc is refused).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Mesh to relax (repeatable); default: every Mesh applying PatchRelaxAPI.
+    #[arg(long = "prim", value_name = "PATH")]
+    pub prims: Vec<String>,
+    /// Rest = the points of this prim (layout restPrim).
+    #[arg(long, value_name = "PATH")]
+    pub rest_prim: Option<String>,
+    /// Rest = the mesh's own points at this time code (layout restTime).
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    pub rest_time: Option<f64>,
+    /// Rest = this point-like attribute or vertex primvar of the mesh (layout restAttr).
+    #[arg(long, value_name = "NAME")]
+    pub rest_attr: Option<String>,
+    /// Rest = each frame itself (layout current, modeling mode; needs --alpha below 1).
+    #[arg(long)]
+    pub rest_current: bool,
+    /// Jacobi iterations per frame.
+    #[arg(long, value_name = "N")]
+    pub iterations: Option<u32>,
+    /// Rest-layout blend: 0 = span-aware smoothing, 1 = restore the rest layout.
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    pub alpha: Option<f64>,
+    /// Surface blend in [0, 1]: 0 = 3D update, 1 = slide along the surface.
+    #[arg(long, value_name = "B")]
+    pub surface_blend: Option<f64>,
+    /// Step towards the target per iteration, in (0, 1].
+    #[arg(long, value_name = "S")]
+    pub step: Option<f64>,
+    /// Keep boundary vertices in place.
+    #[arg(long)]
+    pub pin_boundary: bool,
+    /// Per-vertex float primvar in [0, 1] scaling each vertex's motion.
+    #[arg(long, value_name = "NAME")]
+    pub mask_primvar: Option<String>,
+    /// Rotation estimate from rest to pose.
+    #[arg(long, value_enum)]
+    pub rotation_mode: Option<Rotation>,
+    /// Relax only the time samples in this closed range (others are copied unchanged).
+    #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
+    pub frames: Option<(f64, f64)>,
+    /// Also write a root layer sublayering the output over the input (open it in usdview).
+    #[arg(long, value_name = "FILE")]
+    pub preview: Option<PathBuf>,
+    /// Write a JSON report: per prim settings, frames, core statistics, timings.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+/// `--rotation-mode`.
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum Rotation {
+    /// Orthonormal vertex frames (the talk's reading).
+    Frames,
+    /// Best-fit rotation of the one-ring spokes.
+    Fit,
+}
+
+/// Parse `START:END` (closed range, START <= END).
+pub fn parse_frames(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s.split_once(':').ok_or_else(|| format!("expected START:END, got {s:?}"))?;
+    let num = |x: &str| x.trim().parse::<f64>().map_err(|_| format!("{x:?} is not a number in {s:?}"));
+    let (a, b) = (num(a)?, num(b)?);
+    if !(a.is_finite() && b.is_finite()) || a > b {
+        return Err(format!("START must not exceed END in {s:?}"));
+    }
+    Ok((a, b))
+}
+
+impl RelaxArgs {
+    /// The job these arguments describe.
+    pub fn job(&self) -> Job {
+        let rest = if let Some(p) = &self.rest_prim {
+            Some(RestOverride::Prim(p.clone()))
+        } else if let Some(t) = self.rest_time {
+            Some(RestOverride::Time(t))
+        } else if let Some(a) = &self.rest_attr {
+            Some(RestOverride::Attr(a.clone()))
+        } else if self.rest_current {
+            Some(RestOverride::Current)
+        } else {
+            None
+        };
+        Job {
+            input: self.input.clone(),
+            output: self.output.clone(),
+            prims: self.prims.clone(),
+            overrides: Overrides {
+                iterations: self.iterations,
+                alpha: self.alpha,
+                surface_blend: self.surface_blend,
+                step: self.step,
+                pin_boundary: self.pin_boundary.then_some(true),
+                rotation_mode: self.rotation_mode.map(|r| match r {
+                    Rotation::Frames => RotationMode::Frames,
+                    Rotation::Fit => RotationMode::Fit,
+                }),
+                mask_primvar: self.mask_primvar.clone(),
+                rest,
+            },
+            frames: self.frames,
+            preview: self.preview.clone(),
+            report: self.report.clone(),
+        }
+    }
+}
+
+pub fn run(args: RelaxArgs) -> CliResult {
+    init_threads(args.threads)?;
+    let job = args.job();
+    let report = run_job(&job)?;
+    println!("{}", summary(&report));
+    Ok(())
+}
+
+/// Run a job with a progress line on a terminal.
+pub fn run_job(job: &Job) -> CliResult<Report> {
+    let progress = Progress::stderr();
+    let result = patchrelax_usd::run(job, &|p| progress.update(p));
+    progress.finish();
+    result.map_err(|e| e.to_string())
+}
+
+/// `relaxed 2 prims, 6 frames, 50 vertices (150 vertex-frames) in 0.04 s -> out.usda`.
+pub fn summary(r: &Report) -> String {
+    let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let mut s = format!(
+        "relaxed {}, {}, {} ({} vertex-frames) in {:.2} s -> {}",
+        plural(r.totals.prims, "prim", "prims"),
+        plural(r.totals.frames, "frame", "frames"),
+        plural(r.totals.vertices, "vertex", "vertices"),
+        r.totals.vertex_frames,
+        r.timings.total,
+        r.output
+    );
+    if let Some(p) = &r.preview {
+        s.push_str(&format!(" (preview {p})"));
+    }
+    s
+}

@@ -1,0 +1,55 @@
+//! A summary of a stage for `patchrelax info`: its layer metadata and every Mesh with its point and face
+//! counts, the stage times of its `points` samples, and, for meshes applying `PatchRelaxAPI`, the settings a
+//! relax run would use (schema fallbacks applied).
+
+use crate::error::Result;
+use crate::read::{self, Input, LayerMetadata};
+use crate::schema::PrimSettings;
+use std::path::Path;
+
+/// The summary of one stage.
+#[derive(Debug, Clone)]
+pub struct StageInfo {
+    pub file: String,
+    pub metadata: LayerMetadata,
+    pub meshes: Vec<MeshInfo>,
+}
+
+/// One Mesh.
+#[derive(Debug, Clone)]
+pub struct MeshInfo {
+    pub path: String,
+    pub has_api: bool,
+    /// Enclosing instance (the mesh cannot be relaxed in place).
+    pub instance: Option<String>,
+    /// Points at the default or first sample; `Err` holds the reason they could not be read.
+    pub points: std::result::Result<usize, String>,
+    pub faces: std::result::Result<usize, String>,
+    /// Stage times of the `points` samples.
+    pub times: Vec<f64>,
+    /// Settings when the mesh applies `PatchRelaxAPI` (`Err`: why they are invalid).
+    pub settings: Option<std::result::Result<PrimSettings, String>>,
+}
+
+/// Summarise the stage at `path`.
+pub fn info(path: &Path) -> Result<StageInfo> {
+    let input = read::open(path)?;
+    let entries = input.meshes()?;
+    input.check_composition()?;
+    let mut meshes = Vec::with_capacity(entries.len());
+    for e in entries {
+        meshes.push(mesh_info(&input, e)?);
+    }
+    Ok(StageInfo { file: input.file.clone(), metadata: input.layer_metadata()?, meshes })
+}
+
+fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
+    let prim = input.stage.prim(e.path.as_str());
+    let times = input.sample_times(&prim, "points")?;
+    let first = times.first().map(std::slice::from_ref);
+    let points =
+        input.read_vec3(&prim, "points", first).map(|p| p.first().map_or(0, Vec::len)).map_err(|e| e.to_string());
+    let faces = input.topology(&prim).map(|t| t.counts.len()).map_err(|e| e.to_string());
+    let settings = e.has_api.then(|| PrimSettings::read(input, &prim).map_err(|e| e.to_string()));
+    Ok(MeshInfo { path: e.path, has_api: e.has_api, instance: e.instance, points, faces, times, settings })
+}

@@ -1,0 +1,272 @@
+//! The rest layout ("baseline patch layout") of a mesh, from one of the four sources of
+//! [`Layout`]:
+//!
+//! - `restPrim`: another prim's `points` (the target of `rel patchRelax:restPrim` or `--rest-prim`), read at
+//!   `restTime` when one is given, else at its default, else at its earliest sample. When the rest prim has its
+//!   own topology it must equal the mesh's.
+//! - `restTime`: the mesh's own `points` at `restTime` (unauthored: the earliest sample).
+//! - `restAttr`: a point-like attribute on the mesh, e.g. the vertex primvar `primvars:rest` (indexed primvars are
+//!   expanded), read like a rest prim's points.
+//! - `current`: every frame is its own rest (modeling mode).
+//!
+//! Rest and pose must have the same point count; this module checks it so the message names the rest source.
+
+use crate::error::{Error, Result, Time};
+use crate::read::{Input, Topology, default_or_earliest, int_array, type_of, vec3_array};
+use crate::schema::{Layout, PrimSettings};
+use openusd::sdf::Value;
+use openusd::usd;
+
+/// The resolved rest of one mesh.
+#[derive(Debug, Clone)]
+pub enum Rest {
+    /// One rest for every frame.
+    Fixed {
+        /// The rest points.
+        points: Vec<[f32; 3]>,
+        /// Where they came from, for the report (e.g. `/World/Rest.points at the default time`).
+        source: String,
+    },
+    /// Each frame is its own rest.
+    Current,
+}
+
+impl Rest {
+    /// A one-line description for reports.
+    pub fn describe(&self) -> String {
+        match self {
+            Rest::Fixed { source, .. } => source.clone(),
+            Rest::Current => "the current frame".to_owned(),
+        }
+    }
+}
+
+/// Resolve the rest of `mesh` (with topology `topo` and `point_count` points) for `settings`.
+pub fn resolve(
+    input: &Input,
+    mesh: &usd::Prim,
+    topo: &Topology,
+    point_count: usize,
+    settings: &PrimSettings,
+) -> Result<Rest> {
+    let path = mesh.path().as_str();
+    let (points, source) = match settings.layout {
+        Layout::Current => return Ok(Rest::Current),
+        Layout::RestPrim => {
+            let target = settings.rest_prim.as_deref().ok_or_else(|| {
+                Error::prim(
+                    &input.file,
+                    path,
+                    "layout \"restPrim\" but no rest prim: author rel patchRelax:restPrim, or pass --rest-prim PATH \
+                     (or another rest: --rest-time, --rest-attr, --rest-current)",
+                )
+            })?;
+            let rest = input.prim(target).map_err(|e| match e {
+                Error::Prim { reason, .. } => {
+                    Error::prim(&input.file, path, format!("rest prim {target}: {reason}"))
+                }
+                other => other,
+            })?;
+            let (points, when) = read_points(input, &rest, "points", settings.rest_time)?;
+            if has_topology(&rest) {
+                let rest_topo = input.topology(&rest)?;
+                if rest_topo.counts != topo.counts || rest_topo.indices != topo.indices {
+                    return Err(Error::prim(
+                        &input.file,
+                        path,
+                        format!(
+                            "rest prim {target} has a different topology ({} faces, {} face-vertex indices; the \
+                             mesh has {} and {})",
+                            rest_topo.counts.len(),
+                            rest_topo.indices.len(),
+                            topo.counts.len(),
+                            topo.indices.len()
+                        ),
+                    ));
+                }
+            }
+            (points, format!("{target}.points at {when}"))
+        }
+        Layout::RestTime => {
+            let time = match settings.rest_time {
+                Some(t) => Some(t),
+                None => input.sample_times(mesh, "points")?.first().copied(),
+            };
+            let points = input.read_vec3(mesh, "points", time.as_ref().map(std::slice::from_ref))?;
+            let points = points.into_iter().next().unwrap_or_default();
+            (points, format!("{path}.points at {}", Time(time)))
+        }
+        Layout::RestAttr => {
+            let name = settings.rest_attr.as_str();
+            let (points, when) = read_primvar_points(input, mesh, name, settings.rest_time)?;
+            (points, format!("{path}.{name} at {when}"))
+        }
+    };
+    if points.len() != point_count {
+        return Err(Error::prim(
+            &input.file,
+            path,
+            format!("rest ({source}) has {} points but the mesh has {point_count}", points.len()),
+        ));
+    }
+    Ok(Rest::Fixed { points, source })
+}
+
+/// Whether a prim authors polygon topology.
+fn has_topology(prim: &usd::Prim) -> bool {
+    ["faceVertexCounts", "faceVertexIndices"].iter().all(|n| prim.attribute(*n).type_name().ok().flatten().is_some())
+}
+
+/// Read a vec3 array at `time`, else at its default, else at its earliest sample; returns the time used.
+fn read_points(input: &Input, prim: &usd::Prim, attr: &str, time: Option<f64>) -> Result<(Vec<[f32; 3]>, Time)> {
+    let path = prim.path().as_str();
+    let a = prim.attribute(attr);
+    let (value, when) = match time {
+        Some(t) => (
+            a.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, attr, &e))?,
+            Time(Some(t)),
+        ),
+        None => {
+            let has_default = a.get::<Value>().map_err(|e| input.attr_err(path, attr, &e))?.is_some();
+            let when = if has_default {
+                Time(None)
+            } else {
+                Time(input.sample_times(prim, attr)?.first().copied())
+            };
+            (default_or_earliest(&a).map_err(|e| input.attr_err(path, attr, &e))?, when)
+        }
+    };
+    let value = value.filter(|v| !v.is_value_block()).ok_or_else(|| {
+        Error::attribute(&input.file, path, attr, format!("has no value at {when} (the rest needs points)"))
+    })?;
+    let points = vec3_array(value).map_err(|found| {
+        Error::attribute(&input.file, path, attr, format!("expected an array of 3-vectors, found {found}"))
+    })?;
+    Ok((points, when))
+}
+
+/// Read a point-like attribute or vertex primvar of the mesh, expanding `:indices` when authored.
+fn read_primvar_points(
+    input: &Input,
+    mesh: &usd::Prim,
+    name: &str,
+    time: Option<f64>,
+) -> Result<(Vec<[f32; 3]>, Time)> {
+    let path = mesh.path().as_str();
+    let attr = mesh.attribute(name);
+    if attr.type_name().map_err(|e| input.attr_err(path, name, &e))?.is_none() {
+        return Err(Error::prim(
+            &input.file,
+            path,
+            format!("layout \"restAttr\" but the mesh has no attribute {name} (set patchRelax:restAttr or --rest-attr)"),
+        ));
+    }
+    check_vertex_interpolation(input, mesh, name)?;
+    let (points, when) = read_points(input, mesh, name, time)?;
+    let points = match primvar_indices(input, mesh, name, time)? {
+        None => points,
+        Some(indices) => expand(input, path, name, &points, &indices)?,
+    };
+    Ok((points, when))
+}
+
+/// Primvars must be per vertex to serve as rest points or a mask (`vertex`, or `varying` which is the same on
+/// a polygon mesh). A plain attribute has no interpolation and is taken as per vertex.
+pub(crate) fn check_vertex_interpolation(input: &Input, mesh: &usd::Prim, name: &str) -> Result<()> {
+    let path = mesh.path().as_str();
+    let interp = mesh
+        .attribute(name)
+        .get_metadata::<Value>("interpolation")
+        .map_err(|e| input.attr_err(path, name, &e))?;
+    let interp = interp.as_ref().and_then(|v| v.as_str()).map(str::to_owned);
+    match interp.as_deref() {
+        None if !name.starts_with("primvars:") => Ok(()),
+        Some("vertex") | Some("varying") => Ok(()),
+        other => Err(Error::attribute(
+            &input.file,
+            path,
+            name,
+            format!("has {} interpolation; a per-vertex primvar (vertex) is needed", other.unwrap_or("constant")),
+        )),
+    }
+}
+
+/// The `:indices` of an indexed primvar, if authored.
+pub(crate) fn primvar_indices(
+    input: &Input,
+    mesh: &usd::Prim,
+    name: &str,
+    time: Option<f64>,
+) -> Result<Option<Vec<i32>>> {
+    if !name.starts_with("primvars:") {
+        return Ok(None);
+    }
+    let path = mesh.path().as_str();
+    let iname = format!("{name}:indices");
+    let attr = mesh.attribute(iname.as_str());
+    let value = match time {
+        Some(t) => attr.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, &iname, &e))?,
+        None => default_or_earliest(&attr).map_err(|e| input.attr_err(path, &iname, &e))?,
+    };
+    match value.filter(|v| !v.is_value_block()) {
+        None => Ok(None),
+        Some(v) => int_array(&v)
+            .map(Some)
+            .ok_or_else(|| Error::attribute(&input.file, path, &iname, format!("expected int[], found {}", type_of(&v)))),
+    }
+}
+
+/// `values[indices[i]]` for every i, checking the range.
+pub(crate) fn expand<T: Copy>(input: &Input, path: &str, name: &str, values: &[T], indices: &[i32]) -> Result<Vec<T>> {
+    indices
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            usize::try_from(k).ok().and_then(|k| values.get(k).copied()).ok_or_else(|| {
+                Error::attribute(
+                    &input.file,
+                    path,
+                    &format!("{name}:indices"),
+                    format!("entry {i} is {k}, outside the {} authored values", values.len()),
+                )
+            })
+        })
+        .collect()
+}
+
+/// Read the per-vertex mask primvar named `name` (also found as `primvars:{name}`), values in [0, 1].
+pub fn read_mask(input: &Input, mesh: &usd::Prim, name: &str, point_count: usize) -> Result<Vec<f64>> {
+    let path = mesh.path().as_str();
+    let exists = |n: &str| mesh.attribute(n).type_name().ok().flatten().is_some();
+    let name = if exists(name) {
+        name.to_owned()
+    } else if !name.starts_with("primvars:") && exists(&format!("primvars:{name}")) {
+        format!("primvars:{name}")
+    } else {
+        return Err(Error::prim(&input.file, path, format!("mask primvar {name} does not exist on the mesh")));
+    };
+    check_vertex_interpolation(input, mesh, &name)?;
+    let attr = mesh.attribute(name.as_str());
+    let value = default_or_earliest(&attr)
+        .map_err(|e| input.attr_err(path, &name, &e))?
+        .ok_or_else(|| Error::attribute(&input.file, path, &name, "has no value"))?;
+    let values = crate::read::scalar_array(&value).ok_or_else(|| {
+        Error::attribute(&input.file, path, &name, format!("expected float[] or double[], found {}", type_of(&value)))
+    })?;
+    let values = match primvar_indices(input, mesh, &name, None)? {
+        None => values,
+        Some(indices) => expand(input, path, &name, &values, &indices)?,
+    };
+    if values.len() != point_count {
+        return Err(Error::attribute(
+            &input.file,
+            path,
+            &name,
+            format!("has {} values but the mesh has {point_count} points", values.len()),
+        ));
+    }
+    if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v)) {
+        return Err(Error::attribute(&input.file, path, &name, format!("value {v} at vertex {i} is outside [0, 1]")));
+    }
+    Ok(values)
+}

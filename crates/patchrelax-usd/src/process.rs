@@ -1,0 +1,380 @@
+//! The relax job: stage in, new layer out.
+//!
+//! For each selected mesh: settings (schema + overrides) → topology → [`patchrelax::Stencils`] (once) → posed
+//! points at every stage time sample → rest ([`crate::layout`]) → [`patchrelax::Rest`] (once, or per frame in
+//! `current` layout) → [`patchrelax::relax`] per frame, frames in parallel with rayon → extent and normals →
+//! [`crate::write`]. Every destination is checked before any work and written through a temporary file, so a
+//! failure leaves no output behind.
+//!
+//! With `--frames START:END` only samples in that closed range are relaxed; the other samples are copied
+//! unchanged into the output layer, because a stronger layer with samples hides every weaker sample.
+
+use crate::atomic::{self, Staged};
+use crate::derived::{self, Interpolation};
+use crate::error::{Error, Result};
+use crate::layout::{self, Rest};
+use crate::read::{self, Input};
+use crate::report::{FrameStats, PrimReport, PrimTimings, Report, Timings, Totals};
+use crate::schema::{Overrides, PrimSettings};
+use crate::write::{self, NormalsOutput, PrimOutput};
+use openusd::sdf::Value;
+use openusd::usd;
+use patchrelax::{Stats, Stencils};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One relax run.
+#[derive(Debug, Clone, Default)]
+pub struct Job {
+    /// Input stage (usda, usdc, usdz).
+    pub input: PathBuf,
+    /// Output layer (`.usda`).
+    pub output: PathBuf,
+    /// Prims to relax; empty: every Mesh applying `PatchRelaxAPI`.
+    pub prims: Vec<String>,
+    /// Command-line settings.
+    pub overrides: Overrides,
+    /// Closed range of stage times to relax.
+    pub frames: Option<(f64, f64)>,
+    /// Preview root layer.
+    pub preview: Option<PathBuf>,
+    /// JSON report.
+    pub report: Option<PathBuf>,
+}
+
+/// Progress notifications (called from worker threads).
+#[derive(Debug, Clone, Copy)]
+pub enum Progress<'a> {
+    /// Prim `index` of `count` starts with `frames` frames to relax.
+    Prim { index: usize, count: usize, path: &'a str, frames: usize },
+    /// One more frame of the current prim is relaxed.
+    Frame,
+}
+
+/// Run the job; `progress` is told about prims and frames as they go.
+pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
+    let start = Instant::now();
+    let mut timings = Timings::default();
+    let dests = check_destinations(job)?;
+
+    let input = read::open(&job.input)?;
+    let targets = select_prims(&input, &job.prims)?;
+    input.check_composition()?;
+    check_not_input(&input, &dests)?;
+    timings.open = start.elapsed().as_secs_f64();
+
+    let mut outputs = Vec::with_capacity(targets.len());
+    let mut prims = Vec::with_capacity(targets.len());
+    for (index, path) in targets.iter().enumerate() {
+        let (out, rep) = relax_prim(&input, path, job, &|p| match p {
+            Progress::Prim { frames, .. } => {
+                progress(Progress::Prim { index, count: targets.len(), path, frames })
+            }
+            Progress::Frame => progress(Progress::Frame),
+        })?;
+        timings.read += rep.timings.read;
+        timings.relax += rep.timings.setup + rep.timings.relax;
+        timings.derived += rep.timings.derived;
+        outputs.push(out);
+        prims.push(rep);
+    }
+    input.check_composition()?;
+
+    let t = Instant::now();
+    let meta = input.layer_metadata()?;
+    let custom = custom_layer_data(&input, &prims);
+    let data = write::build(&meta, outputs, custom)?;
+    let mut staged: Vec<Staged> = vec![write::stage_layer(&data, &job.output)?];
+    drop(data);
+    if let Some(preview) = &job.preview {
+        staged.push(crate::preview::stage_preview(&meta, preview, &job.output, &job.input)?);
+    }
+    timings.write = t.elapsed().as_secs_f64();
+
+    let totals = Totals {
+        prims: prims.len(),
+        frames: prims.iter().map(|p| p.frames.len()).sum(),
+        vertices: prims.iter().map(|p| p.points).sum(),
+        vertex_frames: prims.iter().map(|p| p.points * p.frames.len()).sum(),
+    };
+    let mut report = Report {
+        tool: "patchrelax",
+        version: env!("CARGO_PKG_VERSION"),
+        input: job.input.display().to_string(),
+        output: job.output.display().to_string(),
+        preview: job.preview.as_ref().map(|p| p.display().to_string()),
+        frame_range: job.frames.map(|(a, b)| [a, b]),
+        prims,
+        totals,
+        timings,
+    };
+    report.timings.total = start.elapsed().as_secs_f64();
+    if let Some(path) = &job.report {
+        staged.push(report.stage(path)?);
+    }
+    atomic::commit_all(staged)?;
+    report.timings.write += t.elapsed().as_secs_f64() - report.timings.write;
+    report.timings.total = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Destinations: formats, folders, and no two the same. Returns their absolute paths.
+fn check_destinations(job: &Job) -> Result<Vec<(PathBuf, &'static str)>> {
+    write::check_format(&job.output)?;
+    let mut dests = vec![(job.output.as_path(), "output")];
+    if let Some(p) = &job.preview {
+        write::check_format(p)?;
+        dests.push((p.as_path(), "preview"));
+    }
+    if let Some(p) = &job.report {
+        dests.push((p.as_path(), "report"));
+    }
+    let input = atomic::absolute(&job.input);
+    let mut seen: Vec<(PathBuf, &'static str)> = Vec::new();
+    for (path, what) in dests {
+        let abs = atomic::absolute(path);
+        if abs == input {
+            return Err(Error::output(
+                path,
+                format!("the {what} path is the input file; choose a new file (the input is never modified)"),
+            ));
+        }
+        if let Some((_, other)) = seen.iter().find(|(p, _)| *p == abs) {
+            return Err(Error::output(path, format!("the {what} path is also the {other} path")));
+        }
+        atomic::check_destination(path)?;
+        seen.push((abs, what));
+    }
+    Ok(seen)
+}
+
+/// No destination may overwrite a layer the stage reads (a sublayer, a referenced asset).
+fn check_not_input(input: &Input, dests: &[(PathBuf, &'static str)]) -> Result<()> {
+    let layers: Vec<PathBuf> = input.layer_files().into_iter().map(|p| p.canonicalize().unwrap_or(p)).collect();
+    for (dest, what) in dests {
+        if layers.contains(dest) {
+            return Err(Error::output(
+                dest,
+                format!("the {what} path is a layer of the input stage; choose a new file (inputs are never modified)"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The prims to relax: the given paths (checked), or every Mesh applying `PatchRelaxAPI`.
+fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
+    if !explicit.is_empty() {
+        let mut out: Vec<String> = Vec::new();
+        for p in explicit {
+            input.mesh(p)?;
+            if !out.contains(p) {
+                out.push(p.clone());
+            }
+        }
+        return Ok(out);
+    }
+    let meshes = input.meshes()?;
+    let selected: Vec<&read::MeshEntry> = meshes.iter().filter(|m| m.has_api).collect();
+    if selected.is_empty() {
+        input.check_composition()?;
+        let found = if meshes.is_empty() {
+            "none".to_owned()
+        } else {
+            meshes.iter().map(|m| m.path.as_str()).collect::<Vec<_>>().join(", ")
+        };
+        return Err(Error::NothingToRelax { file: input.file.clone(), found });
+    }
+    if let Some(m) = selected.iter().find(|m| m.instance.is_some()) {
+        // Reported like an explicit --prim: the over would be ignored.
+        input.mesh(&m.path)?;
+    }
+    Ok(selected.into_iter().map(|m| m.path.clone()).collect())
+}
+
+/// Relax one mesh; returns its output layer data and its report entry.
+fn relax_prim(
+    input: &Input,
+    path: &str,
+    job: &Job,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(PrimOutput, PrimReport)> {
+    let file = input.file.as_str();
+    let mut timings = PrimTimings::default();
+    let t = Instant::now();
+    let prim = input.mesh(path)?;
+    let mut settings = PrimSettings::read(input, &prim)?;
+    settings.apply(&job.overrides);
+    settings.check(file, path)?;
+    let topo = input.topology(&prim)?;
+
+    let all_times = input.sample_times(&prim, "points")?;
+    let times = (!all_times.is_empty()).then_some(all_times);
+    let selected: Vec<bool> = match (&times, job.frames) {
+        (Some(ts), Some((a, b))) => ts.iter().map(|t| (a..=b).contains(t)).collect(),
+        (Some(ts), None) => vec![true; ts.len()],
+        (None, _) => vec![true],
+    };
+    if let (Some(ts), Some((a, b))) = (&times, job.frames) {
+        if !selected.contains(&true) {
+            let (first, last) = (ts[0], ts[ts.len() - 1]);
+            return Err(Error::prim(
+                file,
+                path,
+                format!("no points samples in --frames {a}:{b} (its {} samples lie in {first}..{last})", ts.len()),
+            ));
+        }
+    }
+    let mut poses = input.read_vec3(&prim, "points", times.as_deref())?;
+    let point_count = poses[0].len();
+    let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
+    let mut core = settings.core();
+    if !settings.mask_primvar.is_empty() {
+        core.mask = Some(layout::read_mask(input, &prim, &settings.mask_primvar, point_count)?);
+    }
+    let normals = authored_normals(input, &prim)?;
+    timings.read = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let stencils = Stencils::from_polygons(&topo.counts, &topo.indices, point_count)
+        .map_err(|e| Error::core(file, path, " (topology)", e))?;
+    core.validate(point_count).map_err(|e| Error::core(file, path, "", e))?;
+    let prepared = match &rest {
+        Rest::Fixed { points, source } => Some(
+            patchrelax::Rest::new(&stencils, points, &core)
+                .map_err(|e| Error::core(file, path, format!(" (rest {source})"), e))?,
+        ),
+        Rest::Current => None,
+    };
+    timings.setup = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let frame_count = selected.iter().filter(|s| **s).count();
+    progress(Progress::Prim { index: 0, count: 1, path, frames: frame_count });
+    let results: Vec<Option<std::result::Result<Stats, (String, patchrelax::Error)>>> = poses
+        .par_iter_mut()
+        .zip(selected.par_iter())
+        .enumerate()
+        .map(|(i, (pose, &sel))| {
+            if !sel {
+                return None;
+            }
+            let at = match &times {
+                Some(ts) => format!(" at time {}", ts[i]),
+                None => " at the default time".to_owned(),
+            };
+            let result = match &prepared {
+                Some(r) => patchrelax::relax(&stencils, r, pose, &core).map_err(|e| (at, e)),
+                None => patchrelax::Rest::new(&stencils, pose, &core)
+                    .and_then(|r| patchrelax::relax(&stencils, &r, pose, &core))
+                    .map_err(|e| (at, e)),
+            };
+            progress(Progress::Frame);
+            Some(result)
+        })
+        .collect();
+    let mut stats = Vec::with_capacity(frame_count);
+    let mut frames = Vec::with_capacity(frame_count);
+    let mut copied = Vec::new();
+    for (i, r) in results.into_iter().enumerate() {
+        let time = times.as_ref().map(|ts| ts[i]);
+        match r {
+            None => copied.extend(time),
+            Some(Err((at, e))) => return Err(Error::core(file, path, at, e)),
+            Some(Ok(s)) => {
+                frames.push(time);
+                stats.push(FrameStats { time, stats: s });
+            }
+        }
+    }
+    timings.relax = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let extents: Vec<[[f32; 3]; 2]> = poses.par_iter().map(|p| derived::extent(p)).collect();
+    let normals_out: Vec<NormalsOutput> = normals
+        .iter()
+        .map(|n| NormalsOutput {
+            values: match n.interpolation {
+                Some(interp) => poses.par_iter().map(|p| derived::normals(&topo, p, interp)).collect(),
+                None => Vec::new(),
+            },
+            ..n.clone()
+        })
+        .collect();
+    timings.derived = t.elapsed().as_secs_f64();
+
+    let report = PrimReport {
+        path: path.to_owned(),
+        settings,
+        rest: rest.describe(),
+        points: point_count,
+        faces: topo.counts.len(),
+        frames,
+        copied_frames: copied,
+        stats,
+        normals: normals_out
+            .iter()
+            .map(|n| match n.interpolation {
+                Some(i) => format!("{} ({}, recomputed)", n.attr, i.token()),
+                None => format!("{} (blocked)", n.attr),
+            })
+            .collect(),
+        timings,
+    };
+    let output = PrimOutput { path: path.to_owned(), times, points: poses, extents, normals: normals_out };
+    Ok((output, report))
+}
+
+/// The normals attributes the mesh authors (`normals`, `primvars:normals`) with their interpolation.
+fn authored_normals(input: &Input, prim: &usd::Prim) -> Result<Vec<NormalsOutput>> {
+    let path = prim.path().as_str();
+    let mut out = Vec::new();
+    for (name, fallback) in [("normals", Interpolation::Vertex), ("primvars:normals", Interpolation::Constant)] {
+        let attr = prim.attribute(name);
+        let Some(type_name) = attr.type_name().map_err(|e| input.attr_err(path, name, &e))? else { continue };
+        let has_value = read::static_value(&attr).map_err(|e| input.attr_err(path, name, &e))?.is_some();
+        if !has_value {
+            continue;
+        }
+        let interp = attr.get_metadata::<Value>("interpolation").map_err(|e| input.attr_err(path, name, &e))?;
+        let interpolation = match interp.as_ref().and_then(|v| v.as_str()) {
+            None => Some(fallback),
+            Some(token) => Interpolation::parse(token),
+        };
+        let block_indices = name.starts_with("primvars:")
+            && layout::primvar_indices(input, prim, name, None)?.is_some();
+        out.push(NormalsOutput {
+            attr: name.to_owned(),
+            type_name: type_name.as_str().to_owned(),
+            interpolation,
+            values: Vec::new(),
+            block_indices,
+        });
+    }
+    Ok(out)
+}
+
+/// `customLayerData = { patchRelax = { version, input, prims = { "/path" = { settings…, rest } } } }`.
+fn custom_layer_data(input: &Input, prims: &[PrimReport]) -> Value {
+    let per_prim = prims.iter().map(|p| {
+        let mut settings = serde_json::to_value(&p.settings).unwrap_or_default();
+        if let Some(obj) = settings.as_object_mut() {
+            obj.insert("rest".into(), serde_json::Value::String(p.rest.clone()));
+        }
+        (p.path.clone(), write::from_json(&settings).unwrap_or_else(|| write::dictionary([])))
+    });
+    write::dictionary([(
+        "patchRelax".to_owned(),
+        write::dictionary([
+            ("tool".to_owned(), Value::String("patchrelax".into())),
+            ("version".to_owned(), Value::String(env!("CARGO_PKG_VERSION").into())),
+            ("input".to_owned(), Value::String(input_name(&input.path))),
+            ("prims".to_owned(), write::dictionary(per_prim)),
+        ]),
+    )])
+}
+
+fn input_name(p: &Path) -> String {
+    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string())
+}

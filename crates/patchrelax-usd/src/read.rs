@@ -1,0 +1,342 @@
+//! Reading a composed USD stage: open it (usda, usdc, usdz; sublayers, references, payloads and layer offsets are
+//! composed by openusd), find its meshes, and read a mesh's topology and its composed `points` at every stage time
+//! sample (or the default value).
+//!
+//! Sample times are **stage** times: openusd applies the layer offsets of sublayers and references, so a sample
+//! authored at 1 in an asset referenced with offset 10 and scale 2 is read, and later written, at 12. Samples are
+//! read through an [`usd::AttributeQuery`] (one value-source resolution per attribute, not one per time).
+
+use crate::error::{Error, Result, chain};
+use openusd::sdf::{self, Value};
+use openusd::usd;
+use std::path::{Path, PathBuf};
+
+/// An opened input stage and the name it is reported under.
+pub struct Input {
+    /// The composed stage.
+    pub stage: usd::Stage,
+    /// The path given by the user.
+    pub path: PathBuf,
+    /// The path as shown in messages.
+    pub file: String,
+}
+
+/// Open `path` as a USD stage. Fails with a one-line reason when the file is missing, unreadable or not a layer
+/// openusd can parse.
+pub fn open(path: &Path) -> Result<Input> {
+    let file = path.display().to_string();
+    let fail = |reason: String| Error::Open { file: file.clone(), reason };
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => fail("no such file".into()),
+        _ => fail(format!("cannot read: {e}")),
+    })?;
+    if meta.is_dir() {
+        return Err(fail("is a folder, not a USD layer".into()));
+    }
+    std::fs::File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let name = path.to_str().ok_or_else(|| fail("path is not valid UTF-8".into()))?;
+    let stage = usd::Stage::open(name).map_err(|e| fail(format!("not a readable USD layer: {}", chain(&e))))?;
+    Ok(Input { stage, path: path.to_owned(), file })
+}
+
+impl Input {
+    /// Fail when composition reported errors (missing or unreadable sublayers, references, payloads). openusd
+    /// reports some of them lazily, so call this after the prims of interest have been read.
+    pub fn check_composition(&self) -> Result<()> {
+        let errors = self.stage.composition_errors();
+        match errors.first() {
+            None => Ok(()),
+            Some(first) => {
+                let more = match errors.len() {
+                    1 => String::new(),
+                    n => format!(" (and {} more)", n - 1),
+                };
+                Err(Error::Composition { file: self.file.clone(), reason: format!("{first}{more}") })
+            }
+        }
+    }
+
+    /// The prim at `path`, checked to exist.
+    pub fn prim(&self, path: &str) -> Result<usd::Prim> {
+        let sdf_path =
+            sdf::Path::new(path).map_err(|e| Error::prim(&self.file, path, format!("not a prim path: {}", chain(&e))))?;
+        if !sdf_path.is_abs() || sdf_path.is_property_path() || sdf_path.is_abs_root() {
+            return Err(Error::prim(&self.file, path, "not an absolute prim path"));
+        }
+        let prim = self.stage.prim(sdf_path);
+        if !prim.is_valid().map_err(|e| self.prim_err(path, &e))? {
+            return Err(Error::prim(&self.file, path, "no such prim on the stage"));
+        }
+        Ok(prim)
+    }
+
+    /// A prim-level error from an openusd failure.
+    pub(crate) fn prim_err(&self, prim: &str, err: &impl std::fmt::Display) -> Error {
+        Error::prim(&self.file, prim, chain(err))
+    }
+
+    /// An attribute-level error from an openusd failure.
+    pub(crate) fn attr_err(&self, prim: &str, attr: &str, err: &impl std::fmt::Display) -> Error {
+        Error::attribute(&self.file, prim, attr, chain(err))
+    }
+
+    /// The prim's type name, empty when untyped.
+    pub fn type_name(&self, prim: &usd::Prim) -> Result<String> {
+        let path = prim.path().as_str();
+        Ok(prim.type_name().map_err(|e| self.prim_err(path, &e))?.map(|t| t.as_str().to_owned()).unwrap_or_default())
+    }
+
+    /// The nearest ancestor that is an instance when `prim` is an instance proxy (overs authored at its path
+    /// are ignored by USD), `None` otherwise.
+    pub fn enclosing_instance(&self, prim: &usd::Prim) -> Result<Option<String>> {
+        let path = prim.path().as_str();
+        if !prim.is_instance_proxy().map_err(|e| self.prim_err(path, &e))? {
+            return Ok(None);
+        }
+        for ancestor in prim.path().strict_ancestors() {
+            if ancestor.is_abs_root() {
+                break;
+            }
+            let a = self.stage.prim(ancestor.clone());
+            if a.is_instance().map_err(|e| self.prim_err(path, &e))? {
+                return Ok(Some(ancestor.as_str().to_owned()));
+            }
+        }
+        Ok(Some("an instance".to_owned()))
+    }
+
+    /// The Mesh at `path`, checked to exist, to be a Mesh and not to lie under an instance.
+    pub fn mesh(&self, path: &str) -> Result<usd::Prim> {
+        let prim = self.prim(path)?;
+        let type_name = self.type_name(&prim)?;
+        if type_name != "Mesh" {
+            let shown = if type_name.is_empty() { "an untyped prim".to_owned() } else { format!("a {type_name}") };
+            return Err(Error::prim(&self.file, path, format!("is {shown}, not a Mesh")));
+        }
+        if let Some(instance) = self.enclosing_instance(&prim)? {
+            return Err(Error::prim(
+                &self.file,
+                path,
+                format!(
+                    "lies under instance {instance}: USD ignores overs authored inside instances; \
+                     make {instance} non-instanceable (instanceable = false) to relax this mesh"
+                ),
+            ));
+        }
+        Ok(prim)
+    }
+
+    /// Every Mesh on the stage (instance proxies included, so they can be reported), in traversal order.
+    pub fn meshes(&self) -> Result<Vec<MeshEntry>> {
+        let mut paths = Vec::new();
+        let predicate = usd::PrimPredicate::DEFAULT.with_instance_proxies(true);
+        self.stage
+            .traverse(predicate, |p| paths.push(p.clone()))
+            .map_err(|e| Error::Open { file: self.file.clone(), reason: format!("cannot traverse: {}", chain(&e)) })?;
+        let mut out = Vec::new();
+        for path in paths {
+            let prim = self.stage.prim(path.clone());
+            if self.type_name(&prim)? != "Mesh" {
+                continue;
+            }
+            let api = prim.api_schemas().map_err(|e| self.prim_err(path.as_str(), &e))?;
+            out.push(MeshEntry {
+                path: path.as_str().to_owned(),
+                has_api: api.iter().any(|t| t.as_str() == crate::schema::API_NAME),
+                instance: self.enclosing_instance(&prim)?,
+            });
+        }
+        Ok(out)
+    }
+
+    /// The polygon topology of a Mesh (`faceVertexCounts`, `faceVertexIndices`, `orientation`).
+    pub fn topology(&self, prim: &usd::Prim) -> Result<Topology> {
+        let path = prim.path().as_str();
+        let ints = |name: &str| -> Result<Vec<i32>> {
+            let attr = prim.attribute(name);
+            if attr.num_time_samples().map_err(|e| self.attr_err(path, name, &e))? > 1 {
+                return Err(Error::attribute(&self.file, path, name, "time-varying topology is not supported"));
+            }
+            let value =
+                static_value(&attr).map_err(|e| self.attr_err(path, name, &e))?.ok_or_else(|| {
+                    Error::attribute(&self.file, path, name, "has no value (a Mesh needs its topology)")
+                })?;
+            int_array(&value).ok_or_else(|| {
+                Error::attribute(&self.file, path, name, format!("expected int[], found {}", type_of(&value)))
+            })
+        };
+        let counts = ints("faceVertexCounts")?;
+        let indices = ints("faceVertexIndices")?;
+        let orientation = static_value(&prim.attribute("orientation")).map_err(|e| self.attr_err(path, "orientation", &e))?;
+        let left_handed = orientation.as_ref().and_then(|v| v.as_str()) == Some("leftHanded");
+        Ok(Topology { counts, indices, left_handed })
+    }
+
+    /// The composed stage times of the samples of `prim.attr`, ascending; empty when it has none.
+    pub fn sample_times(&self, prim: &usd::Prim, attr: &str) -> Result<Vec<f64>> {
+        let path = prim.path().as_str();
+        prim.attribute(attr).time_sample_times().map_err(|e| self.attr_err(path, attr, &e))
+    }
+
+    /// Read a point-like array (`point3f[]`, `float3[]`, `double3[]`, `half3[]`, …) at each of `times`, or at the
+    /// default time when `times` is `None`.
+    pub fn read_vec3(&self, prim: &usd::Prim, attr: &str, times: Option<&[f64]>) -> Result<Vec<Vec<[f32; 3]>>> {
+        let path = prim.path().as_str();
+        let query = prim.attribute(attr).query();
+        let one = |time: Option<f64>| -> Result<Vec<[f32; 3]>> {
+            let value = query
+                .get_at::<Value>(time.map(usd::TimeCode::new))
+                .map_err(|e| self.attr_err(path, attr, &e))?
+                .filter(|v| !v.is_value_block());
+            let value = value.ok_or_else(|| {
+                Error::attribute(&self.file, path, attr, format!("has no value at {}", crate::error::Time(time)))
+            })?;
+            vec3_array(value).map_err(|found| {
+                Error::attribute(&self.file, path, attr, format!("expected an array of 3-vectors, found {found}"))
+            })
+        };
+        match times {
+            None => Ok(vec![one(None)?]),
+            Some(times) => times.iter().map(|&t| one(Some(t))).collect(),
+        }
+    }
+
+    /// Layer metadata to carry over to the output and preview layers.
+    pub fn layer_metadata(&self) -> Result<LayerMetadata> {
+        let get = |name: &str| -> Result<Option<Value>> {
+            self.stage.stage_metadata(name).map_err(|e| Error::Open {
+                file: self.file.clone(),
+                reason: format!("cannot read layer metadata {name}: {}", chain(&e)),
+            })
+        };
+        let number = |name: &str| -> Result<Option<f64>> {
+            Ok(get(name)?.and_then(|v| match v {
+                Value::Double(d) => Some(d),
+                Value::Float(f) => Some(f as f64),
+                Value::Int(i) => Some(i as f64),
+                Value::Int64(i) => Some(i as f64),
+                _ => None,
+            }))
+        };
+        Ok(LayerMetadata {
+            time_codes_per_second: number("timeCodesPerSecond")?,
+            frames_per_second: number("framesPerSecond")?,
+            start_time_code: number("startTimeCode")?,
+            end_time_code: number("endTimeCode")?,
+            up_axis: get("upAxis")?.and_then(|v| v.as_str().map(str::to_owned)),
+            meters_per_unit: number("metersPerUnit")?,
+            default_prim: self.stage.default_prim().map(|t| t.as_str().to_owned()),
+        })
+    }
+
+    /// Absolute paths of every layer the stage composes (root, sublayers, referenced and payload layers; a
+    /// package's inner layers as the package file), used to refuse output paths that would overwrite input.
+    pub fn layer_files(&self) -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = self
+            .stage
+            .layer_identifiers()
+            .into_iter()
+            .filter(|id| !sdf::Layer::is_anonymous_identifier(id))
+            .map(|id| match id.find('[') {
+                Some(i) => PathBuf::from(&id[..i]),
+                None => PathBuf::from(id),
+            })
+            .collect();
+        if let Ok(root) = self.path.canonicalize() {
+            files.push(root);
+        }
+        files
+    }
+}
+
+/// One Mesh found on the stage.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MeshEntry {
+    /// Prim path.
+    pub path: String,
+    /// Whether it applies `PatchRelaxAPI`.
+    pub has_api: bool,
+    /// The enclosing instance when the mesh is an instance proxy.
+    pub instance: Option<String>,
+}
+
+/// Polygon topology of a Mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Topology {
+    /// `faceVertexCounts`.
+    pub counts: Vec<i32>,
+    /// `faceVertexIndices`.
+    pub indices: Vec<i32>,
+    /// `orientation = "leftHanded"` (normals point the other way).
+    pub left_handed: bool,
+}
+
+/// Layer metadata copied to the output and preview layers (only what the input authors).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LayerMetadata {
+    pub time_codes_per_second: Option<f64>,
+    pub frames_per_second: Option<f64>,
+    pub start_time_code: Option<f64>,
+    pub end_time_code: Option<f64>,
+    pub up_axis: Option<String>,
+    pub meters_per_unit: Option<f64>,
+    pub default_prim: Option<String>,
+}
+
+/// The value an attribute holds without a time: its earliest sample when it has samples (samples beat a
+/// default in USD's value resolution), else its default. Errors are openusd's message.
+pub(crate) fn static_value(attr: &usd::Attribute) -> std::result::Result<Option<Value>, String> {
+    let value = if attr.num_time_samples().map_err(|e| chain(&e))? > 0 {
+        attr.get_at::<Value>(usd::TimeCode::EARLIEST)
+    } else {
+        attr.get::<Value>()
+    };
+    Ok(value.map_err(|e| chain(&e))?.filter(|v| !v.is_value_block()))
+}
+
+/// The value of an attribute read "at its default, else its earliest sample" (the rule for rest points).
+pub(crate) fn default_or_earliest(attr: &usd::Attribute) -> std::result::Result<Option<Value>, String> {
+    match attr.get::<Value>().map_err(|e| chain(&e))?.filter(|v| !v.is_value_block()) {
+        Some(v) => Ok(Some(v)),
+        None if attr.num_time_samples().map_err(|e| chain(&e))? > 0 => Ok(attr
+            .get_at::<Value>(usd::TimeCode::EARLIEST)
+            .map_err(|e| chain(&e))?
+            .filter(|v| !v.is_value_block())),
+        None => Ok(None),
+    }
+}
+
+/// The USD-ish name of a value's type, for messages.
+pub(crate) fn type_of(value: &Value) -> &'static str {
+    value.into()
+}
+
+/// An int array (`int[]`; other integer arrays converted when they fit).
+pub(crate) fn int_array(value: &Value) -> Option<Vec<i32>> {
+    match value {
+        Value::IntVec(v) => Some(v.clone()),
+        Value::Int64Vec(v) => v.iter().map(|&x| i32::try_from(x).ok()).collect(),
+        Value::UintVec(v) => v.iter().map(|&x| i32::try_from(x).ok()).collect(),
+        _ => None,
+    }
+}
+
+/// An array of 3-vectors as f32 triples; `Err` names the type found.
+pub(crate) fn vec3_array(value: Value) -> std::result::Result<Vec<[f32; 3]>, &'static str> {
+    match value {
+        Value::Vec3fVec(v) => Ok(v.into_iter().map(Into::into).collect()),
+        Value::Vec3dVec(v) => Ok(v.into_iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect()),
+        Value::Vec3hVec(v) => Ok(v.into_iter().map(|p| [p.x.to_f32(), p.y.to_f32(), p.z.to_f32()]).collect()),
+        other => Err(type_of(&other)),
+    }
+}
+
+/// A scalar array (`float[]`, `double[]`, `half[]`) as f64.
+pub(crate) fn scalar_array(value: &Value) -> Option<Vec<f64>> {
+    match value {
+        Value::FloatVec(v) => Some(v.iter().map(|&x| x as f64).collect()),
+        Value::DoubleVec(v) => Some(v.clone()),
+        Value::HalfVec(v) => Some(v.iter().map(|x| x.to_f64()).collect()),
+        _ => None,
+    }
+}

@@ -1,0 +1,110 @@
+//! What a relax job did, per prim and in total: the `--report FILE.json` document and the source of the
+//! command's summary line. Field names are camelCase in JSON.
+
+use crate::atomic::Staged;
+use crate::error::{Error, Result};
+use crate::schema::PrimSettings;
+use patchrelax::Stats;
+use std::path::Path;
+
+/// The whole job.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Report {
+    /// `patchrelax`.
+    pub tool: &'static str,
+    /// Crate version.
+    pub version: &'static str,
+    pub input: String,
+    pub output: String,
+    pub preview: Option<String>,
+    /// `--frames START:END` when given.
+    pub frame_range: Option<[f64; 2]>,
+    pub prims: Vec<PrimReport>,
+    pub totals: Totals,
+    pub timings: Timings,
+}
+
+/// One relaxed prim.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PrimReport {
+    pub path: String,
+    /// Settings after schema fallbacks and command-line overrides.
+    pub settings: PrimSettings,
+    /// Where the rest came from.
+    pub rest: String,
+    pub points: usize,
+    pub faces: usize,
+    /// Relaxed stage times (`null` for a default value).
+    pub frames: Vec<Option<f64>>,
+    /// Samples outside `--frames`, copied unchanged so the output layer does not hide them.
+    pub copied_frames: Vec<f64>,
+    /// Core statistics per relaxed frame.
+    pub stats: Vec<FrameStats>,
+    /// Authored normals attributes that were recomputed or blocked.
+    pub normals: Vec<String>,
+    pub timings: PrimTimings,
+}
+
+/// Core statistics of one frame.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct FrameStats {
+    /// Stage time (`null` for a default value).
+    pub time: Option<f64>,
+    #[serde(flatten)]
+    pub stats: Stats,
+}
+
+/// Seconds spent on one prim.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PrimTimings {
+    /// Reading topology, points, rest and mask from the stage.
+    pub read: f64,
+    /// Building stencils and the rest precompute.
+    pub setup: f64,
+    /// The relaxation of all frames (wall clock, frames in parallel).
+    pub relax: f64,
+    /// Extent and normals.
+    pub derived: f64,
+}
+
+/// Job totals.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Totals {
+    pub prims: usize,
+    /// Relaxed frames summed over prims.
+    pub frames: usize,
+    /// Points summed over prims.
+    pub vertices: usize,
+    /// Points × relaxed frames.
+    pub vertex_frames: usize,
+}
+
+/// Seconds spent per phase of the job.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Timings {
+    /// Opening the stage and finding the prims.
+    pub open: f64,
+    /// Reading from the stage.
+    pub read: f64,
+    /// Stencils, rest precompute and relaxation.
+    pub relax: f64,
+    /// Extent and normals.
+    pub derived: f64,
+    /// Building and writing the output (and preview) layers.
+    pub write: f64,
+    pub total: f64,
+}
+
+impl Report {
+    /// Stage the JSON report at `dest`.
+    pub fn stage(&self, dest: &Path) -> Result<Staged> {
+        let json = serde_json::to_vec_pretty(self).map_err(|e| Error::output(dest, format!("cannot encode: {e}")))?;
+        Staged::write(dest, |w| w.write_all(&json))
+    }
+}

@@ -1,0 +1,334 @@
+//! The `PatchRelaxAPI` schema (schemas/schema.usda): which meshes are relaxed and with which settings.
+//!
+//! openusd does not load schema plugins, so the schema's fallbacks are applied here: an attribute that no layer
+//! authors takes the value below. Command-line [`Overrides`] then win over both.
+//!
+//! | attribute | type | fallback |
+//! |---|---|---|
+//! | `patchRelax:iterations` | int | 20 |
+//! | `patchRelax:alpha` | double | 1 |
+//! | `patchRelax:surfaceBlend` | double | 0 |
+//! | `patchRelax:step` | double | 0.5 |
+//! | `patchRelax:pinBoundary` | bool | false |
+//! | `patchRelax:rotationMode` | token `frames`/`fit` | `frames` |
+//! | `patchRelax:layout` | token `current`/`restPrim`/`restTime`/`restAttr` | `restPrim` |
+//! | `rel patchRelax:restPrim` | relationship | none |
+//! | `patchRelax:restTime` | double | none (the earliest sample of `points`) |
+//! | `patchRelax:restAttr` | token | `primvars:rest` |
+//! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
+
+use crate::error::{Error, Result};
+use crate::read::{Input, static_value, type_of};
+use openusd::sdf::Value;
+use openusd::usd;
+use patchrelax::RotationMode;
+
+/// The API schema name a mesh applies to be relaxed.
+pub const API_NAME: &str = "PatchRelaxAPI";
+
+/// Where the rest (baseline patch layout) comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Layout {
+    /// The pose itself (modeling mode): every frame is its own rest.
+    Current,
+    /// The points of another prim (`rel patchRelax:restPrim`).
+    RestPrim,
+    /// The mesh's own points at `patchRelax:restTime`.
+    RestTime,
+    /// A point-like attribute on the mesh (`patchRelax:restAttr`, e.g. `primvars:rest`).
+    RestAttr,
+}
+
+impl Layout {
+    /// The schema token.
+    pub fn token(self) -> &'static str {
+        match self {
+            Layout::Current => "current",
+            Layout::RestPrim => "restPrim",
+            Layout::RestTime => "restTime",
+            Layout::RestAttr => "restAttr",
+        }
+    }
+}
+
+/// The settings of one prim after fallbacks and overrides, as recorded in the output layer and the report.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PrimSettings {
+    pub iterations: u32,
+    pub alpha: f64,
+    pub surface_blend: f64,
+    pub step: f64,
+    pub pin_boundary: bool,
+    pub rotation_mode: RotationMode,
+    pub layout: Layout,
+    /// Target of `patchRelax:restPrim` (or `--rest-prim`).
+    pub rest_prim: Option<String>,
+    /// `patchRelax:restTime` (or `--rest-time`).
+    pub rest_time: Option<f64>,
+    pub rest_attr: String,
+    /// Empty: no mask.
+    pub mask_primvar: String,
+}
+
+impl Default for PrimSettings {
+    /// The schema fallbacks.
+    fn default() -> Self {
+        PrimSettings {
+            iterations: 20,
+            alpha: 1.0,
+            surface_blend: 0.0,
+            step: 0.5,
+            pin_boundary: false,
+            rotation_mode: RotationMode::Frames,
+            layout: Layout::RestPrim,
+            rest_prim: None,
+            rest_time: None,
+            rest_attr: "primvars:rest".to_owned(),
+            mask_primvar: String::new(),
+        }
+    }
+}
+
+/// A rest source chosen on the command line (the four are mutually exclusive).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RestOverride {
+    /// `--rest-prim PATH`.
+    Prim(String),
+    /// `--rest-time T`.
+    Time(f64),
+    /// `--rest-attr NAME`.
+    Attr(String),
+    /// `--rest-current`.
+    Current,
+}
+
+/// Command-line settings; `None` keeps the authored value (or the fallback).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides {
+    pub iterations: Option<u32>,
+    pub alpha: Option<f64>,
+    pub surface_blend: Option<f64>,
+    pub step: Option<f64>,
+    pub pin_boundary: Option<bool>,
+    pub rotation_mode: Option<RotationMode>,
+    pub mask_primvar: Option<String>,
+    pub rest: Option<RestOverride>,
+}
+
+impl PrimSettings {
+    /// Read the authored settings of `prim` (fallbacks for what is not authored). Works on any prim: a mesh
+    /// passed with `--prim` need not apply the schema.
+    pub fn read(input: &Input, prim: &usd::Prim) -> Result<Self> {
+        let path = prim.path().as_str();
+        let reader = Reader { input, prim, path };
+        let mut s = PrimSettings::default();
+        if let Some(v) = reader.int("iterations")? {
+            s.iterations = v;
+        }
+        if let Some(v) = reader.double("alpha")? {
+            s.alpha = v;
+        }
+        if let Some(v) = reader.double("surfaceBlend")? {
+            s.surface_blend = v;
+        }
+        if let Some(v) = reader.double("step")? {
+            s.step = v;
+        }
+        if let Some(v) = reader.bool("pinBoundary")? {
+            s.pin_boundary = v;
+        }
+        if let Some(v) = reader.token("rotationMode")? {
+            s.rotation_mode = parse_rotation_mode(&v).ok_or_else(|| {
+                reader.bad("rotationMode", format!("unknown rotation mode \"{v}\" (allowed: frames, fit)"))
+            })?;
+        }
+        if let Some(v) = reader.token("layout")? {
+            s.layout = parse_layout(&v).ok_or_else(|| {
+                reader.bad("layout", format!("unknown layout \"{v}\" (allowed: current, restPrim, restTime, restAttr)"))
+            })?;
+        }
+        s.rest_time = reader.double("restTime")?;
+        if let Some(v) = reader.token("restAttr")? {
+            s.rest_attr = v;
+        }
+        if let Some(v) = reader.token("maskPrimvar")? {
+            s.mask_primvar = v;
+        }
+        let rel = "patchRelax:restPrim";
+        let targets = prim.relationship(rel).targets().map_err(|e| input.attr_err(path, rel, &e))?;
+        match targets.as_slice() {
+            [] => {}
+            [one] => s.rest_prim = Some(one.as_str().to_owned()),
+            many => {
+                return Err(Error::attribute(
+                    &input.file,
+                    path,
+                    rel,
+                    format!("has {} targets; exactly one rest prim is expected", many.len()),
+                ));
+            }
+        }
+        Ok(s)
+    }
+
+    /// Apply command-line overrides. A rest override also selects the matching layout.
+    pub fn apply(&mut self, o: &Overrides) {
+        if let Some(v) = o.iterations {
+            self.iterations = v;
+        }
+        if let Some(v) = o.alpha {
+            self.alpha = v;
+        }
+        if let Some(v) = o.surface_blend {
+            self.surface_blend = v;
+        }
+        if let Some(v) = o.step {
+            self.step = v;
+        }
+        if let Some(v) = o.pin_boundary {
+            self.pin_boundary = v;
+        }
+        if let Some(v) = o.rotation_mode {
+            self.rotation_mode = v;
+        }
+        if let Some(v) = &o.mask_primvar {
+            self.mask_primvar = v.clone();
+        }
+        match &o.rest {
+            None => {}
+            Some(RestOverride::Prim(p)) => {
+                self.layout = Layout::RestPrim;
+                self.rest_prim = Some(p.clone());
+                // An authored restTime still chooses the rest prim's sample; --rest-prim alone reads its default.
+            }
+            Some(RestOverride::Time(t)) => {
+                self.layout = Layout::RestTime;
+                self.rest_time = Some(*t);
+            }
+            Some(RestOverride::Attr(a)) => {
+                self.layout = Layout::RestAttr;
+                self.rest_attr = a.clone();
+            }
+            Some(RestOverride::Current) => self.layout = Layout::Current,
+        }
+    }
+
+    /// Refuse settings that would silently do nothing, before any work is done.
+    pub fn check(&self, file: &str, prim: &str) -> Result<()> {
+        if self.iterations == 0 {
+            return Err(Error::prim(file, prim, "iterations is 0: nothing would be relaxed (use at least 1)"));
+        }
+        if self.layout == Layout::Current && self.alpha == 1.0 {
+            return Err(Error::prim(
+                file,
+                prim,
+                "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so restoring the rest \
+                 layout leaves it unchanged); use --alpha 0 for span-aware smoothing, or choose a rest with \
+                 --rest-prim, --rest-time or --rest-attr",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The core settings (without the mask, which the processor reads from the mesh).
+    pub fn core(&self) -> patchrelax::Settings {
+        patchrelax::Settings {
+            iterations: self.iterations,
+            alpha: self.alpha,
+            surface_blend: self.surface_blend,
+            step: self.step,
+            pin_boundary: self.pin_boundary,
+            rotation_mode: self.rotation_mode,
+            ..patchrelax::Settings::default()
+        }
+    }
+}
+
+/// Parse a `patchRelax:rotationMode` token.
+pub fn parse_rotation_mode(s: &str) -> Option<RotationMode> {
+    match s {
+        "frames" => Some(RotationMode::Frames),
+        "fit" => Some(RotationMode::Fit),
+        _ => None,
+    }
+}
+
+/// Parse a `patchRelax:layout` token.
+pub fn parse_layout(s: &str) -> Option<Layout> {
+    match s {
+        "current" => Some(Layout::Current),
+        "restPrim" => Some(Layout::RestPrim),
+        "restTime" => Some(Layout::RestTime),
+        "restAttr" => Some(Layout::RestAttr),
+        _ => None,
+    }
+}
+
+/// Reads `patchRelax:*` attributes of one prim with type checks.
+struct Reader<'a> {
+    input: &'a Input,
+    prim: &'a usd::Prim,
+    path: &'a str,
+}
+
+impl Reader<'_> {
+    fn value(&self, name: &str) -> Result<Option<Value>> {
+        let attr_name = format!("patchRelax:{name}");
+        static_value(&self.prim.attribute(attr_name.as_str())).map_err(|e| self.input.attr_err(self.path, &attr_name, &e))
+    }
+
+    fn bad(&self, name: &str, reason: impl Into<String>) -> Error {
+        Error::attribute(&self.input.file, self.path, &format!("patchRelax:{name}"), reason)
+    }
+
+    fn int(&self, name: &str) -> Result<Option<u32>> {
+        let Some(v) = self.value(name)? else { return Ok(None) };
+        let i: i64 = match v {
+            Value::Int(i) => i as i64,
+            Value::Int64(i) => i,
+            Value::Uint(i) => i as i64,
+            Value::Uint64(i) => i.min(i64::MAX as u64) as i64,
+            Value::Uchar(i) => i as i64,
+            other => return Err(self.bad(name, format!("expected an int, found {}", type_of(&other)))),
+        };
+        u32::try_from(i).map(Some).map_err(|_| self.bad(name, format!("{i} is not a valid iteration count")))
+    }
+
+    fn double(&self, name: &str) -> Result<Option<f64>> {
+        let Some(v) = self.value(name)? else { return Ok(None) };
+        let d = match v {
+            Value::Double(d) => d,
+            Value::Float(f) => f as f64,
+            Value::Half(h) => h.to_f64(),
+            Value::Int(i) => i as f64,
+            Value::Int64(i) => i as f64,
+            Value::TimeCode(t) => t.value(),
+            other => return Err(self.bad(name, format!("expected a double, found {}", type_of(&other)))),
+        };
+        if !d.is_finite() {
+            return Err(self.bad(name, format!("{d} is not finite")));
+        }
+        Ok(Some(d))
+    }
+
+    fn bool(&self, name: &str) -> Result<Option<bool>> {
+        match self.value(name)? {
+            None => Ok(None),
+            Some(Value::Bool(b)) => Ok(Some(b)),
+            Some(Value::Int(i)) if i == 0 || i == 1 => Ok(Some(i == 1)),
+            Some(other) => Err(self.bad(name, format!("expected a bool, found {}", type_of(&other)))),
+        }
+    }
+
+    fn token(&self, name: &str) -> Result<Option<String>> {
+        match self.value(name)? {
+            None => Ok(None),
+            Some(v) => match v.as_str() {
+                Some(s) => Ok(Some(s.to_owned())),
+                None => Err(self.bad(name, format!("expected a token, found {}", type_of(&v)))),
+            },
+        }
+    }
+}

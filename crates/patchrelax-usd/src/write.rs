@@ -1,0 +1,216 @@
+//! The output layer: a new `.usda` layer holding only `over` prims on the relaxed meshes' paths with
+//!
+//! - `points` time samples at the same stage times as the input (or a default when the input had none),
+//! - `extent` recomputed per sample,
+//! - authored normals recomputed per sample (see [`crate::derived`]),
+//!
+//! the input's layer metadata (`timeCodesPerSecond`, `framesPerSecond`, `startTimeCode`, `endTimeCode`, `upAxis`,
+//! `metersPerUnit`, `defaultPrim`) and a `customLayerData["patchRelax"]` dictionary with the tool version and the
+//! settings used per prim. Nothing else is authored and no input file is touched.
+//!
+//! The layer is built as plain `sdf::Data` and written with openusd's usda writer; each attribute's whole
+//! `timeSamples` map is set once (per-sample authoring rewrites the map every call). `.usdc` output is refused:
+//! openusd 0.6.0's crate writer produces files Pixar's USD cannot read.
+
+use crate::atomic::Staged;
+use crate::derived::Interpolation;
+use crate::error::{Error, Result, chain};
+use crate::read::LayerMetadata;
+use openusd::gf;
+use openusd::sdf::{self, AbstractData, FieldKey, SpecType, Value};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// The relaxed data of one prim.
+#[derive(Debug, Clone, Default)]
+pub struct PrimOutput {
+    /// Prim path.
+    pub path: String,
+    /// Sample times; `None` writes defaults.
+    pub times: Option<Vec<f64>>,
+    /// Points per sample (one entry when `times` is `None`).
+    pub points: Vec<Vec<[f32; 3]>>,
+    /// Extent per sample.
+    pub extents: Vec<[[f32; 3]; 2]>,
+    /// Recomputed (or blocked) normals attributes.
+    pub normals: Vec<NormalsOutput>,
+}
+
+/// One authored normals attribute to overwrite.
+#[derive(Debug, Clone)]
+pub struct NormalsOutput {
+    /// `normals` or `primvars:normals`.
+    pub attr: String,
+    /// The input's value type, e.g. `normal3f[]`.
+    pub type_name: String,
+    /// `None`: the interpolation is unknown and the attribute is blocked.
+    pub interpolation: Option<Interpolation>,
+    /// Normals per sample (same layout as [`PrimOutput::points`]); empty when blocked.
+    pub values: Vec<Vec<[f32; 3]>>,
+    /// Block `:indices` (the values are written unindexed).
+    pub block_indices: bool,
+}
+
+/// Refuse output formats that cannot be written correctly; returns the accepted extension.
+pub fn check_format(dest: &Path) -> Result<()> {
+    let ext = dest.extension().and_then(|e| e.to_str()).unwrap_or_default().to_ascii_lowercase();
+    match ext.as_str() {
+        "usda" => Ok(()),
+        "usdc" | "usd" => Err(Error::output(
+            dest,
+            "refusing to write binary USD: openusd 0.6.0's .usdc writer produces files Pixar's USD cannot read; \
+             write .usda instead (usdcat can convert it to .usdc)",
+        )),
+        "usdz" => Err(Error::output(dest, "cannot write .usdz packages; write .usda instead")),
+        "" => Err(Error::output(dest, "has no extension; write a .usda file")),
+        other => Err(Error::output(dest, format!("unknown extension .{other}; write a .usda file"))),
+    }
+}
+
+/// Build the output layer. Takes the prims by value to move their arrays into the layer.
+pub fn build(meta: &LayerMetadata, prims: Vec<PrimOutput>, custom: Value) -> Result<sdf::Data> {
+    let mut data = new_layer(meta);
+    set_root_field(&mut data, FieldKey::CustomLayerData.as_str(), custom);
+    for prim in prims {
+        author_prim(&mut data, prim)?;
+    }
+    Ok(data)
+}
+
+/// An empty layer carrying the input's layer metadata.
+pub(crate) fn new_layer(meta: &LayerMetadata) -> sdf::Data {
+    let mut data = sdf::Data::new();
+    data.create_spec(sdf::Path::abs_root(), SpecType::PseudoRoot);
+    let doubles = [
+        ("timeCodesPerSecond", meta.time_codes_per_second),
+        ("framesPerSecond", meta.frames_per_second),
+        ("startTimeCode", meta.start_time_code),
+        ("endTimeCode", meta.end_time_code),
+        ("metersPerUnit", meta.meters_per_unit),
+    ];
+    for (key, value) in doubles {
+        if let Some(v) = value {
+            set_root_field(&mut data, key, Value::Double(v));
+        }
+    }
+    if let Some(up) = &meta.up_axis {
+        set_root_field(&mut data, "upAxis", Value::token(up.as_str()));
+    }
+    if let Some(dp) = &meta.default_prim {
+        set_root_field(&mut data, FieldKey::DefaultPrim.as_str(), Value::token(dp.as_str()));
+    }
+    data
+}
+
+fn set_root_field(data: &mut sdf::Data, key: &str, value: Value) {
+    data.set_field(&sdf::Path::abs_root(), key, value);
+}
+
+fn authoring(path: &str, e: impl std::fmt::Display) -> Error {
+    Error::Usage(format!("internal error authoring {path}: {}", chain(&e)))
+}
+
+fn author_prim(data: &mut sdf::Data, prim: PrimOutput) -> Result<()> {
+    let path = sdf::Path::new(&prim.path).map_err(|e| authoring(&prim.path, e))?;
+    sdf::PrimSpec::over(data, path.clone()).map_err(|e| authoring(&prim.path, e))?;
+    let times = prim.times;
+    let to_value = |v: Vec<[f32; 3]>| Value::Vec3fVec(v.into_iter().map(gf::Vec3f::from).collect());
+    author_attr(data, &path, "points", "point3f[]", None, times.as_deref(), prim.points.into_iter().map(to_value))?;
+    let extents = prim.extents.into_iter().map(|e| to_value(e.to_vec()));
+    author_attr(data, &path, "extent", "float3[]", None, times.as_deref(), extents)?;
+    for n in prim.normals {
+        match n.interpolation {
+            Some(interp) => {
+                let values = n.values.into_iter().map(to_value);
+                author_attr(data, &path, &n.attr, &n.type_name, Some(interp), times.as_deref(), values)?;
+            }
+            None => author_attr(data, &path, &n.attr, &n.type_name, None, None, std::iter::once(Value::ValueBlock))?,
+        }
+        if n.block_indices {
+            let name = format!("{}:indices", n.attr);
+            author_attr(data, &path, &name, "int[]", None, None, std::iter::once(Value::ValueBlock))?;
+        }
+    }
+    Ok(())
+}
+
+/// Author `prim.name` with one value per time (`timeSamples`, set once) or a single default.
+fn author_attr(
+    data: &mut sdf::Data,
+    prim: &sdf::Path,
+    name: &str,
+    type_name: &str,
+    interpolation: Option<Interpolation>,
+    times: Option<&[f64]>,
+    values: impl Iterator<Item = Value>,
+) -> Result<()> {
+    let path = prim.append_property(name).map_err(|e| authoring(prim.as_str(), e))?;
+    sdf::AttributeSpec::new(data, path.clone(), type_name, sdf::Variability::Varying, false)
+        .map_err(|e| authoring(path.as_str(), e))?;
+    if let Some(interp) = interpolation {
+        data.set_field(&path, "interpolation", Value::token(interp.token()));
+    }
+    match times {
+        Some(times) => {
+            let map: sdf::TimeSampleMap = times.iter().copied().zip(values).collect();
+            data.set_field(&path, FieldKey::TimeSamples.as_str(), Value::TimeSamples(map));
+        }
+        None => {
+            if let Some(v) = values.into_iter().next() {
+                data.set_field(&path, FieldKey::Default.as_str(), v);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Write a layer as usda text into a staged temporary file next to `dest`.
+pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
+    let mut failure = None;
+    let staged = Staged::write(dest, |w| {
+        let mut adapter = IoAdapter(w);
+        openusd::usda::TextWriter::write(data, &mut adapter).map_err(|e| {
+            failure = Some(chain(&e));
+            std::io::Error::other("usda writer failed")
+        })
+    });
+    match (staged, failure) {
+        (Ok(s), _) => Ok(s),
+        (Err(_), Some(reason)) => Err(Error::output(dest, format!("cannot write USD layer: {reason}"))),
+        (Err(e), None) => Err(e),
+    }
+}
+
+/// `TextWriter::write` wants a sized `Write`.
+struct IoAdapter<'a>(&'a mut dyn std::io::Write);
+
+impl std::io::Write for IoAdapter<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+/// A `Value::Dictionary` from pairs.
+pub fn dictionary(pairs: impl IntoIterator<Item = (String, Value)>) -> Value {
+    Value::Dictionary(pairs.into_iter().collect::<HashMap<_, _>>())
+}
+
+/// A JSON value (the serialised settings) as a USD dictionary value: objects become dictionaries, numbers
+/// doubles (integers ints), strings strings, `null` is left out.
+pub fn from_json(v: &serde_json::Value) -> Option<Value> {
+    use serde_json::Value as J;
+    match v {
+        J::Null => None,
+        J::Bool(b) => Some(Value::Bool(*b)),
+        J::Number(n) => match n.as_i64() {
+            Some(i) if i32::try_from(i).is_ok() => Some(Value::Int(i as i32)),
+            _ => n.as_f64().map(Value::Double),
+        },
+        J::String(s) => Some(Value::String(s.clone())),
+        J::Array(a) => Some(Value::ValueVec(a.iter().filter_map(from_json).collect())),
+        J::Object(o) => Some(dictionary(o.iter().filter_map(|(k, v)| from_json(v).map(|v| (k.clone(), v))))),
+    }
+}
