@@ -1,0 +1,144 @@
+//! patchrelax.h — the C++ API of patchrelax (Pixar's "Patch-based Surface Relaxation"), a thin layer over the
+//! Rust core through the cxx bridge in crates/patchrelax-cxx. Link libpatchrelax_cxx.a (pkg-config: patchrelax).
+//!
+//!     patchrelax::Relaxer relaxer(faceVertexCounts, faceVertexIndices, restPoints);  // once per mesh
+//!     patchrelax::Settings settings;                                                  // production defaults
+//!     relaxer.relax(points, settings);                                                // per frame, in place
+//!
+//! Points are flat xyz triples (std::vector<float|double> or pointer + point count). Errors throw
+//! patchrelax::Error (a std::runtime_error) whose what() is the core's one-line reason.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "patchrelax-cxx/src/lib.rs.h"
+#include "rust/cxx.h"
+
+namespace patchrelax {
+
+/// Why the core refused its input (bad topology, wrong point count, non-finite points, bad setting or mask).
+class Error : public std::runtime_error {
+public:
+    explicit Error(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// Rotation estimate R_i (ALGORITHM.md §5).
+enum class RotationMode : std::uint8_t {
+    Frames = 0,  ///< R_i = F_i F̂_iᵀ from orthonormal frames (default).
+    Fit = 1,     ///< Best-fit rotation of the pose spokes onto the rest spokes.
+};
+
+/// Settings of one relaxation; the defaults are the core's production defaults (Settings::default()).
+struct Settings {
+    std::uint32_t iterations = 20;  ///< Jacobi iterations K.
+    double alpha = 1.0;             ///< 0 = span-aware smoothing, 1 = transfer the rest layout.
+    double surface_blend = 0.0;     ///< β in [0, 1]: share of the surface-constrained update.
+    double step = 0.5;              ///< τ in (0, 1].
+    bool pin_boundary = false;      ///< Keep boundary vertices in place.
+    RotationMode rotation_mode = RotationMode::Frames;
+    double tolerance = -1.0;        ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
+    std::vector<double> mask;       ///< Per-vertex step multiplier in [0, 1]; empty = no mask.
+};
+
+/// What one relaxation did.
+struct Stats {
+    std::uint32_t iterations = 0;     ///< Iterations run.
+    double last_step = 0.0;           ///< Longest step of the last iteration, in mean rest edge lengths.
+    bool converged = false;           ///< The tolerance stopped the loop.
+    std::size_t frozen_vertices = 0;  ///< Vertices that never move.
+    std::uint64_t skipped_updates = 0;
+};
+
+/// Topology + rest pose, precomputed once; relax() any number of poses (frames) of the same mesh. The rest
+/// precompute is rebuilt only when rotation_mode changes. Not thread-safe: one Relaxer per thread.
+class Relaxer {
+public:
+    Relaxer(const std::vector<int>& face_vertex_counts, const std::vector<int>& face_vertex_indices,
+            const std::vector<float>& rest_xyz)
+        : inner_(guard([&] {
+              return ffi::new_relaxer_f32(slice(face_vertex_counts), slice(face_vertex_indices),
+                                          rust::Slice<const float>(rest_xyz.data(), rest_xyz.size()));
+          })) {}
+
+    Relaxer(const std::vector<int>& face_vertex_counts, const std::vector<int>& face_vertex_indices,
+            const std::vector<double>& rest_xyz)
+        : inner_(guard([&] {
+              return ffi::new_relaxer_f64(slice(face_vertex_counts), slice(face_vertex_indices),
+                                          rust::Slice<const double>(rest_xyz.data(), rest_xyz.size()));
+          })) {}
+
+    /// Number of mesh points (the topology's).
+    std::size_t pointCount() const { return inner_->point_count(); }
+
+    /// Relax `point_count` xyz triples at `xyz` in place.
+    Stats relax(float* xyz, std::size_t point_count, const Settings& settings = Settings()) {
+        return guard([&] {
+            return convert(inner_->relax_f32(rust::Slice<float>(xyz, 3 * point_count), ffi_settings(settings),
+                                             mask(settings)));
+        });
+    }
+    Stats relax(double* xyz, std::size_t point_count, const Settings& settings = Settings()) {
+        return guard([&] {
+            return convert(inner_->relax_f64(rust::Slice<double>(xyz, 3 * point_count), ffi_settings(settings),
+                                             mask(settings)));
+        });
+    }
+    /// Relax a flat xyz buffer in place (size must be a multiple of 3).
+    Stats relax(std::vector<float>& xyz, const Settings& settings = Settings()) {
+        return guard([&] {
+            return convert(inner_->relax_f32(rust::Slice<float>(xyz.data(), xyz.size()), ffi_settings(settings),
+                                             mask(settings)));
+        });
+    }
+    Stats relax(std::vector<double>& xyz, const Settings& settings = Settings()) {
+        return guard([&] {
+            return convert(inner_->relax_f64(rust::Slice<double>(xyz.data(), xyz.size()), ffi_settings(settings),
+                                             mask(settings)));
+        });
+    }
+
+private:
+    template <typename F>
+    static auto guard(F&& f) -> decltype(f()) {
+        try {
+            return f();
+        } catch (const rust::Error& e) {
+            throw Error(e.what());
+        }
+    }
+    static rust::Slice<const std::int32_t> slice(const std::vector<int>& v) {
+        static_assert(sizeof(int) == sizeof(std::int32_t), "int must be 32-bit");
+        return rust::Slice<const std::int32_t>(reinterpret_cast<const std::int32_t*>(v.data()), v.size());
+    }
+    static rust::Slice<const double> mask(const Settings& s) {
+        return rust::Slice<const double>(s.mask.data(), s.mask.size());
+    }
+    static ffi::FfiSettings ffi_settings(const Settings& s) {
+        ffi::FfiSettings f;
+        f.iterations = s.iterations;
+        f.alpha = s.alpha;
+        f.surface_blend = s.surface_blend;
+        f.step = s.step;
+        f.pin_boundary = s.pin_boundary;
+        f.rotation_mode = static_cast<std::uint8_t>(s.rotation_mode);
+        f.tolerance = s.tolerance;
+        return f;
+    }
+    static Stats convert(const ffi::FfiStats& f) {
+        Stats s;
+        s.iterations = f.iterations;
+        s.last_step = f.last_step;
+        s.converged = f.converged;
+        s.frozen_vertices = f.frozen_vertices;
+        s.skipped_updates = f.skipped_updates;
+        return s;
+    }
+
+    rust::Box<ffi::RustRelaxer> inner_;
+};
+
+}  // namespace patchrelax

@@ -1,0 +1,239 @@
+//! relax_test.cpp — C++ test of the patchrelax bridge: relaxes small meshes through patchrelax::Relaxer (float
+//! and double buffers) and checks the points against the Rust core's answer to 1e-6, computed by a reference
+//! command with the `patchrelax core` JSON contract (crates/patchrelax-cxx/examples/reference.rs or the CLI).
+//! Also checks relaxer reuse across frames and that errors arrive as patchrelax::Error with the core's message.
+//!
+//! Usage: relax_test [--perturb] WORKDIR REFERENCE_COMMAND...
+//!   --perturb  nudge one result coordinate by 1e-5 before comparing: the run must then FAIL (proves the check bites).
+#include <patchrelax/patchrelax.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+int failures = 0;
+int passes = 0;
+
+void check(bool ok, const std::string& what) {
+    if (!ok) {
+        std::cerr << "FAIL: " << what << "\n";
+        ++failures;
+    } else {
+        std::cout << "ok: " << what << "\n";
+        ++passes;
+    }
+}
+
+struct Mesh {
+    std::vector<int> counts, indices;
+    std::vector<float> rest, pose;
+};
+
+// An n×n grid of quads with the last row of quads split into triangles; rest is gently curved, the pose is the rest
+// bent, twisted and jittered (deterministic), so relaxation moves every interior point.
+Mesh make_mesh(int n) {
+    Mesh m;
+    const int w = n + 1;
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            int a = j * w + i, b = a + 1, c = a + w + 1, d = a + w;
+            if (j == n - 1) {
+                m.counts.insert(m.counts.end(), {3, 3});
+                m.indices.insert(m.indices.end(), {a, b, c, a, c, d});
+            } else {
+                m.counts.push_back(4);
+                m.indices.insert(m.indices.end(), {a, b, c, d});
+            }
+        }
+    unsigned state = 12345u;
+    auto jitter = [&] {
+        state = state * 1664525u + 1013904223u;
+        return (static_cast<float>(state >> 8) / 16777216.0f - 0.5f) * 0.2f;
+    };
+    for (int j = 0; j < w; ++j)
+        for (int i = 0; i < w; ++i) {
+            float x = static_cast<float>(i), y = static_cast<float>(j);
+            float z = 0.3f * std::sin(0.7f * x) * std::cos(0.5f * y);
+            m.rest.insert(m.rest.end(), {x, y, z});
+            float angle = 0.08f * y;
+            float px = std::cos(angle) * x - std::sin(angle) * z + jitter();
+            float pz = std::sin(angle) * x + std::cos(angle) * z + 0.05f * x * x + jitter();
+            m.pose.insert(m.pose.end(), {px, y + jitter(), pz});
+        }
+    return m;
+}
+
+std::string num(double v, int digits) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    return buf;
+}
+
+template <typename T>
+std::string ints(const std::vector<T>& v) {
+    std::string s = "[";
+    for (size_t k = 0; k < v.size(); ++k) s += (k ? "," : "") + std::to_string(v[k]);
+    return s + "]";
+}
+
+std::string points(const std::vector<float>& xyz) {
+    std::string s = "[";
+    for (size_t k = 0; k < xyz.size(); k += 3)
+        s += std::string(k ? "," : "") + "[" + num(xyz[k], 9) + "," + num(xyz[k + 1], 9) + "," + num(xyz[k + 2], 9) + "]";
+    return s + "]";
+}
+
+std::string case_json(const Mesh& m, const patchrelax::Settings& s) {
+    std::string mask = "null";
+    if (!s.mask.empty()) {
+        mask = "[";
+        for (size_t k = 0; k < s.mask.size(); ++k) mask += (k ? "," : "") + num(s.mask[k], 17);
+        mask += "]";
+    }
+    return "{\"faceVertexCounts\":" + ints(m.counts) + ",\"faceVertexIndices\":" + ints(m.indices) +
+           ",\"rest\":" + points(m.rest) + ",\"pose\":" + points(m.pose) + ",\"settings\":{\"iterations\":" +
+           std::to_string(s.iterations) + ",\"alpha\":" + num(s.alpha, 17) + ",\"surfaceBlend\":" +
+           num(s.surface_blend, 17) + ",\"step\":" + num(s.step, 17) + ",\"pinBoundary\":" +
+           (s.pin_boundary ? "true" : "false") + ",\"rotationMode\":\"" +
+           (s.rotation_mode == patchrelax::RotationMode::Fit ? "fit" : "frames") + "\",\"mask\":" + mask + "}}";
+}
+
+// Every number in the output JSON {"points": [[x,y,z],...]}, in order.
+std::vector<double> read_numbers(const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream buf;
+    buf << in.rdbuf();
+    std::string text = buf.str();
+    size_t at = text.find("\"points\"");
+    std::vector<double> out;
+    if (at == std::string::npos) return out;
+    for (size_t k = at + 8; k < text.size(); ++k)
+        if (text[k] == '[' || text[k] == ']' || text[k] == ',' || text[k] == ':' || text[k] == '}' ||
+            std::isspace(static_cast<unsigned char>(text[k])))
+            text[k] = ' ';
+    std::istringstream nums(text.substr(at + 8));
+    double v;
+    while (nums >> v) out.push_back(v);
+    return out;
+}
+
+template <typename T>
+double max_diff(const std::vector<T>& got, const std::vector<double>& want) {
+    if (got.size() != want.size()) return INFINITY;
+    double d = 0.0;
+    for (size_t k = 0; k < got.size(); ++k) d = std::fmax(d, std::fabs(static_cast<double>(got[k]) - want[k]));
+    return d;
+}
+
+template <typename F>
+std::string error_of(F&& f) {
+    try {
+        f();
+    } catch (const patchrelax::Error& e) {
+        return e.what();
+    } catch (const std::exception& e) {
+        return std::string("wrong exception type: ") + e.what();
+    }
+    return "no exception";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    int arg = 1;
+    bool perturb = false;
+    if (arg < argc && std::string(argv[arg]) == "--perturb") {
+        perturb = true;
+        ++arg;
+    }
+    if (argc - arg < 2) {
+        std::cerr << "usage: relax_test [--perturb] WORKDIR REFERENCE_COMMAND...\n";
+        return 2;
+    }
+    const std::string dir = argv[arg++];
+    std::string reference;
+    for (; arg < argc; ++arg) reference += std::string("'") + argv[arg] + "' ";
+
+    const Mesh mesh = make_mesh(6);
+    const size_t n = mesh.rest.size() / 3;
+    patchrelax::Relaxer relaxer(mesh.counts, mesh.indices, mesh.rest);
+    check(relaxer.pointCount() == n, "pointCount() is the topology's point count");
+
+    patchrelax::Settings defaults;
+    patchrelax::Settings fit;
+    fit.rotation_mode = patchrelax::RotationMode::Fit;
+    fit.iterations = 12;
+    fit.alpha = 0.7;
+    fit.surface_blend = 0.3;
+    fit.step = 0.8;
+    fit.pin_boundary = true;
+    for (size_t v = 0; v < n; ++v) fit.mask.push_back(v % 5 == 0 ? 0.0 : 0.25 + 0.75 * static_cast<double>(v % 3) / 2);
+    // Frames → fit → frames: the relaxer rebuilds its rest precompute on each change of rotation mode.
+    const std::vector<std::pair<std::string, patchrelax::Settings>> cases = {
+        {"defaults", defaults}, {"fit+mask+pin", fit}, {"defaults again", defaults}};
+
+    for (size_t c = 0; c < cases.size(); ++c) {
+        const auto& [name, settings] = cases[c];
+        const std::string in = dir + "/case" + std::to_string(c) + ".json";
+        const std::string out = dir + "/expected" + std::to_string(c) + ".json";
+        std::ofstream(in) << case_json(mesh, settings);
+        const std::string cmd = reference + "'" + in + "' -o '" + out + "'";
+        if (std::system(cmd.c_str()) != 0) {
+            check(false, name + ": reference command failed: " + cmd);
+            continue;
+        }
+        const std::vector<double> want = read_numbers(out);
+        check(want.size() == 3 * n, name + ": reference has one point per mesh point");
+
+        std::vector<float> f32 = mesh.pose;
+        patchrelax::Stats stats = relaxer.relax(f32, settings);
+        if (perturb) f32[3 * (n / 2) + 1] += 1e-5f;
+        check(stats.iterations == settings.iterations, name + ": ran every iteration");
+        check(max_diff(f32, want) <= 1e-6, name + ": float result equals the core's (max diff " +
+                                                num(max_diff(f32, want), 3) + ")");
+        check(max_diff(mesh.pose, want) > 1e-3, name + ": relaxation moved the points");
+
+        std::vector<double> f64(mesh.pose.begin(), mesh.pose.end());
+        relaxer.relax(f64, settings);
+        check(max_diff(f64, want) <= 1e-6, name + ": double result equals the core's (max diff " +
+                                                num(max_diff(f64, want), 3) + ")");
+
+        std::vector<float> raw = mesh.pose;
+        relaxer.relax(raw.data(), n, settings);
+        check(max_diff(raw, want) <= 1e-6 || perturb, name + ": pointer+count overload equals the core's");
+    }
+
+    // Errors: the core's one-line reason as patchrelax::Error.
+    std::vector<float> two(6, 0.0f);
+    check(error_of([&] { relaxer.relax(two, defaults); }) ==
+              "pose has 2 points but the topology has " + std::to_string(n),
+          "wrong point count throws the core's message");
+    std::vector<float> ragged(7, 0.0f);
+    check(error_of([&] { relaxer.relax(ragged, defaults); }).find("multiple of 3") != std::string::npos,
+          "a buffer that is not xyz triples throws");
+    patchrelax::Settings bad_step;
+    bad_step.step = 0.0;
+    std::vector<float> pose = mesh.pose;
+    check(error_of([&] { relaxer.relax(pose, bad_step); }) == "setting step = 0 is invalid: must lie in (0, 1]",
+          "bad step throws the core's message");
+    check(pose == mesh.pose, "a refused relax leaves the points untouched");
+    patchrelax::Settings short_mask;
+    short_mask.mask = {1.0, 1.0};
+    check(error_of([&] { relaxer.relax(pose, short_mask); }) ==
+              "mask has 2 points but the topology has " + std::to_string(n),
+          "short mask throws the core's message");
+    check(error_of([&] { patchrelax::Relaxer bad({4}, {0, 1, 2}, mesh.rest); }) ==
+              "faceVertexCounts sum to 4 but faceVertexIndices has 3 entries",
+          "bad topology throws the core's message from the constructor");
+
+    std::cout << (failures ? "FAILED" : "all passed") << "\n";
+    std::cout << "relax_test: " << passes << " passed, " << failures << " failed\n";
+    return failures ? 1 : 0;
+}
