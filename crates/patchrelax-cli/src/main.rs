@@ -34,7 +34,7 @@ Examples:
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    Relax(relax::RelaxArgs),
+    Relax(Box<relax::RelaxArgs>),
     Info(info::InfoArgs),
     Core(core_cmd::CoreArgs),
     Demo(demo::DemoArgs),
@@ -47,7 +47,7 @@ pub type CliResult<T = ()> = Result<T, String>;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Relax(args) => relax::run(args),
+        Command::Relax(args) => relax::run(*args),
         Command::Info(args) => info::run(args),
         Command::Core(args) => core_cmd::run(args),
         Command::Demo(args) => demo::run(args),

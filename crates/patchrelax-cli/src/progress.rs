@@ -49,12 +49,12 @@ impl Progress {
 
     /// Clear the line.
     pub fn finish(&self) {
-        if let Ok(s) = self.state.lock() {
-            if s.shown {
-                let mut err = std::io::stderr().lock();
-                let _ = err.write_all(b"\r\x1b[2K");
-                let _ = err.flush();
-            }
+        if let Ok(s) = self.state.lock()
+            && s.shown
+        {
+            let mut err = std::io::stderr().lock();
+            let _ = err.write_all(b"\r\x1b[2K");
+            let _ = err.flush();
         }
     }
 }

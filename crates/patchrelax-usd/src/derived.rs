@@ -70,7 +70,10 @@ pub fn normals(topo: &Topology, points: &[[f32; 3]], interp: Interpolation) -> V
         Interpolation::Vertex | Interpolation::Varying => vertex_normals(topo, points.len(), &faces),
         Interpolation::FaceVarying => {
             let vn = vertex_normals(topo, points.len(), &faces);
-            topo.indices.iter().map(|&i| usize::try_from(i).ok().and_then(|i| vn.get(i).copied()).unwrap_or([0.0; 3])).collect()
+            topo.indices
+                .iter()
+                .map(|&i| usize::try_from(i).ok().and_then(|i| vn.get(i).copied()).unwrap_or([0.0; 3]))
+                .collect()
         }
     };
     out.into_iter().map(|n| [(sign * n[0]) as f32, (sign * n[1]) as f32, (sign * n[2]) as f32]).collect()

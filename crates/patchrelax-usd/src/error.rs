@@ -38,7 +38,7 @@ pub enum Error {
         prim: String,
         at: String,
         #[source]
-        source: patchrelax::Error,
+        source: Box<patchrelax::Error>,
     },
     /// No prim to relax: no `--prim` given and no Mesh applies `PatchRelaxAPI`.
     #[error("{file}: no Mesh applies PatchRelaxAPI and no --prim was given; meshes found: {found}")]
@@ -67,7 +67,7 @@ impl Error {
 
     /// A core error with its context.
     pub fn core(file: &str, prim: &str, at: impl Into<String>, source: patchrelax::Error) -> Self {
-        Error::Core { file: file.to_owned(), prim: prim.to_owned(), at: at.into(), source }
+        Error::Core { file: file.to_owned(), prim: prim.to_owned(), at: at.into(), source: Box::new(source) }
     }
 
     /// An output-side error.

@@ -62,9 +62,7 @@ pub fn resolve(
                 )
             })?;
             let rest = input.prim(target).map_err(|e| match e {
-                Error::Prim { reason, .. } => {
-                    Error::prim(&input.file, path, format!("rest prim {target}: {reason}"))
-                }
+                Error::Prim { reason, .. } => Error::prim(&input.file, path, format!("rest prim {target}: {reason}")),
                 other => other,
             })?;
             let (points, when) = read_points(input, &rest, "points", settings.rest_time)?;
@@ -122,17 +120,12 @@ fn read_points(input: &Input, prim: &usd::Prim, attr: &str, time: Option<f64>) -
     let path = prim.path().as_str();
     let a = prim.attribute(attr);
     let (value, when) = match time {
-        Some(t) => (
-            a.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, attr, &e))?,
-            Time(Some(t)),
-        ),
+        Some(t) => {
+            (a.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, attr, &e))?, Time(Some(t)))
+        }
         None => {
             let has_default = a.get::<Value>().map_err(|e| input.attr_err(path, attr, &e))?.is_some();
-            let when = if has_default {
-                Time(None)
-            } else {
-                Time(input.sample_times(prim, attr)?.first().copied())
-            };
+            let when = if has_default { Time(None) } else { Time(input.sample_times(prim, attr)?.first().copied()) };
             (default_or_earliest(&a).map_err(|e| input.attr_err(path, attr, &e))?, when)
         }
     };
@@ -158,7 +151,9 @@ fn read_primvar_points(
         return Err(Error::prim(
             &input.file,
             path,
-            format!("layout \"restAttr\" but the mesh has no attribute {name} (set patchRelax:restAttr or --rest-attr)"),
+            format!(
+                "layout \"restAttr\" but the mesh has no attribute {name} (set patchRelax:restAttr or --rest-attr)"
+            ),
         ));
     }
     check_vertex_interpolation(input, mesh, name)?;
@@ -174,10 +169,8 @@ fn read_primvar_points(
 /// a polygon mesh). A plain attribute has no interpolation and is taken as per vertex.
 pub(crate) fn check_vertex_interpolation(input: &Input, mesh: &usd::Prim, name: &str) -> Result<()> {
     let path = mesh.path().as_str();
-    let interp = mesh
-        .attribute(name)
-        .get_metadata::<Value>("interpolation")
-        .map_err(|e| input.attr_err(path, name, &e))?;
+    let interp =
+        mesh.attribute(name).get_metadata::<Value>("interpolation").map_err(|e| input.attr_err(path, name, &e))?;
     let interp = interp.as_ref().and_then(|v| v.as_str()).map(str::to_owned);
     match interp.as_deref() {
         None if !name.starts_with("primvars:") => Ok(()),
@@ -210,9 +203,9 @@ pub(crate) fn primvar_indices(
     };
     match value.filter(|v| !v.is_value_block()) {
         None => Ok(None),
-        Some(v) => int_array(&v)
-            .map(Some)
-            .ok_or_else(|| Error::attribute(&input.file, path, &iname, format!("expected int[], found {}", type_of(&v)))),
+        Some(v) => int_array(&v).map(Some).ok_or_else(|| {
+            Error::attribute(&input.file, path, &iname, format!("expected int[], found {}", type_of(&v)))
+        }),
     }
 }
 

@@ -32,6 +32,9 @@ pub mod scene;
 pub mod schema;
 pub mod write;
 
+/// The openusd version this crate is built on, for callers authoring their own scenes.
+pub use openusd;
+
 pub use error::{Error, Result};
 pub use process::{Job, Progress, run};
 pub use report::Report;

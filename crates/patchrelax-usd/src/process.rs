@@ -68,9 +68,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     let mut prims = Vec::with_capacity(targets.len());
     for (index, path) in targets.iter().enumerate() {
         let (out, rep) = relax_prim(&input, path, job, &|p| match p {
-            Progress::Prim { frames, .. } => {
-                progress(Progress::Prim { index, count: targets.len(), path, frames })
-            }
+            Progress::Prim { frames, .. } => progress(Progress::Prim { index, count: targets.len(), path, frames }),
             Progress::Frame => progress(Progress::Frame),
         })?;
         timings.read += rep.timings.read;
@@ -216,15 +214,15 @@ fn relax_prim(
         (Some(ts), None) => vec![true; ts.len()],
         (None, _) => vec![true],
     };
-    if let (Some(ts), Some((a, b))) = (&times, job.frames) {
-        if !selected.contains(&true) {
-            let (first, last) = (ts[0], ts[ts.len() - 1]);
-            return Err(Error::prim(
-                file,
-                path,
-                format!("no points samples in --frames {a}:{b} (its {} samples lie in {first}..{last})", ts.len()),
-            ));
-        }
+    if let (Some(ts), Some((a, b))) = (&times, job.frames)
+        && !selected.contains(&true)
+    {
+        let (first, last) = (ts[0], ts[ts.len() - 1]);
+        return Err(Error::prim(
+            file,
+            path,
+            format!("no points samples in --frames {a}:{b} (its {} samples lie in {first}..{last})", ts.len()),
+        ));
     }
     let mut poses = input.read_vec3(&prim, "points", times.as_deref())?;
     let point_count = poses[0].len();
@@ -342,8 +340,8 @@ fn authored_normals(input: &Input, prim: &usd::Prim) -> Result<Vec<NormalsOutput
             None => Some(fallback),
             Some(token) => Interpolation::parse(token),
         };
-        let block_indices = name.starts_with("primvars:")
-            && layout::primvar_indices(input, prim, name, None)?.is_some();
+        let block_indices =
+            name.starts_with("primvars:") && layout::primvar_indices(input, prim, name, None)?.is_some();
         out.push(NormalsOutput {
             attr: name.to_owned(),
             type_name: type_name.as_str().to_owned(),

@@ -58,8 +58,8 @@ impl Input {
 
     /// The prim at `path`, checked to exist.
     pub fn prim(&self, path: &str) -> Result<usd::Prim> {
-        let sdf_path =
-            sdf::Path::new(path).map_err(|e| Error::prim(&self.file, path, format!("not a prim path: {}", chain(&e))))?;
+        let sdf_path = sdf::Path::new(path)
+            .map_err(|e| Error::prim(&self.file, path, format!("not a prim path: {}", chain(&e))))?;
         if !sdf_path.is_abs() || sdf_path.is_property_path() || sdf_path.is_abs_root() {
             return Err(Error::prim(&self.file, path, "not an absolute prim path"));
         }
@@ -157,17 +157,17 @@ impl Input {
             if attr.num_time_samples().map_err(|e| self.attr_err(path, name, &e))? > 1 {
                 return Err(Error::attribute(&self.file, path, name, "time-varying topology is not supported"));
             }
-            let value =
-                static_value(&attr).map_err(|e| self.attr_err(path, name, &e))?.ok_or_else(|| {
-                    Error::attribute(&self.file, path, name, "has no value (a Mesh needs its topology)")
-                })?;
+            let value = static_value(&attr)
+                .map_err(|e| self.attr_err(path, name, &e))?
+                .ok_or_else(|| Error::attribute(&self.file, path, name, "has no value (a Mesh needs its topology)"))?;
             int_array(&value).ok_or_else(|| {
                 Error::attribute(&self.file, path, name, format!("expected int[], found {}", type_of(&value)))
             })
         };
         let counts = ints("faceVertexCounts")?;
         let indices = ints("faceVertexIndices")?;
-        let orientation = static_value(&prim.attribute("orientation")).map_err(|e| self.attr_err(path, "orientation", &e))?;
+        let orientation =
+            static_value(&prim.attribute("orientation")).map_err(|e| self.attr_err(path, "orientation", &e))?;
         let left_handed = orientation.as_ref().and_then(|v| v.as_str()) == Some("leftHanded");
         Ok(Topology { counts, indices, left_handed })
     }
@@ -298,10 +298,9 @@ pub(crate) fn static_value(attr: &usd::Attribute) -> std::result::Result<Option<
 pub(crate) fn default_or_earliest(attr: &usd::Attribute) -> std::result::Result<Option<Value>, String> {
     match attr.get::<Value>().map_err(|e| chain(&e))?.filter(|v| !v.is_value_block()) {
         Some(v) => Ok(Some(v)),
-        None if attr.num_time_samples().map_err(|e| chain(&e))? > 0 => Ok(attr
-            .get_at::<Value>(usd::TimeCode::EARLIEST)
-            .map_err(|e| chain(&e))?
-            .filter(|v| !v.is_value_block())),
+        None if attr.num_time_samples().map_err(|e| chain(&e))? > 0 => {
+            Ok(attr.get_at::<Value>(usd::TimeCode::EARLIEST).map_err(|e| chain(&e))?.filter(|v| !v.is_value_block()))
+        }
         None => Ok(None),
     }
 }

@@ -53,9 +53,17 @@ impl Scene {
         self.metadata(FieldKey::SubLayers.as_str(), v)
     }
 
-    /// `def TYPE "path"` (ancestors become `over`); an empty type defines an untyped prim.
+    /// `def TYPE "path"`; an empty type defines an untyped prim. Missing ancestors are defined untyped, as
+    /// `UsdStage::DefinePrim` does (an `over` ancestor would hide the prim from default traversals).
     pub fn def(&mut self, prim: &str, type_name: &str) -> Result<&mut Self> {
-        sdf::PrimSpec::new(&mut self.data, path(prim)?, sdf::Specifier::Def, type_name).map_err(|e| err(prim, e))?;
+        let p = path(prim)?;
+        let mut ancestors: Vec<sdf::Path> =
+            p.strict_ancestors().filter(|a| !a.is_abs_root() && !self.data.has_spec(a)).collect();
+        ancestors.sort_by_key(|a| a.as_str().len());
+        for a in ancestors {
+            sdf::PrimSpec::new(&mut self.data, a.clone(), sdf::Specifier::Def, "").map_err(|e| err(a.as_str(), e))?;
+        }
+        sdf::PrimSpec::new(&mut self.data, p, sdf::Specifier::Def, type_name).map_err(|e| err(prim, e))?;
         Ok(self)
     }
 
@@ -127,7 +135,8 @@ impl Scene {
     pub fn rel(&mut self, prim: &str, name: &str, targets: &[&str]) -> Result<&mut Self> {
         let p = path(prim)?.append_property(name).map_err(|e| err(name, e))?;
         let targets = targets.iter().map(|t| path(t)).collect::<Result<Vec<_>>>()?;
-        sdf::RelationshipSpec::new(&mut self.data, p.clone(), sdf::Variability::Uniform, false)
+        // Relationships are uniform by nature; an explicit `uniform rel` does not parse back in openusd.
+        sdf::RelationshipSpec::new(&mut self.data, p.clone(), sdf::Variability::Varying, false)
             .map_err(|e| err(p.as_str(), e))?
             .set_target_paths(targets);
         Ok(self)
@@ -144,7 +153,12 @@ impl Scene {
 
     /// Apply `PatchRelaxAPI` and author the given settings (schema names without the `patchRelax:` namespace;
     /// values typed as the schema declares them).
-    pub fn patch_relax(&mut self, prim: &str, settings: &[(&str, Value)], rest_prim: Option<&str>) -> Result<&mut Self> {
+    pub fn patch_relax(
+        &mut self,
+        prim: &str,
+        settings: &[(&str, Value)],
+        rest_prim: Option<&str>,
+    ) -> Result<&mut Self> {
         self.apply_api(prim, crate::schema::API_NAME)?;
         for (name, value) in settings {
             let type_name = match value {
@@ -162,7 +176,14 @@ impl Scene {
     }
 
     /// A reference to `prim_path` in `asset` (empty prim path: the default prim) with a layer offset.
-    pub fn reference(&mut self, prim: &str, asset: &str, prim_path: &str, offset: f64, scale: f64) -> Result<&mut Self> {
+    pub fn reference(
+        &mut self,
+        prim: &str,
+        asset: &str,
+        prim_path: &str,
+        offset: f64,
+        scale: f64,
+    ) -> Result<&mut Self> {
         let reference = sdf::Reference {
             asset_path: asset.to_owned(),
             prim_path: if prim_path.is_empty() { sdf::Path::default() } else { path(prim_path)? },
@@ -194,5 +215,35 @@ impl Scene {
             .ok_or_else(|| Error::output(dest, format!("unknown layer extension {ext:?}")))?;
         let mut file = std::fs::File::create(dest).map_err(|e| Error::output(dest, format!("cannot write: {e}")))?;
         format.write(&self.data, &mut file).map_err(|e| Error::output(dest, format!("cannot write: {}", chain(&e))))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use openusd::usd;
+
+    #[test]
+    fn written_scene_reads_back() {
+        let dir = std::env::temp_dir().join(format!("patchrelax-scene-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("s.usda");
+        let p = vec![[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]];
+        let mut s = Scene::new();
+        s.mesh("/A/m", &[3], &[0, 1, 2], Some(&p), &[(1.0, p.clone())]).unwrap();
+        s.mesh("/A/r", &[3], &[0, 1, 2], Some(&p), &[]).unwrap();
+        s.patch_relax("/A/m", &[("iterations", Value::Int(3)), ("layout", Value::token("restPrim"))], Some("/A/r"))
+            .unwrap();
+        s.write(&file).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        let stage = usd::Stage::open(file.to_str().unwrap()).unwrap_or_else(|e| panic!("{e:#}\n{text}"));
+        let prim = stage.prim("/A/m");
+        assert!(prim.api_schemas().unwrap().iter().any(|t| t.as_str() == "PatchRelaxAPI"));
+        assert_eq!(prim.attribute("patchRelax:iterations").get::<i32>().unwrap(), Some(3));
+        assert_eq!(prim.relationship("patchRelax:restPrim").targets().unwrap()[0].as_str(), "/A/r");
+        assert_eq!(prim.attribute("points").time_sample_times().unwrap(), vec![1.0]);
+        assert_eq!(stage.prim("/A").type_name().unwrap(), None);
+        assert_eq!(stage.prim("/A").specifier().unwrap(), Some(sdf::Specifier::Def));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

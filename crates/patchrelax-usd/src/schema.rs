@@ -276,7 +276,8 @@ struct Reader<'a> {
 impl Reader<'_> {
     fn value(&self, name: &str) -> Result<Option<Value>> {
         let attr_name = format!("patchRelax:{name}");
-        static_value(&self.prim.attribute(attr_name.as_str())).map_err(|e| self.input.attr_err(self.path, &attr_name, &e))
+        static_value(&self.prim.attribute(attr_name.as_str()))
+            .map_err(|e| self.input.attr_err(self.path, &attr_name, &e))
     }
 
     fn bad(&self, name: &str, reason: impl Into<String>) -> Error {

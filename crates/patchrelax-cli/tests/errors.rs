@@ -1,0 +1,272 @@
+//! Bad input and bad destinations: a one-line reason naming the file, prim or frame, a non-zero exit, and no
+//! output file (nor temporary file) left behind.
+
+mod common;
+
+use common::*;
+use patchrelax_usd::openusd::sdf::Value;
+use patchrelax_usd::scene::Scene;
+use std::path::Path;
+
+/// `relax SRC -o DIR/out/o.usda EXTRA…` into a fresh, empty output folder; checks the failure contract.
+fn fails(dir: &TempDir, src: &Path, extra: &[&str], names: &[&str]) {
+    let out_dir = dir.sub("out");
+    let out = out_dir.join("o.usda");
+    let mut args = vec!["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend(extra);
+    assert_fails(&run(&args), &out, names, &[]);
+}
+
+#[test]
+fn missing_input_file() {
+    let dir = TempDir::new("missing");
+    fails(&dir, &dir.path("nope.usda"), &[], &["nope.usda", "no such file"]);
+}
+
+#[test]
+fn input_is_a_folder() {
+    let dir = TempDir::new("folder");
+    let src = dir.sub("scene.usda");
+    fails(&dir, &src, &[], &["scene.usda"]);
+}
+
+#[test]
+fn unreadable_input_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = TempDir::new("unreadable");
+    let src = write(&grid_scene(&[]), &dir, "locked.usda");
+    std::fs::set_permissions(&src, std::fs::Permissions::from_mode(0o000)).unwrap();
+    if std::fs::read(&src).is_ok() {
+        eprintln!("skipped: running as root, permissions do not stop reading");
+        return;
+    }
+    fails(&dir, &src, &[], &["locked.usda", "cannot read"]);
+}
+
+#[test]
+fn corrupt_usda_and_usdc_layers() {
+    let dir = TempDir::new("corrupt");
+    let usda = dir.path("broken.usda");
+    std::fs::write(&usda, "#usda 1.0\ndef Mesh \"m\" {\n    point3f[] points = [(1, 2, \n").unwrap();
+    fails(&dir, &usda, &[], &["broken.usda"]);
+    let usdc = dir.path("broken.usdc");
+    let mut bytes = b"PXR-USDC".to_vec();
+    bytes.extend((0..1024).map(|i| (i % 256) as u8));
+    std::fs::write(&usdc, bytes).unwrap();
+    let dir2 = TempDir::new("corrupt2");
+    fails(&dir2, &usdc, &[], &["broken.usdc"]);
+}
+
+#[test]
+fn missing_reference_is_a_composition_error() {
+    let dir = TempDir::new("badref");
+    let mut scene = grid_scene(&[]);
+    scene.reference("/Root/Extra", "./gone.usda", "", 0.0, 1.0).unwrap();
+    let src = write(&scene, &dir, "in.usda");
+    fails(&dir, &src, &[], &["in.usda", "gone.usda"]);
+}
+
+#[test]
+fn unknown_prim() {
+    let dir = TempDir::new("unknown");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    fails(&dir, &src, &["--prim", "/Root/nope"], &["in.usda", "/Root/nope", "no such prim"]);
+}
+
+#[test]
+fn prim_that_is_not_a_mesh() {
+    let dir = TempDir::new("notmesh");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    fails(&dir, &src, &["--prim", "/Root"], &["/Root", "Xform", "not a Mesh"]);
+}
+
+#[test]
+fn no_api_meshes_lists_meshes_found() {
+    let dir = TempDir::new("noapi");
+    let (counts, indices) = grid_topology(5);
+    let mut scene = Scene::new();
+    scene.mesh("/A/one", &counts, &indices, Some(&grid_rest(5)), &[]).unwrap();
+    scene.mesh("/B/two", &counts, &indices, Some(&grid_rest(5)), &[]).unwrap();
+    let src = write(&scene, &dir, "plain.usda");
+    fails(&dir, &src, &[], &["PatchRelaxAPI", "/A/one", "/B/two"]);
+}
+
+#[test]
+fn rest_point_count_mismatch() {
+    let dir = TempDir::new("restcount");
+    let mut scene = grid_scene(&[]);
+    let (counts, indices) = grid_topology(3);
+    scene.mesh("/Root/small", &counts, &indices, Some(&grid_rest(3)), &[]).unwrap();
+    scene.rel("/Root/grid", "patchRelax:restPrim", &["/Root/small"]).unwrap();
+    let src = write(&scene, &dir, "in.usda");
+    fails(&dir, &src, &[], &["/Root/grid", "/Root/small"]);
+    // Same by flag, with a rest prim without topology of its own.
+    let dir2 = TempDir::new("restcount2");
+    let mut scene = grid_scene(&[]);
+    scene.def("/Root/cloud", "Points").unwrap();
+    scene.points("/Root/cloud", "points", "point3f[]", Some(&grid_rest(3)), &[]).unwrap();
+    let src = write(&scene, &dir2, "in.usda");
+    fails(&dir2, &src, &["--rest-prim", "/Root/cloud"], &["/Root/grid", "9 points", "25"]);
+}
+
+#[test]
+fn rest_prim_layout_without_target() {
+    let dir = TempDir::new("notarget");
+    let (counts, indices) = grid_topology(5);
+    let rest = grid_rest(5);
+    let mut scene = Scene::new();
+    scene.mesh("/M", &counts, &indices, None, &[(1.0, grid_pose(&rest, 1))]).unwrap();
+    scene.patch_relax("/M", &[], None).unwrap();
+    let src = write(&scene, &dir, "in.usda");
+    fails(&dir, &src, &[], &["/M", "restPrim", "--rest-prim"]);
+}
+
+#[test]
+fn current_layout_with_alpha_one_is_refused() {
+    let dir = TempDir::new("identity");
+    let src = write(&grid_scene(&[("layout", Value::token("current"))]), &dir, "in.usda");
+    fails(&dir, &src, &[], &["/Root/grid", "identity", "--alpha 0"]);
+    let dir2 = TempDir::new("identity2");
+    let src = write(&grid_scene(&[]), &dir2, "in.usda");
+    fails(&dir2, &src, &["--rest-current"], &["identity", "--alpha 0"]);
+}
+
+#[test]
+fn nan_points_name_prim_and_frame() {
+    let dir = TempDir::new("nan");
+    let (counts, indices) = grid_topology(5);
+    let rest = grid_rest(5);
+    let mut bad = grid_pose(&rest, 2);
+    bad[7][1] = f32::NAN;
+    let mut scene = Scene::new();
+    scene.def("/Root", "Xform").unwrap();
+    let samples = vec![(101.0, grid_pose(&rest, 1)), (102.0, bad), (103.0, grid_pose(&rest, 3))];
+    scene.mesh("/Root/grid", &counts, &indices, None, &samples).unwrap();
+    scene.mesh("/Root/rest", &counts, &indices, Some(&rest), &[]).unwrap();
+    scene.patch_relax("/Root/grid", &[], Some("/Root/rest")).unwrap();
+    let src = write(&scene, &dir, "nan.usda");
+    fails(&dir, &src, &[], &["nan.usda", "/Root/grid", "102", "point 7"]);
+}
+
+#[test]
+fn bad_schema_setting_names_attribute() {
+    let dir = TempDir::new("badsetting");
+    let src = write(&grid_scene(&[("rotationMode", Value::token("spin"))]), &dir, "in.usda");
+    fails(&dir, &src, &[], &["/Root/grid", "patchRelax:rotationMode", "spin"]);
+    let dir2 = TempDir::new("badstep");
+    let src = write(&grid_scene(&[]), &dir2, "in.usda");
+    fails(&dir2, &src, &["--step", "2"], &["/Root/grid", "step"]);
+}
+
+#[test]
+fn frames_range_without_samples() {
+    let dir = TempDir::new("norange");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    fails(&dir, &src, &["--frames", "10:20"], &["/Root/grid", "10:20"]);
+}
+
+#[test]
+fn usdc_output_refused() {
+    let dir = TempDir::new("usdc");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let out = dir.sub("out").join("o.usdc");
+    let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_fails(&r, &out, &["o.usdc", "usdc", ".usda"], &[]);
+}
+
+#[test]
+fn output_equal_to_input_refused() {
+    let dir = TempDir::new("same");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let before = std::fs::read(&src).unwrap();
+    dir.sub("sub");
+    for out in [src.clone(), dir.path("sub/../in.usda")] {
+        let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        assert!(!r.status.success());
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(stderr.contains("in.usda") && stderr.contains("input"), "{stderr}");
+        assert_eq!(std::fs::read(&src).unwrap(), before);
+    }
+    assert_eq!(std::fs::read_dir(&dir.0).unwrap().count(), 2, "only in.usda and sub/");
+}
+
+#[test]
+fn output_over_a_referenced_layer_refused() {
+    let dir = TempDir::new("overref");
+    let asset = write(&grid_scene(&[]), &dir, "asset.usda");
+    let mut shot = Scene::new();
+    shot.reference("/Shot", "./asset.usda", "/Root", 0.0, 1.0).unwrap();
+    let src = write(&shot, &dir, "shot.usda");
+    let before = std::fs::read(&asset).unwrap();
+    let r = run(&["relax", src.to_str().unwrap(), "-o", asset.to_str().unwrap()]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("asset.usda"));
+    assert_eq!(std::fs::read(&asset).unwrap(), before);
+}
+
+#[test]
+fn output_folder_missing() {
+    let dir = TempDir::new("nofolder");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let out = dir.path("missing/o.usda");
+    let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_fails(&r, &out, &["missing", "does not exist"], &[]);
+    assert!(!dir.path("missing").exists());
+}
+
+#[test]
+fn output_folder_read_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = TempDir::new("readonly");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let ro = dir.sub("ro");
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let probe = ro.join("probe");
+    let mut immutable = false;
+    if std::fs::write(&probe, b"").is_ok() {
+        // Root ignores permissions; the immutable attribute still stops writes.
+        let _ = std::fs::remove_file(&probe);
+        immutable = std::process::Command::new("chattr").arg("+i").arg(&ro).output().is_ok_and(|o| o.status.success());
+        if !immutable {
+            eprintln!("skipped: running as root without chattr, no folder is read-only");
+            std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+            return;
+        }
+    }
+    let out = ro.join("o.usda");
+    let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    if immutable {
+        let _ = std::process::Command::new("chattr").arg("-i").arg(&ro).output();
+    }
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    assert_fails(&r, &out, &["o.usda", "cannot write"], &[]);
+}
+
+#[test]
+fn failing_preview_leaves_no_output() {
+    let dir = TempDir::new("badpreview");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let out_dir = dir.sub("out");
+    let out = out_dir.join("o.usda");
+    let preview = out_dir.join("p.usdc");
+    let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap(), "--preview", preview.to_str().unwrap()]);
+    assert_fails(&r, &out, &["p.usdc"], &[]);
+}
+
+#[test]
+fn mesh_under_instance_refused() {
+    let dir = TempDir::new("instance");
+    write(&grid_scene(&[]), &dir, "asset.usda");
+    let mut shot = Scene::new();
+    shot.def("/World", "Xform").unwrap();
+    shot.def("/World/Inst", "").unwrap();
+    shot.reference("/World/Inst", "./asset.usda", "/Root", 0.0, 1.0).unwrap();
+    shot.instanceable("/World/Inst").unwrap();
+    let src = write(&shot, &dir, "shot.usda");
+    fails(&dir, &src, &["--prim", "/World/Inst/grid"], &["/World/Inst/grid", "instance"]);
+    // Without --prim the API mesh inside the instance is found and refused, not silently skipped.
+    let dir2 = TempDir::new("instance2");
+    write(&grid_scene(&[]), &dir2, "asset.usda");
+    let src = write(&shot, &dir2, "shot.usda");
+    fails(&dir2, &src, &[], &["/World/Inst/grid", "instance"]);
+}
