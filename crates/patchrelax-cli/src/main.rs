@@ -10,6 +10,7 @@ mod demo;
 mod info;
 mod progress;
 mod relax;
+mod shapes;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
