@@ -1,0 +1,108 @@
+//! The scenario generators are deterministic, the comparison reproduces the direction of each claim that held when
+//! measured (asserted with margin, small sizes), and panels are the promised size and not blank.
+
+use patchrelax_scenes::compare::{DELTA_MUSH, INPUT, LAPLACIAN, METHOD};
+use patchrelax_scenes::panel::{PANEL_HEIGHT, PANEL_WIDTH};
+use patchrelax_scenes::{
+    ComparisonTable, DEFAULT_SEED, Scenario, Size, all_scenarios, articulation, clumping, compare, comparison_panel,
+    edge_flows, volume,
+};
+
+type Generator = fn(Size, u64) -> Scenario;
+const GENERATORS: [Generator; 4] = [edge_flows, clumping, articulation, volume];
+
+fn row<'a>(table: &'a ComparisonTable, method: &str) -> &'a patchrelax_scenes::MethodResult {
+    let r = table.row(method).unwrap_or_else(|| panic!("no row {method}"));
+    assert!(r.error.is_none(), "{method} failed: {:?}", r.error);
+    r
+}
+
+#[test]
+fn generators_are_deterministic_and_seeded() {
+    for generate in GENERATORS {
+        let (a, b, c) = (generate(Size::Small, 5), generate(Size::Small, 5), generate(Size::Small, 6));
+        assert_eq!((&a.rest, &a.pose, &a.ground_truth), (&b.rest, &b.pose, &b.ground_truth), "{}", a.name);
+        assert_eq!((&a.counts, &a.indices), (&b.counts, &b.indices));
+        assert_ne!(a.pose, c.pose, "{}: the seed must matter", a.name);
+        assert_eq!(a.settings.iterations, a.iterations);
+        a.stencils();
+        assert!(generate(Size::Large, 5).rest.len() > a.rest.len());
+    }
+    assert_eq!(all_scenarios(Size::Small).len(), 4);
+}
+
+#[test]
+fn edge_flows_keeps_the_input_spacing_that_uniform_weights_even_out() {
+    let table = compare(&edge_flows(Size::Small, 1));
+    let (method, laplacian) = (row(&table, METHOD), row(&table, LAPLACIAN));
+    assert!(method.span_variation_input < 0.7 * laplacian.span_variation_input, "{}", table.to_text());
+    // Uniform weights drift the loops towards even spacing; the method stays nearer the noise-free graded sheet.
+    let (m, l) = (method.truth_distance.unwrap(), laplacian.truth_distance.unwrap());
+    assert!(m < 0.7 * l, "{}", table.to_text());
+    assert!(m < row(&table, INPUT).truth_distance.unwrap());
+}
+
+#[test]
+fn clumping_is_restored_and_nearly_all_inversions_removed() {
+    for seed in 1..=3 {
+        let table = compare(&clumping(Size::Small, seed));
+        let (input, method) = (row(&table, INPUT), row(&table, METHOD));
+        assert!(input.inverted_faces > 10, "the scenario must start with inversions");
+        // Measured: 0–2 inversions left at this size, depending on the seed.
+        assert!(method.inverted_faces * 10 <= input.inverted_faces, "{}", table.to_text());
+        assert!(method.edge_error < 0.5 * input.edge_error, "{}", table.to_text());
+        assert!(method.edge_error < 0.5 * row(&table, LAPLACIAN).edge_error, "{}", table.to_text());
+        assert!(method.span_variation < 0.5 * row(&table, LAPLACIAN).span_variation, "{}", table.to_text());
+    }
+}
+
+#[test]
+fn clumping_at_docs_size_ends_with_no_inversions() {
+    let table = compare(&clumping(Size::Large, DEFAULT_SEED));
+    assert_eq!(row(&table, METHOD).inverted_faces, 0, "{}", table.to_text());
+    assert!(row(&table, INPUT).inverted_faces > 50);
+}
+
+#[test]
+fn articulation_restores_edge_lengths_better_than_smoothing() {
+    let table = compare(&articulation(Size::Small, 1));
+    let (input, method) = (row(&table, INPUT), row(&table, METHOD));
+    assert!(method.edge_error_max < 0.2 * input.edge_error_max, "{}", table.to_text());
+    assert!(method.edge_error < 0.5 * row(&table, LAPLACIAN).edge_error, "{}", table.to_text());
+    assert!(method.span_variation < row(&table, DELTA_MUSH).span_variation, "{}", table.to_text());
+}
+
+#[test]
+fn volume_surface_blend_loses_less_volume_than_laplacian() {
+    let table = compare(&volume(Size::Small, 1));
+    let main = row(&table, METHOD).volume_change.unwrap();
+    let laplacian = row(&table, LAPLACIAN).volume_change.unwrap();
+    let pure_3d = row(&table, "patchrelax a0 b0").volume_change.unwrap();
+    assert!(laplacian < -0.1, "smoothing must show shrinkage: {}", table.to_text());
+    assert!(main.abs() < 0.5 * laplacian.abs(), "{}", table.to_text());
+    assert!(main.abs() < 0.5 * pure_3d.abs(), "{}", table.to_text());
+    assert_eq!(row(&table, METHOD).inverted_faces, 0);
+}
+
+#[test]
+fn table_serialises_and_prints_a_verdict() {
+    let table = compare(&volume(Size::Small, 1));
+    let json = serde_json::to_string(&table).unwrap();
+    assert!(json.contains("\"rows\"") && json.contains("\"volumeChange\"") && !json.contains("\"points\":["));
+    let text = table.to_text();
+    assert!(text.contains("note: best per column:") && text.lines().count() >= table.rows.len() + 4, "{text}");
+}
+
+#[test]
+fn panel_has_the_expected_size_and_is_not_blank() {
+    let scenario = clumping(Size::Small, 1);
+    let image = comparison_panel(&scenario, &compare(&scenario));
+    assert_eq!((image.width, image.height), (PANEL_WIDTH, PANEL_HEIGHT));
+    let background = &image.rgba[0..4];
+    let differing = image.rgba.chunks(4).filter(|p| *p != background).count();
+    assert!(differing > image.rgba.len() / 4 / 5, "only {differing} non-background pixels");
+    let mut colours: Vec<&[u8]> = image.rgba.chunks(4).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 50, "{} colours", colours.len());
+}
