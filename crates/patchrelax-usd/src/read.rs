@@ -110,7 +110,8 @@ impl Input {
         let prim = self.prim(path)?;
         let type_name = self.type_name(&prim)?;
         if type_name != "Mesh" {
-            let shown = if type_name.is_empty() { "an untyped prim".to_owned() } else { format!("of type {type_name}") };
+            let shown =
+                if type_name.is_empty() { "an untyped prim".to_owned() } else { format!("of type {type_name}") };
             return Err(Error::prim(&self.file, path, format!("is {shown}, not a Mesh")));
         }
         if let Some(instance) = self.enclosing_instance(&prim)? {

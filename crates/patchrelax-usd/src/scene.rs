@@ -211,11 +211,40 @@ impl Scene {
     /// Write the layer; the format follows the extension (`.usda` text, `.usdc` openusd's crate format).
     pub fn write(&self, dest: &Path) -> Result<()> {
         let ext = dest.extension().and_then(|e| e.to_str()).unwrap_or_default();
+        let fail = |e: &dyn std::fmt::Display| Error::output(dest, format!("cannot write: {}", chain(&e)));
+        if ext.eq_ignore_ascii_case("usda") {
+            let text = openusd::usda::TextWriter::write_to_string(&self.data).map_err(|e| fail(&e))?;
+            return std::fs::write(dest, bracket_single_api_schemas(&text)).map_err(|e| fail(&e));
+        }
         let format = sdf::LayerRegistry::find_by_extension(ext)
             .ok_or_else(|| Error::output(dest, format!("unknown layer extension {ext:?}")))?;
-        let mut file = std::fs::File::create(dest).map_err(|e| Error::output(dest, format!("cannot write: {e}")))?;
-        format.write(&self.data, &mut file).map_err(|e| Error::output(dest, format!("cannot write: {}", chain(&e))))
+        let mut file = std::fs::File::create(dest).map_err(|e| fail(&e))?;
+        format.write(&self.data, &mut file).map_err(|e| fail(&e))
     }
+}
+
+/// openusd 0.6.0 prints a one-item list op without brackets (`prepend apiSchemas = "PatchRelaxAPI"`); Pixar's
+/// parser accepts that for references and targets but not for `apiSchemas`, so put the brackets back.
+fn bracket_single_api_schemas(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 16);
+    for line in text.split_inclusive('\n') {
+        let body = line.trim_end_matches('\n');
+        let trimmed = body.trim_start();
+        let is_single = ["", "prepend ", "append ", "add ", "delete ", "reorder "].iter().any(|kw| {
+            trimmed
+                .strip_prefix(kw)
+                .and_then(|r| r.strip_prefix("apiSchemas = \""))
+                .is_some_and(|r| r.ends_with('"') && !r[..r.len() - 1].contains('"'))
+        });
+        if is_single {
+            let (head, value) = body.split_at(body.find("= ").map_or(0, |i| i + 2));
+            out.push_str(&format!("{head}[{value}]"));
+            out.push_str(&line[body.len()..]);
+        } else {
+            out.push_str(line);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -236,6 +265,7 @@ mod tests {
             .unwrap();
         s.write(&file).unwrap();
         let text = std::fs::read_to_string(&file).unwrap();
+        assert!(text.contains("prepend apiSchemas = [\"PatchRelaxAPI\"]"), "{text}");
         let stage = usd::Stage::open(file.to_str().unwrap()).unwrap_or_else(|e| panic!("{e:#}\n{text}"));
         let prim = stage.prim("/A/m");
         assert!(prim.api_schemas().unwrap().iter().any(|t| t.as_str() == "PatchRelaxAPI"));
