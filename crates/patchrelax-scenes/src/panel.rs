@@ -54,7 +54,7 @@ pub fn comparison_panel(scenario: &Scenario, results: &ComparisonTable) -> Image
                 face_scalar: Some(scalar),
                 scalar_range: Some((-range, range)),
                 legend: Some("log2 edge length / rest".to_string()),
-                supersample: 3,
+                supersample: 2,
                 ..RenderOptions::default()
             };
             (caption(scenario, row), render(mesh, &camera, &options))
