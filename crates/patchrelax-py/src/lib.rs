@@ -151,9 +151,10 @@ fn triples<T: Element + Copy>(array: &PyReadonlyArray2<'_, T>) -> PyResult<Vec<[
     if shape[1] != 3 {
         return Err(PyValueError::new_err(format!("points must have shape (N, 3), got {shape:?}")));
     }
+    // `as_slice` also accepts Fortran order, whose memory is not xyz triples: only C order is read in place.
     Ok(match array.as_slice() {
-        Ok(flat) => flat.as_chunks::<3>().0.to_vec(),
-        Err(_) => array.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect(),
+        Ok(flat) if array.is_c_contiguous() => flat.as_chunks::<3>().0.to_vec(),
+        _ => array.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect(),
     })
 }
 
