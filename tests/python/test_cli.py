@@ -441,6 +441,43 @@ def test_output_equal_to_input_refused(cli, shot, spelling):
     assert hashes(shot.inputs) == before
 
 
+@pytest.mark.parametrize("layer", ["fx.usda", "rest.usda"])
+def test_output_onto_an_input_layer_refused(cli, shot, layer):
+    # fx.usda is a sublayer and rest.usda a nested reference of the shot: inputs too.
+    before = hashes(shot.inputs)
+    r = cli.run("relax", shot.shot, "-o", shot.dir / layer)
+    assert r.returncode != 0 and layer in r.stderr, r.stderr
+    assert hashes(shot.inputs) == before
+
+
+@pytest.mark.parametrize("flag", ["--preview", "--report"])
+def test_preview_or_report_onto_input_refused(cli, shot, out_dir, flag):
+    before = hashes(shot.inputs)
+    out = out_dir / "o.usda"
+    assert_fails(cli.run("relax", shot.shot, "-o", out, flag, shot.shot), out, "shot.usda")
+    assert hashes(shot.inputs) == before
+
+
+@pytest.mark.parametrize("flag", ["--preview", "--report"])
+def test_side_file_folder_missing_leaves_no_output(cli, shot, out_dir, tmp_path, flag):
+    out = out_dir / "o.usda"
+    side = tmp_path / "nodir" / "side.usda"
+    assert_fails(cli.run("relax", shot.shot, "-o", out, flag, side), out, "nodir")
+
+
+@pytest.mark.parametrize("arc", ["reference", "sublayer"])
+def test_missing_referenced_file(cli, shot, out_dir, arc):
+    layer = Sdf.Layer.FindOrOpen(str(shot.shot))
+    if arc == "sublayer":
+        layer.subLayerPaths.append("./gone.usda")
+    else:
+        lost = Sdf.PrimSpec(layer.GetPrimAtPath("/World"), "Lost", Sdf.SpecifierDef)
+        lost.referenceList.Append(Sdf.Reference("./gone.usda"))
+    layer.Save()
+    out = out_dir / "o.usda"
+    assert_fails(cli.run("relax", shot.shot, "-o", out), out, "gone.usda")
+
+
 def test_output_folder_missing(cli, shot, tmp_path):
     out = tmp_path / "missing" / "o.usda"
     assert_fails(cli.run("relax", shot.shot, "-o", out), out, "missing")
