@@ -19,7 +19,7 @@ use std::process::ExitCode;
 ///
 /// Relaxed points are written as a new layer of overrides; input files are never modified.
 #[derive(Parser, Debug)]
-#[command(name = "patchrelax", version, about, long_about = None, after_help = EXAMPLES)]
+#[command(name = "patchrelax", version, after_help = EXAMPLES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -37,6 +37,15 @@ impl Progress {
                 s.total = frames;
             }
             patchrelax_usd::Progress::Frame => s.done += 1,
+            patchrelax_usd::Progress::Write { path } => {
+                if s.shown {
+                    let line = format!("\r\x1b[2Kwriting {}", path.display());
+                    let mut err = std::io::stderr().lock();
+                    let _ = err.write_all(line.as_bytes());
+                    let _ = err.flush();
+                }
+                return;
+            }
         }
         if s.total > 1 {
             let line = format!("\r\x1b[2Krelaxing {}: frame {}/{}", s.label, s.done, s.total);

@@ -18,8 +18,12 @@ Examples:
   # frames 1001..1010 only, with a JSON report, on 4 threads
   patchrelax relax anim.usdc -o fix.usda --frames 1001:1010 --report fix.json --threads 4
 
-The output is a new .usda layer of `over`s (points, extent and authored normals per time sample); sublayer it
-over the input, or use --preview. Command-line settings override the PatchRelaxAPI attributes.";
+The output is a new .usda layer of `over`s holding points and extent at every time sample of the input (a
+default when it has none); authored normals are recomputed to match their interpolation (vertex/varying:
+area-weighted vertex normals, faceVarying: the vertex normal at each corner, uniform: face normals). Sublayer it
+over the input, or use --preview. Command-line settings override the PatchRelaxAPI attributes, which override
+the schema fallbacks. With --frames, samples outside the range are copied unchanged (a stronger layer's samples
+hide all weaker ones). .usdc output is refused: openusd 0.6.0 writes crate files Pixar's USD cannot read.";
 
 /// Relax meshes and write the relaxed points as a new layer.
 #[derive(Args, Debug)]

@@ -50,6 +50,8 @@ pub enum Progress<'a> {
     Prim { index: usize, count: usize, path: &'a str, frames: usize },
     /// One more frame of the current prim is relaxed.
     Frame,
+    /// Writing the output layers starts.
+    Write { path: &'a Path },
 }
 
 /// Run the job; `progress` is told about prims and frames as they go.
@@ -69,7 +71,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     for (index, path) in targets.iter().enumerate() {
         let (out, rep) = relax_prim(&input, path, job, &|p| match p {
             Progress::Prim { frames, .. } => progress(Progress::Prim { index, count: targets.len(), path, frames }),
-            Progress::Frame => progress(Progress::Frame),
+            other => progress(other),
         })?;
         timings.read += rep.timings.read;
         timings.relax += rep.timings.setup + rep.timings.relax;
@@ -80,6 +82,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     input.check_composition()?;
 
     let t = Instant::now();
+    progress(Progress::Write { path: &job.output });
     let meta = input.layer_metadata()?;
     let custom = custom_layer_data(&input, &prims);
     let data = write::build(&meta, outputs, custom)?;

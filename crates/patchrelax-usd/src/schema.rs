@@ -1,7 +1,8 @@
 //! The `PatchRelaxAPI` schema (schemas/schema.usda): which meshes are relaxed and with which settings.
 //!
 //! openusd does not load schema plugins, so the schema's fallbacks are applied here: an attribute that no layer
-//! authors takes the value below. Command-line [`Overrides`] then win over both.
+//! authors takes the value below. Settings are read at their default value (like `UsdAttribute::Get()`), else
+//! at their earliest time sample. Command-line [`Overrides`] then win over both.
 //!
 //! | attribute | type | fallback |
 //! |---|---|---|
@@ -18,7 +19,7 @@
 //! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
 
 use crate::error::{Error, Result};
-use crate::read::{Input, static_value, type_of};
+use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
 use patchrelax::RotationMode;
@@ -276,7 +277,7 @@ struct Reader<'a> {
 impl Reader<'_> {
     fn value(&self, name: &str) -> Result<Option<Value>> {
         let attr_name = format!("patchRelax:{name}");
-        static_value(&self.prim.attribute(attr_name.as_str()))
+        default_or_earliest(&self.prim.attribute(attr_name.as_str()))
             .map_err(|e| self.input.attr_err(self.path, &attr_name, &e))
     }
 
