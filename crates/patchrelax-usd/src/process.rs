@@ -7,7 +7,8 @@
 //! failure leaves no output behind.
 //!
 //! With `--frames START:END` only samples in that closed range are relaxed; the other samples are copied
-//! unchanged into the output layer, because a stronger layer with samples hides every weaker sample.
+//! unchanged into the output layer, because a stronger layer with samples hides every weaker sample. A mesh
+//! whose `points` have no samples (only a default) is relaxed whatever the range.
 
 use crate::atomic::{self, Staged};
 use crate::derived::{self, Interpolation};

@@ -334,3 +334,33 @@ impl Reader<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rest_override_selects_layout() {
+        let mut s = PrimSettings::default();
+        s.apply(&Overrides { rest: Some(RestOverride::Time(3.0)), alpha: Some(0.5), ..Default::default() });
+        assert_eq!((s.layout, s.rest_time, s.alpha), (Layout::RestTime, Some(3.0), 0.5));
+        s.apply(&Overrides { rest: Some(RestOverride::Attr("primvars:pref".into())), ..Default::default() });
+        assert_eq!((s.layout, s.rest_attr.as_str()), (Layout::RestAttr, "primvars:pref"));
+    }
+
+    #[test]
+    fn identity_and_zero_iterations_are_refused() {
+        let s = PrimSettings { layout: Layout::Current, ..PrimSettings::default() };
+        let msg = s.check("f.usda", "/m").unwrap_err().to_string();
+        assert!(msg.contains("identity") && msg.contains("--alpha 0"), "{msg}");
+        assert!(PrimSettings { alpha: 0.0, ..s.clone() }.check("f", "/m").is_ok());
+        assert!(PrimSettings { iterations: 0, ..PrimSettings::default() }.check("f", "/m").is_err());
+    }
+
+    #[test]
+    fn tokens_parse() {
+        assert_eq!(parse_layout("restAttr"), Some(Layout::RestAttr));
+        assert_eq!(parse_layout("rest"), None);
+        assert_eq!(parse_rotation_mode("fit"), Some(RotationMode::Fit));
+    }
+}

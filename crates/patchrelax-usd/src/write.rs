@@ -214,3 +214,45 @@ pub fn from_json(v: &serde_json::Value) -> Option<Value> {
         J::Object(o) => Some(dictionary(o.iter().filter_map(|(k, v)| from_json(v).map(|v| (k.clone(), v))))),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_usda_output_is_accepted() {
+        assert!(check_format(Path::new("a/out.usda")).is_ok());
+        for bad in ["out.usdc", "out.usd", "out.usdz", "out", "out.json"] {
+            assert!(check_format(Path::new(bad)).is_err(), "{bad}");
+        }
+        let msg = check_format(Path::new("o.usdc")).unwrap_err().to_string();
+        assert!(msg.contains("o.usdc") && msg.contains("Pixar"), "{msg}");
+    }
+
+    #[test]
+    fn json_settings_become_typed_dictionary_values() {
+        let v = from_json(&serde_json::json!({"iterations": 4, "alpha": 1.0, "pinBoundary": true, "restTime": null}));
+        let Some(Value::Dictionary(d)) = v else { panic!("not a dictionary") };
+        assert_eq!(d.get("iterations"), Some(&Value::Int(4)));
+        assert_eq!(d.get("alpha"), Some(&Value::Double(1.0)));
+        assert_eq!(d.get("pinBoundary"), Some(&Value::Bool(true)));
+        assert!(!d.contains_key("restTime"));
+    }
+
+    #[test]
+    fn output_layer_has_overs_samples_and_metadata() {
+        let meta = LayerMetadata { up_axis: Some("Y".into()), time_codes_per_second: Some(30.0), ..Default::default() };
+        let prim = PrimOutput {
+            path: "/A/m".into(),
+            times: Some(vec![1.0, 2.0]),
+            points: vec![vec![[0.0, 0.0, 0.0]], vec![[1.0, 0.0, 0.0]]],
+            extents: vec![[[0.0; 3], [0.0; 3]], [[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]],
+            normals: vec![],
+        };
+        let data = build(&meta, vec![prim], dictionary([])).unwrap();
+        let text = openusd::usda::TextWriter::write_to_string(&data).unwrap();
+        assert!(text.contains("upAxis = \"Y\"") && text.contains("timeCodesPerSecond = 30"), "{text}");
+        assert!(text.contains("over \"A\"") && text.contains("over \"m\"") && !text.contains("def "), "{text}");
+        assert!(text.contains("points.timeSamples") && text.contains("extent.timeSamples"), "{text}");
+    }
+}
