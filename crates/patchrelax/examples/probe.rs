@@ -28,7 +28,7 @@ fn main() {
     };
     print!("start {:.3}", err(&x));
     let x_start = x.clone();
-    for k in [1u32, 2, 4, 8, 16] {
+    for k in [1u32, 4, 16, 32, 64] {
         let mut x = x_start.clone();
         relax(&st, &rest, &mut x, &Settings { iterations: 25 * k, ..s.clone() }).unwrap();
         let w = worst(&x);
@@ -46,7 +46,15 @@ fn main() {
             .sum::<glam::DVec3>()
             .normalize();
         let e = x[w] - mesh.points[w];
-        print!(" | {}:{:.3} n{:.2}", k * 25, err(&x), e.dot(nrm) / l);
+        print!(
+            " | {}:{:.3} n{:.2} v{}{} val{}",
+            k * 25,
+            err(&x),
+            e.dot(nrm) / l,
+            w,
+            if st.is_boundary(w) { "b" } else { "" },
+            st.ring(w).len()
+        );
     }
     println!();
 }

@@ -27,7 +27,10 @@ fn main() {
         for rot in [RotationMode::Frames, RotationMode::Fit] {
             for pin in [false, true] {
                 let mut row = Vec::new();
-                for beta in [0.0, 0.8, 1.0] {
+                let betas: Vec<f64> = std::env::var("BETAS")
+                    .map(|v| v.split(',').map(|b| b.parse().unwrap()).collect())
+                    .unwrap_or(vec![0.0, 0.8, 1.0]);
+                for &beta in &betas {
                     let s = Settings {
                         iterations: k,
                         rotation_mode: rot,
@@ -41,15 +44,8 @@ fn main() {
                     let err = x.iter().zip(&mesh.points).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max) / l;
                     row.push(err);
                 }
-                println!(
-                    "{:<22} {:<7} {:<7} {:>8.3} {:>8.3} {:>8.3}",
-                    name,
-                    format!("{rot:?}"),
-                    if pin { "pinned" } else { "free" },
-                    row[0],
-                    row[1],
-                    row[2]
-                );
+                let cells: String = row.iter().map(|e| format!("{e:>8.3}")).collect();
+                println!("{:<22} {:<7} {:<7} {cells}", name, format!("{rot:?}"), if pin { "pinned" } else { "free" });
             }
         }
     }

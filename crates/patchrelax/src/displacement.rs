@@ -1,9 +1,9 @@
 //! The per-vertex update: 3D displacement `d_i = v_i − α R_i v̂_i` (ALGORITHM.md §6) and its blend with the
-//! surface-constrained target (§7, A15).
+//! surface-constrained target (§7, A15), including the stabilised variants chosen in §13 (see the crate docs).
 //!
-//! With mirrored boundary weights (the stable default, see `rest.rs`) a boundary vertex uses the transfer weights
-//! `W'` for the rest-layout term and keeps the literal half-disk weights `W` for the smoothing term:
-//! `d = (1 − α) v_W + α (v_W' − R v̂_W')`, which is still affine in α and equals §6 for every interior vertex.
+//! With mirrored boundary weights a boundary vertex uses the transfer weights `W'` for the rest-layout term and
+//! keeps the literal half-disk weights `W` for the smoothing term: `d = (1 − α) v_W + α (v_W' − R v̂_W')`, still
+//! affine in α and equal to §6 at every interior vertex.
 
 use crate::frame::{fit_rotation, frame, star_normal, wedge_normal};
 use crate::rest::{FitRest, NO_CHART, NO_FRAME, Rest, face_normal_sum};
@@ -11,12 +11,29 @@ use crate::settings::{RotationMode, Settings, SurfaceMode};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::surface::lift;
-use glam::{DMat3, DVec2, DVec3};
+use glam::{DMat3, DQuat, DVec2, DVec3};
+
+/// Exponent `k` of the tangent surface mode's normal-offset share `1 − β^k`: the share of the rest offset's normal
+/// part that the surface step transfers. Near β = 1 a vertex can hardly move along its normal, so transferring the
+/// rest offset's normal part through a tilted rotation only produces a spurious sideways push; measured on the §13
+/// meshes, k = 20 keeps β ≤ 0.8 identical to the full transfer and makes β = 1 stable.
+pub const NORMAL_TRANSFER_EXPONENT: i32 = 20;
+
+/// Per-iteration context shared by all vertices.
+pub struct Pass<'a> {
+    /// Current points (read only: Jacobi).
+    pub x: &'a [DVec3],
+    /// Unit normals of the input pose, for the tangent surface mode (empty otherwise).
+    pub input_normals: &'a [DVec3],
+    /// Per-vertex pose rotations `R_j` for rotation smoothing (empty when off; zero quaternion = none).
+    pub rotations: &'a [DQuat],
+}
 
 /// New position of vertex `i` before the mask is applied, or `None` when the vertex does not move this iteration
 /// (frozen star, no rest chart, or — when α ≠ 0 — no pose frame, A29).
 #[inline]
-pub fn update(stencils: &Stencils, rest: &Rest, x: &[DVec3], i: usize, s: &Settings, star: &mut Star) -> Option<DVec3> {
+pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Settings, star: &mut Star) -> Option<DVec3> {
+    let x = pass.x;
     if stencils.is_frozen(i) || rest.flags[i] & NO_CHART != 0 || !star.measure(stencils, x, i) {
         return None;
     }
@@ -28,31 +45,25 @@ pub fn update(stencils: &Stencils, rest: &Rest, x: &[DVec3], i: usize, s: &Setti
     let w = rest.transfer_weights(stencils, i);
     let literal = rest.half_disk_weights(i);
     let xi = x[i];
-    let l = star.mean_length;
     let weighted = |w: &[f64]| -> DVec3 { star.spokes.iter().zip(w).map(|(e, w)| *e * *w).sum() };
     let v = weighted(w);
-    // Smoothing term with the literal weights where they differ from the transfer weights (boundary stars).
+    // Smoothing share with the literal weights where they differ from the transfer weights (boundary stars).
     let smoothing = match literal {
         Some(lw) if s.alpha != 1.0 => (1.0 - s.alpha) * (weighted(lw) - v),
         _ => DVec3::ZERO,
     };
-    let needs_normal = rotate || (s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Tangent);
-    let normal = if needs_normal {
-        star_normal(wedge_normal(&star.spokes, &star.degenerate, boundary), l, || face_normal_sum(stencils, x, i))
+    // R_i as a matrix applied to rest-frame coordinates: R F̂ (so R v̂ = (R F̂) v̂_local).
+    let rotated_frame = if rotate {
+        if pass.rotations.is_empty() {
+            Some(pose_rotation_frame(stencils, rest, x, i, s, star)?)
+        } else {
+            Some(DMat3::from_quat(smoothed_rotation(stencils, pass.rotations, i, w)? * rest.frames[i]))
+        }
     } else {
         None
     };
-    let rv = if rotate {
-        let n = normal?;
-        match (&rest.fit, s.rotation_mode) {
-            (Some(fit), RotationMode::Fit) => {
-                fit_rotation(fit_covariance(stencils, fit, i, &star.spokes, n)) * rest.offset[i]
-            }
-            _ => frame(n, star.spokes[rest.anchor(i)], l)? * rest.offset[i],
-        }
-    } else {
-        DVec3::ZERO
-    };
+    let local = rest.offset[i];
+    let rv = rotated_frame.map_or(DVec3::ZERO, |m| m * local);
     let d = v - s.alpha * rv + smoothing;
     let x3 = xi + s.step * d;
     let beta = s.surface_blend;
@@ -60,14 +71,70 @@ pub fn update(stencils: &Stencils, rest: &Rest, x: &[DVec3], i: usize, s: &Setti
         return Some(x3);
     }
     let xs = match s.surface_mode {
-        // Stable surface mode: the 3D step without its normal component (moves in the tangent plane).
-        SurfaceMode::Tangent => match normal {
-            Some(n) => x3 - (s.step * d.dot(n)) * n,
-            None => x3,
-        },
+        SurfaceMode::Tangent => {
+            // The surface share moves in the input tangent plane; it transfers the rest offset's tangential part and
+            // a share 1 − β^k of its normal part (see NORMAL_TRANSFER_EXPONENT).
+            let n0 = pass.input_normals[i];
+            let keep = 1.0 - beta.powi(NORMAL_TRANSFER_EXPONENT);
+            let rv_s = rotated_frame.map_or(DVec3::ZERO, |m| m * DVec3::new(local.x, local.y, keep * local.z));
+            let ds = v - s.alpha * rv_s + smoothing;
+            xi + s.step * (ds - ds.dot(n0) * n0)
+        }
         SurfaceMode::Lift => surface_lift(stencils, rest, i, s, star, w, literal, boundary),
     };
     Some(xi + (1.0 - beta) * (x3 - xi) + beta * (xs - xi))
+}
+
+/// `R_i F̂_i` of the unsmoothed rotation: the pose frame `F_i` (`frames`) or `R_fit F̂_i` (`fit`).
+#[inline]
+fn pose_rotation_frame(
+    stencils: &Stencils,
+    rest: &Rest,
+    x: &[DVec3],
+    i: usize,
+    s: &Settings,
+    star: &Star,
+) -> Option<DMat3> {
+    let boundary = stencils.is_boundary(i);
+    let l = star.mean_length;
+    let n = star_normal(wedge_normal(&star.spokes, &star.degenerate, boundary), l, || face_normal_sum(stencils, x, i))?;
+    match (&rest.fit, s.rotation_mode) {
+        (Some(fit), RotationMode::Fit) => {
+            let rest_frame = DMat3::from_quat(rest.frames[i]);
+            Some(fit_rotation(fit_covariance(stencils, fit, i, &star.spokes, n, rest_frame.z_axis)) * rest_frame)
+        }
+        _ => frame(n, star.spokes[rest.anchor(i)], l),
+    }
+}
+
+/// The pose rotation `R_i = F_i F̂_iᵀ` of vertex `i` as a quaternion, or the zero quaternion when it has none.
+/// Measures the star into `star`.
+pub fn pose_rotation(stencils: &Stencils, rest: &Rest, x: &[DVec3], i: usize, s: &Settings, star: &mut Star) -> DQuat {
+    let zero = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
+        return zero;
+    }
+    match pose_rotation_frame(stencils, rest, x, i, s, star) {
+        Some(m) => (DQuat::from_mat3(&m) * rest.frames[i].conjugate()).normalize(),
+        None => zero,
+    }
+}
+
+/// Rotation smoothing (§13 fix): the mean of the neighbours' rotations `R_j`, weighted by the transfer weights, with
+/// quaternion signs aligned to vertex `i`'s own rotation. `None` when vertex `i` has no rotation itself (A29).
+#[inline]
+fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usize, w: &[f64]) -> Option<DQuat> {
+    let own = rotations[i];
+    if own.length_squared() == 0.0 {
+        return None;
+    }
+    let mut sum = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    for (&j, &wj) in stencils.ring(i).iter().zip(w) {
+        let q = rotations[j as usize];
+        sum = sum + if q.dot(own) < 0.0 { -q } else { q } * wj;
+    }
+    let len = sum.length();
+    Some(if len > 1e-6 { sum / len } else { own })
 }
 
 /// §7: the same displacement computed in the pose decal chart and lifted onto the star (absolute position).
@@ -114,7 +181,14 @@ fn surface_lift(
 }
 
 /// Cross-covariance `C = Σ e_k ê_kᵀ + ℓ̂² n n̂ᵀ` of the `fit` rotation (§5), uniform spoke weights.
-fn fit_covariance(stencils: &Stencils, fit: &FitRest, i: usize, spokes: &[DVec3], n: DVec3) -> DMat3 {
+fn fit_covariance(
+    stencils: &Stencils,
+    fit: &FitRest,
+    i: usize,
+    spokes: &[DVec3],
+    n: DVec3,
+    rest_normal: DVec3,
+) -> DMat3 {
     let rest_center = fit.points[i];
     let mut c = DMat3::ZERO;
     let mut rest_length = 0.0;
@@ -124,7 +198,7 @@ fn fit_covariance(stencils: &Stencils, fit: &FitRest, i: usize, spokes: &[DVec3]
         c += outer(*e, r);
     }
     let l = rest_length / spokes.len().max(1) as f64;
-    c + outer(n, fit.normals[i]) * (l * l)
+    c + outer(n, rest_normal) * (l * l)
 }
 
 #[inline]

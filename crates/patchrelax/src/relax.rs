@@ -3,11 +3,13 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
-use crate::displacement::update;
+use crate::displacement::{Pass, pose_rotation, update};
 use crate::error::Result;
+use crate::frame::{star_normal, wedge_normal};
 use crate::points::{Point, check_points};
 use crate::rest::Rest;
-use crate::settings::Settings;
+use crate::rest::face_normal_sum;
+use crate::settings::{Settings, SurfaceMode};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use glam::DVec3;
@@ -54,8 +56,20 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
         ..Stats::default()
     };
     let mask = s.mask.as_deref();
+    let input_normals = match (s.surface_blend > 0.0, s.surface_mode) {
+        (true, SurfaceMode::Tangent) => input_normals(stencils, x),
+        _ => Vec::new(),
+    };
+    let mut rotations = Vec::new();
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
+        if s.rotation_smoothing && s.alpha != 0.0 {
+            (0..stencils.len())
+                .into_par_iter()
+                .map_init(Star::default, |star, i| pose_rotation(stencils, rest, current, i, s, star))
+                .collect_into_vec(&mut rotations);
+        }
+        let pass = Pass { x: current, input_normals: &input_normals, rotations: &rotations };
         let (max_step, skipped) = y
             .par_chunks_mut(CHUNK)
             .enumerate()
@@ -70,7 +84,7 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
                         *yi = xi;
                         continue;
                     }
-                    match update(stencils, rest, current, i, s, star) {
+                    match update(stencils, rest, &pass, i, s, star) {
                         Some(target) => {
                             let step = m * (target - xi);
                             *yi = xi + step;
@@ -97,4 +111,19 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     stats.skipped_updates =
         stats.skipped_updates.saturating_sub(stats.frozen_vertices as u64 * stats.iterations as u64);
     stats
+}
+
+/// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps
+/// each vertex in.
+fn input_normals(stencils: &Stencils, x: &[DVec3]) -> Vec<DVec3> {
+    (0..stencils.len())
+        .into_par_iter()
+        .map_init(Star::default, |star, i| {
+            if stencils.is_frozen(i) || !star.measure(stencils, x, i) {
+                return DVec3::ZERO;
+            }
+            let wedge = wedge_normal(&star.spokes, &star.degenerate, stencils.is_boundary(i));
+            star_normal(wedge, star.mean_length, || face_normal_sum(stencils, x, i)).unwrap_or(DVec3::ZERO)
+        })
+        .collect()
 }

@@ -1,8 +1,9 @@
 //! Rest ("baseline patch layout") data precomputed once per rest shape (ALGORITHM.md §8 precompute, A16).
 //!
 //! Per vertex: the span-aware weights of the rest chart (§4), the anchor spoke (A9, §13), the rest offset
-//! `v̂ = Σ w ê` stored in the rest frame's coordinates so each iteration only builds the pose frame (§5–§6), and the
-//! 2D rest offset `v̂^2D = Σ w û` in anchor-aligned chart coordinates for the surface mode (§7).
+//! `v̂ = Σ w ê` stored in the rest frame's coordinates so each iteration only builds the pose frame (§5–§6), the rest
+//! frame itself (for rotation smoothing and the tangent surface mode), and the 2D rest offset `v̂^2D = Σ w û` in
+//! anchor-aligned chart coordinates for the literal surface mode (§7).
 
 use crate::decal::EPS;
 use crate::error::{Error, Result};
@@ -12,7 +13,7 @@ use crate::settings::{Anchor, BoundaryWeights, RotationMode, Settings};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::weights::span_weights;
-use glam::{DMat3, DVec2, DVec3};
+use glam::{DMat3, DQuat, DVec2, DVec3};
 use rayon::prelude::*;
 
 /// The rest star has no chart: the vertex never moves (A27).
@@ -29,8 +30,10 @@ pub struct Rest {
     pub(crate) weights: Vec<f64>,
     /// Anchor spoke position within each ring.
     pub(crate) anchor: Vec<u16>,
-    /// `v̂`: rest-frame coordinates (`frames`) or world coordinates (`fit`).
+    /// `v̂` in rest-frame coordinates `F̂ᵀ v̂`.
     pub(crate) offset: Vec<DVec3>,
+    /// Rest frames `F̂ = [t̂ b̂ n̂]` as unit quaternions (identity where the star has none).
+    pub(crate) frames: Vec<DQuat>,
     /// `v̂^2D`: anchor-aligned chart coordinates (`frames`) or raw chart coordinates (`fit`).
     pub(crate) offset2d: Vec<DVec2>,
     pub(crate) flags: Vec<u8>,
@@ -39,7 +42,7 @@ pub struct Rest {
     /// `half_disk`, or `u32::MAX` when the star uses one set of weights).
     pub(crate) half_disk_start: Vec<u32>,
     pub(crate) half_disk: Vec<f64>,
-    /// `fit` mode only: rest points, rest normals and rest chart points (per spoke).
+    /// `fit` mode only: rest points and rest chart points (per spoke).
     pub(crate) fit: Option<FitRest>,
     pub(crate) mean_edge_length: f64,
 }
@@ -47,7 +50,6 @@ pub struct Rest {
 #[derive(Debug, Clone)]
 pub(crate) struct FitRest {
     pub points: Vec<DVec3>,
-    pub normals: Vec<DVec3>,
     pub chart: Vec<DVec2>,
 }
 
@@ -57,7 +59,7 @@ struct VertexRest {
     offset: DVec3,
     offset2d: DVec2,
     flags: u8,
-    normal: DVec3,
+    frame: DQuat,
     half_disk: Option<Vec<f64>>,
 }
 
@@ -114,6 +116,7 @@ impl Rest {
             weights,
             anchor: Vec::with_capacity(n),
             offset: Vec::with_capacity(n),
+            frames: Vec::with_capacity(n),
             offset2d: Vec::with_capacity(n),
             flags: Vec::with_capacity(n),
             boundary_rule: settings.boundary_weights,
@@ -122,7 +125,6 @@ impl Rest {
             fit: None,
             mean_edge_length,
         };
-        let mut normals = Vec::new();
         for v in per_vertex {
             rest.anchor.push(v.anchor);
             rest.offset.push(v.offset);
@@ -135,12 +137,10 @@ impl Rest {
                 }
                 None => rest.half_disk_start.push(u32::MAX),
             }
-            if settings.rotation_mode == RotationMode::Fit {
-                normals.push(v.normal);
-            }
+            rest.frames.push(v.frame);
         }
         if settings.rotation_mode == RotationMode::Fit {
-            rest.fit = Some(FitRest { points, normals, chart: fit_chart });
+            rest.fit = Some(FitRest { points, chart: fit_chart });
         }
         Ok(rest)
     }
@@ -205,10 +205,11 @@ impl Rest {
 
     /// Heap bytes held by the rest data.
     pub fn heap_bytes(&self) -> usize {
-        let fit = self.fit.as_ref().map_or(0, |f| 24 * (f.points.len() + f.normals.len()) + 16 * f.chart.len());
+        let fit = self.fit.as_ref().map_or(0, |f| 24 * f.points.len() + 16 * f.chart.len());
         8 * self.weights.len()
             + 2 * self.anchor.len()
             + 24 * self.offset.len()
+            + 32 * self.frames.len()
             + 16 * self.offset2d.len()
             + self.flags.len()
             + 4 * self.half_disk_start.len()
@@ -258,7 +259,7 @@ fn vertex_rest(
         offset: DVec3::ZERO,
         offset2d: DVec2::ZERO,
         flags: NO_CHART,
-        normal: DVec3::Z,
+        frame: DQuat::IDENTITY,
         half_disk: None,
     };
     if stencils.is_frozen(i) || !star.measure(stencils, points, i) {
@@ -276,6 +277,7 @@ fn vertex_rest(
         .flatten();
     let offset: DVec3 = star.spokes.iter().zip(w.iter()).map(|(e, w)| *e * *w).sum();
     let offset2d: DVec2 = star.chart.iter().zip(w.iter()).map(|(u, w)| *u * *w).sum();
+    let offset2d_raw = offset2d;
     let normal = star_normal(wedge_normal(&star.spokes, &star.degenerate, boundary), star.mean_length, || {
         face_normal_sum(stencils, points, i)
     });
@@ -289,31 +291,30 @@ fn vertex_rest(
     if let Some(c) = fit_chart {
         c.copy_from_slice(&star.chart);
     }
+    let anchor = anchor.min(u16::MAX as usize) as u16;
     let mut flags = 0;
-    let frame = normal.and_then(|n| crate::frame::frame(n, star.spokes[anchor], star.mean_length));
-    let (offset, offset2d) = match (settings.rotation_mode, frame) {
-        (RotationMode::Frames, Some(f)) => {
-            (f.transpose() * offset, DVec2::from_angle(-star.angles[anchor]).rotate(offset2d))
+    let frame = normal.and_then(|n| crate::frame::frame(n, star.spokes[anchor as usize], star.mean_length));
+    // The fit rotation needs only the normal; its rest frame may take any tangent.
+    let frame = match (frame, normal, settings.rotation_mode) {
+        (None, Some(n), RotationMode::Fit) => {
+            let t = n.any_orthonormal_vector();
+            Some(DMat3::from_cols(t, n.cross(t), n))
         }
-        (RotationMode::Frames, None) => {
+        (f, _, _) => f,
+    };
+    let (offset, offset2d, frame) = match frame {
+        Some(f) => (
+            f.transpose() * offset,
+            DVec2::from_angle(-star.angles[anchor as usize]).rotate(offset2d),
+            DQuat::from_mat3(&f).normalize(),
+        ),
+        None => {
             flags |= NO_FRAME;
-            (DMat3::IDENTITY * offset, offset2d)
-        }
-        (RotationMode::Fit, _) => {
-            if normal.is_none() {
-                flags |= NO_FRAME;
-            }
-            (offset, offset2d)
+            (offset, offset2d, DQuat::IDENTITY)
         }
     };
-    VertexRest {
-        anchor: anchor.min(u16::MAX as usize) as u16,
-        offset,
-        offset2d,
-        flags,
-        normal: normal.unwrap_or(DVec3::Z),
-        half_disk,
-    }
+    let offset2d = if settings.rotation_mode == RotationMode::Fit { offset2d_raw } else { offset2d };
+    VertexRest { anchor, offset, offset2d, flags, frame, half_disk }
 }
 
 /// Transfer weights of a boundary star from its half-disk chart mirrored across the boundary (§13 fix).

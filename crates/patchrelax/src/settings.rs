@@ -75,6 +75,10 @@ pub struct Settings {
     pub surface_mode: SurfaceMode,
     /// Boundary star weights (default mirrored; literal: half-disk).
     pub boundary_weights: BoundaryWeights,
+    /// Rotation smoothing (default on; literal: off): each vertex transfers its rest offset with the mean of its
+    /// neighbours' rotations `R_j` instead of its own `R_i`, which removes the noise feedback through a single star's
+    /// frame (§13).
+    pub rotation_smoothing: bool,
     /// Stop early when the longest step of an iteration is at most `tolerance` × mean edge length.
     pub tolerance: Option<f64>,
     /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
@@ -93,6 +97,7 @@ impl Default for Settings {
             anchor: Anchor::Tangential,
             surface_mode: SurfaceMode::Tangent,
             boundary_weights: BoundaryWeights::Mirrored,
+            rotation_smoothing: true,
             tolerance: None,
             mask: None,
         }
@@ -106,6 +111,7 @@ impl Settings {
             anchor: Anchor::First,
             surface_mode: SurfaceMode::Lift,
             boundary_weights: BoundaryWeights::HalfDisk,
+            rotation_smoothing: false,
             ..Settings::default()
         }
     }
