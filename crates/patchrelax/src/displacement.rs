@@ -131,7 +131,7 @@ fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usize, w: &[f6
     let mut sum = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
     for (&j, &wj) in stencils.ring(i).iter().zip(w) {
         let q = rotations[j as usize];
-        sum = sum + if q.dot(own) < 0.0 { -q } else { q } * wj;
+        sum += if q.dot(own) < 0.0 { -q } else { q } * wj;
     }
     let len = sum.length();
     Some(if len > 1e-6 { sum / len } else { own })

@@ -134,10 +134,8 @@ impl Settings {
         if self.step <= 0.0 || self.step > 1.0 {
             return Err(Error::BadSetting { name: "step", value: self.step, reason: "must lie in (0, 1]" });
         }
-        if let Some(t) = self.tolerance {
-            if !(t.is_finite() && t >= 0.0) {
-                return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });
-            }
+        if let Some(t) = self.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0)) {
+            return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });
         }
         if let Some(mask) = &self.mask {
             if mask.len() != point_count {

@@ -9,6 +9,7 @@ use std::f64::consts::TAU;
 
 /// Lift chart target `p` onto the star of a vertex at `center` whose neighbours are `neighbours` (chart points `u`,
 /// angles `phi`, degeneracy flags). Returns the lifted 3D point.
+#[allow(clippy::too_many_arguments)]
 pub fn lift(
     p: DVec2,
     center: DVec3,

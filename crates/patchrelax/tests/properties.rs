@@ -6,7 +6,10 @@ use patchrelax::{Rest, RotationMode, Settings, Stencils, SurfaceMode, relax};
 use proptest::prelude::*;
 
 /// A random quad/triangle grid mesh with some faces dropped, split or fanned, and random (possibly degenerate) points.
-fn mesh() -> impl Strategy<Value = (Vec<i32>, Vec<i32>, Vec<[f64; 3]>, Vec<[f64; 3]>)> {
+/// Face vertex counts, face vertex indices, rest points, pose points.
+type RandomMesh = (Vec<i32>, Vec<i32>, Vec<[f64; 3]>, Vec<[f64; 3]>);
+
+fn mesh() -> impl Strategy<Value = RandomMesh> {
     (2usize..6, 2usize..6).prop_flat_map(|(nx, ny)| {
         let n = (nx + 1) * (ny + 1);
         let faces = nx * ny;
