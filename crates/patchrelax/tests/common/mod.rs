@@ -30,7 +30,7 @@ pub fn read_usda(name: &str) -> Mesh {
     };
     let ints = |s: String| s.split(',').filter(|t| !t.trim().is_empty()).map(|t| t.trim().parse().unwrap()).collect();
     let floats: Vec<f64> = array("point3f[] points")
-        .split(|c| c == ',' || c == '(' || c == ')')
+        .split([',', '(', ')'])
         .filter(|t| !t.trim().is_empty())
         .map(|t| t.trim().parse().unwrap())
         .collect();
