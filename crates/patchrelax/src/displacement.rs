@@ -86,7 +86,7 @@ pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Setti
 }
 
 /// `R_i F̂_i` of the unsmoothed rotation: the pose frame `F_i` (`frames`) or `R_fit F̂_i` (`fit`).
-#[inline]
+#[inline(always)]
 fn pose_rotation_frame(
     stencils: &Stencils,
     rest: &Rest,
@@ -118,6 +118,63 @@ pub fn pose_rotation(stencils: &Stencils, rest: &Rest, x: &[DVec3], i: usize, s:
         Some(m) => (DQuat::from_mat3(&m) * rest.frames[i].conjugate()).normalize(),
         None => zero,
     }
+}
+
+/// First pass of a smoothed iteration: vertex `i`'s own rotation `R_i` (zero quaternion when it has none) and its
+/// weighted Laplacian including the boundary smoothing share, `v + (1 − α)(v_W − v)`; `None` when the vertex does not
+/// move (frozen, no rest chart, no rest frame).
+#[inline]
+pub fn local_state(
+    stencils: &Stencils,
+    rest: &Rest,
+    x: &[DVec3],
+    i: usize,
+    s: &Settings,
+    star: &mut Star,
+) -> Option<(DQuat, DVec3)> {
+    if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
+        return None;
+    }
+    let w = rest.transfer_weights(stencils, i);
+    let weighted = |w: &[f64]| -> DVec3 { star.spokes.iter().zip(w).map(|(e, w)| *e * *w).sum() };
+    let v = weighted(w);
+    let base = match rest.half_disk_weights(i) {
+        Some(lw) if s.alpha != 1.0 => v + (1.0 - s.alpha) * (weighted(lw) - v),
+        _ => v,
+    };
+    let q = match pose_rotation_frame(stencils, rest, x, i, s, star) {
+        Some(m) => (DQuat::from_mat3(&m) * rest.frames[i].conjugate()).normalize(),
+        None => DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+    };
+    Some((q, base))
+}
+
+/// Second pass of a smoothed iteration (3D and tangent surface modes): the update of vertex `i` from the first pass's
+/// rotations and Laplacians, without measuring its star again.
+#[inline]
+pub fn update_from_state(
+    stencils: &Stencils,
+    rest: &Rest,
+    pass: &Pass,
+    bases: &[Option<DVec3>],
+    i: usize,
+    s: &Settings,
+) -> Option<DVec3> {
+    let base = bases[i]?;
+    let w = rest.transfer_weights(stencils, i);
+    let m = DMat3::from_quat(smoothed_rotation(stencils, pass.rotations, i, w)? * rest.frames[i]);
+    let local = rest.offset[i];
+    let xi = pass.x[i];
+    let x3 = xi + s.step * (base - s.alpha * (m * local));
+    let beta = s.surface_blend;
+    if beta == 0.0 {
+        return Some(x3);
+    }
+    let n0 = pass.input_normals[i];
+    let keep = 1.0 - beta.powi(NORMAL_TRANSFER_EXPONENT);
+    let ds = base - s.alpha * (m * DVec3::new(local.x, local.y, keep * local.z));
+    let xs = xi + s.step * (ds - ds.dot(n0) * n0);
+    Some(xi + (1.0 - beta) * (x3 - xi) + beta * (xs - xi))
 }
 
 /// Rotation smoothing (§13 fix): the mean of the neighbours' rotations `R_j`, weighted by the transfer weights, with

@@ -3,7 +3,7 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
-use crate::displacement::{Pass, pose_rotation, update};
+use crate::displacement::{Pass, local_state, pose_rotation, update, update_from_state};
 use crate::error::Result;
 use crate::frame::{star_normal, wedge_normal};
 use crate::points::{Point, check_points};
@@ -12,7 +12,7 @@ use crate::rest::face_normal_sum;
 use crate::settings::{Settings, SurfaceMode};
 use crate::star::Star;
 use crate::stencil::Stencils;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 /// Vertices per rayon task.
@@ -60,10 +60,26 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
         (true, SurfaceMode::Tangent) => input_normals(stencils, x),
         _ => Vec::new(),
     };
+    let smoothed = s.rotation_smoothing && s.alpha != 0.0;
+    // Two cheap passes instead of measuring every star twice, unless the literal lift needs the pose charts.
+    let two_pass = smoothed && !(s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift);
     let mut rotations = Vec::new();
+    let mut bases: Vec<Option<DVec3>> = Vec::new();
+    let mut states = Vec::new();
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
-        if s.rotation_smoothing && s.alpha != 0.0 {
+        if two_pass {
+            (0..stencils.len())
+                .into_par_iter()
+                .map_init(Star::default, |star, i| local_state(stencils, rest, current, i, s, star))
+                .collect_into_vec(&mut states);
+            rotations.clear();
+            bases.clear();
+            for state in &states {
+                rotations.push(state.map_or(DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0), |(q, _)| q));
+                bases.push(state.map(|(_, b)| b));
+            }
+        } else if smoothed {
             (0..stencils.len())
                 .into_par_iter()
                 .map_init(Star::default, |star, i| pose_rotation(stencils, rest, current, i, s, star))
@@ -84,7 +100,12 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
                         *yi = xi;
                         continue;
                     }
-                    match update(stencils, rest, &pass, i, s, star) {
+                    let target = if two_pass {
+                        update_from_state(stencils, rest, &pass, &bases, i, s)
+                    } else {
+                        update(stencils, rest, &pass, i, s, star)
+                    };
+                    match target {
                         Some(target) => {
                             let step = m * (target - xi);
                             *yi = xi + step;

@@ -1,0 +1,70 @@
+//! Quick throughput probe: vertex-iterations per second of the method and the uniform Laplacian on a noisy torus.
+//! `cargo run --release -p patchrelax --example throughput -- [threads]` (the criterion bench is the reference).
+
+use glam::DVec3;
+use patchrelax::baselines::{SmoothParams, smooth_uniform};
+use patchrelax::{Rest, Settings, Stencils, relax};
+use std::time::Instant;
+
+fn torus(nu: usize, nv: usize) -> (Vec<i32>, Vec<i32>, Vec<DVec3>) {
+    let mut pts = Vec::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            let (u, v) = (i as f64 / nu as f64 * std::f64::consts::TAU, j as f64 / nv as f64 * std::f64::consts::TAU);
+            let r = 1.0 + 0.3 * v.cos();
+            pts.push(DVec3::new(r * u.cos(), r * u.sin(), 0.3 * v.sin()));
+        }
+    }
+    let mut idx = Vec::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            let a = |i: usize, j: usize| ((i % nu) * nv + (j % nv)) as i32;
+            idx.extend_from_slice(&[a(i, j), a(i + 1, j), a(i + 1, j + 1), a(i, j + 1)]);
+        }
+    }
+    (vec![4; nu * nv], idx, pts)
+}
+
+fn main() {
+    let threads: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(2);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let (c, i, rest) = torus(400, 250);
+    let mut seed = 1u64;
+    let pose: Vec<DVec3> = rest
+        .iter()
+        .map(|p| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            *p + DVec3::splat(((seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 0.005)
+        })
+        .collect();
+    pool.install(|| {
+        let n = rest.len() as f64;
+        let k = 40;
+        let t = Instant::now();
+        let st = Stencils::from_polygons(&c, &i, rest.len()).unwrap();
+        let ts = t.elapsed().as_secs_f64();
+        for (name, s) in [
+            ("3d", Settings { iterations: k, ..Settings::default() }),
+            ("3d-literal", Settings { iterations: k, ..Settings::literal() }),
+            ("surface0.8", Settings { iterations: k, surface_blend: 0.8, ..Settings::default() }),
+        ] {
+            let t = Instant::now();
+            let r = Rest::new(&st, &rest, &s).unwrap();
+            let tr = t.elapsed().as_secs_f64();
+            let mut x = pose.clone();
+            let t = Instant::now();
+            relax(&st, &r, &mut x, &s).unwrap();
+            let dt = t.elapsed().as_secs_f64();
+            println!(
+                "{name:<12} {:>7.1} M v-it/s  setup {:.1} ms (stencils {:.1})",
+                n * k as f64 / dt / 1e6,
+                (ts + tr) * 1e3,
+                ts * 1e3
+            );
+        }
+        let mut x = pose.clone();
+        let t = Instant::now();
+        smooth_uniform(&st, &mut x, &SmoothParams { iterations: k, ..SmoothParams::default() }).unwrap();
+        println!("laplacian    {:>7.1} M v-it/s", n * k as f64 / t.elapsed().as_secs_f64() / 1e6);
+    });
+}
