@@ -1,7 +1,8 @@
 //! `patchrelax demo`: a self-contained example. Builds a graded quad tube bent and twisted by two-bone linear
 //! blend skinning over five time samples (the undeformed tube is the rest prim, the skinned one applies
 //! PatchRelaxAPI), writes it as `demo.usda`, relaxes it through the same job as `relax`, writes the relaxed layer,
-//! a preview and a report next to it, and prints a before/after table of the core's metrics per frame.
+//! a preview and a report next to it, and prints a before/after table of the core's metrics per frame, followed by
+//! the headline rows of `patchrelax compare` on the small scenarios.
 
 use crate::relax::{run_job, summary};
 use crate::{CliResult, shapes};
@@ -56,6 +57,12 @@ pub fn run(args: DemoArgs) -> CliResult {
     println!("{}", summary(&report));
     println!("scene {}, report {}", input.display(), args.dir.join("demo.report.json").display());
     println!("view: usdview {}", args.dir.join("demo.preview.usda").display());
+    println!();
+    let tables: Vec<_> = patchrelax_scenes::all_scenarios(patchrelax_scenes::Size::Small)
+        .iter()
+        .map(patchrelax_scenes::compare)
+        .collect();
+    print!("{}", crate::compare::headline(&tables));
     Ok(())
 }
 

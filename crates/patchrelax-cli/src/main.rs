@@ -1,15 +1,18 @@
 //! `patchrelax`: Pixar's patch-based surface relaxation for USD stages, from the command line.
 //!
 //! Subcommands: `relax` (stage in, new layer out), `info` (what a stage holds), `core` (the relaxation without
-//! USD, JSON in and out), `demo` (a self-contained example scene) and `bench` (an end-to-end timing run).
+//! USD, JSON in and out), `demo` (a self-contained example scene), `bench` (an end-to-end timing run), `compare`
+//! (the method against the smoothing baselines on the talk's scenarios) and `render` (a mesh of a stage to PNG).
 //! Errors print one line on stderr and exit with status 1; usage errors exit with status 2.
 
 mod bench;
+mod compare;
 mod core_cmd;
 mod demo;
 mod info;
 mod progress;
 mod relax;
+mod render_cmd;
 mod shapes;
 
 use clap::{Parser, Subcommand};
@@ -31,7 +34,9 @@ Examples:
   patchrelax info shot.usda
   patchrelax core case.json -o result.json
   patchrelax demo demo-out/
-  patchrelax bench --vertices 100000 --frames 48";
+  patchrelax bench --vertices 100000 --frames 48
+  patchrelax compare --json compare.json --png panels/
+  patchrelax render shot.usda --prim /World/cloth --frame 12 --rest-prim /World/clothRest -o cloth.png";
 
 #[derive(Subcommand, Debug)]
 enum Command {
@@ -40,6 +45,8 @@ enum Command {
     Core(core_cmd::CoreArgs),
     Demo(demo::DemoArgs),
     Bench(bench::BenchArgs),
+    Compare(compare::CompareArgs),
+    Render(Box<render_cmd::RenderArgs>),
 }
 
 /// An error at the command's edge: one line for the user.
@@ -53,6 +60,8 @@ fn main() -> ExitCode {
         Command::Core(args) => core_cmd::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Compare(args) => compare::run(args),
+        Command::Render(args) => render_cmd::run(*args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,163 @@
+//! `patchrelax compare`: the talk's four claims (Figs. 1–4) as reproducible comparisons. Generates each scenario
+//! of `patchrelax-scenes`, runs the method and the baselines (uniform Laplacian, cotangent, Taubin, Delta Mush)
+//! with matched iteration counts, prints one table per scenario, and optionally writes all tables as JSON and one
+//! side-by-side panel PNG per scenario (input | Laplacian | Delta Mush | patchrelax).
+
+use crate::CliResult;
+use clap::{Args, ValueEnum};
+use patchrelax_scenes::compare::{COTANGENT, DELTA_MUSH, INPUT, LAPLACIAN, METHOD, MethodResult, TAUBIN};
+use patchrelax_scenes::{ComparisonTable, Scenario, Size, all_scenarios, compare, write_panel};
+use patchrelax_usd::atomic::{Staged, check_destination};
+use std::path::PathBuf;
+
+const EXAMPLES: &str = "\
+Examples:
+  patchrelax compare
+  patchrelax compare --size large --json compare.json --png panels/
+  patchrelax compare --scenario clumping --scenario volume
+
+Scenarios: edge_flows (Fig. 1, modeling mode), clumping (Fig. 2), articulation (Fig. 3), volume (Fig. 4).
+Edge error and distances are measured against the scenario's ground truth when it has one, else its rest.
+Each panel PNG is named after its scenario (DIR/clumping.png, ...); faces are coloured by the log2 ratio of
+their edge lengths to the rest.";
+
+/// Compare patchrelax with Laplacian, cotangent, Taubin and Delta Mush smoothing on the talk's scenarios.
+#[derive(Args, Debug)]
+#[command(after_help = EXAMPLES)]
+pub struct CompareArgs {
+    /// Mesh size: small (a few hundred points) or large (a few thousand).
+    #[arg(long, value_enum, default_value_t = SizeArg::Small)]
+    pub size: SizeArg,
+    /// Run only this scenario (repeatable); default: all four.
+    #[arg(long = "scenario", value_name = "NAME")]
+    pub scenarios: Vec<String>,
+    /// Write every table as one JSON file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write one panel PNG per scenario into this folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub png: Option<PathBuf>,
+}
+
+/// `--size`.
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum SizeArg {
+    Small,
+    Large,
+}
+
+impl From<SizeArg> for Size {
+    fn from(s: SizeArg) -> Size {
+        match s {
+            SizeArg::Small => Size::Small,
+            SizeArg::Large => Size::Large,
+        }
+    }
+}
+
+/// The scenarios named by `names` (all when empty), in figure order; unknown names are an error.
+pub fn select(size: Size, names: &[String]) -> CliResult<Vec<Scenario>> {
+    let all = all_scenarios(size);
+    if let Some(bad) = names.iter().find(|n| !all.iter().any(|s| &s.name == *n)) {
+        let known: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
+        return Err(format!("unknown scenario {bad:?}; known: {}", known.join(", ")));
+    }
+    Ok(all.into_iter().filter(|s| names.is_empty() || names.contains(&s.name)).collect())
+}
+
+pub fn run(args: CompareArgs) -> CliResult {
+    let size = Size::from(args.size);
+    let scenarios = select(size, &args.scenarios)?;
+    if let Some(json) = &args.json {
+        check_destination(json).map_err(|e| e.to_string())?;
+    }
+    if let Some(dir) = &args.png {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
+    }
+    let mut tables = Vec::with_capacity(scenarios.len());
+    for scenario in &scenarios {
+        let table = compare(scenario);
+        println!("{}", table.to_text());
+        if let Some(dir) = &args.png {
+            let path = write_panel(dir, scenario, &table)
+                .map_err(|e| format!("{}: cannot write panel: {e}", dir.display()))?;
+            println!("panel {}\n", path.display());
+        }
+        tables.push(table);
+    }
+    if let Some(json) = &args.json {
+        let size_name = match args.size {
+            SizeArg::Small => "small",
+            SizeArg::Large => "large",
+        };
+        let doc = serde_json::json!({ "size": size_name, "tables": tables });
+        let mut bytes = serde_json::to_vec_pretty(&doc).map_err(|e| e.to_string())?;
+        bytes.push(b'\n');
+        Staged::write(json, |w| w.write_all(&bytes)).and_then(Staged::commit).map_err(|e| e.to_string())?;
+        println!("tables -> {}", json.display());
+    }
+    Ok(())
+}
+
+/// The baselines, as row labels.
+const BASELINES: [&str; 4] = [LAPLACIAN, COTANGENT, TAUBIN, DELTA_MUSH];
+
+/// The successful baseline row minimising `key` (first in `BASELINES` order on ties).
+fn best_baseline(table: &ComparisonTable, key: impl Fn(&MethodResult) -> f64) -> Option<&MethodResult> {
+    BASELINES.iter().filter_map(|m| table.row(m)).filter(|r| r.error.is_none()).fold(
+        None,
+        |best: Option<&MethodResult>, r| match best {
+            Some(b) if key(b) <= key(r) => Some(b),
+            _ => Some(r),
+        },
+    )
+}
+
+/// Headline rows: per table, patchrelax's edge error and inverted faces against the best baseline on each (and
+/// the input's, for scale).
+pub fn headline(tables: &[ComparisonTable]) -> String {
+    let head = [
+        "scenario",
+        "err input",
+        "err patchrelax",
+        "err best baseline",
+        "inv input",
+        "inv patchrelax",
+        "inv best baseline",
+    ];
+    let mut rows: Vec<[String; 7]> = Vec::new();
+    for t in tables {
+        let Some(m) = t.row(METHOD) else { continue };
+        let input = t.row(INPUT);
+        let err = best_baseline(t, |r| r.edge_error);
+        let inv = best_baseline(t, |r| r.inverted_faces as f64);
+        let failed = if m.error.is_some() { " (failed)" } else { "" };
+        rows.push([
+            t.scenario.clone(),
+            input.map_or("-".to_owned(), |r| format!("{:.4}", r.edge_error)),
+            format!("{:.4}{failed}", m.edge_error),
+            err.map_or("-".to_owned(), |r| format!("{:.4} {}", r.edge_error, r.method)),
+            input.map_or("-".to_owned(), |r| r.inverted_faces.to_string()),
+            format!("{}{failed}", m.inverted_faces),
+            inv.map_or("-".to_owned(), |r| format!("{} {}", r.inverted_faces, r.method)),
+        ]);
+    }
+    let widths: Vec<usize> =
+        (0..head.len()).map(|c| rows.iter().map(|r| r[c].len()).chain([head[c].len()]).max().unwrap_or(0)).collect();
+    let line = |cells: &[String]| {
+        let mut s = format!("{:<w$}", cells[0], w = widths[0]);
+        for (c, cell) in cells.iter().enumerate().skip(1) {
+            s.push_str(&format!("  {cell:>w$}", w = widths[c]));
+        }
+        s.trim_end().to_owned() + "\n"
+    };
+    let mut s = String::from(
+        "patchrelax vs the best baseline (laplacian, cotangent, taubin, delta mush) on the small scenarios; edge \
+         error (mean |l/l_ref - 1|) and inverted faces; `patchrelax compare` prints the full tables\n",
+    );
+    s.push_str(&line(&head.map(String::from)));
+    for r in &rows {
+        s.push_str(&line(r));
+    }
+    s
+}

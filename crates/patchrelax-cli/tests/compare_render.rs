@@ -1,0 +1,167 @@
+//! `compare` (tables as JSON, panel PNGs) and `render` (a mesh of a stage to PNG, its failure contract).
+
+mod common;
+
+use common::*;
+use patchrelax_scenes::panel::{PANEL_HEIGHT, PANEL_WIDTH};
+use patchrelax_usd::openusd::sdf::Value;
+
+const SCENARIOS: [&str; 4] = ["edge_flows", "clumping", "articulation", "volume"];
+
+/// Decode a PNG: (width, height, RGBA bytes).
+fn decode(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().expect("PNG header");
+    let mut buf = vec![0; reader.output_buffer_size().expect("buffer size")];
+    let info = reader.next_frame(&mut buf).expect("PNG data");
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+fn pixel(rgba: &[u8], width: u32, x: u32, y: u32) -> [u8; 3] {
+    let at = ((y * width + x) * 4) as usize;
+    [rgba[at], rgba[at + 1], rgba[at + 2]]
+}
+
+#[test]
+fn compare_writes_json_with_every_scenario_and_method_row() {
+    let dir = TempDir::new("compare-json");
+    let json = dir.path("tables.json");
+    let stdout = ok(&["compare", "--size", "small", "--json", json.to_str().unwrap()]);
+    for name in SCENARIOS {
+        assert!(stdout.contains(&format!("{name}: ")), "no table for {name}: {stdout}");
+    }
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).expect("valid JSON");
+    assert_eq!(doc["size"], "small");
+    let tables = doc["tables"].as_array().expect("tables array");
+    assert_eq!(tables.len(), 4);
+    for (table, name) in tables.iter().zip(SCENARIOS) {
+        assert_eq!(table["scenario"], name);
+        let rows = table["rows"].as_array().expect("rows");
+        let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
+        for m in ["input", "patchrelax", "laplacian", "cotangent", "taubin", "delta mush"] {
+            assert!(methods.contains(&m), "{name}: no {m} row in {methods:?}");
+        }
+        let method = rows.iter().find(|r| r["method"] == "patchrelax").unwrap();
+        assert!(method["edgeError"].as_f64().is_some_and(f64::is_finite), "{method}");
+        assert!(method["invertedFaces"].as_u64().is_some(), "{method}");
+        assert!(method["error"].is_null(), "{method}");
+    }
+    // Only the JSON file: the temporary file was renamed.
+    let names: Vec<_> = std::fs::read_dir(&dir.0).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("tables.json")]);
+}
+
+#[test]
+fn compare_selects_scenarios_and_refuses_unknown_ones() {
+    let stdout = ok(&["compare", "--scenario", "volume"]);
+    assert!(stdout.contains("volume: ") && !stdout.contains("clumping: "), "{stdout}");
+    let dir = TempDir::new("compare-bad");
+    let json = dir.path("t.json");
+    let out = run(&["compare", "--scenario", "nope", "--json", json.to_str().unwrap()]);
+    assert_fails(&out, &json, &["nope", "clumping"], &[]);
+}
+
+#[test]
+fn compare_writes_one_panel_per_scenario() {
+    let dir = TempDir::new("compare-png");
+    let panels = dir.path("panels");
+    ok(&["compare", "--size", "small", "--png", panels.to_str().unwrap()]);
+    let mut names: Vec<String> =
+        std::fs::read_dir(&panels).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["articulation.png", "clumping.png", "edge_flows.png", "volume.png"]);
+    for name in &names {
+        let (w, h, _) = decode(&panels.join(name));
+        assert_eq!((w, h), (PANEL_WIDTH, PANEL_HEIGHT), "{name}");
+    }
+}
+
+/// A Z-up scene: the test grid standing upright in the x–z plane (facing the default 3/4 view), rest at the
+/// default value, noisy poses at times 1..=3, and a rest prim.
+fn upright_scene() -> patchrelax_usd::scene::Scene {
+    let (counts, indices) = grid_topology(5);
+    let upright = |p: &[[f32; 3]]| -> Vec<[f32; 3]> { p.iter().map(|q| [q[0], q[2], q[1]]).collect() };
+    let rest = grid_rest(5);
+    let samples: Vec<(f64, Vec<[f32; 3]>)> = (1..=3).map(|k| (k as f64, upright(&grid_pose(&rest, k)))).collect();
+    let mut s = patchrelax_usd::scene::Scene::new();
+    s.metadata("upAxis", Value::token("Z"));
+    s.def("/Root", "Xform").unwrap();
+    s.mesh("/Root/grid", &counts, &indices, Some(&upright(&rest)), &samples).unwrap();
+    s.mesh("/Root/rest", &counts, &indices, Some(&upright(&rest)), &[]).unwrap();
+    s
+}
+
+#[test]
+fn render_draws_the_mesh_in_the_middle() {
+    let dir = TempDir::new("render");
+    let src = write(&upright_scene(), &dir, "in.usda");
+    let plain = dir.path("plain.png");
+    let stdout = ok(&[
+        "render",
+        src.to_str().unwrap(),
+        "--prim",
+        "/Root/grid",
+        "--frame",
+        "2",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "-o",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("/Root/grid") && stdout.contains("time 2"), "{stdout}");
+    let coloured = dir.path("coloured.png");
+    ok(&[
+        "render",
+        src.to_str().unwrap(),
+        "--prim",
+        "/Root/grid",
+        "--frame",
+        "3",
+        "--rest-prim",
+        "/Root/rest",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "-o",
+        coloured.to_str().unwrap(),
+    ]);
+    for (path, size) in [(&plain, (160, 120)), (&coloured, (320, 240))] {
+        let (w, h, rgba) = decode(path);
+        assert_eq!((w, h), size);
+        let background = pixel(&rgba, w, 0, 0);
+        for (x, y) in [(w - 1, 0), (0, h - 1), (w - 1, h - 1)] {
+            assert_eq!(pixel(&rgba, w, x, y), background, "{}: corner ({x}, {y})", path.display());
+        }
+        // The mesh is framed in the view (above the legend strip when there is one): its middle is drawn.
+        let centre_y = if path == &coloured { h * 2 / 5 } else { h / 2 };
+        assert_ne!(pixel(&rgba, w, w / 2, centre_y), background, "{}: centre is background", path.display());
+    }
+    let names: Vec<_> = std::fs::read_dir(&dir.0).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names.len(), 3, "no temporary files: {names:?}");
+}
+
+#[test]
+fn render_errors_name_the_culprit_and_leave_no_file() {
+    let dir = TempDir::new("render-errors");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let out_dir = dir.sub("out");
+    let png = out_dir.join("o.png");
+    let cases: [(&[&str], &[&str]); 4] = [
+        (&["--prim", "/Root/nope"], &["/Root/nope", "no such prim"]),
+        (&["--prim", "/Root"], &["/Root", "not a Mesh"]),
+        (&["--prim", "/Root/grid", "--rest-prim", "/Root/missing"], &["/Root/missing"]),
+        (&["--prim", "/Root/grid", "--frame", "2"], &["missing.usda", "no such file"]),
+    ];
+    for (i, (extra, names)) in cases.iter().enumerate() {
+        let input = if i == 3 { dir.path("missing.usda") } else { src.clone() };
+        let mut args = vec!["render", input.to_str().unwrap()];
+        args.extend(*extra);
+        args.extend(["-o", png.to_str().unwrap()]);
+        assert_fails(&run(&args), &png, names, &[]);
+    }
+}
