@@ -37,12 +37,13 @@ fn guide(t: &ComparisonTable) -> String {
         ),
         "clumping" => format!(
             "Look at the attractor clumps and the folded quads of the input ({} inverted): the Laplacian removes the \
-             folds but shrinks the cloth (blue everywhere, edge error {:.3}); Delta Mush and patchrelax both bring the \
-             rest spacing back with 0 inversions at this size (edge error {:.3} and {:.3}; Delta Mush keeps longer \
-             edges at the border, edge max {:.2} vs {:.2}, but lands closer to the ground truth on average, {:.2} vs \
-             {:.2} edge lengths). At the small test size 0–2 inversions remain, depending on the seed.",
+             folds but shrinks the cloth (blue everywhere, edge error {:.3}); Delta Mush and patchrelax (fit rotation) both \
+             bring the rest spacing back, with {} and {} inversions left at this size (edge error {:.3} and {:.3}; edge max {:.2} vs {:.2}; mean \
+             distance to the ground truth {:.2} vs {:.2} edge lengths). At the small test size 0–2 inversions remain, depending on the seed.",
             input.inverted_faces,
             lap.edge_error,
+            mush.inverted_faces,
+            method.inverted_faces,
             mush.edge_error,
             method.edge_error,
             mush.edge_error_max,

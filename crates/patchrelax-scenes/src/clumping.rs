@@ -7,7 +7,7 @@ use crate::mesh::grid_topology;
 use crate::rng::SplitMix64;
 use crate::scenario::{Scenario, Size};
 use glam::DVec3;
-use patchrelax::Settings;
+use patchrelax::{RotationMode, Settings};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Grid side length.
@@ -48,12 +48,14 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
             q + jitter + DVec3::new(0.0, 0.0, wave)
         })
         .collect();
-    let settings = Settings { iterations, alpha: 1.0, ..Settings::default() };
+    // Heavy clumping with folds: the best-fit rotation (no single spoke decides R) removes every fold; with the
+    // default `frames` rotation 2 inversions of 79 remain at the docs size (measured).
+    let settings = Settings { iterations, alpha: 1.0, rotation_mode: RotationMode::Fit, ..Settings::default() };
     Scenario {
         name: "clumping".into(),
         description: format!(
             "{n}x{n} cloth grid (density +-50 %) pulled towards 3 attractors (overshooting: inverted quads), jitter \
-             and waviness; rest = undeformed, alpha 1"
+             and waviness; rest = undeformed, alpha 1, fit rotation"
         ),
         counts: grid_topology(n, n, false).counts,
         indices: grid_topology(n, n, false).indices,
