@@ -46,6 +46,7 @@ fn main() {
         for (name, s) in [
             ("3d", Settings { iterations: k, ..Settings::default() }),
             ("3d-literal", Settings { iterations: k, ..Settings::literal() }),
+            ("3d-fit", Settings { iterations: k, rotation_mode: patchrelax::RotationMode::Fit, ..Settings::default() }),
             ("surface0.8", Settings { iterations: k, surface_blend: 0.8, ..Settings::default() }),
         ] {
             let t = Instant::now();
