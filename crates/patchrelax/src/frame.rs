@@ -49,8 +49,10 @@ pub fn newell_normal(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
 #[inline]
 pub fn star_normal(wedge: DVec3, mean_length: f64, fallback: impl FnOnce() -> DVec3) -> Option<DVec3> {
     let tiny = EPS * mean_length * mean_length;
-    let n = if wedge.length() > tiny { wedge } else { fallback() };
-    (n.length() > tiny).then(|| n.normalize())
+    let tiny2 = tiny * tiny;
+    let n = if wedge.length_squared() > tiny2 { wedge } else { fallback() };
+    let len2 = n.length_squared();
+    (len2 > tiny2).then(|| n * (1.0 / len2.sqrt()))
 }
 
 /// Orthonormal frame `[t b n]` from a unit normal and the anchor spoke, or `None` when the anchor spoke is degenerate

@@ -41,8 +41,6 @@ impl Star {
             self.lengths.push(e.length());
         }
         self.degenerate.resize(n, false);
-        self.chart.resize(n, DVec2::ZERO);
-        self.angles.resize(n, 0.0);
         match classify(&self.lengths, &mut self.degenerate) {
             Some(l) => {
                 self.mean_length = l;
@@ -58,6 +56,9 @@ impl Star {
     /// Compute the decal map of the measured star into `chart`/`angles`; `false` if it has none (A27).
     #[inline]
     pub fn decal(&mut self, boundary: bool) -> bool {
+        let n = self.spokes.len();
+        self.chart.resize(n, DVec2::ZERO);
+        self.angles.resize(n, 0.0);
         crate::decal::decal_map(
             &self.spokes,
             &self.lengths,
