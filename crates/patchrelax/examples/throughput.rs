@@ -52,6 +52,11 @@ fn main() {
             let t = Instant::now();
             let r = Rest::new(&st, &rest, &s).unwrap();
             let tr = t.elapsed().as_secs_f64();
+            println!(
+                "{name:<12} heap bytes per vertex: stencils {:.0}, rest {:.0}",
+                st.heap_bytes() as f64 / n,
+                r.heap_bytes() as f64 / n
+            );
             let mut x = pose.clone();
             let t = Instant::now();
             relax(&st, &r, &mut x, &s).unwrap();

@@ -156,11 +156,11 @@ pub fn update_from_state(
     stencils: &Stencils,
     rest: &Rest,
     pass: &Pass,
-    bases: &[Option<DVec3>],
+    bases: &[DVec3],
     i: usize,
     s: &Settings,
 ) -> Option<DVec3> {
-    let base = bases[i]?;
+    let base = bases[i];
     let w = rest.transfer_weights(stencils, i);
     let m = DMat3::from_quat(smoothed_rotation(stencils, pass.rotations, i, w)? * rest.frames[i]);
     let local = rest.offset[i];

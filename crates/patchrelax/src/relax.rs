@@ -63,22 +63,25 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     let smoothed = s.rotation_smoothing && s.alpha != 0.0;
     // Two cheap passes instead of measuring every star twice, unless the literal lift needs the pose charts.
     let two_pass = smoothed && !(s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift);
+    let no_rotation = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
     let mut rotations = Vec::new();
-    let mut bases: Vec<Option<DVec3>> = Vec::new();
-    let mut states = Vec::new();
+    // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not the zero quaternion).
+    let mut bases = if two_pass { vec![DVec3::ZERO; stencils.len()] } else { Vec::new() };
+    if two_pass {
+        rotations = vec![no_rotation; stencils.len()];
+    }
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if two_pass {
-            (0..stencils.len())
-                .into_par_iter()
-                .map_init(Star::default, |star, i| local_state(stencils, rest, current, i, s, star))
-                .collect_into_vec(&mut states);
-            rotations.clear();
-            bases.clear();
-            for state in &states {
-                rotations.push(state.map_or(DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0), |(q, _)| q));
-                bases.push(state.map(|(_, b)| b));
-            }
+            rotations.par_chunks_mut(CHUNK).zip(bases.par_chunks_mut(CHUNK)).enumerate().for_each_init(
+                Star::default,
+                |star, (c, (qs, bs))| {
+                    for (k, (q, b)) in qs.iter_mut().zip(bs.iter_mut()).enumerate() {
+                        (*q, *b) = local_state(stencils, rest, current, c * CHUNK + k, s, star)
+                            .unwrap_or((no_rotation, DVec3::ZERO));
+                    }
+                },
+            );
         } else if smoothed {
             (0..stencils.len())
                 .into_par_iter()
