@@ -115,7 +115,8 @@ pub fn pose_rotation(stencils: &Stencils, rest: &Rest, x: &[DVec3], i: usize, s:
         return zero;
     }
     match pose_rotation_frame(stencils, rest, x, i, s, star) {
-        Some(m) => (DQuat::from_mat3(&m) * rest.frames[i].conjugate()).normalize(),
+        // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
+        Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
         None => zero,
     }
 }
@@ -143,7 +144,8 @@ pub fn local_state(
         _ => v,
     };
     let q = match pose_rotation_frame(stencils, rest, x, i, s, star) {
-        Some(m) => (DQuat::from_mat3(&m) * rest.frames[i].conjugate()).normalize(),
+        // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
+        Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
         None => DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
     };
     Some((q, base))
@@ -191,7 +193,7 @@ fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usize, w: &[f6
         sum += if q.dot(own) < 0.0 { -q } else { q } * wj;
     }
     let len = sum.length();
-    Some(if len > 1e-6 { sum / len } else { own })
+    Some(if len > 1e-6 { sum * (1.0 / len) } else { own })
 }
 
 /// §7: the same displacement computed in the pose decal chart and lifted onto the star (absolute position).

@@ -64,7 +64,7 @@ pub fn frame(normal: DVec3, anchor: DVec3, mean_length: f64) -> Option<DMat3> {
     if len <= EPS * mean_length {
         return None;
     }
-    let t = tangent / len;
+    let t = tangent * (1.0 / len);
     Some(DMat3::from_cols(t, normal.cross(t), normal))
 }
 
