@@ -68,10 +68,39 @@ pub fn frame(normal: DVec3, anchor: DVec3, mean_length: f64) -> Option<DMat3> {
     Some(DMat3::from_cols(t, normal.cross(t), normal))
 }
 
-/// Rotation `R` maximising `tr(Rᵀ C)` for the cross-covariance `C = Σ target·sourceᵀ` (Horn 1987).
+/// Rotation `R` maximising `tr(Rᵀ C)` for the cross-covariance `C = Σ target·sourceᵀ` (Kabsch).
 ///
 /// `c` holds `C` column-major (`c.col(j)[i] = Σ target_i source_j`). Always proper (det +1); identity for `C = 0`.
+/// When `det C > 0` the answer is the orthogonal polar factor of `C`, found by Higham's scaled Newton iteration
+/// `X ← ½(γX + X⁻ᵀ/γ)` (quadratic convergence, a few 3×3 inverses); otherwise (a reflection or a rank-deficient `C`)
+/// by Horn's quaternion eigenvector, which handles the sign.
 pub fn fit_rotation(c: DMat3) -> DMat3 {
+    let scale = c.to_cols_array().iter().map(|x| x * x).sum::<f64>().sqrt();
+    if scale == 0.0 || !scale.is_finite() {
+        return DMat3::IDENTITY;
+    }
+    if c.determinant() > 1e-9 * scale * scale * scale {
+        let mut x = c * (1.0 / scale);
+        for _ in 0..30 {
+            let inv_t = x.inverse().transpose();
+            let frob = |m: DMat3| m.to_cols_array().iter().map(|v| v * v).sum::<f64>().sqrt();
+            let gamma = (frob(inv_t) / frob(x)).sqrt();
+            let next = (x * gamma + inv_t * (1.0 / gamma)) * 0.5;
+            let change = frob(next - x);
+            x = next;
+            if change < 1e-14 {
+                return x;
+            }
+        }
+        if x.is_finite() && (x.determinant() - 1.0).abs() < 1e-9 {
+            return x;
+        }
+    }
+    horn_rotation(c)
+}
+
+/// Horn's (1987) closed-form rotation: the unit quaternion of the largest eigenvalue of his symmetric 4×4 matrix.
+fn horn_rotation(c: DMat3) -> DMat3 {
     // S_ab = Σ source_a target_b = C[b][a] (row b, column a) = c.col(a)[b].
     let s = |a: usize, b: usize| c.col(a)[b];
     let (sxx, sxy, sxz) = (s(0, 0), s(0, 1), s(0, 2));
@@ -160,6 +189,21 @@ mod tests {
         }
         let fit = fit_rotation(c);
         assert!((fit - r).to_cols_array().iter().all(|x| x.abs() < 1e-12), "{fit:?} vs {r:?}");
+    }
+
+    #[test]
+    fn polar_newton_and_horn_agree_on_a_noisy_star() {
+        let q = DMat3::from_quat(DQuat::from_axis_angle(DVec3::new(0.3, -1.0, 0.4).normalize(), 2.4));
+        let mut c = DMat3::ZERO;
+        for (k, s) in spokes().iter().enumerate() {
+            let t = q * *s + 0.1 * DVec3::new(k as f64 - 1.5, 0.4, -0.2 * k as f64);
+            c += DMat3::from_cols(t * s.x, t * s.y, t * s.z);
+        }
+        c += DMat3::from_cols(q.z_axis * 0.0, q.z_axis * 0.0, q.z_axis * 0.8); // normal regulariser n n̂ᵀ
+        assert!(c.determinant() > 0.0);
+        let (newton, horn) = (fit_rotation(c), horn_rotation(c));
+        assert!((newton - horn).to_cols_array().iter().all(|x| x.abs() < 1e-12), "{newton:?} vs {horn:?}");
+        assert!((newton.determinant() - 1.0).abs() < 1e-12);
     }
 
     #[test]
