@@ -71,6 +71,10 @@ pub struct RelaxArgs {
     /// Rotation estimate from rest to pose.
     #[arg(long, value_enum)]
     pub rotation_mode: Option<Rotation>,
+    /// Run the method exactly as the talk describes it (first-spoke anchor, half-disk boundary weights, no rotation
+    /// smoothing, lifted surface mode) instead of the stabilised defaults; for reference: it diverges on some meshes.
+    #[arg(long)]
+    pub literal: bool,
     /// Relax only the time samples in this closed range (others are copied unchanged).
     #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
     pub frames: Option<(f64, f64)>,
@@ -135,6 +139,7 @@ impl RelaxArgs {
                 }),
                 mask_primvar: self.mask_primvar.clone(),
                 rest,
+                literal: self.literal.then_some(true),
             },
             frames: self.frames,
             preview: self.preview.clone(),

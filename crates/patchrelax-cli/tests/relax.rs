@@ -210,3 +210,25 @@ fn threads_do_not_change_result() {
     ok(&["relax", src.to_str().unwrap(), "-o", b.to_str().unwrap(), "--threads", "2"]);
     assert_eq!(samples(&a, "/Root/grid", "points"), samples(&b, "/Root/grid", "points"));
 }
+
+#[test]
+fn literal_flag_runs_the_talks_method_and_is_recorded() {
+    let dir = TempDir::new("literal");
+    let src = write(&grid_scene(&[("iterations", Value::Int(4))]), &dir, "in.usda");
+    let (stable, literal) = (dir.path("stable.usda"), dir.path("literal.usda"));
+    ok(&["relax", src.to_str().unwrap(), "-o", stable.to_str().unwrap()]);
+    ok(&["relax", src.to_str().unwrap(), "-o", literal.to_str().unwrap(), "--literal"]);
+    let rest = grid_rest(5);
+    let want_literal = patchrelax::Settings { iterations: 4, ..patchrelax::Settings::literal() };
+    for ((t, got_stable), (_, got_literal)) in
+        samples(&stable, "/Root/grid", "points").iter().zip(samples(&literal, "/Root/grid", "points").iter())
+    {
+        let pose = grid_pose(&rest, *t as u32);
+        assert_eq!(got_stable, &core(&rest, &pose, &settings(4)), "time {t}");
+        assert_eq!(got_literal, &core(&rest, &pose, &want_literal), "time {t}");
+    }
+    // The grid's boundary stars take the mirrored weights by default, so the two methods differ there.
+    assert_ne!(samples(&stable, "/Root/grid", "points"), samples(&literal, "/Root/grid", "points"));
+    let text = std::fs::read_to_string(&literal).unwrap();
+    assert!(text.contains("literal = 1") || text.contains("literal = true"), "{text}");
+}

@@ -71,6 +71,9 @@ pub struct PrimSettings {
     pub rest_attr: String,
     /// Empty: no mask.
     pub mask_primvar: String,
+    /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
+    /// false: the stabilised production defaults.
+    pub literal: bool,
 }
 
 impl Default for PrimSettings {
@@ -88,6 +91,7 @@ impl Default for PrimSettings {
             rest_time: None,
             rest_attr: "primvars:rest".to_owned(),
             mask_primvar: String::new(),
+            literal: false,
         }
     }
 }
@@ -116,6 +120,7 @@ pub struct Overrides {
     pub rotation_mode: Option<RotationMode>,
     pub mask_primvar: Option<String>,
     pub rest: Option<RestOverride>,
+    pub literal: Option<bool>,
 }
 
 impl PrimSettings {
@@ -197,6 +202,9 @@ impl PrimSettings {
         if let Some(v) = &o.mask_primvar {
             self.mask_primvar = v.clone();
         }
+        if let Some(v) = o.literal {
+            self.literal = v;
+        }
         match &o.rest {
             None => {}
             Some(RestOverride::Prim(p)) => {
@@ -242,7 +250,7 @@ impl PrimSettings {
             step: self.step,
             pin_boundary: self.pin_boundary,
             rotation_mode: self.rotation_mode,
-            ..patchrelax::Settings::default()
+            ..if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() }
         }
     }
 }
