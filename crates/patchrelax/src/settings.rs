@@ -9,7 +9,8 @@ pub enum RotationMode {
     /// `R_i = F_i F̂_iᵀ` from orthonormal frames (normal + anchor spoke tangent). The talk's reading.
     #[default]
     Frames,
-    /// Best-fit rotation (Kabsch with a normal regulariser) of the pose spokes onto the rest spokes.
+    /// Best-fit rotation (Kabsch with a normal regulariser) of the pose spokes onto the rest spokes. About 3× slower
+    /// than `Frames`; restores heavily folded poses better (no single spoke decides `R`).
     Fit,
 }
 
@@ -29,9 +30,10 @@ pub enum Anchor {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SurfaceMode {
-    /// The 3D step with its component along the pose vertex normal removed: motion in the tangent plane, so the
-    /// step cannot shrink the surface to first order, and the normal direction keeps its 3D restoring force through
-    /// the `(1 − β)` share. Stable on every mesh of the §13 table (see the crate docs).
+    /// The surface share moves each vertex within the tangent plane it had in the input pose (the 3D step without
+    /// its component along the input vertex normal), so it cannot shrink the surface to first order; it transfers the
+    /// rest offset's tangential part and a share `1 − β^20` of its normal part. The normal direction keeps its 3D
+    /// restoring force through the `(1 − β)` share. Stable on every row of the §13 table (see the crate README).
     #[default]
     Tangent,
     /// §7 literally: the displacement recomputed in the pose decal chart and lifted onto the star's wedge
