@@ -1,5 +1,6 @@
 //! Quick throughput probe: vertex-iterations per second of the method and the uniform Laplacian on a noisy torus.
-//! `cargo run --release -p patchrelax --example throughput -- [threads]` (the criterion bench is the reference).
+//! `cargo run --release -p patchrelax --example throughput -- [threads]` (the criterion bench is the reference);
+//! `ONLY=3d` (or `3d-literal`, `3d-fit`, `surface0.8`) times one configuration, e.g. under `perf record`.
 
 use glam::DVec3;
 use patchrelax::baselines::{SmoothParams, smooth_uniform};
@@ -49,6 +50,9 @@ fn main() {
             ("3d-fit", Settings { iterations: k, rotation_mode: patchrelax::RotationMode::Fit, ..Settings::default() }),
             ("surface0.8", Settings { iterations: k, surface_blend: 0.8, ..Settings::default() }),
         ] {
+            if std::env::var("ONLY").is_ok_and(|only| only != name) {
+                continue;
+            }
             let t = Instant::now();
             let r = Rest::new(&st, &rest, &s).unwrap();
             let tr = t.elapsed().as_secs_f64();
