@@ -43,7 +43,7 @@ pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Setti
     }
     let boundary = stencils.is_boundary(i);
     let w = rest.transfer_weights(stencils, i);
-    let literal = rest.half_disk_weights(i);
+    let literal = rest.half_disk_weights(stencils, i);
     let xi = x[i];
     let weighted = |w: &[f64]| -> DVec3 { star.spokes.iter().zip(w).map(|(e, w)| *e * *w).sum() };
     let v = weighted(w);
@@ -139,7 +139,7 @@ pub fn local_state(
     let w = rest.transfer_weights(stencils, i);
     let weighted = |w: &[f64]| -> DVec3 { star.spokes.iter().zip(w).map(|(e, w)| *e * *w).sum() };
     let v = weighted(w);
-    let base = match rest.half_disk_weights(i) {
+    let base = match rest.half_disk_weights(stencils, i) {
         Some(lw) if s.alpha != 1.0 => v + (1.0 - s.alpha) * (weighted(lw) - v),
         _ => v,
     };

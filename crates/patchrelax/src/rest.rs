@@ -148,7 +148,7 @@ impl Rest {
     /// Span-aware weights of vertex `i` in ring order (§4): the weights of its own chart, used for the smoothing
     /// share of the update (all of it at α = 0).
     pub fn weights<'a>(&'a self, stencils: &Stencils, i: usize) -> &'a [f64] {
-        self.half_disk_weights(i).unwrap_or_else(|| self.transfer_weights(stencils, i))
+        self.half_disk_weights(stencils, i).unwrap_or_else(|| self.transfer_weights(stencils, i))
     }
 
     /// Weights of the rest-layout transfer term `v − R v̂` of vertex `i`: equal to [`Rest::weights`] except on
@@ -158,24 +158,14 @@ impl Rest {
     }
 
     /// Literal half-disk weights of boundary vertex `i` when its transfer weights are mirrored (§13 fix), else
-    /// `None` (the star has a single set of weights, [`Rest::weights`]).
+    /// `None` (the star has a single set of weights, [`Rest::weights`]). One weight per ring spoke.
     #[inline]
-    pub fn half_disk_weights(&self, i: usize) -> Option<&[f64]> {
+    pub fn half_disk_weights<'a>(&'a self, stencils: &Stencils, i: usize) -> Option<&'a [f64]> {
         let start = self.half_disk_start[i];
         (start != u32::MAX).then(|| {
             let start = start as usize;
-            let len = self.half_disk_len(i);
-            &self.half_disk[start..start + len]
+            &self.half_disk[start..start + stencils.ring(i).len()]
         })
-    }
-
-    fn half_disk_len(&self, i: usize) -> usize {
-        let start = self.half_disk_start[i] as usize;
-        let next = self.half_disk_start[i + 1..]
-            .iter()
-            .find(|&&s| s != u32::MAX)
-            .map_or(self.half_disk.len(), |&s| s as usize);
-        next - start
     }
 
     /// Anchor spoke of vertex `i` (position in its ring).
