@@ -102,7 +102,11 @@ std::string case_json(const Mesh& m, const patchrelax::Settings& s) {
            std::to_string(s.iterations) + ",\"alpha\":" + num(s.alpha, 17) + ",\"surfaceBlend\":" +
            num(s.surface_blend, 17) + ",\"step\":" + num(s.step, 17) + ",\"pinBoundary\":" +
            (s.pin_boundary ? "true" : "false") + ",\"rotationMode\":\"" +
-           (s.rotation_mode == patchrelax::RotationMode::Fit ? "fit" : "frames") + "\",\"mask\":" + mask + "}}";
+           (s.rotation_mode == patchrelax::RotationMode::Fit ? "fit" : "frames") + "\",\"mask\":" + mask +
+           (s.literal ? ",\"anchor\":\"first\",\"surfaceMode\":\"lift\",\"boundaryWeights\":\"halfdisk\","
+                        "\"rotationSmoothing\":false"
+                      : "") +
+           "}}";
 }
 
 // Every number in the output JSON {"points": [[x,y,z],...]}, in order.
@@ -175,9 +179,13 @@ int main(int argc, char** argv) {
     fit.step = 0.8;
     fit.pin_boundary = true;
     for (size_t v = 0; v < n; ++v) fit.mask.push_back(v % 5 == 0 ? 0.0 : 0.25 + 0.75 * static_cast<double>(v % 3) / 2);
-    // Frames → fit → frames: the relaxer rebuilds its rest precompute on each change of rotation mode.
+    patchrelax::Settings literal;
+    literal.literal = true;
+    literal.surface_blend = 0.5;
+    // Frames → fit → frames → literal: the relaxer rebuilds its rest precompute whenever the settings it depends on
+    // change.
     const std::vector<std::pair<std::string, patchrelax::Settings>> cases = {
-        {"defaults", defaults}, {"fit+mask+pin", fit}, {"defaults again", defaults}};
+        {"defaults", defaults}, {"fit+mask+pin", fit}, {"defaults again", defaults}, {"literal", literal}};
 
     for (size_t c = 0; c < cases.size(); ++c) {
         const auto& [name, settings] = cases[c];

@@ -21,6 +21,9 @@ mod ffi {
         rotation_mode: u8,
         /// Negative = no early stop.
         tolerance: f64,
+        /// The method exactly as the talk describes it (`patchrelax::Settings::literal()`) instead of the stabilised
+        /// defaults.
+        literal: bool,
     }
 
     /// What one relaxation did (mirror of `patchrelax::Stats`).
@@ -141,7 +144,7 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<Settings, Error> {
         rotation_mode,
         tolerance: (s.tolerance >= 0.0 || s.tolerance.is_nan()).then_some(s.tolerance),
         mask: (!mask.is_empty()).then(|| mask.to_vec()),
-        ..Settings::default()
+        ..if s.literal { Settings::literal() } else { Settings::default() }
     })
 }
 
@@ -184,6 +187,7 @@ mod tests {
             pin_boundary: false,
             rotation_mode,
             tolerance: -1.0,
+            literal: false,
         }
     }
 

@@ -42,6 +42,7 @@ struct Settings {
     RotationMode rotation_mode = RotationMode::Frames;
     double tolerance = -1.0;        ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
     std::vector<double> mask;       ///< Per-vertex step multiplier in [0, 1]; empty = no mask.
+    bool literal = false;           ///< The talk's method exactly (no stability fixes); for reference only.
 };
 
 /// What one relaxation did.
@@ -126,6 +127,7 @@ private:
         f.pin_boundary = s.pin_boundary;
         f.rotation_mode = static_cast<std::uint8_t>(s.rotation_mode);
         f.tolerance = s.tolerance;
+        f.literal = s.literal;
         return f;
     }
     static Stats convert(const ffi::FfiStats& f) {
