@@ -29,8 +29,12 @@ pub struct Pass<'a> {
     pub rotations: &'a [DQuat],
 }
 
+/// The zero quaternion: "no rotation" in the per-iteration rotation buffer.
+pub const NO_ROTATION: DQuat = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+
 /// New position of vertex `i` before the mask is applied, or `None` when the vertex does not move this iteration
-/// (frozen star, no rest chart, or — when α ≠ 0 — no pose frame, A29).
+/// (frozen star, no rest chart, or — when α ≠ 0 — no pose frame, A29). Measures the star; with rotation smoothing
+/// `pass.rotations` holds this iteration's rotations.
 #[inline]
 pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Settings, star: &mut Star) -> Option<DVec3> {
     let x = pass.x;
@@ -41,48 +45,65 @@ pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Setti
     if rotate && rest.flags[i] & NO_FRAME != 0 {
         return None;
     }
-    let boundary = stencils.is_boundary(i);
+    let base = laplacian(stencils, rest, i, s, star);
+    // R_i as a matrix applied to rest-frame coordinates: R F̂ (so R v̂ = (R F̂) v̂_local).
+    let rotated_frame = match (rotate, pass.rotations.is_empty()) {
+        (false, _) => None,
+        (true, true) => Some(pose_rotation_frame(stencils, rest, x, i, s, star)?),
+        (true, false) => Some(smoothed_frame(stencils, rest, pass.rotations, i)?),
+    };
+    if s.surface_blend == 0.0 || s.surface_mode == SurfaceMode::Tangent {
+        return Some(tangent_update(rest, pass, i, s, base, rotated_frame));
+    }
+    let xi = x[i];
+    let x3 = xi + s.step * (base - s.alpha * rotated_frame.map_or(DVec3::ZERO, |m| m * rest.offset[i]));
     let w = rest.transfer_weights(stencils, i);
     let literal = rest.half_disk_weights(stencils, i);
-    let xi = x[i];
+    let xs = surface_lift(stencils, rest, i, s, star, w, literal, stencils.is_boundary(i));
+    Some(blend(xi, x3, xs, s.surface_blend))
+}
+
+/// The weighted Laplacian `v = Σ w'_k e_k` of the measured star plus the boundary smoothing share
+/// `(1 − α)(v_W − v)` where the literal half-disk weights differ from the transfer weights.
+#[inline]
+fn laplacian(stencils: &Stencils, rest: &Rest, i: usize, s: &Settings, star: &Star) -> DVec3 {
     let weighted = |w: &[f64]| -> DVec3 { star.spokes.iter().zip(w).map(|(e, w)| *e * *w).sum() };
-    let v = weighted(w);
-    // Smoothing share with the literal weights where they differ from the transfer weights (boundary stars).
-    let smoothing = match literal {
-        Some(lw) if s.alpha != 1.0 => (1.0 - s.alpha) * (weighted(lw) - v),
-        _ => DVec3::ZERO,
-    };
-    // R_i as a matrix applied to rest-frame coordinates: R F̂ (so R v̂ = (R F̂) v̂_local).
-    let rotated_frame = if rotate {
-        if pass.rotations.is_empty() {
-            Some(pose_rotation_frame(stencils, rest, x, i, s, star)?)
-        } else {
-            Some(DMat3::from_quat(smoothed_rotation(stencils, pass.rotations, i, w)? * rest.frames[i]))
-        }
-    } else {
-        None
-    };
-    let local = rest.offset[i];
-    let rv = rotated_frame.map_or(DVec3::ZERO, |m| m * local);
-    let d = v - s.alpha * rv + smoothing;
-    let x3 = xi + s.step * d;
+    let v = weighted(rest.transfer_weights(stencils, i));
+    match rest.half_disk_weights(stencils, i) {
+        Some(lw) if s.alpha != 1.0 => v + (1.0 - s.alpha) * (weighted(lw) - v),
+        _ => v,
+    }
+}
+
+/// The 3D step `x + τ(base − α R v̂)` blended with the tangent surface share: the same step without its component
+/// along the input normal, transferring the rest offset's tangential part and a share `1 − β^k` of its normal part
+/// (see [`NORMAL_TRANSFER_EXPONENT`]). `rotated_frame` is `R F̂` (`None` when α = 0).
+#[inline]
+fn tangent_update(
+    rest: &Rest,
+    pass: &Pass,
+    i: usize,
+    s: &Settings,
+    base: DVec3,
+    rotated_frame: Option<DMat3>,
+) -> DVec3 {
+    let (xi, local) = (pass.x[i], rest.offset[i]);
+    let x3 = xi + s.step * (base - s.alpha * rotated_frame.map_or(DVec3::ZERO, |m| m * local));
     let beta = s.surface_blend;
     if beta == 0.0 {
-        return Some(x3);
+        return x3;
     }
-    let xs = match s.surface_mode {
-        SurfaceMode::Tangent => {
-            // The surface share moves in the input tangent plane; it transfers the rest offset's tangential part and
-            // a share 1 − β^k of its normal part (see NORMAL_TRANSFER_EXPONENT).
-            let n0 = pass.input_normals[i];
-            let keep = 1.0 - beta.powi(NORMAL_TRANSFER_EXPONENT);
-            let rv_s = rotated_frame.map_or(DVec3::ZERO, |m| m * DVec3::new(local.x, local.y, keep * local.z));
-            let ds = v - s.alpha * rv_s + smoothing;
-            xi + s.step * (ds - ds.dot(n0) * n0)
-        }
-        SurfaceMode::Lift => surface_lift(stencils, rest, i, s, star, w, literal, boundary),
-    };
-    Some(xi + (1.0 - beta) * (x3 - xi) + beta * (xs - xi))
+    let n0 = pass.input_normals[i];
+    let keep = 1.0 - beta.powi(NORMAL_TRANSFER_EXPONENT);
+    let rv_s = rotated_frame.map_or(DVec3::ZERO, |m| m * DVec3::new(local.x, local.y, keep * local.z));
+    let ds = base - s.alpha * rv_s;
+    blend(xi, x3, xi + s.step * (ds - ds.dot(n0) * n0), beta)
+}
+
+/// Position blend `(1 − β) x^3D + β x^S` (A15), written as offsets from the vertex.
+#[inline]
+fn blend(xi: DVec3, x3: DVec3, xs: DVec3, beta: f64) -> DVec3 {
+    xi + (1.0 - beta) * (x3 - xi) + beta * (xs - xi)
 }
 
 /// `R_i F̂_i` of the unsmoothed rotation: the pose frame `F_i` (`frames`) or `R_fit F̂_i` (`fit`).
@@ -107,23 +128,8 @@ fn pose_rotation_frame(
     }
 }
 
-/// The pose rotation `R_i = F_i F̂_iᵀ` of vertex `i` as a quaternion, or the zero quaternion when it has none.
-/// Measures the star into `star`.
-pub fn pose_rotation(stencils: &Stencils, rest: &Rest, x: &[DVec3], i: usize, s: &Settings, star: &mut Star) -> DQuat {
-    let zero = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
-    if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
-        return zero;
-    }
-    match pose_rotation_frame(stencils, rest, x, i, s, star) {
-        // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
-        Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
-        None => zero,
-    }
-}
-
-/// First pass of a smoothed iteration: vertex `i`'s own rotation `R_i` (zero quaternion when it has none) and its
-/// weighted Laplacian including the boundary smoothing share, `v + (1 − α)(v_W − v)`; `None` when the vertex does not
-/// move (frozen, no rest chart, no rest frame).
+/// First pass of a smoothed iteration: vertex `i`'s own rotation `R_i = F_i F̂_iᵀ` ([`NO_ROTATION`] when it has
+/// none) and its [`laplacian`]; `None` when the vertex does not move (frozen, no rest chart, no rest frame).
 #[inline]
 pub fn local_state(
     stencils: &Stencils,
@@ -136,19 +142,12 @@ pub fn local_state(
     if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
         return None;
     }
-    let w = rest.transfer_weights(stencils, i);
-    let weighted = |w: &[f64]| -> DVec3 { star.spokes.iter().zip(w).map(|(e, w)| *e * *w).sum() };
-    let v = weighted(w);
-    let base = match rest.half_disk_weights(stencils, i) {
-        Some(lw) if s.alpha != 1.0 => v + (1.0 - s.alpha) * (weighted(lw) - v),
-        _ => v,
-    };
     let q = match pose_rotation_frame(stencils, rest, x, i, s, star) {
         // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
         Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
-        None => DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+        None => NO_ROTATION,
     };
-    Some((q, base))
+    Some((q, laplacian(stencils, rest, i, s, star)))
 }
 
 /// Second pass of a smoothed iteration (3D and tangent surface modes): the update of vertex `i` from the first pass's
@@ -162,21 +161,15 @@ pub fn update_from_state(
     i: usize,
     s: &Settings,
 ) -> Option<DVec3> {
-    let base = bases[i];
+    let m = smoothed_frame(stencils, rest, pass.rotations, i)?;
+    Some(tangent_update(rest, pass, i, s, bases[i], Some(m)))
+}
+
+/// `R̄_i F̂_i` for the smoothed rotation `R̄_i` of vertex `i`.
+#[inline]
+fn smoothed_frame(stencils: &Stencils, rest: &Rest, rotations: &[DQuat], i: usize) -> Option<DMat3> {
     let w = rest.transfer_weights(stencils, i);
-    let m = DMat3::from_quat(smoothed_rotation(stencils, pass.rotations, i, w)? * rest.frames[i]);
-    let local = rest.offset[i];
-    let xi = pass.x[i];
-    let x3 = xi + s.step * (base - s.alpha * (m * local));
-    let beta = s.surface_blend;
-    if beta == 0.0 {
-        return Some(x3);
-    }
-    let n0 = pass.input_normals[i];
-    let keep = 1.0 - beta.powi(NORMAL_TRANSFER_EXPONENT);
-    let ds = base - s.alpha * (m * DVec3::new(local.x, local.y, keep * local.z));
-    let xs = xi + s.step * (ds - ds.dot(n0) * n0);
-    Some(xi + (1.0 - beta) * (x3 - xi) + beta * (xs - xi))
+    Some(DMat3::from_quat(smoothed_rotation(stencils, rotations, i, w)? * rest.frames[i]))
 }
 
 /// Rotation smoothing (§13 fix): the mean of the neighbours' rotations `R_j`, weighted by the transfer weights, with
@@ -187,7 +180,7 @@ fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usize, w: &[f6
     if own.length_squared() == 0.0 {
         return None;
     }
-    let mut sum = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    let mut sum = NO_ROTATION;
     for (&j, &wj) in stencils.ring(i).iter().zip(w) {
         let q = rotations[j as usize];
         sum += if q.dot(own) < 0.0 { -q } else { q } * wj;

@@ -3,7 +3,7 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
-use crate::displacement::{Pass, local_state, pose_rotation, update, update_from_state};
+use crate::displacement::{NO_ROTATION, Pass, local_state, update, update_from_state};
 use crate::error::Result;
 use crate::frame::{star_normal, wedge_normal};
 use crate::points::{Point, check_points};
@@ -12,7 +12,7 @@ use crate::rest::face_normal_sum;
 use crate::settings::{Settings, SurfaceMode};
 use crate::star::Star;
 use crate::stencil::Stencils;
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use rayon::prelude::*;
 
 /// Vertices per rayon task.
@@ -60,33 +60,26 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
         (true, SurfaceMode::Tangent) => input_normals(stencils, x),
         _ => Vec::new(),
     };
+    // Rotation smoothing runs a first pass (each vertex's own rotation and Laplacian); the second pass then needs
+    // no star measurement, unless the literal lift needs the pose charts.
     let smoothed = s.rotation_smoothing && s.alpha != 0.0;
-    // Two cheap passes instead of measuring every star twice, unless the literal lift needs the pose charts.
-    let two_pass = smoothed && !(s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift);
-    let no_rotation = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
-    let mut rotations = Vec::new();
-    // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not the zero quaternion).
-    let mut bases = if two_pass { vec![DVec3::ZERO; stencils.len()] } else { Vec::new() };
-    if two_pass {
-        rotations = vec![no_rotation; stencils.len()];
-    }
+    let from_state = smoothed && !(s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift);
+    let len = if smoothed { stencils.len() } else { 0 };
+    let mut rotations = vec![NO_ROTATION; len];
+    // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
+    let mut bases = vec![DVec3::ZERO; len];
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
-        if two_pass {
+        if smoothed {
             rotations.par_chunks_mut(CHUNK).zip(bases.par_chunks_mut(CHUNK)).enumerate().for_each_init(
                 Star::default,
                 |star, (c, (qs, bs))| {
                     for (k, (q, b)) in qs.iter_mut().zip(bs.iter_mut()).enumerate() {
                         (*q, *b) = local_state(stencils, rest, current, c * CHUNK + k, s, star)
-                            .unwrap_or((no_rotation, DVec3::ZERO));
+                            .unwrap_or((NO_ROTATION, DVec3::ZERO));
                     }
                 },
             );
-        } else if smoothed {
-            (0..stencils.len())
-                .into_par_iter()
-                .map_init(Star::default, |star, i| pose_rotation(stencils, rest, current, i, s, star))
-                .collect_into_vec(&mut rotations);
         }
         let pass = Pass { x: current, input_normals: &input_normals, rotations: &rotations };
         let (max_step, skipped) = y
@@ -103,7 +96,7 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
                         *yi = xi;
                         continue;
                     }
-                    let target = if two_pass {
+                    let target = if from_state {
                         update_from_state(stencils, rest, &pass, &bases, i, s)
                     } else {
                         update(stencils, rest, &pass, i, s, star)
