@@ -15,6 +15,13 @@ pub fn check_points<P: Point>(what: &'static str, points: &[P], expected: usize)
     Ok(out)
 }
 
+/// Write f64 results back into the caller's points (rounding to the caller's precision).
+pub fn write_points<P: Point>(points: &mut [P], values: &[DVec3]) {
+    for (p, q) in points.iter_mut().zip(values) {
+        *p = P::from_dvec3(*q);
+    }
+}
+
 /// A point type the core accepts: `[f32; 3]`, `[f64; 3]`, `glam::Vec3`, `glam::DVec3`.
 pub trait Point: Copy + Send + Sync {
     /// To f64.

@@ -6,7 +6,7 @@
 use crate::displacement::{NO_ROTATION, Pass, local_state, update, update_from_state};
 use crate::error::Result;
 use crate::frame::{star_normal, wedge_normal};
-use crate::points::{Point, check_points};
+use crate::points::{Point, check_points, write_points};
 use crate::rest::Rest;
 use crate::rest::face_normal_sum;
 use crate::settings::{Settings, SurfaceMode};
@@ -41,9 +41,7 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
     rest.check_compatible(settings)?;
     let mut x = check_points("pose", points, stencils.len())?;
     let stats = relax_points(stencils, rest, &mut x, settings);
-    for (p, q) in points.iter_mut().zip(&x) {
-        *p = P::from_dvec3(*q);
-    }
+    write_points(points, &x);
     Ok(stats)
 }
 

@@ -19,7 +19,7 @@
 
 use super::{finite, jacobi, uniform_laplacian};
 use crate::error::Result;
-use crate::points::{Point, check_points};
+use crate::points::{Point, check_points, write_points};
 use crate::stencil::Stencils;
 use glam::DVec3;
 
@@ -64,9 +64,7 @@ pub fn smooth_cotangent<P: Point>(stencils: &Stencils, points: &mut [P], params:
         };
         x[i] + lambda * step
     });
-    for (p, q) in points.iter_mut().zip(&x) {
-        *p = P::from_dvec3(*q);
-    }
+    write_points(points, &x);
     Ok(())
 }
 

@@ -6,7 +6,7 @@
 
 use super::{SmoothParams, finite, jacobi, uniform_laplacian};
 use crate::error::Result;
-use crate::points::{Point, check_points};
+use crate::points::{Point, check_points, write_points};
 use crate::stencil::Stencils;
 
 /// Smooth `points` in place with `params.iterations` uniform Laplacian steps (§11). Fails on a wrong point count,
@@ -18,9 +18,7 @@ pub fn smooth_uniform<P: Point>(stencils: &Stencils, points: &mut [P], params: &
     jacobi(stencils, &mut x, params.iterations as usize, params.pin_boundary, |_: &mut (), _, x, i| {
         x[i] + lambda * uniform_laplacian(stencils, x, i)
     });
-    for (p, q) in points.iter_mut().zip(&x) {
-        *p = P::from_dvec3(*q);
-    }
+    write_points(points, &x);
     Ok(())
 }
 

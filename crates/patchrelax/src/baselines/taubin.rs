@@ -9,7 +9,7 @@
 
 use super::{finite, jacobi, uniform_laplacian};
 use crate::error::Result;
-use crate::points::{Point, check_points};
+use crate::points::{Point, check_points, write_points};
 use crate::stencil::Stencils;
 
 /// Parameters of Taubin λ|μ smoothing (§11).
@@ -43,9 +43,7 @@ pub fn smooth_taubin<P: Point>(stencils: &Stencils, points: &mut [P], params: &T
         let factor = if step % 2 == 0 { lambda } else { mu };
         x[i] + factor * uniform_laplacian(stencils, x, i)
     });
-    for (p, q) in points.iter_mut().zip(&x) {
-        *p = P::from_dvec3(*q);
-    }
+    write_points(points, &x);
     Ok(())
 }
 
