@@ -62,9 +62,29 @@ fn main() {
                 r.heap_bytes() as f64 / n
             );
             let mut x = pose.clone();
-            let t = Instant::now();
+            let (t, cpu) = (Instant::now(), cpu_seconds());
             relax(&st, &r, &mut x, &s).unwrap();
-            let dt = t.elapsed().as_secs_f64();
+            let (dt, dcpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+            if std::env::var("REFERENCE").is_ok_and(|v| v == "0") {
+                println!(
+                    "{name:<12} {:>7.1} M v-it/s wall, {:>7.1} M v-it/s per CPU second",
+                    n * k as f64 / dt / 1e6,
+                    n * k as f64 / dcpu / 1e6
+                );
+                continue;
+            }
+            let mut xr = pose.clone();
+            let t = Instant::now();
+            patchrelax::reference::relax(&st, &r, &mut xr, &s).unwrap();
+            let dtr = t.elapsed().as_secs_f64();
+            let edge = r.mean_edge_length();
+            let dev: Vec<f64> = x.iter().zip(&xr).map(|(a, b)| (*a - *b).length() / edge).collect();
+            println!(
+                "{name:<12} reference {:>7.1} M v-it/s; fast vs reference: mean {:.2e}, max {:.2e} mean edges",
+                n * k as f64 / dtr / 1e6,
+                dev.iter().sum::<f64>() / dev.len() as f64,
+                dev.iter().copied().fold(0.0, f64::max)
+            );
             println!(
                 "{name:<12} {:>7.1} M v-it/s  setup {:.1} ms (stencils {:.1})",
                 n * k as f64 / dt / 1e6,
@@ -77,4 +97,16 @@ fn main() {
         smooth_uniform(&st, &mut x, &SmoothParams { iterations: k, ..SmoothParams::default() }).unwrap();
         println!("laplacian    {:>7.1} M v-it/s", n * k as f64 / t.elapsed().as_secs_f64() / 1e6);
     });
+}
+
+/// CPU time consumed so far by all threads of this process (NaN without `/proc`).
+fn cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
+    let mut ns = 0u64;
+    for task in tasks.flatten() {
+        if let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) {
+            ns += stat.split_whitespace().next().and_then(|t| t.parse::<u64>().ok()).unwrap_or(0);
+        }
+    }
+    ns as f64 * 1e-9
 }

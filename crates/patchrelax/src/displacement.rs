@@ -79,7 +79,7 @@ fn laplacian(stencils: &Stencils, rest: &Rest, i: usize, s: &Settings, star: &St
 /// along the input normal, transferring the rest offset's tangential part and a share `1 − β^k` of its normal part
 /// (see [`NORMAL_TRANSFER_EXPONENT`]). `rotated_frame` is `R F̂` (`None` when α = 0).
 #[inline]
-fn tangent_update(
+pub(crate) fn tangent_update(
     rest: &Rest,
     pass: &Pass,
     i: usize,

@@ -14,7 +14,10 @@
 //! | [`rest`] | §8 rest precompute: weights, anchors, rest offsets in rest frames |
 //! | [`displacement`] | §6 3D displacement `d = v − α R v̂`, blended with §7 |
 //! | [`surface`] | §7 surface-constrained lift |
-//! | [`relax`] | §8 Jacobi loop |
+//! | `plan` | §8 precompute compiled for the block kernels: interior stars in blocks of one valence |
+//! | `kernel` | §5–§6 and §13 on blocks of vertices (f32 star arithmetic, SIMD across vertices, run-time dispatch) |
+//! | [`relax`] | §8 Jacobi loop (block kernels, exact path for the other vertices) |
+//! | [`reference`] | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
 //!
 //! ```
@@ -37,8 +40,11 @@ pub mod decal;
 pub mod displacement;
 pub mod error;
 pub mod frame;
+mod kernel;
 pub mod metrics;
+mod plan;
 pub mod points;
+pub mod reference;
 pub mod relax;
 pub mod rest;
 pub mod settings;
@@ -48,8 +54,9 @@ pub mod surface;
 pub mod weights;
 
 pub use error::{Error, Result};
+pub use kernel::simd_level;
 pub use points::Point;
-pub use relax::{Stats, relax};
+pub use relax::{Stats, has_block_kernels, relax};
 pub use rest::Rest;
 pub use settings::{Anchor, BoundaryWeights, RotationMode, Settings, SurfaceMode};
 pub use stencil::Stencils;

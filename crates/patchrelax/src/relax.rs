@@ -1,22 +1,33 @@
 //! The relaxation loop (ALGORITHM.md §8): Jacobi iterations, double-buffered, parallel over vertices with rayon.
 //!
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
-//! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
+//! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22). The vertices of the rest's compiled
+//! plan run the block kernels (`kernel`); the plan's exact vertices, and the lanes a kernel hands back, run the
+//! reference per-vertex code. Configurations without block kernels (`fit` rotation, the literal Lift surface mode)
+//! run the reference loop (`reference`) throughout.
 
-use crate::displacement::{NO_ROTATION, Pass, local_state, update, update_from_state};
+use crate::displacement::NORMAL_TRANSFER_EXPONENT;
+// Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
+#![allow(clippy::unnecessary_cast)]
+
+use crate::displacement::{NO_ROTATION, Pass, local_state, tangent_update, update};
 use crate::error::Result;
-use crate::frame::{star_normal, wedge_normal};
+use crate::kernel::{
+    Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, smoothed_blocks, state_blocks,
+};
+use crate::plan::{LANES, Plan};
 use crate::points::{Point, check_points, write_points};
+use crate::reference;
 use crate::rest::Rest;
-use crate::rest::face_normal_sum;
-use crate::settings::{Settings, SurfaceMode};
+use crate::settings::{RotationMode, Settings, SurfaceMode};
 use crate::star::Star;
 use crate::stencil::Stencils;
-use glam::DVec3;
+use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
+use std::ops::Range;
 
-/// Vertices per rayon task.
-const CHUNK: usize = 1024;
+/// Vertices per rayon task of the block passes.
+const TASK_VERTICES: usize = 512;
 
 /// What one relaxation did.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -34,8 +45,8 @@ pub struct Stats {
     pub skipped_updates: u64,
 }
 
-/// Relax `points` in place against `rest` (§8). Points may be `[f32; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; the
-/// computation runs in f64. Fails on invalid settings, a wrong point count or non-finite points.
+/// Relax `points` in place against `rest` (§8). Points may be `[R; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; positions
+/// are f64 throughout. Fails on invalid settings, a wrong point count or non-finite points.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
     rest.check_compatible(settings)?;
@@ -45,78 +56,179 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
     Ok(stats)
 }
 
+/// True when `settings` run on the block kernels (the `frames` rotation, 3D or tangent surface mode).
+pub fn has_block_kernels(settings: &Settings) -> bool {
+    settings.rotation_mode == RotationMode::Frames
+        && !(settings.surface_blend > 0.0 && settings.surface_mode == SurfaceMode::Lift)
+}
+
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    match rest.plan.as_ref() {
+        Some(plan) if has_block_kernels(s) => relax_planned(stencils, rest, plan, x, s),
+        _ => reference::relax_points(stencils, rest, x, s),
+    }
+}
+
+/// A rayon task: a range of blocks of one valence, or of the plan's exact vertices.
+#[derive(Clone)]
+enum Task {
+    V3(Range<usize>),
+    V4(Range<usize>),
+    V5(Range<usize>),
+    V6(Range<usize>),
+    V7(Range<usize>),
+    V8(Range<usize>),
+    Exact(Range<usize>),
+}
+
+fn tasks(plan: &Plan) -> Vec<Task> {
+    let per_task = TASK_VERTICES / LANES;
+    let mut tasks = Vec::new();
+    let mut split = |len: usize, size: usize, make: fn(Range<usize>) -> Task| {
+        for lo in (0..len).step_by(size) {
+            tasks.push(make(lo..(lo + size).min(len)));
+        }
+    };
+    split(plan.v4.len(), per_task, Task::V4);
+    split(plan.v3.len(), per_task, Task::V3);
+    split(plan.v5.len(), per_task, Task::V5);
+    split(plan.v6.len(), per_task, Task::V6);
+    split(plan.v7.len(), per_task, Task::V7);
+    split(plan.v8.len(), per_task, Task::V8);
+    split(plan.exact.len(), TASK_VERTICES, Task::Exact);
+    tasks
+}
+
+/// Run `f` on the blocks of `task` (a generic closure per valence), or return the exact vertices it covers.
+macro_rules! on_blocks {
+    ($plan:expr, $task:expr, |$blocks:ident| $body:expr) => {
+        match $task {
+            Task::V3(r) => {
+                let $blocks = &$plan.v3[r.clone()];
+                $body;
+                &[][..]
+            }
+            Task::V4(r) => {
+                let $blocks = &$plan.v4[r.clone()];
+                $body;
+                &[][..]
+            }
+            Task::V5(r) => {
+                let $blocks = &$plan.v5[r.clone()];
+                $body;
+                &[][..]
+            }
+            Task::V6(r) => {
+                let $blocks = &$plan.v6[r.clone()];
+                $body;
+                &[][..]
+            }
+            Task::V7(r) => {
+                let $blocks = &$plan.v7[r.clone()];
+                $body;
+                &[][..]
+            }
+            Task::V8(r) => {
+                let $blocks = &$plan.v8[r.clone()];
+                $body;
+                &[][..]
+            }
+            Task::Exact(r) => &$plan.exact[r.clone()],
+        }
+    };
+}
+
+/// The loop with the compiled plan: block kernels for the plan's blocks, the reference per-vertex code for the rest.
+fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    let n = stencils.len();
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
     let mut stats = Stats {
-        frozen_vertices: (0..stencils.len()).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count(),
+        frozen_vertices: (0..n).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count(),
         ..Stats::default()
     };
     let mask = s.mask.as_deref();
-    let input_normals = match (s.surface_blend > 0.0, s.surface_mode) {
-        (true, SurfaceMode::Tangent) => input_normals(stencils, x),
-        _ => Vec::new(),
-    };
-    // Rotation smoothing runs a first pass (each vertex's own rotation and Laplacian); the second pass then needs
-    // no star measurement, unless the literal lift needs the pose charts.
+    let input_normals = if s.surface_blend > 0.0 { reference::input_normals(stencils, x) } else { Vec::new() };
     let smoothed = s.rotation_smoothing && s.alpha != 0.0;
-    let from_state = smoothed && !(s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift);
-    let len = if smoothed { stencils.len() } else { 0 };
-    let mut rotations = vec![NO_ROTATION; len];
-    // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
-    let mut bases = vec![DVec3::ZERO; len];
+    let len = if smoothed { n } else { 0 };
+    let mut rotations = vec![[0.0 as R; 4]; len];
+    let mut laplacians = vec![[0.0 as R; 3]; len];
+    let tasks = tasks(plan);
+    let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
-            rotations.par_chunks_mut(CHUNK).zip(bases.par_chunks_mut(CHUNK)).enumerate().for_each_init(
-                Star::default,
-                |star, (c, (qs, bs))| {
-                    for (k, (q, b)) in qs.iter_mut().zip(bs.iter_mut()).enumerate() {
-                        (*q, *b) = local_state(stencils, rest, current, c * CHUNK + k, s, star)
-                            .unwrap_or((NO_ROTATION, DVec3::ZERO));
-                    }
-                },
-            );
-        }
-        let pass = Pass { x: current, input_normals: &input_normals, rotations: &rotations };
-        let (max_step, skipped) = y
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map_init(Star::default, |star, (c, out)| {
-                let mut max_step: f64 = 0.0;
-                let mut skipped = 0u64;
-                for (k, yi) in out.iter_mut().enumerate() {
-                    let i = c * CHUNK + k;
-                    let xi = current[i];
-                    let m = mask.map_or(1.0, |m| m[i]);
-                    if m == 0.0 || (s.pin_boundary && stencils.is_boundary(i)) {
-                        *yi = xi;
-                        continue;
-                    }
-                    let target = if from_state {
-                        update_from_state(stencils, rest, &pass, &bases, i, s)
-                    } else {
-                        update(stencils, rest, &pass, i, s, star)
-                    };
-                    match target {
-                        Some(target) => {
-                            let step = m * (target - xi);
-                            *yi = xi + step;
-                            max_step = max_step.max(step.length());
-                        }
-                        None => {
-                            *yi = xi;
-                            skipped += 1;
-                        }
+            let out = StateOut { rotation: Scatter::new(&mut rotations), laplacian: Scatter::new(&mut laplacians) };
+            tasks.par_iter().for_each_init(Star::default, |star, task| {
+                let mut fallback = Vec::new();
+                let exact = on_blocks!(plan, task, |blocks| state_blocks(blocks, current, &out, &mut fallback));
+                for &i in exact.iter().chain(&fallback) {
+                    let i = i as usize;
+                    let (q, v) = local_state(stencils, rest, current, i, s, star).unwrap_or((NO_ROTATION, DVec3::ZERO));
+                    // SAFETY: vertex `i` is in this task only (an exact vertex of this task or a lane it handed back).
+                    unsafe {
+                        out.rotation.write(i, [q.x as R, q.y as R, q.z as R, q.w as R]);
+                        out.laplacian.write(i, [v.x as R, v.y as R, v.z as R]);
                     }
                 }
-                (max_step, skipped)
+            });
+        }
+        let params = Params {
+            x: current,
+            input_normals: &input_normals,
+            mask,
+            alpha: s.alpha as R,
+            step: s.step as R,
+            beta: s.surface_blend as R,
+            keep: keep as R,
+        };
+        let state = State { rotation: &rotations, laplacian: &laplacians };
+        let pass = Pass { x: current, input_normals: &input_normals, rotations: &[] };
+        let out = Outputs { y: Scatter::new(&mut y) };
+        let (max_step2, skipped) = tasks
+            .par_iter()
+            .map_init(Star::default, |star, task| {
+                let mut tally = Tally::default();
+                let exact = on_blocks!(plan, task, |blocks| if smoothed {
+                    smoothed_blocks(blocks, &params, &state, &out, &mut tally)
+                } else {
+                    direct_blocks(blocks, &params, &out, &mut tally)
+                });
+                let mut skipped = 0u64;
+                for &i in exact.iter().chain(&tally.fallback) {
+                    let i = i as usize;
+                    let xi = current[i];
+                    let m = mask.map_or(1.0, |m| m[i]);
+                    let yi = if m == 0.0 || (s.pin_boundary && stencils.is_boundary(i)) {
+                        xi
+                    } else {
+                        let target = if smoothed {
+                            update_from_R_state(stencils, rest, &pass, &state, i, s)
+                        } else {
+                            update(stencils, rest, &pass, i, s, star)
+                        };
+                        match target {
+                            Some(target) => {
+                                let step = m * (target - xi);
+                                tally.max_step2 = tally.max_step2.max(step.length_squared());
+                                xi + step
+                            }
+                            None => {
+                                skipped += 1;
+                                xi
+                            }
+                        }
+                    };
+                    // SAFETY: vertex `i` is in this task only.
+                    unsafe { out.y.write(i, yi) };
+                }
+                (tally.max_step2, skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
         stats.iterations += 1;
-        stats.last_step = max_step / unit;
+        stats.last_step = max_step2.sqrt() / unit;
         stats.skipped_updates += skipped;
         if s.tolerance.is_some_and(|t| stats.last_step <= t) {
             stats.converged = true;
@@ -128,17 +240,30 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     stats
 }
 
-/// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps
-/// each vertex in.
-fn input_normals(stencils: &Stencils, x: &[DVec3]) -> Vec<DVec3> {
-    (0..stencils.len())
-        .into_par_iter()
-        .map_init(Star::default, |star, i| {
-            if stencils.is_frozen(i) || !star.measure(stencils, x, i) {
-                return DVec3::ZERO;
-            }
-            let wedge = wedge_normal(&star.spokes, &star.degenerate, stencils.is_boundary(i));
-            star_normal(wedge, star.mean_length, || face_normal_sum(stencils, x, i)).unwrap_or(DVec3::ZERO)
-        })
-        .collect()
+/// Second pass of a smoothed iteration for one vertex of the exact path, from the first pass's R state: the
+/// reference `update_from_state` (smoothed rotation, then the 3D / tangent surface update) in f64.
+fn update_from_R_state(
+    stencils: &Stencils,
+    rest: &Rest,
+    pass: &Pass,
+    state: &State,
+    i: usize,
+    s: &Settings,
+) -> Option<DVec3> {
+    let quat = |q: [R; 4]| DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64);
+    let own = quat(state.rotation[i]);
+    if own.length_squared() == 0.0 {
+        return None;
+    }
+    let mut sum = NO_ROTATION;
+    for (&j, &wj) in stencils.ring(i).iter().zip(rest.transfer_weights(stencils, i)) {
+        let q = quat(state.rotation[j as usize]);
+        sum += if q.dot(own) < 0.0 { -q } else { q } * wj;
+    }
+    let len = sum.length();
+    let smoothed = if len > 1e-6 { sum * (1.0 / len) } else { own };
+    let frame = DMat3::from_quat(smoothed * rest.frames[i]);
+    let v = state.laplacian[i];
+    let base = DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
+    Some(tangent_update(rest, pass, i, s, base, Some(frame)))
 }

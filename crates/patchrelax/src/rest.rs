@@ -8,6 +8,7 @@
 use crate::decal::EPS;
 use crate::error::{Error, Result};
 use crate::frame::{newell_normal, star_normal, wedge_normal};
+use crate::plan::Plan;
 use crate::points::{Point, check_points};
 use crate::settings::{Anchor, BoundaryWeights, RotationMode, Settings};
 use crate::star::Star;
@@ -45,6 +46,8 @@ pub struct Rest {
     /// `fit` mode only: rest points and rest chart points (per spoke).
     pub(crate) fit: Option<FitRest>,
     pub(crate) mean_edge_length: f64,
+    /// The compiled plan of the block kernels (`frames` rotation only; `None` for `fit`).
+    pub(crate) plan: Option<Plan>,
 }
 
 #[derive(Debug, Clone)]
@@ -124,6 +127,7 @@ impl Rest {
             half_disk: Vec::new(),
             fit: None,
             mean_edge_length,
+            plan: None,
         };
         for v in per_vertex {
             rest.anchor.push(v.anchor);
@@ -139,8 +143,9 @@ impl Rest {
             }
             rest.frames.push(v.frame);
         }
-        if settings.rotation_mode == RotationMode::Fit {
-            rest.fit = Some(FitRest { points, chart: fit_chart });
+        match settings.rotation_mode {
+            RotationMode::Fit => rest.fit = Some(FitRest { points, chart: fit_chart }),
+            RotationMode::Frames => rest.plan = Some(Plan::new(stencils, &rest)),
         }
         Ok(rest)
     }
@@ -205,6 +210,7 @@ impl Rest {
             + 4 * self.half_disk_start.len()
             + 8 * self.half_disk.len()
             + fit
+            + self.plan.as_ref().map_or(0, Plan::heap_bytes)
     }
 
     /// Refuse settings that need rest data this `Rest` was not built with.

@@ -1,0 +1,141 @@
+//! The compiled per-vertex plan of a rest (ALGORITHM.md §8 precompute, in the form the fast kernels read).
+//!
+//! `Rest::new` sorts every vertex into one of two paths:
+//! - **blocks**: interior, non-frozen stars with a rest chart and frame and a valence in
+//!   [`MIN_VALENCE`]`..=`[`MAX_VALENCE`], [`LANES`] vertices of one valence per block, structure of arrays: each
+//!   ring rotated so the anchor spoke comes first (the cyclic wedge normal does not depend on the ring's start), the
+//!   transfer weights in the same order, the rest frame's tangent and normal and the rest offset `F̂ᵀ v̂`, all in R.
+//!   Blocks are filled in vertex order, so the lanes of a block (and their neighbours) sit close in memory.
+//! - **exact**: everything else (boundary stars with their mirrored weights, irregular valences, stars without a
+//!   rest frame, the last partial block of each valence); these run the reference per-vertex code.
+//!
+//! The plan depends only on the topology and the rest data, never on per-run settings.
+
+use crate::kernel::R;
+use crate::rest::Rest;
+use crate::stencil::Stencils;
+use glam::DMat3;
+
+/// Vertices per block (one SIMD lane each).
+pub(crate) const LANES: usize = 8;
+/// Smallest valence with a block kernel.
+pub(crate) const MIN_VALENCE: usize = 3;
+/// Largest valence with a block kernel.
+pub(crate) const MAX_VALENCE: usize = 8;
+
+/// `LANES` interior vertices of valence `N`, structure of arrays (`[component][lane]`).
+#[derive(Debug, Clone)]
+pub(crate) struct Block<const N: usize> {
+    /// Centre vertex of each lane.
+    pub center: [u32; LANES],
+    /// Ring neighbours, anchor spoke first.
+    pub ring: [[u32; LANES]; N],
+    /// Transfer weights in the same (rotated) ring order.
+    pub weight: [[R; LANES]; N],
+    /// Rest frame tangent `t̂`.
+    pub rest_t: [[R; LANES]; 3],
+    /// Rest frame normal `n̂` (`b̂ = n̂ × t̂`).
+    pub rest_n: [[R; LANES]; 3],
+    /// Rest offset in rest-frame coordinates `F̂ᵀ v̂`.
+    pub offset: [[R; LANES]; 3],
+}
+
+/// Blocks of every valence plus the vertices of the exact path.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Plan {
+    pub v3: Vec<Block<3>>,
+    pub v4: Vec<Block<4>>,
+    pub v5: Vec<Block<5>>,
+    pub v6: Vec<Block<6>>,
+    pub v7: Vec<Block<7>>,
+    pub v8: Vec<Block<8>>,
+    /// Vertices handled by the reference per-vertex code, ascending.
+    pub exact: Vec<u32>,
+}
+
+impl Plan {
+    /// Compile the plan of `rest` on `stencils`.
+    pub fn new(stencils: &Stencils, rest: &Rest) -> Plan {
+        let mut plan = Plan::default();
+        let mut pending: [Vec<u32>; MAX_VALENCE + 1] = Default::default();
+        for i in 0..stencils.len() {
+            let n = stencils.ring(i).len();
+            let fast = !stencils.is_frozen(i)
+                && !stencils.is_boundary(i)
+                && rest.flags[i] == 0
+                && rest.half_disk_weights(stencils, i).is_none()
+                && (MIN_VALENCE..=MAX_VALENCE).contains(&n);
+            if !fast {
+                plan.exact.push(i as u32);
+                continue;
+            }
+            pending[n].push(i as u32);
+            if pending[n].len() == LANES {
+                plan.push(n, stencils, rest, &pending[n]);
+                pending[n].clear();
+            }
+        }
+        for p in &pending {
+            plan.exact.extend_from_slice(p);
+        }
+        plan.exact.sort_unstable();
+        plan
+    }
+
+    fn push(&mut self, n: usize, stencils: &Stencils, rest: &Rest, ids: &[u32]) {
+        match n {
+            3 => self.v3.push(block(stencils, rest, ids)),
+            4 => self.v4.push(block(stencils, rest, ids)),
+            5 => self.v5.push(block(stencils, rest, ids)),
+            6 => self.v6.push(block(stencils, rest, ids)),
+            7 => self.v7.push(block(stencils, rest, ids)),
+            8 => self.v8.push(block(stencils, rest, ids)),
+            _ => unreachable!("valence {n} has no block kernel"),
+        }
+    }
+
+    /// Heap bytes held by the plan.
+    pub fn heap_bytes(&self) -> usize {
+        fn bytes<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
+        }
+        bytes(&self.v3)
+            + bytes(&self.v4)
+            + bytes(&self.v5)
+            + bytes(&self.v6)
+            + bytes(&self.v7)
+            + bytes(&self.v8)
+            + bytes(&self.exact)
+    }
+}
+
+/// One block of valence `N` from `LANES` vertex ids.
+fn block<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Block<N> {
+    let mut b = Block {
+        center: [0; LANES],
+        ring: [[0; LANES]; N],
+        weight: [[0.0; LANES]; N],
+        rest_t: [[0.0; LANES]; 3],
+        rest_n: [[0.0; LANES]; 3],
+        offset: [[0.0; LANES]; 3],
+    };
+    for (l, &i) in ids.iter().enumerate() {
+        let i = i as usize;
+        let ring = stencils.ring(i);
+        let w = rest.transfer_weights(stencils, i);
+        let a = rest.anchor(i);
+        b.center[l] = i as u32;
+        for k in 0..N {
+            b.ring[k][l] = ring[(a + k) % N];
+            b.weight[k][l] = w[(a + k) % N] as R;
+        }
+        let f = DMat3::from_quat(rest.frames[i]);
+        let o = rest.offset[i];
+        for c in 0..3 {
+            b.rest_t[c][l] = f.x_axis[c] as R;
+            b.rest_n[c][l] = f.z_axis[c] as R;
+            b.offset[c][l] = o[c] as R;
+        }
+    }
+    b
+}

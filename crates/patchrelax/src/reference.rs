@@ -1,0 +1,131 @@
+//! The reference implementation of the relaxation loop (ALGORITHM.md §8): the scalar f64 code the fast block
+//! kernels are tested against. Jacobi iterations, double-buffered, parallel over vertices with rayon; each vertex
+//! measures its star every iteration and runs the per-vertex functions of `displacement` (§5–§7, §13).
+//!
+//! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
+//! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
+
+use crate::displacement::{NO_ROTATION, Pass, local_state, update, update_from_state};
+use crate::error::Result;
+use crate::frame::{star_normal, wedge_normal};
+use crate::points::{Point, check_points, write_points};
+use crate::relax::Stats;
+use crate::rest::Rest;
+use crate::rest::face_normal_sum;
+use crate::settings::{Settings, SurfaceMode};
+use crate::star::Star;
+use crate::stencil::Stencils;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Vertices per rayon task.
+const CHUNK: usize = 1024;
+
+/// [`crate::relax`] computed by the reference code only (every vertex through the scalar f64 per-vertex path), for
+/// agreement tests and benchmarks.
+pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
+    settings.validate(stencils.len())?;
+    rest.check_compatible(settings)?;
+    let mut x = check_points("pose", points, stencils.len())?;
+    let stats = relax_points(stencils, rest, &mut x, settings);
+    write_points(points, &x);
+    Ok(stats)
+}
+
+/// The loop on validated f64 points.
+pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    let mut y = x.clone();
+    let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
+    let mut stats = Stats {
+        frozen_vertices: (0..stencils.len()).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count(),
+        ..Stats::default()
+    };
+    let mask = s.mask.as_deref();
+    let input_normals = match (s.surface_blend > 0.0, s.surface_mode) {
+        (true, SurfaceMode::Tangent) => input_normals(stencils, x),
+        _ => Vec::new(),
+    };
+    // Rotation smoothing runs a first pass (each vertex's own rotation and Laplacian); the second pass then needs
+    // no star measurement, unless the literal lift needs the pose charts.
+    let smoothed = s.rotation_smoothing && s.alpha != 0.0;
+    let from_state = smoothed && !(s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift);
+    let len = if smoothed { stencils.len() } else { 0 };
+    let mut rotations = vec![NO_ROTATION; len];
+    // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
+    let mut bases = vec![DVec3::ZERO; len];
+    for _ in 0..s.iterations {
+        let current: &[DVec3] = x;
+        if smoothed {
+            rotations.par_chunks_mut(CHUNK).zip(bases.par_chunks_mut(CHUNK)).enumerate().for_each_init(
+                Star::default,
+                |star, (c, (qs, bs))| {
+                    for (k, (q, b)) in qs.iter_mut().zip(bs.iter_mut()).enumerate() {
+                        (*q, *b) = local_state(stencils, rest, current, c * CHUNK + k, s, star)
+                            .unwrap_or((NO_ROTATION, DVec3::ZERO));
+                    }
+                },
+            );
+        }
+        let pass = Pass { x: current, input_normals: &input_normals, rotations: &rotations };
+        let (max_step, skipped) = y
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map_init(Star::default, |star, (c, out)| {
+                let mut max_step: f64 = 0.0;
+                let mut skipped = 0u64;
+                for (k, yi) in out.iter_mut().enumerate() {
+                    let i = c * CHUNK + k;
+                    let xi = current[i];
+                    let m = mask.map_or(1.0, |m| m[i]);
+                    if m == 0.0 || (s.pin_boundary && stencils.is_boundary(i)) {
+                        *yi = xi;
+                        continue;
+                    }
+                    let target = if from_state {
+                        update_from_state(stencils, rest, &pass, &bases, i, s)
+                    } else {
+                        update(stencils, rest, &pass, i, s, star)
+                    };
+                    match target {
+                        Some(target) => {
+                            let step = m * (target - xi);
+                            *yi = xi + step;
+                            max_step = max_step.max(step.length());
+                        }
+                        None => {
+                            *yi = xi;
+                            skipped += 1;
+                        }
+                    }
+                }
+                (max_step, skipped)
+            })
+            .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
+        std::mem::swap(x, &mut y);
+        stats.iterations += 1;
+        stats.last_step = max_step / unit;
+        stats.skipped_updates += skipped;
+        if s.tolerance.is_some_and(|t| stats.last_step <= t) {
+            stats.converged = true;
+            break;
+        }
+    }
+    stats.skipped_updates =
+        stats.skipped_updates.saturating_sub(stats.frozen_vertices as u64 * stats.iterations as u64);
+    stats
+}
+
+/// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps
+/// each vertex in.
+pub(crate) fn input_normals(stencils: &Stencils, x: &[DVec3]) -> Vec<DVec3> {
+    (0..stencils.len())
+        .into_par_iter()
+        .map_init(Star::default, |star, i| {
+            if stencils.is_frozen(i) || !star.measure(stencils, x, i) {
+                return DVec3::ZERO;
+            }
+            let wedge = wedge_normal(&star.spokes, &star.degenerate, stencils.is_boundary(i));
+            star_normal(wedge, star.mean_length, || face_normal_sum(stencils, x, i)).unwrap_or(DVec3::ZERO)
+        })
+        .collect()
+}
