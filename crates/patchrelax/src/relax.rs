@@ -6,10 +6,10 @@
 //! reference per-vertex code. Configurations without block kernels (`fit` rotation, the literal Lift surface mode)
 //! run the reference loop (`reference`) throughout.
 
-use crate::displacement::NORMAL_TRANSFER_EXPONENT;
 // Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
 #![allow(clippy::unnecessary_cast)]
 
+use crate::displacement::NORMAL_TRANSFER_EXPONENT;
 use crate::displacement::{NO_ROTATION, Pass, local_state, tangent_update, update};
 use crate::error::Result;
 use crate::kernel::{
@@ -204,7 +204,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                         xi
                     } else {
                         let target = if smoothed {
-                            update_from_R_state(stencils, rest, &pass, &state, i, s)
+                            update_from_block_state(stencils, rest, &pass, &state, i, s)
                         } else {
                             update(stencils, rest, &pass, i, s, star)
                         };
@@ -240,9 +240,9 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     stats
 }
 
-/// Second pass of a smoothed iteration for one vertex of the exact path, from the first pass's R state: the
+/// Second pass of a smoothed iteration for one vertex of the exact path, from the first pass's state: the
 /// reference `update_from_state` (smoothed rotation, then the 3D / tangent surface update) in f64.
-fn update_from_R_state(
+fn update_from_block_state(
     stencils: &Stencils,
     rest: &Rest,
     pass: &Pass,
