@@ -29,7 +29,11 @@ fn torus(nu: usize, nv: usize) -> (Vec<i32>, Vec<i32>, Vec<DVec3>) {
 fn main() {
     let threads: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(2);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let (c, i, rest) = torus(400, 250);
+    let (nu, nv) = match std::env::var("TORUS").ok().as_deref() {
+        Some("small") => (100, 50),
+        _ => (400, 250),
+    };
+    let (c, i, rest) = torus(nu, nv);
     let mut seed = 1u64;
     let pose: Vec<DVec3> = rest
         .iter()

@@ -63,11 +63,48 @@ impl<T> Scatter<T> {
     }
 }
 
+impl<const K: usize> Scatter<[R; K]> {
+    /// Write component `c` of entry `i`.
+    ///
+    /// # Safety
+    /// As [`Scatter::write`]; `i` below the length (plan indices, checked by `relax_planned`).
+    #[inline(always)]
+    pub unsafe fn write_component(self, i: u32, c: usize, value: R) {
+        debug_assert!((i as usize) < self.len && c < K);
+        // SAFETY: `[R; K]` is K contiguous `R`; in bounds by the caller's contract.
+        unsafe { self.ptr.cast::<R>().add(K * i as usize + c).write(value) }
+    }
+}
+
+/// Component `c` of entry `i` of an array of `[R; K]`, read as one flat slice (a gather-friendly index).
+///
+/// # Safety
+/// `i` is below `data.len()` (plan indices, checked by `relax_planned`).
+#[inline(always)]
+unsafe fn component<const K: usize>(data: &[[R; K]], i: u32, c: usize) -> R {
+    debug_assert!((i as usize) < data.len() && c < K);
+    // SAFETY: `[R; K]` is K contiguous `R`; in bounds by the caller's contract.
+    unsafe { *data.as_ptr().cast::<R>().add(K * i as usize + c) }
+}
+
+impl Scatter<DVec3> {
+    /// Write coordinate `c` of point `i`.
+    ///
+    /// # Safety
+    /// As [`Scatter::write`].
+    #[inline(always)]
+    pub unsafe fn write_coord(self, i: u32, c: usize, value: f64) {
+        debug_assert!((i as usize) < self.len && c < 3);
+        // SAFETY: `DVec3` is `repr(C)` of three f64; in bounds by the plan's indices (checked by `relax_planned`).
+        unsafe { self.ptr.cast::<f64>().add(3 * i as usize + c).write(value) }
+    }
+}
+
 /// Per-pass constants of the update.
 #[derive(Clone, Copy)]
 pub(crate) struct Params<'a> {
-    /// Current points (Jacobi: read only).
-    pub x: &'a [DVec3],
+    /// Current points as flat coordinates (Jacobi: read only; see [`flat`]).
+    pub x: &'a [f64],
     /// Input-pose unit normals for the tangent surface mode (empty when β = 0).
     pub input_normals: &'a [DVec3],
     /// Per-vertex mask (`None` = all ones).
@@ -101,51 +138,88 @@ pub(crate) struct State<'a> {
     pub laplacian: &'a [[R; 3]],
 }
 
-/// Longest step of a pass (squared, f64) and the lanes sent to the exact path.
+/// Longest step of a pass per lane (squared, f64) and the lanes sent to the exact path.
 #[derive(Default)]
 pub(crate) struct Tally {
-    pub max_step2: f64,
+    pub longest: Lanes<f64>,
     pub fallback: Vec<u32>,
+}
+
+impl Tally {
+    /// Longest squared step over all lanes.
+    pub fn max_step2(&self) -> f64 {
+        self.longest.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// The coordinates of `points` as one flat `[x0, y0, z0, x1, …]` slice (`DVec3` is `repr(C)` of three f64), so lane
+/// loops can gather each coordinate with one index computation.
+#[inline(always)]
+pub(crate) fn flat(points: &[DVec3]) -> &[f64] {
+    // SAFETY: `DVec3` is `#[repr(C)] { x: f64, y: f64, z: f64 }` without padding: 3 × len contiguous f64.
+    unsafe { std::slice::from_raw_parts(points.as_ptr().cast::<f64>(), 3 * points.len()) }
+}
+
+/// Coordinate `c` of point `i` in a flat coordinate slice.
+///
+/// # Safety
+/// `3 i + c` is in bounds: plan indices are below the point count, which `relax_planned` checks.
+#[inline(always)]
+unsafe fn coord(x: &[f64], i: u32, c: usize) -> f64 {
+    debug_assert!(3 * i as usize + c < x.len());
+    // SAFETY: by the caller's contract.
+    unsafe { *x.get_unchecked(3 * i as usize + c) }
 }
 
 /// Positions of a block's centres, `[component][lane]`.
 #[inline(always)]
-fn centers<const N: usize>(b: &Block<N>, x: &[DVec3]) -> [Lanes<f64>; 3] {
+fn centers<const N: usize>(b: &Block<N>, x: &[f64]) -> [Lanes<f64>; 3] {
     let mut c = [[0.0; LANES]; 3];
-    for l in 0..LANES {
-        // SAFETY: plan indices are < the point count, which `relax_planned` checked against `x`.
-        let p = unsafe { x.get_unchecked(b.center[l] as usize) };
-        c[0][l] = p.x;
-        c[1][l] = p.y;
-        c[2][l] = p.z;
+    for d in 0..3 {
+        for l in 0..LANES {
+            // SAFETY: plan indices are below the point count (checked by `relax_planned`).
+            c[d][l] = unsafe { coord(x, b.center[l], d) };
+        }
     }
     c
 }
 
 /// Spokes of a block: centres in f64 and `e[k][component][lane]` in the kernels' precision.
 #[inline(always)]
-fn gather<const N: usize>(b: &Block<N>, x: &[DVec3]) -> ([Lanes<f64>; 3], [[Lanes<R>; 3]; N]) {
+fn gather<const N: usize>(b: &Block<N>, x: &[f64]) -> ([Lanes<f64>; 3], [[Lanes<R>; 3]; N]) {
     let c = centers(b, x);
     let mut e = [[[0.0 as R; LANES]; 3]; N];
     for k in 0..N {
-        for l in 0..LANES {
-            // SAFETY: as in `centers`.
-            let p = unsafe { x.get_unchecked(b.ring[k][l] as usize) };
-            e[k][0][l] = (p.x - c[0][l]) as R;
-            e[k][1][l] = (p.y - c[1][l]) as R;
-            e[k][2][l] = (p.z - c[2][l]) as R;
+        for d in 0..3 {
+            for l in 0..LANES {
+                // SAFETY: as in `centers`.
+                e[k][d][l] = (unsafe { coord(x, b.ring[k][l], d) } - c[d][l]) as R;
+            }
         }
     }
     (c, e)
 }
 
-/// Laplacian, pose frame and fast-path flag of every lane.
-struct Frames {
-    v: [Lanes<R>; 3],
-    t: [Lanes<R>; 3],
-    b: [Lanes<R>; 3],
-    n: [Lanes<R>; 3],
-    ok: Lanes<bool>,
+/// Laplacian, pose frame and fast-path flag of one lane.
+struct LaneFrame {
+    v: [R; 3],
+    t: [R; 3],
+    b: [R; 3],
+    n: [R; 3],
+    ok: bool,
+    /// The frame is valid (else `t`, `b`, `n` may be NaN; only reachable on the fast path with α = 0).
+    frame_ok: bool,
+}
+
+/// `1/√x` to full precision without an f64 square root or division (their vector throughput is the kernels'
+/// limit): a single-precision estimate refined by two Newton steps `y ← y (3 − x y²)/2` (relative error
+/// ~1e-7 → ~1e-14 → round-off). Not finite for `x = 0`, denormal or beyond the f32 range; the callers' fast-path
+/// tests reject such lanes.
+#[inline(always)]
+fn rsqrt(x: R) -> R {
+    let y = (1.0f32 / (x as f32).sqrt()) as R;
+    let y = y * (1.5 - 0.5 * x * y * y);
+    y * (1.5 - 0.5 * x * y * y)
 }
 
 #[inline(always)]
@@ -158,63 +232,49 @@ fn max(a: R, b: R) -> R {
     if a > b { a } else { b }
 }
 
-/// §5/§6 on every lane: `v = Σ w e`, `n = normalize(Σ e_k × e_{k+1})`, `t` = the anchor spoke (ring position 0)
+/// §5/§6 on lane `l`: `v = Σ w e`, `n = normalize(Σ e_k × e_{k+1})`, `t` = the anchor spoke (ring position 0)
 /// projected and normalised, `b = n × t`; `ok` when the star is far from every degenerate case (with
 /// `need_frame = false`, as for α = 0, only the spokes are tested).
 #[inline(always)]
-fn frames<const N: usize>(e: &[[Lanes<R>; 3]; N], w: &[Lanes<R>; N], need_frame: bool) -> Frames {
-    let mut f = Frames {
-        v: [[0.0; LANES]; 3],
-        t: [[0.0; LANES]; 3],
-        b: [[0.0; LANES]; 3],
-        n: [[0.0; LANES]; 3],
-        ok: [false; LANES],
-    };
-    for l in 0..LANES {
-        let (mut min2, mut max2) = (R::INFINITY, 0.0 as R);
-        let (mut vx, mut vy, mut vz) = (0.0 as R, 0.0 as R, 0.0 as R);
-        let (mut nx, mut ny, mut nz) = (0.0 as R, 0.0 as R, 0.0 as R);
-        for k in 0..N {
-            let (ax, ay, az) = (e[k][0][l], e[k][1][l], e[k][2][l]);
-            let s = ax * ax + ay * ay + az * az;
-            min2 = min(min2, s);
-            max2 = max(max2, s);
-            let wk = w[k][l];
-            vx += wk * ax;
-            vy += wk * ay;
-            vz += wk * az;
-            let k1 = if k + 1 == N { 0 } else { k + 1 };
-            let (bx, by, bz) = (e[k1][0][l], e[k1][1][l], e[k1][2][l]);
-            nx += ay * bz - az * by;
-            ny += az * bx - ax * bz;
-            nz += ax * by - ay * bx;
-        }
-        let n2 = nx * nx + ny * ny + nz * nz;
-        let inv_n = 1.0 / n2.sqrt();
-        let (nx, ny, nz) = (nx * inv_n, ny * inv_n, nz * inv_n);
-        let (ax, ay, az) = (e[0][0][l], e[0][1][l], e[0][2][l]);
-        let d = ax * nx + ay * ny + az * nz;
-        let (tx, ty, tz) = (ax - d * nx, ay - d * ny, az - d * nz);
-        let t2 = tx * tx + ty * ty + tz * tz;
-        let inv_t = 1.0 / t2.sqrt();
-        let (tx, ty, tz) = (tx * inv_t, ty * inv_t, tz * inv_t);
-        let spokes_ok = min2 > SPOKE_MARGIN * SPOKE_MARGIN * max2;
-        let frame_ok = n2 > NORMAL_MARGIN * NORMAL_MARGIN * max2 * max2 && t2 > TANGENT_MARGIN * TANGENT_MARGIN * max2;
-        f.ok[l] = spokes_ok & (frame_ok | !need_frame);
-        f.v[0][l] = vx;
-        f.v[1][l] = vy;
-        f.v[2][l] = vz;
-        f.n[0][l] = nx;
-        f.n[1][l] = ny;
-        f.n[2][l] = nz;
-        f.t[0][l] = tx;
-        f.t[1][l] = ty;
-        f.t[2][l] = tz;
-        f.b[0][l] = ny * tz - nz * ty;
-        f.b[1][l] = nz * tx - nx * tz;
-        f.b[2][l] = nx * ty - ny * tx;
+fn lane_frame<const N: usize>(e: &[[Lanes<R>; 3]; N], w: &[Lanes<R>; N], l: usize, need_frame: bool) -> LaneFrame {
+    let (mut min2, mut max2) = (R::INFINITY, 0.0 as R);
+    let (mut vx, mut vy, mut vz) = (0.0 as R, 0.0 as R, 0.0 as R);
+    let (mut nx, mut ny, mut nz) = (0.0 as R, 0.0 as R, 0.0 as R);
+    for k in 0..N {
+        let (ax, ay, az) = (e[k][0][l], e[k][1][l], e[k][2][l]);
+        let s = ax * ax + ay * ay + az * az;
+        min2 = min(min2, s);
+        max2 = max(max2, s);
+        let wk = w[k][l];
+        vx += wk * ax;
+        vy += wk * ay;
+        vz += wk * az;
+        let k1 = if k + 1 == N { 0 } else { k + 1 };
+        let (bx, by, bz) = (e[k1][0][l], e[k1][1][l], e[k1][2][l]);
+        nx += ay * bz - az * by;
+        ny += az * bx - ax * bz;
+        nz += ax * by - ay * bx;
     }
-    f
+    let n2 = nx * nx + ny * ny + nz * nz;
+    let inv_n = rsqrt(n2);
+    let (nx, ny, nz) = (nx * inv_n, ny * inv_n, nz * inv_n);
+    let (ax, ay, az) = (e[0][0][l], e[0][1][l], e[0][2][l]);
+    let d = ax * nx + ay * ny + az * nz;
+    let (tx, ty, tz) = (ax - d * nx, ay - d * ny, az - d * nz);
+    let t2 = tx * tx + ty * ty + tz * tz;
+    let inv_t = rsqrt(t2);
+    let (tx, ty, tz) = (tx * inv_t, ty * inv_t, tz * inv_t);
+    // The f32 estimate in `rsqrt` bounds the scale: squared spoke lengths within [1e-18, 1e18].
+    let spokes_ok = min2 > SPOKE_MARGIN * SPOKE_MARGIN * max2 && max2 < 1e18 && min2 > 1e-18;
+    let frame_ok = n2 > NORMAL_MARGIN * NORMAL_MARGIN * max2 * max2 && t2 > TANGENT_MARGIN * TANGENT_MARGIN * max2;
+    LaneFrame {
+        v: [vx, vy, vz],
+        t: [tx, ty, tz],
+        b: [ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx],
+        n: [nx, ny, nz],
+        ok: spokes_ok & (frame_ok | !need_frame),
+        frame_ok,
+    }
 }
 
 /// Unit quaternion `[x, y, z, w]` of the rotation matrix with rows `r0, r1, r2` (Shepperd's method: the largest of
@@ -249,9 +309,11 @@ fn quat_from_rows(r0: [R; 3], r1: [R; 3], r2: [R; 3]) -> [R; 4] {
     } else {
         1.0
     };
-    let s = 2.0 * (1.0 + sa * m00 + sb * m11 + sc * m22).sqrt();
-    let inv = 1.0 / s;
-    let big = 0.25 * s;
+    // s = 2√r with r = 1 + the chosen diagonal combination (≥ 1 for a rotation): 1/s = ½ r^(−½), s/4 = ½ r r^(−½).
+    let r = 1.0 + sa * m00 + sb * m11 + sc * m22;
+    let root_inv = rsqrt(r);
+    let inv = 0.5 * root_inv;
+    let big = 0.5 * r * root_inv;
     let (p1, p2, p3) = ((m21 - m12) * inv, (m02 - m20) * inv, (m10 - m01) * inv);
     let (s1, s2, s3) = ((m01 + m10) * inv, (m02 + m20) * inv, (m12 + m21) * inv);
     let case_w = !case_x && !case_y && !case_z;
@@ -332,17 +394,8 @@ fn displacement(p: &Params, v: [R; 3], rv: [R; 3], rvs: [R; 3], n0: [R; 3]) -> [
     [c3 * d3[0] + cs * st[0], c3 * d3[1] + cs * st[1], c3 * d3[2] + cs * st[2]]
 }
 
-/// Input normal of vertex `i` in R (zero when β = 0, which the blend then ignores).
-#[inline(always)]
-fn input_normal(p: &Params, i: u32) -> [R; 3] {
-    if p.beta == 0.0 {
-        return [0.0; 3];
-    }
-    let n = p.input_normals[i as usize];
-    [n.x as R, n.y as R, n.z as R]
-}
-
-/// Apply the mask and write `y_i = x_i + m_i d_i` for the lanes that took the fast path; hand the others back.
+/// Apply the mask and write `y_i = x_i + m_i d_i`. Every lane is written; lanes that did not take the fast path
+/// are handed back and overwritten by the exact path later in the same task.
 #[inline(always)]
 fn write_lanes(
     p: &Params,
@@ -360,25 +413,27 @@ fn write_lanes(
         }
     }
     let mut step = [[0.0f64; LANES]; 3];
-    let mut longest = tally.max_step2;
-    for l in 0..LANES {
-        let s: [f64; 3] = std::array::from_fn(|c| d[c][l] as f64 * m[l]);
-        let s2 = if ok[l] { s[0] * s[0] + s[1] * s[1] + s[2] * s[2] } else { 0.0 };
-        longest = if s2 > longest { s2 } else { longest };
-        for c in 0..3 {
-            step[c][l] = s[c];
+    for c in 0..3 {
+        for l in 0..LANES {
+            step[c][l] = d[c][l] as f64 * m[l];
         }
     }
-    tally.max_step2 = longest;
     for l in 0..LANES {
-        let i = center[l];
-        if !ok[l] {
-            tally.fallback.push(i);
-            continue;
+        let s2 = step[0][l] * step[0][l] + step[1][l] * step[1][l] + step[2][l] * step[2][l];
+        let s2 = if ok[l] { s2 } else { 0.0 };
+        tally.longest[l] = if s2 > tally.longest[l] { s2 } else { tally.longest[l] };
+    }
+    for c in 0..3 {
+        for l in 0..LANES {
+            // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass (an exact-path
+            // overwrite happens later in the same task).
+            unsafe { out.y.write_coord(center[l], c, x[c][l] + step[c][l]) };
         }
-        let y = DVec3::new(x[0][l] + step[0][l], x[1][l] + step[1][l], x[2][l] + step[2][l]);
-        // SAFETY: lane `l` of this block is the only writer of vertex `i` in this pass.
-        unsafe { out.y.write(i as usize, y) };
+    }
+    for l in 0..LANES {
+        if !ok[l] {
+            tally.fallback.push(center[l]);
+        }
     }
 }
 
@@ -387,51 +442,81 @@ fn write_lanes(
 #[inline(always)]
 fn direct_block<const N: usize>(b: &Block<N>, p: &Params, out: &Outputs, tally: &mut Tally) {
     let (x, e) = gather(b, p.x);
-    let f = frames(&e, &b.weight, p.alpha != 0.0);
+    let n0 = input_normals(b, p);
     let mut d = [[0.0 as R; LANES]; 3];
-    let n0: Lanes<[R; 3]> = std::array::from_fn(|l| input_normal(p, b.center[l]));
+    let mut ok = [false; LANES];
     for l in 0..LANES {
+        let f = lane_frame(&e, &b.weight, l, p.alpha != 0.0);
         let (lx, ly, lz) = (b.offset[0][l], b.offset[1][l], b.offset[2][l]);
-        let planar: [R; 3] = std::array::from_fn(|c| lx * f.t[c][l] + ly * f.b[c][l]);
-        let rv: [R; 3] = std::array::from_fn(|c| planar[c] + lz * f.n[c][l]);
+        let planar: [R; 3] = std::array::from_fn(|c| lx * f.t[c] + ly * f.b[c]);
+        let rv: [R; 3] = std::array::from_fn(|c| if f.frame_ok { planar[c] + lz * f.n[c] } else { 0.0 });
         let lzs = p.keep * lz;
-        let rvs: [R; 3] = std::array::from_fn(|c| planar[c] + lzs * f.n[c][l]);
-        let v = [f.v[0][l], f.v[1][l], f.v[2][l]];
-        let dl = displacement(p, v, rv, rvs, n0[l]);
+        let rvs: [R; 3] = std::array::from_fn(|c| if f.frame_ok { planar[c] + lzs * f.n[c] } else { 0.0 });
+        let dl = displacement(p, f.v, rv, rvs, [n0[0][l], n0[1][l], n0[2][l]]);
         for c in 0..3 {
             d[c][l] = dl[c];
         }
+        ok[l] = f.ok;
     }
-    write_lanes(p, out, &b.center, &x, &d, &f.ok, tally);
+    write_lanes(p, out, &b.center, &x, &d, &ok, tally);
+}
+
+/// Input normals of a block's centres, `[component][lane]` (zero when β = 0: the blend then ignores them).
+#[inline(always)]
+fn input_normals<const N: usize>(b: &Block<N>, p: &Params) -> [Lanes<R>; 3] {
+    let mut n0 = [[0.0 as R; LANES]; 3];
+    if p.beta != 0.0 {
+        for l in 0..LANES {
+            let n = p.input_normals[b.center[l] as usize];
+            n0[0][l] = n.x as R;
+            n0[1][l] = n.y as R;
+            n0[2][l] = n.z as R;
+        }
+    }
+    n0
 }
 
 /// First pass of a smoothed iteration: each lane's rotation `R_i = F_i F̂_iᵀ` (as a quaternion) and Laplacian.
 #[inline(always)]
-fn state_block<const N: usize>(b: &Block<N>, x: &[DVec3], out: &StateOut, fallback: &mut Vec<u32>) {
+fn state_block<const N: usize>(b: &Block<N>, x: &[f64], out: &StateOut, fallback: &mut Vec<u32>) {
     let (_, e) = gather(b, x);
-    let f = frames(&e, &b.weight, true);
-    let mut q = [[0.0 as R; 4]; LANES];
-    for (l, ql) in q.iter_mut().enumerate() {
+    let mut q = [[0.0 as R; LANES]; 4];
+    let mut v = [[0.0 as R; LANES]; 3];
+    let mut ok = [false; LANES];
+    for l in 0..LANES {
+        let f = lane_frame(&e, &b.weight, l, true);
         let (rt, rn) = (&b.rest_t, &b.rest_n);
         let (tx, ty, tz) = (rt[0][l], rt[1][l], rt[2][l]);
         let (nx, ny, nz) = (rn[0][l], rn[1][l], rn[2][l]);
         let rb = [ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx];
         let (rt, rn) = ([tx, ty, tz], [nx, ny, nz]);
         // Row r of F F̂ᵀ: t_r t̂ᵀ + b_r b̂ᵀ + n_r n̂ᵀ.
-        let row =
-            |r: usize| -> [R; 3] { std::array::from_fn(|c| f.t[r][l] * rt[c] + f.b[r][l] * rb[c] + f.n[r][l] * rn[c]) };
-        *ql = quat_from_rows(row(0), row(1), row(2));
+        let row = |r: usize| -> [R; 3] { std::array::from_fn(|c| f.t[r] * rt[c] + f.b[r] * rb[c] + f.n[r] * rn[c]) };
+        let ql = quat_from_rows(row(0), row(1), row(2));
+        for c in 0..4 {
+            q[c][l] = ql[c];
+        }
+        for c in 0..3 {
+            v[c][l] = f.v[c];
+        }
+        ok[l] = f.ok;
+    }
+    // Every lane is written; lanes handed back are overwritten by the exact path later in the same task.
+    for c in 0..4 {
+        for l in 0..LANES {
+            // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass.
+            unsafe { out.rotation.write_component(b.center[l], c, q[c][l]) };
+        }
+    }
+    for c in 0..3 {
+        for l in 0..LANES {
+            // SAFETY: as above.
+            unsafe { out.laplacian.write_component(b.center[l], c, v[c][l]) };
+        }
     }
     for l in 0..LANES {
-        let i = b.center[l];
-        if !f.ok[l] {
-            fallback.push(i);
-            continue;
-        }
-        // SAFETY: lane `l` of this block is the only writer of vertex `i` in this pass.
-        unsafe {
-            out.rotation.write(i as usize, q[l]);
-            out.laplacian.write(i as usize, [f.v[0][l], f.v[1][l], f.v[2][l]]);
+        if !ok[l] {
+            fallback.push(b.center[l]);
         }
     }
 }
@@ -444,27 +529,25 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
     let mut own = [[0.0 as R; LANES]; 4];
     let mut nq = [[[0.0 as R; LANES]; 4]; N];
     let mut v = [[0.0 as R; LANES]; 3];
-    for l in 0..LANES {
-        let i = b.center[l] as usize;
-        let q = state.rotation[i];
-        let lap = state.laplacian[i];
-        for c in 0..4 {
-            own[c][l] = q[c];
+    // SAFETY (all reads below): plan indices are below the point count, the state's length (`relax_planned`).
+    for c in 0..4 {
+        for l in 0..LANES {
+            own[c][l] = unsafe { component(state.rotation, b.center[l], c) };
         }
-        for c in 0..3 {
-            v[c][l] = lap[c];
+    }
+    for c in 0..3 {
+        for l in 0..LANES {
+            v[c][l] = unsafe { component(state.laplacian, b.center[l], c) };
         }
     }
     for k in 0..N {
-        for l in 0..LANES {
-            // SAFETY: plan indices are < the point count (checked by `relax_planned`), the state's length.
-            let qk = unsafe { state.rotation.get_unchecked(b.ring[k][l] as usize) };
-            for c in 0..4 {
-                nq[k][c][l] = qk[c];
+        for c in 0..4 {
+            for l in 0..LANES {
+                nq[k][c][l] = unsafe { component(state.rotation, b.ring[k][l], c) };
             }
         }
     }
-    let n0: Lanes<[R; 3]> = std::array::from_fn(|l| input_normal(p, b.center[l]));
+    let n0 = input_normals(b, p);
     let mut d = [[0.0 as R; LANES]; 3];
     let mut ok = [false; LANES];
     for l in 0..LANES {
@@ -481,12 +564,12 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
         let len2 = sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2] + sum[3] * sum[3];
         let own2 = o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3];
         let use_sum = len2 > 1e-12;
-        let inv = 1.0 / len2.sqrt();
+        let inv = rsqrt(len2);
         let r: [R; 4] = std::array::from_fn(|c| if use_sum { sum[c] * inv } else { o[c] });
         let (vh, vhs) = rest_offsets(b, l, p.keep);
         let rv = rotate(r, vh);
         let rvs = rotate(r, vhs);
-        let dl = displacement(p, [v[0][l], v[1][l], v[2][l]], rv, rvs, n0[l]);
+        let dl = displacement(p, [v[0][l], v[1][l], v[2][l]], rv, rvs, [n0[0][l], n0[1][l], n0[2][l]]);
         for c in 0..3 {
             d[c][l] = dl[c];
         }
@@ -512,7 +595,7 @@ macro_rules! entry {
 }
 
 entry!(direct_blocks, direct_block, (p: &Params, out: &Outputs, tally: &mut Tally));
-entry!(state_blocks, state_block, (x: &[DVec3], out: &StateOut, fallback: &mut Vec<u32>));
+entry!(state_blocks, state_block, (x: &[f64], out: &StateOut, fallback: &mut Vec<u32>));
 entry!(smoothed_blocks, smoothed_block, (p: &Params, state: &State, out: &Outputs, tally: &mut Tally));
 
 /// The instruction set the block kernels run with on this CPU (what the run-time dispatch picks).

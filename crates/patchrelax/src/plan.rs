@@ -51,12 +51,14 @@ pub(crate) struct Plan {
     pub v8: Vec<Block<8>>,
     /// Vertices handled by the reference per-vertex code, ascending.
     pub exact: Vec<u32>,
+    /// Point count of the topology the plan was compiled for (every index in it is below).
+    pub point_count: usize,
 }
 
 impl Plan {
     /// Compile the plan of `rest` on `stencils`.
     pub fn new(stencils: &Stencils, rest: &Rest) -> Plan {
-        let mut plan = Plan::default();
+        let mut plan = Plan { point_count: stencils.len(), ..Plan::default() };
         let mut pending: [Vec<u32>; MAX_VALENCE + 1] = Default::default();
         for i in 0..stencils.len() {
             let n = stencils.ring(i).len();

@@ -13,7 +13,7 @@ use crate::displacement::NORMAL_TRANSFER_EXPONENT;
 use crate::displacement::{NO_ROTATION, Pass, local_state, tangent_update, update};
 use crate::error::Result;
 use crate::kernel::{
-    Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, smoothed_blocks, state_blocks,
+    Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, flat, smoothed_blocks, state_blocks,
 };
 use crate::plan::{LANES, Plan};
 use crate::points::{Point, check_points, write_points};
@@ -65,7 +65,11 @@ pub fn has_block_kernels(settings: &Settings) -> bool {
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
     match rest.plan.as_ref() {
-        Some(plan) if has_block_kernels(s) => relax_planned(stencils, rest, plan, x, s),
+        // The kernels index points by the plan's vertex ids without bounds checks: only with the topology the
+        // plan was compiled for.
+        Some(plan) if has_block_kernels(s) && plan.point_count == x.len() && plan.point_count == stencils.len() => {
+            relax_planned(stencils, rest, plan, x, s)
+        }
         _ => reference::relax_points(stencils, rest, x, s),
     }
 }
@@ -162,7 +166,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             let out = StateOut { rotation: Scatter::new(&mut rotations), laplacian: Scatter::new(&mut laplacians) };
             tasks.par_iter().for_each_init(Star::default, |star, task| {
                 let mut fallback = Vec::new();
-                let exact = on_blocks!(plan, task, |blocks| state_blocks(blocks, current, &out, &mut fallback));
+                let exact = on_blocks!(plan, task, |blocks| state_blocks(blocks, flat(current), &out, &mut fallback));
                 for &i in exact.iter().chain(&fallback) {
                     let i = i as usize;
                     let (q, v) = local_state(stencils, rest, current, i, s, star).unwrap_or((NO_ROTATION, DVec3::ZERO));
@@ -175,7 +179,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             });
         }
         let params = Params {
-            x: current,
+            x: flat(current),
             input_normals: &input_normals,
             mask,
             alpha: s.alpha as R,
@@ -211,7 +215,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                         match target {
                             Some(target) => {
                                 let step = m * (target - xi);
-                                tally.max_step2 = tally.max_step2.max(step.length_squared());
+                                tally.longest[0] = tally.longest[0].max(step.length_squared());
                                 xi + step
                             }
                             None => {
@@ -223,7 +227,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                     // SAFETY: vertex `i` is in this task only.
                     unsafe { out.y.write(i, yi) };
                 }
-                (tally.max_step2, skipped)
+                (tally.max_step2(), skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
