@@ -96,6 +96,11 @@ impl Plan {
         }
     }
 
+    /// Vertices compiled into blocks (the rest run the exact path).
+    pub fn block_vertices(&self) -> usize {
+        LANES * (self.v3.len() + self.v4.len() + self.v5.len() + self.v6.len() + self.v7.len() + self.v8.len())
+    }
+
     /// Heap bytes held by the plan.
     pub fn heap_bytes(&self) -> usize {
         fn bytes<T>(v: &[T]) -> usize {

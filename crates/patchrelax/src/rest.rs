@@ -198,6 +198,12 @@ impl Rest {
         self.anchor_rule
     }
 
+    /// Vertices whose updates run on the block kernels (the plan's blocks; 0 for the `fit` rotation, which has no
+    /// block kernels). The others run the exact reference code.
+    pub fn block_vertices(&self) -> usize {
+        self.plan.as_ref().map_or(0, Plan::block_vertices)
+    }
+
     /// Heap bytes held by the rest data.
     pub fn heap_bytes(&self) -> usize {
         let fit = self.fit.as_ref().map_or(0, |f| 24 * f.points.len() + 16 * f.chart.len());

@@ -1,0 +1,174 @@
+//! The block kernels against the reference implementation (issue 8): for every mode, `relax` (plan + block kernels
+//! + exact path) and `reference::relax` (the scalar per-vertex code) agree to ≤ 1e-6 mean edge lengths after 20
+//! iterations, on generated meshes (closed quads, open quads with graded spans, triangles, mixed valences), a real
+//! mesh and random polygon meshes. Each case also checks that the block kernels did the work (a test of a fast path
+//! that is never taken could not fail).
+
+mod common;
+
+use common::{Mesh, Rng, grid, mean_edge, read_usda, tri_lattice};
+use glam::DVec3;
+use patchrelax::{Rest, RotationMode, Settings, Stencils, SurfaceMode, reference, relax};
+use proptest::prelude::*;
+
+/// Largest allowed deviation between the two paths, in mean edge lengths (the issue's bound).
+const TOLERANCE: f64 = 1e-6;
+
+/// Quad torus `nu × nv` (closed, valence 4 everywhere).
+fn torus(nu: usize, nv: usize) -> Mesh {
+    let mut points = Vec::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            let (u, v) = (i as f64 / nu as f64 * std::f64::consts::TAU, j as f64 / nv as f64 * std::f64::consts::TAU);
+            let r = 2.0 + 0.7 * v.cos();
+            points.push(DVec3::new(r * u.cos(), r * u.sin(), 0.7 * v.sin()));
+        }
+    }
+    let id = |i: usize, j: usize| ((i % nu) * nv + (j % nv)) as i32;
+    let mut indices = Vec::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            indices.extend_from_slice(&[id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    Mesh { counts: vec![4; nu * nv], indices, points }
+}
+
+/// Every mode the kernels cover, plus the ones that run the reference loop throughout.
+fn modes() -> Vec<(&'static str, Settings)> {
+    let mut out = Vec::new();
+    for (name, base) in [("default", Settings::default()), ("literal", Settings::literal())] {
+        for alpha in [1.0, 0.5, 0.0] {
+            for beta in [0.0, 0.8, 1.0] {
+                out.push((name, Settings { alpha, surface_blend: beta, iterations: 20, ..base.clone() }));
+            }
+        }
+        out.push((name, Settings { pin_boundary: true, surface_blend: 0.8, iterations: 20, ..base.clone() }));
+        out.push((name, Settings { rotation_mode: RotationMode::Fit, iterations: 20, ..base.clone() }));
+    }
+    out.push(("no smoothing", Settings { rotation_smoothing: false, iterations: 20, ..Settings::default() }));
+    out.push(("lift", Settings { surface_mode: SurfaceMode::Lift, surface_blend: 0.5, ..Settings::default() }));
+    out.push(("step", Settings { step: 0.8, ..Settings::default() }));
+    out
+}
+
+/// Relax `pose` both ways; return (max deviation in mean edges, block vertices).
+fn compare(mesh: &Mesh, rest_points: &[DVec3], pose: &[DVec3], settings: &Settings) -> (f64, usize) {
+    let stencils = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.points.len()).unwrap();
+    let rest = Rest::new(&stencils, rest_points, settings).unwrap();
+    let (mut fast, mut slow) = (pose.to_vec(), pose.to_vec());
+    let a = relax(&stencils, &rest, &mut fast, settings).unwrap();
+    let b = reference::relax(&stencils, &rest, &mut slow, settings).unwrap();
+    assert_eq!(a.iterations, b.iterations);
+    assert_eq!(a.skipped_updates, b.skipped_updates, "{settings:?}");
+    assert_eq!(a.frozen_vertices, b.frozen_vertices);
+    let unit = mean_edge(&stencils, rest_points);
+    let dev = fast.iter().zip(&slow).map(|(p, q)| (*p - *q).length() / unit).fold(0.0, f64::max);
+    (dev, rest.block_vertices())
+}
+
+fn noisy(points: &[DVec3], sigma: f64, seed: u64) -> Vec<DVec3> {
+    let mut rng = Rng::new(seed);
+    points.iter().map(|p| *p + rng.gaussian3() * sigma).collect()
+}
+
+/// Pose = rest bent, twisted and with noise (so rotations vary from vertex to vertex), plus a mask.
+fn check_mesh(name: &str, mesh: &Mesh, edge: f64) {
+    let rest = noisy(&mesh.points, 0.05 * edge, 1);
+    let pose: Vec<DVec3> = noisy(&mesh.points, 0.2 * edge, 2)
+        .iter()
+        .map(|p| {
+            let a = 0.3 * p.z;
+            DVec3::new(p.x * a.cos() - p.y * a.sin(), p.x * a.sin() + p.y * a.cos(), p.z + 0.05 * p.x * p.x)
+        })
+        .collect();
+    let mask: Vec<f64> = (0..mesh.points.len()).map(|i| [1.0, 0.5, 0.0, 1.0, 0.25][i % 5]).collect();
+    for (mode, s) in modes() {
+        for masked in [false, true] {
+            let s = Settings { mask: masked.then(|| mask.clone()), ..s.clone() };
+            let (dev, blocks) = compare(mesh, &rest, &pose, &s);
+            let covered = s.rotation_mode == RotationMode::Fit || !patchrelax::has_block_kernels(&s) || blocks > 0;
+            assert!(covered, "{name} {mode}: no vertex ran on the block kernels");
+            assert!(dev <= TOLERANCE, "{name} {mode} masked={masked}: fast path {dev:e} mean edges from the reference");
+        }
+    }
+}
+
+#[test]
+fn closed_quad_torus_agrees_in_every_mode() {
+    check_mesh("torus", &torus(24, 16), 0.5);
+}
+
+#[test]
+fn open_graded_grid_agrees_in_every_mode() {
+    let xs = common::graded(14, 1.1);
+    let ys = common::graded(11, 0.93);
+    check_mesh("grid", &grid(&xs, &ys, |x, y| 0.1 * (x * 0.7).sin() * (y * 0.5).cos()), 1.0);
+}
+
+#[test]
+fn triangle_lattice_agrees_in_every_mode() {
+    let mut m = tri_lattice(14, 12);
+    for p in &mut m.points {
+        p.z = 0.3 * (p.x * 0.6).sin() + 0.2 * (p.y * 0.4).cos();
+    }
+    check_mesh("triangles", &m, 1.0);
+}
+
+#[test]
+fn real_mesh_with_mixed_valences_agrees_in_every_mode() {
+    let m = read_usda("suzanne_cc1.usda");
+    let stencils = Stencils::from_polygons(&m.counts, &m.indices, m.points.len()).unwrap();
+    let edge = mean_edge(&stencils, &m.points);
+    check_mesh("suzanne_cc1", &m, edge);
+}
+
+#[test]
+fn kernels_cover_every_interior_valence_they_claim() {
+    // Suzanne (subdivided once): interior valences 3 to 6 with open eye rims.
+    let m = read_usda("suzanne_cc1.usda");
+    let stencils = Stencils::from_polygons(&m.counts, &m.indices, m.points.len()).unwrap();
+    let rest = Rest::new(&stencils, &m.points, &Settings::default()).unwrap();
+    let interior = (0..stencils.len()).filter(|&i| !stencils.is_boundary(i) && !stencils.is_frozen(i)).count();
+    // All but the last partial block of each valence run on the kernels.
+    assert!(rest.block_vertices() + 6 * 8 >= interior, "{} of {interior}", rest.block_vertices());
+}
+
+/// A random quad/triangle mesh (a jittered grid, some quads split, some dropped) and its rest and pose.
+fn random_mesh() -> impl Strategy<Value = (Mesh, Vec<DVec3>, u64)> {
+    (3usize..9, 3usize..9, proptest::collection::vec(0u8..6, 64), any::<u64>()).prop_map(|(nx, ny, kinds, seed)| {
+        let xs: Vec<f64> = (0..nx).map(|i| i as f64).collect();
+        let ys: Vec<f64> = (0..ny).map(|i| i as f64).collect();
+        let g = grid(&xs, &ys, |x, y| 0.3 * (x + 2.0 * y).sin());
+        let (mut counts, mut indices) = (Vec::new(), Vec::new());
+        for (f, q) in g.indices.chunks(4).enumerate() {
+            match kinds[f % kinds.len()] {
+                0 if f > 0 => {}
+                1 => {
+                    counts.extend([3, 3]);
+                    indices.extend([q[0], q[1], q[2], q[0], q[2], q[3]]);
+                }
+                _ => {
+                    counts.push(4);
+                    indices.extend_from_slice(q);
+                }
+            }
+        }
+        let mesh = Mesh { counts, indices, points: g.points };
+        let pose = noisy(&mesh.points, 0.3, seed);
+        (mesh, pose, seed)
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #[test]
+    fn random_meshes_agree(case in random_mesh(), mode in 0usize..20) {
+        let (mesh, pose, seed) = case;
+        let rest = noisy(&mesh.points, 0.05, seed ^ 1);
+        let modes = modes();
+        let (_, s) = &modes[mode % modes.len()];
+        let (dev, _) = compare(&mesh, &rest, &pose, s);
+        prop_assert!(dev <= TOLERANCE, "{dev:e} mean edges ({s:?})");
+    }
+}
