@@ -1,5 +1,5 @@
-//! The block kernels against the reference implementation (issue 8): for every mode, `relax` (plan + block kernels
-//! + exact path) and `reference::relax` (the scalar per-vertex code) agree to ≤ 1e-6 mean edge lengths after 20
+//! The block kernels against the reference implementation (issue 8): for every mode, `relax` (plan, block kernels
+//! and exact path) and `reference::relax` (the scalar per-vertex code) agree to ≤ 1e-6 mean edge lengths after 20
 //! iterations, on generated meshes (closed quads, open quads with graded spans, triangles, mixed valences), a real
 //! mesh and random polygon meshes. Each case also checks that the block kernels did the work (a test of a fast path
 //! that is never taken could not fail).
