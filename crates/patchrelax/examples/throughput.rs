@@ -44,7 +44,7 @@ fn main() {
         .collect();
     pool.install(|| {
         let n = rest.len() as f64;
-        let k = 40;
+        let k: u32 = std::env::var("K").ok().and_then(|k| k.parse().ok()).unwrap_or(40);
         let t = Instant::now();
         let st = Stencils::from_polygons(&c, &i, rest.len()).unwrap();
         let ts = t.elapsed().as_secs_f64();
@@ -71,9 +71,13 @@ fn main() {
             let (dt, dcpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
             if std::env::var("REFERENCE").is_ok_and(|v| v == "0") {
                 println!(
-                    "{name:<12} {:>7.1} M v-it/s wall, {:>7.1} M v-it/s per CPU second",
+                    "{name:<12} {:>7.1} M v-it/s wall, {:>7.1} M v-it/s per CPU second; setup {:.1} ms (stencils {:.1}) \
+                     = {:.1} iterations",
                     n * k as f64 / dt / 1e6,
-                    n * k as f64 / dcpu / 1e6
+                    n * k as f64 / dcpu / 1e6,
+                    (ts + tr) * 1e3,
+                    ts * 1e3,
+                    (ts + tr) / (dt / k as f64)
                 );
                 continue;
             }

@@ -59,15 +59,30 @@ impl Plan {
     /// Compile the plan of `rest` on `stencils`.
     pub fn new(stencils: &Stencils, rest: &Rest) -> Plan {
         let mut plan = Plan { point_count: stencils.len(), ..Plan::default() };
-        let mut pending: [Vec<u32>; MAX_VALENCE + 1] = Default::default();
-        for i in 0..stencils.len() {
-            let n = stencils.ring(i).len();
-            let fast = !stencils.is_frozen(i)
+        let fast = |i: usize| {
+            !stencils.is_frozen(i)
                 && !stencils.is_boundary(i)
                 && rest.flags[i] == 0
                 && rest.half_disk_weights(stencils, i).is_none()
-                && (MIN_VALENCE..=MAX_VALENCE).contains(&n);
-            if !fast {
+                && (MIN_VALENCE..=MAX_VALENCE).contains(&stencils.ring(i).len())
+        };
+        // Exact capacities first, so the block vectors are allocated once.
+        let mut count = [0usize; MAX_VALENCE + 1];
+        for i in 0..stencils.len() {
+            if fast(i) {
+                count[stencils.ring(i).len()] += 1;
+            }
+        }
+        plan.v3.reserve_exact(count[3] / LANES);
+        plan.v4.reserve_exact(count[4] / LANES);
+        plan.v5.reserve_exact(count[5] / LANES);
+        plan.v6.reserve_exact(count[6] / LANES);
+        plan.v7.reserve_exact(count[7] / LANES);
+        plan.v8.reserve_exact(count[8] / LANES);
+        let mut pending: [Vec<u32>; MAX_VALENCE + 1] = Default::default();
+        for i in 0..stencils.len() {
+            let n = stencils.ring(i).len();
+            if !fast(i) {
                 plan.exact.push(i as u32);
                 continue;
             }

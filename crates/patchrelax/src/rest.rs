@@ -88,11 +88,12 @@ impl Rest {
         } else {
             split_by(&mut fit_chart, &blocks, stencils).into_iter().map(Some).collect()
         };
-        let per_vertex: Vec<VertexRest> = blocks
+        // One exactly sized vector per block (no growth copies of the whole mesh's records).
+        let per_block: Vec<Vec<VertexRest>> = blocks
             .par_iter()
             .zip(weight_parts.par_iter_mut())
             .zip(chart_parts.par_iter_mut())
-            .flat_map_iter(|((&(lo, hi), w), chart)| {
+            .map(|((&(lo, hi), w), chart)| {
                 let mut star = Star::default();
                 let base = stencils.ring_offset(lo);
                 let mut out = Vec::with_capacity(hi - lo);
@@ -101,18 +102,12 @@ impl Rest {
                     let chart = chart.as_deref_mut().map(|c| &mut c[a..b]);
                     out.push(vertex_rest(stencils, &points, i, settings, &mut star, &mut w[a..b], chart));
                 }
-                out.into_iter()
+                out
             })
             .collect();
         drop(weight_parts);
         drop(chart_parts);
-        let edges = stencils.edges();
-        let mean_edge_length = if edges.is_empty() {
-            0.0
-        } else {
-            edges.iter().map(|&(a, b)| (points[a as usize] - points[b as usize]).length()).sum::<f64>()
-                / edges.len() as f64
-        };
+        let mean_edge_length = stencils.mean_edge_length(&points);
         let mut rest = Rest {
             rotation_mode: settings.rotation_mode,
             anchor_rule: settings.anchor,
@@ -129,7 +124,7 @@ impl Rest {
             mean_edge_length,
             plan: None,
         };
-        for v in per_vertex {
+        for v in per_block.into_iter().flatten() {
             rest.anchor.push(v.anchor);
             rest.offset.push(v.offset);
             rest.offset2d.push(v.offset2d);

@@ -290,6 +290,37 @@ impl Stencils {
         edges
     }
 
+    /// Mean length of the mesh's edges on `points`, each undirected edge counted once (the unit of tolerances and
+    /// reports). Walks the rings (each edge from its lower-index end, or from its only non-frozen end) instead of
+    /// sorting the edge list; meshes with an edge between two frozen vertices take the sorted list of
+    /// [`Stencils::edges`].
+    pub fn mean_edge_length(&self, points: &[glam::DVec3]) -> f64 {
+        let frozen_edge = (0..self.face_count()).any(|f| {
+            let c = self.face(f);
+            (0..c.len()).any(|k| self.is_frozen(c[k] as usize) && self.is_frozen(c[(k + 1) % c.len()] as usize))
+        });
+        let (sum, count) = if frozen_edge {
+            let edges = self.edges();
+            let sum = edges.iter().map(|&(a, b)| (points[a as usize] - points[b as usize]).length()).sum::<f64>();
+            (sum, edges.len())
+        } else {
+            (0..self.point_count)
+                .into_par_iter()
+                .map(|a| {
+                    let (mut sum, mut count) = (0.0, 0usize);
+                    for &b in self.ring(a) {
+                        if (a as u32) < b || self.is_frozen(b as usize) {
+                            sum += (points[a] - points[b as usize]).length();
+                            count += 1;
+                        }
+                    }
+                    (sum, count)
+                })
+                .reduce(|| (0.0, 0), |x, y| (x.0 + y.0, x.1 + y.1))
+        };
+        if count == 0 { 0.0 } else { sum / count as f64 }
+    }
+
     /// Heap bytes held by this topology.
     pub fn heap_bytes(&self) -> usize {
         4 * (self.ring_offsets.len()
@@ -398,6 +429,32 @@ mod tests {
         for v in 0..9 {
             assert_eq!(a.ring(v), b.ring(v), "vertex {v}");
         }
+    }
+
+    /// The sorted-edge mean, the definition `mean_edge_length` must equal.
+    fn sorted_mean(s: &Stencils, p: &[glam::DVec3]) -> f64 {
+        let e = s.edges();
+        e.iter().map(|&(a, b)| (p[a as usize] - p[b as usize]).length()).sum::<f64>() / e.len() as f64
+    }
+
+    #[test]
+    fn mean_edge_length_counts_every_edge_once() {
+        let points: Vec<glam::DVec3> = (0..9)
+            .map(|v| glam::DVec3::new((v % 3) as f64 * (1.0 + 0.3 * v as f64), (v / 3) as f64, 0.1 * v as f64))
+            .collect();
+        let (c, i) = grid();
+        let s = Stencils::from_polygons(&c, &i, 9).unwrap();
+        assert!((s.mean_edge_length(&points) - sorted_mean(&s, &points)).abs() < 1e-14);
+        // Frozen vertices 1 and 4 share an edge: the ring walk cannot see it, the sorted list can.
+        let mut flipped = i.clone();
+        flipped[4..8].reverse();
+        let s = Stencils::from_polygons(&c, &flipped, 9).unwrap();
+        assert!(s.is_frozen(1) && s.is_frozen(4));
+        assert!((s.mean_edge_length(&points) - sorted_mean(&s, &points)).abs() < 1e-14);
+        // A frozen vertex next to movable ones (vertex 8 isolated by a repeated-vertex face elsewhere).
+        let s = Stencils::from_polygons(&[3, 3], &[0, 1, 2, 2, 3, 3], 5).unwrap();
+        let p: Vec<glam::DVec3> = (0..5).map(|v| glam::DVec3::new(v as f64, (v * v) as f64, 0.0)).collect();
+        assert!((s.mean_edge_length(&p) - sorted_mean(&s, &p)).abs() < 1e-14);
     }
 
     #[test]
