@@ -1,20 +1,22 @@
 //! Throughput of the relaxation core against the uniform-Laplacian baseline (ALGORITHM.md §8, §11).
 //!
 //! Meshes: a 100k-vertex quad torus (400 × 250, seeded noise) and a 1M-vertex quad grid (1000 × 1000, seeded noise).
-//! Measured separately: setup (`Stencils::from_polygons` + `Rest::new`), and the per-iteration cost of the uniform
-//! Laplacian baseline, the method in 3D mode (`Settings::default()`, α = 1) and in surface mode (β = 0.8), each on
-//! 1 and 2 rayon threads. Throughput is in vertex-iterations per second (`Throughput::Elements(vertices ×
+//! Measured separately: setup (`Stencils::from_polygons` + `Rest::new`, which compiles the plan), and the
+//! per-iteration cost of the uniform Laplacian baseline and of the method — defaults in 3D mode (`Settings::default()`,
+//! α = 1), the literal method, surface mode (β = 0.8) and the `fit` rotation — each through `relax` (block kernels)
+//! and, for the first three, through `reference::relax` (the scalar reference code) in the same process, on 1 and 2
+//! rayon threads. Throughput is in vertex-iterations per second (`Throughput::Elements(vertices ×
 //! iterations)`); each timed call also pays the API's point conversion and buffer copies once. Before the
 //! benchmarks it prints the heap bytes per vertex of `Stencils`, `Rest` and the two f64 point buffers; after them a
-//! summary table from the per-call wall times (best and median call, ratios to the Laplacian, 2-thread speed-ups,
-//! setup in iterations), which is more robust than means on a shared machine.
+//! summary table from the per-call wall times (best and median call, ratios to the reference and to the Laplacian,
+//! 2-thread speed-ups, setup in iterations), which is more robust than means on a shared machine.
 //!
 //! `cargo bench -p patchrelax` (a few minutes); filter with e.g. `cargo bench -p patchrelax -- torus`.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput};
 use glam::DVec3;
 use patchrelax::baselines::{SmoothParams, smooth_uniform};
-use patchrelax::{Rest, Settings, Stencils, relax};
+use patchrelax::{Anchor, Rest, RotationMode, Settings, Stencils, reference, relax};
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::hint::black_box;
@@ -211,32 +213,52 @@ fn bench_setup(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
     group.finish();
 }
 
+/// What one iteration benchmark runs.
+enum Run {
+    Laplacian(SmoothParams),
+    /// `relax`: the compiled plan's block kernels (and the exact path for the other vertices).
+    Kernels(Settings),
+    /// `reference::relax`: the scalar per-vertex code for every vertex.
+    Reference(Settings),
+}
+
+/// The configurations of the table, each with its reference where the kernels cover it.
+fn runs(k: u32) -> Vec<(&'static str, Run)> {
+    let d = Settings { iterations: k, ..Settings::default() };
+    let literal = Settings { iterations: k, ..Settings::literal() };
+    let surface = Settings { iterations: k, surface_blend: 0.8, ..Settings::default() };
+    let fit = Settings { iterations: k, rotation_mode: RotationMode::Fit, ..Settings::default() };
+    vec![
+        ("laplacian", Run::Laplacian(SmoothParams { iterations: k, lambda: 0.5, pin_boundary: false })),
+        ("method3d", Run::Kernels(d.clone())),
+        ("method3d-reference", Run::Reference(d)),
+        ("literal", Run::Kernels(literal.clone())),
+        ("literal-reference", Run::Reference(literal)),
+        ("surface", Run::Kernels(surface.clone())),
+        ("surface-reference", Run::Reference(surface)),
+        ("fit", Run::Kernels(fit)),
+    ]
+}
+
 fn bench_iterations(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
-    let (stencils, rest) = setup(mesh);
+    let stencils = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.rest.len()).expect("valid bench mesh");
+    let frames = Rest::new(&stencils, &mesh.rest, &Settings::default()).expect("valid bench rest");
+    let fit_settings = Settings { rotation_mode: RotationMode::Fit, ..Settings::default() };
+    let fit = Rest::new(&stencils, &mesh.rest, &fit_settings).expect("valid bench rest");
+    let literal = Rest::new(&stencils, &mesh.rest, &Settings::literal()).expect("valid bench rest");
     let k = mesh.iterations;
     let mut group = c.benchmark_group(format!("iterate/{}", mesh.name));
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
     group.sampling_mode(SamplingMode::Flat);
     group.throughput(Throughput::Elements(mesh.rest.len() as u64 * k as u64));
-    let laplacian = SmoothParams { iterations: k, lambda: 0.5, pin_boundary: false };
-    let method = Settings { iterations: k, ..Settings::default() };
-    let surface = Settings { iterations: k, surface_blend: 0.8, ..Settings::default() };
+    let rest_for = |s: &Settings| match (s.rotation_mode, s.anchor) {
+        (RotationMode::Fit, _) => &fit,
+        (_, Anchor::First) => &literal,
+        _ => &frames,
+    };
     for threads in [1, 2] {
         let pool = pool(threads);
-        group.bench_with_input(BenchmarkId::new("laplacian", threads), &threads, |b, _| {
-            b.iter_custom(|iters| {
-                timings.time(
-                    &format!("{}/laplacian/{threads}", mesh.name),
-                    iters,
-                    || mesh.pose.clone(),
-                    |mut x| {
-                        pool.install(|| smooth_uniform(&stencils, &mut x, &laplacian).expect("valid bench input"));
-                        x
-                    },
-                )
-            })
-        });
-        for (name, settings) in [("method3d", &method), ("surface", &surface)] {
+        for (name, run) in runs(k) {
             group.bench_with_input(BenchmarkId::new(name, threads), &threads, |b, _| {
                 b.iter_custom(|iters| {
                     timings.time(
@@ -244,7 +266,17 @@ fn bench_iterations(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
                         iters,
                         || mesh.pose.clone(),
                         |mut x| {
-                            pool.install(|| relax(&stencils, &rest, &mut x, settings).expect("valid bench input"));
+                            pool.install(|| match &run {
+                                Run::Laplacian(p) => {
+                                    smooth_uniform(&stencils, &mut x, p).expect("valid bench input");
+                                }
+                                Run::Kernels(s) => {
+                                    relax(&stencils, rest_for(s), &mut x, s).expect("valid bench input");
+                                }
+                                Run::Reference(s) => {
+                                    reference::relax(&stencils, rest_for(s), &mut x, s).expect("valid bench input");
+                                }
+                            });
                             x
                         },
                     )
@@ -256,13 +288,15 @@ fn bench_iterations(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
 }
 
 /// The summary table: per-iteration wall time (best and median call) and CPU time, throughput, ratios to the
-/// Laplacian, 2-thread speed-ups, setup in iterations.
+/// reference and to the Laplacian, 2-thread speed-ups, setup in iterations.
 fn print_summary(meshes: &[Mesh], timings: &Timings) {
     println!("\nsummary: per iteration; M/s = 10^6 vertex-iterations per second; cpu = all threads");
+    println!("SIMD level of the block kernels: {}", patchrelax::simd_level());
     println!(
-        "{:<26} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9}",
+        "{:<32} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9}",
         "benchmark", "best ms", "median ms", "cpu ms", "best M/s", "med M/s", "cpu M/s"
     );
+    let names: Vec<&str> = runs(1).into_iter().map(|(n, _)| n).collect();
     for mesh in meshes {
         let (n, k) = (mesh.rest.len() as f64, mesh.iterations as f64);
         let get = |key: &str| timings.stats(&format!("{}/{key}", mesh.name));
@@ -270,7 +304,7 @@ fn print_summary(meshes: &[Mesh], timings: &Timings) {
         for key in ["stencils", "rest", "setup"] {
             if let Some(s) = get(key) {
                 println!(
-                    "{:<26} {:>10} {:>10} {:>10}",
+                    "{:<32} {:>10} {:>10} {:>10}",
                     format!("{}/{key}", mesh.name),
                     ms(s.best),
                     ms(s.median),
@@ -278,11 +312,11 @@ fn print_summary(meshes: &[Mesh], timings: &Timings) {
                 );
             }
         }
-        for name in ["laplacian", "method3d", "surface"] {
+        for name in &names {
             for threads in [1, 2] {
                 if let Some(s) = per_it(&format!("{name}/{threads}")) {
                     println!(
-                        "{:<26} {:>10} {:>10} {:>10} {:>9.1} {:>9.1} {:>9.1}",
+                        "{:<32} {:>10} {:>10} {:>10} {:>9.1} {:>9.1} {:>9.1}",
                         format!("{}/{name}/{threads}t", mesh.name),
                         ms(s.best),
                         ms(s.median),
@@ -295,21 +329,24 @@ fn print_summary(meshes: &[Mesh], timings: &Timings) {
             }
         }
         for threads in [1, 2] {
-            for name in ["method3d", "surface"] {
-                if let (Some(a), Some(l)) =
-                    (per_it(&format!("{name}/{threads}")), per_it(&format!("laplacian/{threads}")))
-                {
-                    println!(
-                        "  {} {threads}t: {name}/laplacian throughput ratio: best {:.3}, median {:.3}, cpu {:.3}",
-                        mesh.name,
-                        l.best / a.best,
-                        l.median / a.median,
-                        l.cpu / a.cpu
-                    );
+            for name in ["method3d", "literal", "surface", "fit"] {
+                let ratio = |base: &str| {
+                    let (a, b) = (per_it(&format!("{name}/{threads}"))?, per_it(&format!("{base}/{threads}"))?);
+                    Some(format!(
+                        "best {:.2}, median {:.2}, cpu {:.2}",
+                        b.best / a.best,
+                        b.median / a.median,
+                        b.cpu / a.cpu
+                    ))
+                };
+                let reference =
+                    ratio(&format!("{name}-reference")).map_or(String::new(), |r| format!("; ÷ reference: {r}"));
+                if let Some(l) = ratio("laplacian") {
+                    println!("  {} {threads}t: {name} throughput ÷ Laplacian: {l}{reference}", mesh.name);
                 }
             }
         }
-        for name in ["laplacian", "method3d", "surface"] {
+        for name in &names {
             if let (Some(one), Some(two)) = (per_it(&format!("{name}/1")), per_it(&format!("{name}/2"))) {
                 println!(
                     "  {}: {name} 2-thread wall speed-up: best {:.2}x, median {:.2}x; cpu(1t)/cpu(2t) {:.2}",
