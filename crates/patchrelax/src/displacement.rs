@@ -1,5 +1,6 @@
 //! The per-vertex update: 3D displacement `d_i = v_i − α R_i v̂_i` (ALGORITHM.md §6) and its blend with the
-//! surface-constrained target (§7, A15), including the stabilised variants chosen in §13 (see the crate docs).
+//! surface-constrained target (§7, A15). The §13 stabilisations it can take (rotation smoothing, the tangent surface
+//! mode) live in `stabilise`; this file is the talk's method plus the hooks that select them.
 //!
 //! With mirrored boundary weights a boundary vertex uses the transfer weights `W'` for the rest-layout term and
 //! keeps the literal half-disk weights `W` for the smoothing term: `d = (1 − α) v_W + α (v_W' − R v̂_W')`, still
@@ -8,16 +9,12 @@
 use crate::frame::{fit_rotation, frame, star_normal, wedge_normal};
 use crate::rest::{FitRest, NO_CHART, NO_FRAME, Rest, face_normal_sum};
 use crate::settings::{RotationMode, Settings, SurfaceMode};
+use crate::stabilise::smoothing::smoothed_frame;
+use crate::stabilise::tangent::tangent_update;
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::surface::lift;
 use glam::{DMat3, DQuat, DVec2, DVec3};
-
-/// Exponent `k` of the tangent surface mode's normal-offset share `1 − β^k`: the share of the rest offset's normal
-/// part that the surface step transfers. Near β = 1 a vertex can hardly move along its normal, so transferring the
-/// rest offset's normal part through a tilted rotation only produces a spurious sideways push; measured on the §13
-/// meshes, k = 20 keeps β ≤ 0.8 identical to the full transfer and makes β = 1 stable.
-pub const NORMAL_TRANSFER_EXPONENT: i32 = 20;
 
 /// Per-iteration context shared by all vertices.
 pub struct Pass<'a> {
@@ -28,9 +25,6 @@ pub struct Pass<'a> {
     /// Per-vertex pose rotations `R_j` for rotation smoothing (empty when off; zero quaternion = none).
     pub rotations: &'a [DQuat],
 }
-
-/// The zero quaternion: "no rotation" in the per-iteration rotation buffer.
-pub const NO_ROTATION: DQuat = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
 
 /// New position of vertex `i` before the mask is applied, or `None` when the vertex does not move this iteration
 /// (frozen star, no rest chart, or — when α ≠ 0 — no pose frame, A29). Measures the star; with rotation smoothing
@@ -66,7 +60,7 @@ pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Setti
 /// The weighted Laplacian `v = Σ w'_k e_k` of the measured star plus the boundary smoothing share
 /// `(1 − α)(v_W − v)` where the literal half-disk weights differ from the transfer weights.
 #[inline]
-fn laplacian(stencils: &Stencils, rest: &Rest, i: usize, s: &Settings, star: &Star) -> DVec3 {
+pub(crate) fn laplacian(stencils: &Stencils, rest: &Rest, i: usize, s: &Settings, star: &Star) -> DVec3 {
     let weighted = |w: &[f64]| -> DVec3 { star.spokes.iter().zip(w).map(|(e, w)| *e * *w).sum() };
     let v = weighted(rest.transfer_weights(stencils, i));
     match rest.half_disk_weights(stencils, i) {
@@ -75,40 +69,15 @@ fn laplacian(stencils: &Stencils, rest: &Rest, i: usize, s: &Settings, star: &St
     }
 }
 
-/// The 3D step `x + τ(base − α R v̂)` blended with the tangent surface share: the same step without its component
-/// along the input normal, transferring the rest offset's tangential part and a share `1 − β^k` of its normal part
-/// (see [`NORMAL_TRANSFER_EXPONENT`]). `rotated_frame` is `R F̂` (`None` when α = 0).
-#[inline]
-pub(crate) fn tangent_update(
-    rest: &Rest,
-    pass: &Pass,
-    i: usize,
-    s: &Settings,
-    base: DVec3,
-    rotated_frame: Option<DMat3>,
-) -> DVec3 {
-    let (xi, local) = (pass.x[i], rest.offset[i]);
-    let x3 = xi + s.step * (base - s.alpha * rotated_frame.map_or(DVec3::ZERO, |m| m * local));
-    let beta = s.surface_blend;
-    if beta == 0.0 {
-        return x3;
-    }
-    let n0 = pass.input_normals[i];
-    let keep = 1.0 - beta.powi(NORMAL_TRANSFER_EXPONENT);
-    let rv_s = rotated_frame.map_or(DVec3::ZERO, |m| m * DVec3::new(local.x, local.y, keep * local.z));
-    let ds = base - s.alpha * rv_s;
-    blend(xi, x3, xi + s.step * (ds - ds.dot(n0) * n0), beta)
-}
-
 /// Position blend `(1 − β) x^3D + β x^S` (A15), written as offsets from the vertex.
 #[inline]
-fn blend(xi: DVec3, x3: DVec3, xs: DVec3, beta: f64) -> DVec3 {
+pub(crate) fn blend(xi: DVec3, x3: DVec3, xs: DVec3, beta: f64) -> DVec3 {
     xi + (1.0 - beta) * (x3 - xi) + beta * (xs - xi)
 }
 
 /// `R_i F̂_i` of the unsmoothed rotation: the pose frame `F_i` (`frames`) or `R_fit F̂_i` (`fit`).
 #[inline(always)]
-fn pose_rotation_frame(
+pub(crate) fn pose_rotation_frame(
     stencils: &Stencils,
     rest: &Rest,
     x: &[DVec3],
@@ -126,67 +95,6 @@ fn pose_rotation_frame(
         }
         _ => frame(n, star.spokes[rest.anchor(i)], l),
     }
-}
-
-/// First pass of a smoothed iteration: vertex `i`'s own rotation `R_i = F_i F̂_iᵀ` ([`NO_ROTATION`] when it has
-/// none) and its [`laplacian`]; `None` when the vertex does not move (frozen, no rest chart, no rest frame).
-#[inline]
-pub fn local_state(
-    stencils: &Stencils,
-    rest: &Rest,
-    x: &[DVec3],
-    i: usize,
-    s: &Settings,
-    star: &mut Star,
-) -> Option<(DQuat, DVec3)> {
-    if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
-        return None;
-    }
-    let q = match pose_rotation_frame(stencils, rest, x, i, s, star) {
-        // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
-        Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
-        None => NO_ROTATION,
-    };
-    Some((q, laplacian(stencils, rest, i, s, star)))
-}
-
-/// Second pass of a smoothed iteration (3D and tangent surface modes): the update of vertex `i` from the first pass's
-/// rotations and Laplacians, without measuring its star again.
-#[inline]
-pub fn update_from_state(
-    stencils: &Stencils,
-    rest: &Rest,
-    pass: &Pass,
-    bases: &[DVec3],
-    i: usize,
-    s: &Settings,
-) -> Option<DVec3> {
-    let m = smoothed_frame(stencils, rest, pass.rotations, i)?;
-    Some(tangent_update(rest, pass, i, s, bases[i], Some(m)))
-}
-
-/// `R̄_i F̂_i` for the smoothed rotation `R̄_i` of vertex `i`.
-#[inline]
-fn smoothed_frame(stencils: &Stencils, rest: &Rest, rotations: &[DQuat], i: usize) -> Option<DMat3> {
-    let w = rest.transfer_weights(stencils, i);
-    Some(DMat3::from_quat(smoothed_rotation(stencils, rotations, i, w)? * rest.frames[i]))
-}
-
-/// Rotation smoothing (§13 fix): the mean of the neighbours' rotations `R_j`, weighted by the transfer weights, with
-/// quaternion signs aligned to vertex `i`'s own rotation. `None` when vertex `i` has no rotation itself (A29).
-#[inline]
-fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usize, w: &[f64]) -> Option<DQuat> {
-    let own = rotations[i];
-    if own.length_squared() == 0.0 {
-        return None;
-    }
-    let mut sum = NO_ROTATION;
-    for (&j, &wj) in stencils.ring(i).iter().zip(w) {
-        let q = rotations[j as usize];
-        sum += if q.dot(own) < 0.0 { -q } else { q } * wj;
-    }
-    let len = sum.length();
-    Some(if len > 1e-6 { sum * (1.0 / len) } else { own })
 }
 
 /// §7: the same displacement computed in the pose decal chart and lifted onto the star (absolute position).

@@ -19,6 +19,7 @@
 //! | [`relax`] | §8 Jacobi loop (block kernels, exact path for the other vertices) |
 //! | [`reference`] | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
+//! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!
 //! ```
 //! use patchrelax::{Rest, Settings, Stencils, relax};
@@ -48,6 +49,7 @@ pub mod reference;
 pub mod relax;
 pub mod rest;
 pub mod settings;
+pub mod stabilise;
 pub mod star;
 pub mod stencil;
 pub mod surface;

@@ -5,7 +5,7 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
-use crate::displacement::{NO_ROTATION, Pass, local_state, update, update_from_state};
+use crate::displacement::{Pass, update};
 use crate::error::Result;
 use crate::frame::{star_normal, wedge_normal};
 use crate::points::{Point, check_points, write_points};
@@ -13,6 +13,7 @@ use crate::relax::Stats;
 use crate::rest::Rest;
 use crate::rest::face_normal_sum;
 use crate::settings::{Settings, SurfaceMode};
+use crate::stabilise::smoothing::{NO_ROTATION, local_state, update_from_state};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use glam::DVec3;

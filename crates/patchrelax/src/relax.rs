@@ -9,8 +9,7 @@
 // Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
 #![allow(clippy::unnecessary_cast)]
 
-use crate::displacement::NORMAL_TRANSFER_EXPONENT;
-use crate::displacement::{NO_ROTATION, Pass, local_state, tangent_update, update};
+use crate::displacement::{Pass, update};
 use crate::error::Result;
 use crate::kernel::{
     Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, flat, smoothed_blocks, state_blocks,
@@ -20,6 +19,8 @@ use crate::points::{Point, check_points, write_points};
 use crate::reference;
 use crate::rest::Rest;
 use crate::settings::{RotationMode, Settings, SurfaceMode};
+use crate::stabilise::smoothing::{NO_ROTATION, local_state};
+use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, tangent_update};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use glam::{DMat3, DQuat, DVec3};

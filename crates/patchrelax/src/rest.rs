@@ -5,12 +5,13 @@
 //! frame itself (for rotation smoothing and the tangent surface mode), and the 2D rest offset `v̂^2D = Σ w û` in
 //! anchor-aligned chart coordinates for the literal surface mode (§7).
 
-use crate::decal::EPS;
 use crate::error::{Error, Result};
 use crate::frame::{newell_normal, star_normal, wedge_normal};
 use crate::plan::Plan;
 use crate::points::{Point, check_points};
 use crate::settings::{Anchor, BoundaryWeights, RotationMode, Settings};
+use crate::stabilise::anchor::most_tangential;
+use crate::stabilise::boundary::mirrored_weights;
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::weights::span_weights;
@@ -312,48 +313,6 @@ fn vertex_rest(
     };
     let offset2d = if settings.rotation_mode == RotationMode::Fit { offset2d_raw } else { offset2d };
     VertexRest { anchor, offset, offset2d, flags, frame, half_disk }
-}
-
-/// Transfer weights of a boundary star from its half-disk chart mirrored across the boundary (§13 fix).
-///
-/// The chart's inner spokes are reflected across the x-axis (the boundary line of the half-disk), span-aware weights
-/// are computed on the full disk, and each reflected spoke's weight is folded back onto its original. On a straight
-/// boundary of a grid this gives the inward spoke weight ½ and the two boundary spokes ½ of their 1D interpolation.
-/// Replaces `w` by the mirrored weights and returns the literal ones, or `None` when the star has no inner spoke.
-fn mirrored_weights(chart: &[DVec2], degenerate: &[bool], mean_length: f64, w: &mut [f64]) -> Option<Vec<f64>> {
-    let n = chart.len();
-    if n < 3 {
-        return None;
-    }
-    let mut full: Vec<DVec2> = chart.to_vec();
-    let mut full_degenerate: Vec<bool> = degenerate.to_vec();
-    for k in 1..n - 1 {
-        full.push(DVec2::new(chart[k].x, -chart[k].y));
-        full_degenerate.push(degenerate[k]);
-    }
-    let mut full_w = vec![0.0; full.len()];
-    span_weights(&full, &full_degenerate, mean_length, &mut full_w);
-    let literal = w.to_vec();
-    for k in 0..n {
-        w[k] = full_w[k] + if k > 0 && k < n - 1 { full_w[n + k - 1] } else { 0.0 };
-    }
-    Some(literal)
-}
-
-/// The non-degenerate spoke with the largest tangential fraction `‖e − (e·n)n‖ / ‖e‖` (§13 lead 1); ties go to the
-/// earlier spoke in ring order.
-fn most_tangential(spokes: &[DVec3], lengths: &[f64], degenerate: &[bool], n: DVec3) -> Option<usize> {
-    let mut best: Option<(usize, f64)> = None;
-    for k in 0..spokes.len() {
-        if degenerate[k] {
-            continue;
-        }
-        let fraction = (spokes[k] - spokes[k].dot(n) * n).length() / lengths[k];
-        if best.is_none_or(|(_, b)| fraction > b * (1.0 + EPS)) {
-            best = Some((k, fraction));
-        }
-    }
-    best.map(|(k, _)| k)
 }
 
 /// Sum of the Newell normals of the faces around vertex `i` (A11 fallback).

@@ -1,0 +1,15 @@
+//! The stabilisations of §13: each fixes a measured cause of the literal method's divergence and is selected by a
+//! `Settings` field, so the talk's method (`Settings::literal()`) reads file by file without them
+//! (stencil → decal → weights → frame → displacement → surface → relax).
+//!
+//! | file | `Settings` field | §13 row it fixes |
+//! |---|---|---|
+//! | [`anchor`] | `anchor = Tangential` | `frames` at sharp features (suzanne_cc0 pinned) |
+//! | [`boundary`] | `boundary_weights = Mirrored` | free boundaries (eye-rim loops drifting as units) |
+//! | [`smoothing`] | `rotation_smoothing` | `frames` on coarse, noisy meshes (suzanne_cc0/cc1 free) |
+//! | [`tangent`] | `surface_mode = Tangent` | surface mode β = 0.8 and β = 1 on curved meshes |
+
+pub mod anchor;
+pub mod boundary;
+pub mod smoothing;
+pub mod tangent;
