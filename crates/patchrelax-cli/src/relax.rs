@@ -161,7 +161,16 @@ pub fn run_job(job: &Job) -> CliResult<Report> {
     let progress = Progress::stderr();
     let result = patchrelax_usd::run(job, &|p| progress.update(p));
     progress.finish();
-    result.map_err(|e| e.to_string())
+    result.map_err(|e| with_hint(e.to_string()))
+}
+
+/// The command-line spelling of a library error's advice.
+fn with_hint(message: String) -> String {
+    if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
+        format!("{message} (on the command line: --alpha 0, or --rest-prim, --rest-time or --rest-attr)")
+    } else {
+        message
+    }
 }
 
 /// `relaxed 2 prims, 6 frames, 50 vertices (150 vertex-frames) in 0.04 s -> out.usda`.

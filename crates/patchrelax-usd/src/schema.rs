@@ -24,6 +24,11 @@ use openusd::sdf::Value;
 use openusd::usd;
 use patchrelax::RotationMode;
 
+/// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
+pub const IDENTITY_LAYOUT: &str = "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so \
+     restoring the rest layout leaves it unchanged); use alpha below 1 (0 for span-aware smoothing), or a rest from \
+     another prim, a time sample or an attribute (layout restPrim, restTime or restAttr)";
+
 /// The API schema name a mesh applies to be relaxed.
 pub const API_NAME: &str = "PatchRelaxAPI";
 
@@ -224,19 +229,14 @@ impl PrimSettings {
         }
     }
 
-    /// Refuse settings that would silently do nothing, before any work is done.
+    /// Refuse settings that would silently do nothing, before any work is done (the messages say what is wrong in
+    /// the schema's words; callers such as the CLI add their own hints).
     pub fn check(&self, file: &str, prim: &str) -> Result<()> {
         if self.iterations == 0 {
             return Err(Error::prim(file, prim, "iterations is 0: nothing would be relaxed (use at least 1)"));
         }
         if self.layout == Layout::Current && self.alpha == 1.0 {
-            return Err(Error::prim(
-                file,
-                prim,
-                "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so restoring the rest \
-                 layout leaves it unchanged); use --alpha 0 for span-aware smoothing, or choose a rest with \
-                 --rest-prim, --rest-time or --rest-attr",
-            ));
+            return Err(Error::prim(file, prim, IDENTITY_LAYOUT));
         }
         Ok(())
     }
@@ -360,7 +360,7 @@ mod tests {
     fn identity_and_zero_iterations_are_refused() {
         let s = PrimSettings { layout: Layout::Current, ..PrimSettings::default() };
         let msg = s.check("f.usda", "/m").unwrap_err().to_string();
-        assert!(msg.contains("identity") && msg.contains("--alpha 0"), "{msg}");
+        assert!(msg.contains("identity") && msg.contains("alpha below 1") && !msg.contains("--"), "{msg}");
         assert!(PrimSettings { alpha: 0.0, ..s.clone() }.check("f", "/m").is_ok());
         assert!(PrimSettings { iterations: 0, ..PrimSettings::default() }.check("f", "/m").is_err());
     }
