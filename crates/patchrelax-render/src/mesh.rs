@@ -1,6 +1,7 @@
 //! `MeshRef`, a borrowed USD-style polygon mesh, with validation, bounds and a
 //! panic-free walk over its polygons.
 
+use patchrelax::polygon::Polygons;
 use std::fmt;
 
 /// A borrowed polygon mesh in USD layout: `face_vertex_counts[f]` consecutive entries
@@ -116,31 +117,9 @@ impl<'a> MeshRef<'a> {
     }
 
     /// One item per entry of `face_vertex_counts`: the face's corner indices, or
-    /// `None` once a negative count or an index overrun makes the layout unknowable.
+    /// `None` once a negative count or an index overrun makes the layout unknowable
+    /// (the core's polygon walk).
     pub(crate) fn polygons(&self) -> Polygons<'a> {
-        Polygons { counts: self.face_vertex_counts, indices: self.face_vertex_indices, face: 0, offset: Some(0) }
-    }
-}
-
-/// Iterator behind [`MeshRef::polygons`].
-pub(crate) struct Polygons<'a> {
-    counts: &'a [i32],
-    indices: &'a [i32],
-    face: usize,
-    offset: Option<usize>,
-}
-
-impl<'a> Iterator for Polygons<'a> {
-    type Item = Option<&'a [i32]>;
-
-    fn next(&mut self) -> Option<Self::Item> {
-        let &count = self.counts.get(self.face)?;
-        self.face += 1;
-        let corners = self.offset.and_then(|start| {
-            let end = start.checked_add(usize::try_from(count).ok()?)?;
-            Some((self.indices.get(start..end)?, end))
-        });
-        self.offset = corners.map(|(_, end)| end);
-        Some(corners.map(|(c, _)| c))
+        patchrelax::polygon::polygons(self.face_vertex_counts, self.face_vertex_indices)
     }
 }

@@ -2,20 +2,16 @@
 //! camera-attached key light ("headlight", tilted slightly up and to the left) plus ambient.
 
 use crate::camera::Camera;
-use crate::vecmath::{add_scaled, cross, dot, normalize};
+use crate::vecmath::{add_scaled, dot, normalize};
 
 const AMBIENT: f64 = 0.3;
 const DIFFUSE: f64 = 0.7;
 
-/// Newell normal of a polygon: its direction is the polygon's normal and its length
-/// twice its area, so summing these over faces gives area-weighted vertex normals.
+/// Newell normal of a polygon (the core's definition): its direction is the polygon's
+/// normal and its length twice its area, so summing these over faces gives
+/// area-weighted vertex normals.
 pub(crate) fn newell_normal(corners: &[[f64; 3]]) -> [f64; 3] {
-    let mut n = [0.0; 3];
-    for (k, &a) in corners.iter().enumerate() {
-        let b = corners[(k + 1) % corners.len()];
-        n = add_scaled(n, cross(a, b), 1.0);
-    }
-    n
+    patchrelax::polygon::newell_normal(corners.iter().map(|&c| glam::DVec3::from_array(c))).to_array()
 }
 
 /// Unit direction towards the light: from the viewer, a little above and to the left.

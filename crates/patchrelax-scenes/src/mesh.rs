@@ -71,18 +71,10 @@ pub fn cube_sphere(n: usize) -> (Topology, Vec<DVec3>) {
     (t, points)
 }
 
-/// Mean edge length of a point set on a topology (each polygon edge counted once per face side).
+/// Mean edge length of a point set on a topology: the core's definition, each undirected edge counted once
+/// ([`patchrelax::Stencils::mean_edge_length`]); 0 for a topology the core rejects.
 pub fn mean_edge_length(t: &Topology, points: &[DVec3]) -> f64 {
-    let (mut sum, mut n, mut start) = (0.0, 0usize, 0usize);
-    for &c in &t.counts {
-        let face = &t.indices[start..start + c as usize];
-        for k in 0..face.len() {
-            sum += (points[face[k] as usize] - points[face[(k + 1) % face.len()] as usize]).length();
-            n += 1;
-        }
-        start += c as usize;
-    }
-    if n == 0 { 0.0 } else { sum / n as f64 }
+    patchrelax::Stencils::from_polygons(&t.counts, &t.indices, points.len()).map_or(0.0, |s| s.mean_edge_length(points))
 }
 
 #[cfg(test)]

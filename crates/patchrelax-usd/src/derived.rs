@@ -11,6 +11,8 @@
 //! This is bookkeeping, not relaxation: the core never sees normals.
 
 use crate::read::Topology;
+use glam::DVec3;
+use patchrelax::polygon::{newell_normal, polygons};
 
 /// Interpolation of a primvar (UsdGeom's tokens).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,42 +81,27 @@ pub fn normals(topo: &Topology, points: &[[f32; 3]], interp: Interpolation) -> V
     out.into_iter().map(|n| [(sign * n[0]) as f32, (sign * n[1]) as f32, (sign * n[2]) as f32]).collect()
 }
 
-/// Newell normal of every face (length = twice the face area; zero for degenerate faces).
+/// Newell normal of every face (the core's polygon walk and Newell normal; length = twice the face area; zero for
+/// degenerate faces and for faces whose corners cannot be resolved).
 fn face_normals(topo: &Topology, points: &[[f32; 3]]) -> Vec<[f64; 3]> {
-    let mut out = Vec::with_capacity(topo.counts.len());
-    let mut start = 0usize;
-    for &count in &topo.counts {
-        let count = count.max(0) as usize;
-        let end = (start + count).min(topo.indices.len());
-        let corners = &topo.indices[start.min(end)..end];
-        let get = |i: i32| usize::try_from(i).ok().and_then(|i| points.get(i)).map(|p| p.map(f64::from));
-        let mut n = [0.0f64; 3];
-        for (k, &a) in corners.iter().enumerate() {
-            let b = corners[(k + 1) % corners.len()];
-            if let (Some(p), Some(q)) = (get(a), get(b)) {
-                n[0] += (p[1] - q[1]) * (p[2] + q[2]);
-                n[1] += (p[2] - q[2]) * (p[0] + q[0]);
-                n[2] += (p[0] - q[0]) * (p[1] + q[1]);
-            }
-        }
-        out.push(n);
-        start = end;
-    }
-    out
+    let at = |i: &i32| usize::try_from(*i).ok().and_then(|i| points.get(i)).map(|p| DVec3::from(p.map(f64::from)));
+    polygons(&topo.counts, &topo.indices)
+        .map(|corners| match corners {
+            Some(c) if c.iter().all(|i| at(i).is_some()) => newell_normal(c.iter().filter_map(at)).to_array(),
+            _ => [0.0; 3],
+        })
+        .collect()
 }
 
 /// Area-weighted vertex normals from face Newell normals.
 fn vertex_normals(topo: &Topology, point_count: usize, faces: &[[f64; 3]]) -> Vec<[f64; 3]> {
     let mut acc = vec![[0.0f64; 3]; point_count];
-    let mut start = 0usize;
-    for (f, &count) in topo.counts.iter().enumerate() {
-        let end = (start + count.max(0) as usize).min(topo.indices.len());
-        for &i in &topo.indices[start.min(end)..end] {
+    for (corners, face) in polygons(&topo.counts, &topo.indices).zip(faces) {
+        for &i in corners.unwrap_or(&[]) {
             if let Some(a) = usize::try_from(i).ok().and_then(|i| acc.get_mut(i)) {
-                *a = add(*a, faces[f]);
+                *a = add(*a, *face);
             }
         }
-        start = end;
     }
     acc.into_iter().map(normalize).collect()
 }

@@ -30,19 +30,7 @@ pub fn wedge_normal(spokes: &[DVec3], degenerate: &[bool], boundary: bool) -> DV
     sum
 }
 
-/// Newell normal (twice the vector area) of a polygon.
-#[inline]
-pub fn newell_normal(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
-    let mut sum = DVec3::ZERO;
-    let mut it = points.clone();
-    let Some(first) = it.next() else { return sum };
-    let mut previous = first;
-    for p in it {
-        sum += previous.cross(p);
-        previous = p;
-    }
-    sum + previous.cross(first)
-}
+pub use crate::polygon::newell_normal;
 
 /// Unit normal of a star: the wedge sum, else `fallback()` (Newell sum of incident faces, A11), or `None` when both
 /// vanish (`‖n‖ ≤ ε ℓ²`, A26/A29).
@@ -236,7 +224,7 @@ mod tests {
     fn degenerate_normal_and_anchor_are_reported() {
         assert!(star_normal(DVec3::ZERO, 1.0, || DVec3::ZERO).is_none());
         assert!(frame(DVec3::Z, DVec3::new(0.0, 0.0, 2.0), 1.0).is_none());
-        let planar = newell_normal([DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y].into_iter());
+        let planar = newell_normal([DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y]);
         assert!((planar - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-15);
     }
 }

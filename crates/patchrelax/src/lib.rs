@@ -7,6 +7,7 @@
 //! | file | part of the method |
 //! |---|---|
 //! | [`stencil`] | §2 ordered edge stars, boundary flags, frozen irregular stars |
+//! | [`polygon`] | §1 the polygon walk and the Newell normal (the one copy, also used by the USD crate and the renderer) |
 //! | [`star`] | §1 spokes of one star measured on a point set |
 //! | [`decal`] | §3 decal map (length-preserving, angle-normalised polar chart) |
 //! | [`weights`] | §4 span-aware weights `w = |c̲|(f̄ − f̲)` and their fallbacks |
@@ -45,6 +46,7 @@ mod kernel;
 pub mod metrics;
 mod plan;
 pub mod points;
+pub mod polygon;
 pub mod reference;
 pub mod relax;
 pub mod rest;
