@@ -15,7 +15,7 @@
 // the precision alias can be changed in one place.
 #![allow(clippy::needless_range_loop, clippy::unnecessary_cast)]
 
-use crate::plan::{Block, LANES};
+use crate::plan::{Block, FitBlock, LANES};
 use glam::DVec3;
 use multiversion::multiversion;
 
@@ -501,7 +501,20 @@ fn state_block<const N: usize>(b: &Block<N>, x: &[f64], out: &StateOut, fallback
         }
         ok[l] = f.ok;
     }
-    // Every lane is written; lanes handed back are overwritten by the exact path later in the same task.
+    store_state(b, out, &q, &v, &ok, fallback);
+}
+
+/// Write a block's rotations and Laplacians. Every lane is written; lanes handed back (`!ok`) are overwritten by the
+/// exact path later in the same task.
+#[inline(always)]
+fn store_state<const N: usize>(
+    b: &Block<N>,
+    out: &StateOut,
+    q: &[Lanes<R>; 4],
+    v: &[Lanes<R>; 3],
+    ok: &Lanes<bool>,
+    fallback: &mut Vec<u32>,
+) {
     for c in 0..4 {
         for l in 0..LANES {
             // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass.
@@ -578,6 +591,174 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
     write_lanes(p, out, &b.center, &x, &d, &ok, tally);
 }
 
+/// The `fit` rotation of every lane (§5): the rotation closest to `C = Σ e_k ê_kᵀ + ℓ̂² n n̂ᵀ`, as `[row][col][lane]`.
+/// The reference's method lane by lane: the orthogonal polar factor of `C` by Higham's scaled Newton iteration
+/// `X ← ½(γX + X⁻ᵀ/γ)` from `X = C/‖C‖`, each lane stopping when a step changes `X` by less than 1e-14. `ok` is false
+/// where the reference would take Horn's method instead (det C ≤ 1e-9 ‖C‖³, or no convergence in 30 steps): those
+/// lanes go to the exact path.
+#[inline(always)]
+fn fit_rotations<const N: usize>(
+    e: &[[Lanes<R>; 3]; N],
+    fb: &FitBlock<N>,
+    n: &[Lanes<R>; 3],
+    rest_n: &[Lanes<R>; 3],
+) -> ([[Lanes<R>; 3]; 3], Lanes<bool>) {
+    let mut x = [[[0.0 as R; LANES]; 3]; 3];
+    let mut ok = [false; LANES];
+    for l in 0..LANES {
+        let mut c = [[0.0 as R; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                let mut sum = fb.length2[l] * n[i][l] * rest_n[j][l];
+                for k in 0..N {
+                    sum += e[k][i][l] * fb.spoke[k][j][l];
+                }
+                c[i][j] = sum;
+            }
+        }
+        let mut scale2 = 0.0 as R;
+        for i in 0..3 {
+            for j in 0..3 {
+                scale2 += c[i][j] * c[i][j];
+            }
+        }
+        let scale = scale2.sqrt();
+        let det = det3(&c);
+        ok[l] = scale2 > 0.0 && det > 1e-9 * scale * scale * scale;
+        let inv = 1.0 / scale;
+        for i in 0..3 {
+            for j in 0..3 {
+                x[i][j][l] = c[i][j] * inv;
+            }
+        }
+    }
+    let mut done = ok.map(|o| !o);
+    for _ in 0..30 {
+        for l in 0..LANES {
+            let m: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| x[i][j][l]));
+            // X⁻ᵀ = cof(X) / det X.
+            let cof = cofactors(&m);
+            let det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2];
+            let inv_det = 1.0 / det;
+            let (mut f_cof, mut f_x) = (0.0 as R, 0.0 as R);
+            for i in 0..3 {
+                for j in 0..3 {
+                    f_cof += cof[i][j] * cof[i][j];
+                    f_x += m[i][j] * m[i][j];
+                }
+            }
+            let f_inv = f_cof.sqrt() * inv_det.abs();
+            let gamma = (f_inv / f_x.sqrt()).sqrt();
+            let (half_g, half_inv_g) = (0.5 * gamma, 0.5 / gamma * inv_det);
+            let mut change = 0.0 as R;
+            let keep = done[l];
+            for i in 0..3 {
+                for j in 0..3 {
+                    let next = half_g * m[i][j] + half_inv_g * cof[i][j];
+                    let dv = next - m[i][j];
+                    change += dv * dv;
+                    x[i][j][l] = if keep { m[i][j] } else { next };
+                }
+            }
+            done[l] = keep | (change.sqrt() < 1e-14);
+        }
+        if done.iter().all(|&d| d) {
+            break;
+        }
+    }
+    for l in 0..LANES {
+        ok[l] &= done[l];
+    }
+    (x, ok)
+}
+
+#[inline(always)]
+fn det3(m: &[[R; 3]; 3]) -> R {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// Cofactor matrix (`cof[i][j]` = signed minor of entry `(i, j)`), so `X⁻ᵀ = cof / det X`.
+#[inline(always)]
+fn cofactors(m: &[[R; 3]; 3]) -> [[R; 3]; 3] {
+    [
+        [
+            m[1][1] * m[2][2] - m[1][2] * m[2][1],
+            m[1][2] * m[2][0] - m[1][0] * m[2][2],
+            m[1][0] * m[2][1] - m[1][1] * m[2][0],
+        ],
+        [
+            m[0][2] * m[2][1] - m[0][1] * m[2][2],
+            m[0][0] * m[2][2] - m[0][2] * m[2][0],
+            m[0][1] * m[2][0] - m[0][0] * m[2][1],
+        ],
+        [
+            m[0][1] * m[1][2] - m[0][2] * m[1][1],
+            m[0][2] * m[1][0] - m[0][0] * m[1][2],
+            m[0][0] * m[1][1] - m[0][1] * m[1][0],
+        ],
+    ]
+}
+
+/// Laplacians, pose normals and fast-path flags of a block's lanes, structure of arrays.
+#[inline(always)]
+fn laplacians_and_normals<const N: usize>(
+    e: &[[Lanes<R>; 3]; N],
+    w: &[Lanes<R>; N],
+) -> ([Lanes<R>; 3], [Lanes<R>; 3], Lanes<bool>) {
+    let (mut v, mut n, mut ok) = ([[0.0 as R; LANES]; 3], [[0.0 as R; LANES]; 3], [false; LANES]);
+    for l in 0..LANES {
+        let f = lane_frame(e, w, l, true);
+        for c in 0..3 {
+            v[c][l] = f.v[c];
+            n[c][l] = f.n[c];
+        }
+        ok[l] = f.ok;
+    }
+    (v, n, ok)
+}
+
+/// One iteration with the `fit` rotation and without smoothing: `d = v − α R_fit v̂`.
+#[inline(always)]
+fn fit_direct_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, p: &Params, out: &Outputs, tally: &mut Tally) {
+    let (x, e) = gather(b, p.x);
+    let (v, n, frame_ok) = laplacians_and_normals(&e, &b.weight);
+    let (r, fit_ok) = fit_rotations(&e, fb, &n, &b.rest_n);
+    let n0 = input_normals(b, p);
+    let mut d = [[0.0 as R; LANES]; 3];
+    let mut ok = [false; LANES];
+    for l in 0..LANES {
+        let (vh, vhs) = rest_offsets(b, l, p.keep);
+        let apply = |u: [R; 3]| -> [R; 3] {
+            std::array::from_fn(|i| r[i][0][l] * u[0] + r[i][1][l] * u[1] + r[i][2][l] * u[2])
+        };
+        let dl = displacement(p, [v[0][l], v[1][l], v[2][l]], apply(vh), apply(vhs), [n0[0][l], n0[1][l], n0[2][l]]);
+        for c in 0..3 {
+            d[c][l] = dl[c];
+        }
+        ok[l] = frame_ok[l] & fit_ok[l];
+    }
+    write_lanes(p, out, &b.center, &x, &d, &ok, tally);
+}
+
+/// First pass of a smoothed iteration with the `fit` rotation: each lane's `R_fit` as a quaternion and Laplacian.
+#[inline(always)]
+fn fit_state_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, x: &[f64], out: &StateOut, fallback: &mut Vec<u32>) {
+    let (_, e) = gather(b, x);
+    let (v, n, frame_ok) = laplacians_and_normals(&e, &b.weight);
+    let (r, fit_ok) = fit_rotations(&e, fb, &n, &b.rest_n);
+    let mut q = [[0.0 as R; LANES]; 4];
+    for l in 0..LANES {
+        let row = |i: usize| [r[i][0][l], r[i][1][l], r[i][2][l]];
+        let ql = quat_from_rows(row(0), row(1), row(2));
+        for c in 0..4 {
+            q[c][l] = ql[c];
+        }
+    }
+    let ok: Lanes<bool> = std::array::from_fn(|l| frame_ok[l] & fit_ok[l]);
+    store_state(b, out, &q, &v, &ok, fallback);
+}
+
 /// Entry points, one per kernel, generic over the valence and compiled per CPU feature level.
 macro_rules! entry {
     ($name:ident, $body:ident, ($($arg:ident: $ty:ty),*)) => {
@@ -597,6 +778,25 @@ macro_rules! entry {
 entry!(direct_blocks, direct_block, (p: &Params, out: &Outputs, tally: &mut Tally));
 entry!(state_blocks, state_block, (x: &[f64], out: &StateOut, fallback: &mut Vec<u32>));
 entry!(smoothed_blocks, smoothed_block, (p: &Params, state: &State, out: &Outputs, tally: &mut Tally));
+
+/// Entry points of the `fit` kernels: blocks zipped with their `fit` rest data.
+macro_rules! fit_entry {
+    ($name:ident, $body:ident, ($($arg:ident: $ty:ty),*)) => {
+        #[multiversion(targets(
+            "x86_64+avx512f+avx512vl+avx512dq+avx512bw+avx2+fma",
+            "x86_64+avx2+fma",
+            "aarch64+neon"
+        ))]
+        pub(crate) fn $name<const N: usize>(blocks: &[Block<N>], fits: &[FitBlock<N>], $($arg: $ty),*) {
+            for (b, f) in blocks.iter().zip(fits) {
+                $body(b, f, $($arg),*);
+            }
+        }
+    };
+}
+
+fit_entry!(fit_direct_blocks, fit_direct_block, (p: &Params, out: &Outputs, tally: &mut Tally));
+fit_entry!(fit_state_blocks, fit_state_block, (x: &[f64], out: &StateOut, fallback: &mut Vec<u32>));
 
 /// The instruction set the block kernels run with on this CPU (what the run-time dispatch picks).
 pub fn simd_level() -> &'static str {

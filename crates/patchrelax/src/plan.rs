@@ -40,6 +40,27 @@ pub(crate) struct Block<const N: usize> {
     pub offset: [[R; LANES]; 3],
 }
 
+/// The `fit` rotation's rest data of one block, aligned with it (`[spoke][component][lane]`).
+#[derive(Debug, Clone)]
+pub(crate) struct FitBlock<const N: usize> {
+    /// Rest spokes `ê_k` in the block's (rotated) ring order.
+    pub spoke: [[[R; LANES]; 3]; N],
+    /// `ℓ̂²`, the squared mean rest spoke length: the weight of the normal term `ℓ̂² n n̂ᵀ` of the covariance (§5).
+    pub length2: [R; LANES],
+}
+
+/// `fit` rest data of every block (built only for a rest with the `fit` rotation), one vector per valence aligned
+/// with [`Plan`]'s.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FitPlan {
+    pub v3: Vec<FitBlock<3>>,
+    pub v4: Vec<FitBlock<4>>,
+    pub v5: Vec<FitBlock<5>>,
+    pub v6: Vec<FitBlock<6>>,
+    pub v7: Vec<FitBlock<7>>,
+    pub v8: Vec<FitBlock<8>>,
+}
+
 /// Blocks of every valence plus the vertices of the exact path.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Plan {
@@ -53,6 +74,8 @@ pub(crate) struct Plan {
     pub exact: Vec<u32>,
     /// Point count of the topology the plan was compiled for (every index in it is below).
     pub point_count: usize,
+    /// Rest data of the `fit` rotation (`None` for `frames`).
+    pub fit: Option<FitPlan>,
 }
 
 impl Plan {
@@ -96,6 +119,17 @@ impl Plan {
             plan.exact.extend_from_slice(p);
         }
         plan.exact.sort_unstable();
+        if let Some(fit) = &rest.fit {
+            let rest_points = &fit.points;
+            plan.fit = Some(FitPlan {
+                v3: plan.v3.iter().map(|b| fit_block(b, rest_points)).collect(),
+                v4: plan.v4.iter().map(|b| fit_block(b, rest_points)).collect(),
+                v5: plan.v5.iter().map(|b| fit_block(b, rest_points)).collect(),
+                v6: plan.v6.iter().map(|b| fit_block(b, rest_points)).collect(),
+                v7: plan.v7.iter().map(|b| fit_block(b, rest_points)).collect(),
+                v8: plan.v8.iter().map(|b| fit_block(b, rest_points)).collect(),
+            });
+        }
         plan
     }
 
@@ -128,6 +162,10 @@ impl Plan {
             + bytes(&self.v7)
             + bytes(&self.v8)
             + bytes(&self.exact)
+            + self
+                .fit
+                .as_ref()
+                .map_or(0, |f| bytes(&f.v3) + bytes(&f.v4) + bytes(&f.v5) + bytes(&f.v6) + bytes(&f.v7) + bytes(&f.v8))
     }
 }
 
@@ -160,4 +198,24 @@ fn block<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Block
         }
     }
     b
+}
+
+/// The `fit` rest data of one block: rest spokes in the block's ring order and `ℓ̂²` (mean over all spokes, as the
+/// reference covariance).
+fn fit_block<const N: usize>(b: &Block<N>, rest_points: &[glam::DVec3]) -> FitBlock<N> {
+    let mut f = FitBlock { spoke: [[[0.0; LANES]; 3]; N], length2: [0.0; LANES] };
+    for l in 0..LANES {
+        let c = rest_points[b.center[l] as usize];
+        let mut length = 0.0;
+        for k in 0..N {
+            let e = rest_points[b.ring[k][l] as usize] - c;
+            length += e.length();
+            for d in 0..3 {
+                f.spoke[k][d][l] = e[d] as R;
+            }
+        }
+        let mean = length / N as f64;
+        f.length2[l] = (mean * mean) as R;
+    }
+    f
 }

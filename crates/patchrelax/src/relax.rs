@@ -3,7 +3,7 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22). The vertices of the rest's compiled
 //! plan run the block kernels (`kernel`); the plan's exact vertices, and the lanes a kernel hands back, run the
-//! reference per-vertex code. Configurations without block kernels (`fit` rotation, the literal Lift surface mode)
+//! reference per-vertex code. Configurations without block kernels (the literal Lift surface mode)
 //! run the reference loop (`reference`) throughout.
 
 // Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
@@ -12,13 +12,14 @@
 use crate::displacement::{Pass, update};
 use crate::error::Result;
 use crate::kernel::{
-    Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, flat, smoothed_blocks, state_blocks,
+    Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, fit_direct_blocks, fit_state_blocks, flat,
+    smoothed_blocks, state_blocks,
 };
 use crate::plan::{LANES, Plan};
 use crate::points::{Point, check_points, write_points};
 use crate::reference;
 use crate::rest::Rest;
-use crate::settings::{RotationMode, Settings, SurfaceMode};
+use crate::settings::{Settings, SurfaceMode};
 use crate::stabilise::smoothing::{NO_ROTATION, local_state};
 use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, tangent_update};
 use crate::star::Star;
@@ -57,10 +58,10 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
     Ok(stats)
 }
 
-/// True when `settings` run on the block kernels (the `frames` rotation, 3D or tangent surface mode).
+/// True when `settings` run on the block kernels (3D or tangent surface mode, either rotation; the literal Lift
+/// surface mode runs the reference code).
 pub fn has_block_kernels(settings: &Settings) -> bool {
-    settings.rotation_mode == RotationMode::Frames
-        && !(settings.surface_blend > 0.0 && settings.surface_mode == SurfaceMode::Lift)
+    !(settings.surface_blend > 0.0 && settings.surface_mode == SurfaceMode::Lift)
 }
 
 /// The loop on validated f64 points.
@@ -105,43 +106,28 @@ fn tasks(plan: &Plan) -> Vec<Task> {
     tasks
 }
 
-/// Run `f` on the blocks of `task` (a generic closure per valence), or return the exact vertices it covers.
+/// Run `$body` on the blocks of `task` with `$blocks` bound to the block slice and `$fits` to the aligned `fit` rest
+/// data (`None` without it), or return the exact vertices the task covers.
 macro_rules! on_blocks {
-    ($plan:expr, $task:expr, |$blocks:ident| $body:expr) => {
+    ($plan:expr, $task:expr, |$blocks:ident, $fits:ident| $body:expr) => {{
+        macro_rules! run {
+            ($v:ident, $r:expr) => {{
+                let $blocks = &$plan.$v[$r.clone()];
+                let $fits = $plan.fit.as_ref().map(|f| &f.$v[$r.clone()]);
+                $body;
+                &[][..]
+            }};
+        }
         match $task {
-            Task::V3(r) => {
-                let $blocks = &$plan.v3[r.clone()];
-                $body;
-                &[][..]
-            }
-            Task::V4(r) => {
-                let $blocks = &$plan.v4[r.clone()];
-                $body;
-                &[][..]
-            }
-            Task::V5(r) => {
-                let $blocks = &$plan.v5[r.clone()];
-                $body;
-                &[][..]
-            }
-            Task::V6(r) => {
-                let $blocks = &$plan.v6[r.clone()];
-                $body;
-                &[][..]
-            }
-            Task::V7(r) => {
-                let $blocks = &$plan.v7[r.clone()];
-                $body;
-                &[][..]
-            }
-            Task::V8(r) => {
-                let $blocks = &$plan.v8[r.clone()];
-                $body;
-                &[][..]
-            }
+            Task::V3(r) => run!(v3, r),
+            Task::V4(r) => run!(v4, r),
+            Task::V5(r) => run!(v5, r),
+            Task::V6(r) => run!(v6, r),
+            Task::V7(r) => run!(v7, r),
+            Task::V8(r) => run!(v8, r),
             Task::Exact(r) => &$plan.exact[r.clone()],
         }
-    };
+    }};
 }
 
 /// The loop with the compiled plan: block kernels for the plan's blocks, the reference per-vertex code for the rest.
@@ -167,7 +153,10 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             let out = StateOut { rotation: Scatter::new(&mut rotations), laplacian: Scatter::new(&mut laplacians) };
             tasks.par_iter().for_each_init(Star::default, |star, task| {
                 let mut fallback = Vec::new();
-                let exact = on_blocks!(plan, task, |blocks| state_blocks(blocks, flat(current), &out, &mut fallback));
+                let exact = on_blocks!(plan, task, |blocks, fits| match fits {
+                    Some(fits) => fit_state_blocks(blocks, fits, flat(current), &out, &mut fallback),
+                    None => state_blocks(blocks, flat(current), &out, &mut fallback),
+                });
                 for &i in exact.iter().chain(&fallback) {
                     let i = i as usize;
                     let (q, v) = local_state(stencils, rest, current, i, s, star).unwrap_or((NO_ROTATION, DVec3::ZERO));
@@ -195,10 +184,10 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             .par_iter()
             .map_init(Star::default, |star, task| {
                 let mut tally = Tally::default();
-                let exact = on_blocks!(plan, task, |blocks| if smoothed {
-                    smoothed_blocks(blocks, &params, &state, &out, &mut tally)
-                } else {
-                    direct_blocks(blocks, &params, &out, &mut tally)
+                let exact = on_blocks!(plan, task, |blocks, fits| match (smoothed, fits) {
+                    (true, _) => smoothed_blocks(blocks, &params, &state, &out, &mut tally),
+                    (false, Some(fits)) => fit_direct_blocks(blocks, fits, &params, &out, &mut tally),
+                    (false, None) => direct_blocks(blocks, &params, &out, &mut tally),
                 });
                 let mut skipped = 0u64;
                 for &i in exact.iter().chain(&tally.fallback) {

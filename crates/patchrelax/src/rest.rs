@@ -47,7 +47,7 @@ pub struct Rest {
     /// `fit` mode only: rest points and rest chart points (per spoke).
     pub(crate) fit: Option<FitRest>,
     pub(crate) mean_edge_length: f64,
-    /// The compiled plan of the block kernels (`frames` rotation only; `None` for `fit`).
+    /// The compiled plan of the block kernels (with the `fit` rest data for the `fit` rotation).
     pub(crate) plan: Option<Plan>,
 }
 
@@ -139,10 +139,10 @@ impl Rest {
             }
             rest.frames.push(v.frame);
         }
-        match settings.rotation_mode {
-            RotationMode::Fit => rest.fit = Some(FitRest { points, chart: fit_chart }),
-            RotationMode::Frames => rest.plan = Some(Plan::new(stencils, &rest)),
+        if settings.rotation_mode == RotationMode::Fit {
+            rest.fit = Some(FitRest { points, chart: fit_chart });
         }
+        rest.plan = Some(Plan::new(stencils, &rest));
         Ok(rest)
     }
 
@@ -194,8 +194,7 @@ impl Rest {
         self.anchor_rule
     }
 
-    /// Vertices whose updates run on the block kernels (the plan's blocks; 0 for the `fit` rotation, which has no
-    /// block kernels). The others run the exact reference code.
+    /// Vertices whose updates run on the block kernels (the plan's blocks). The others run the exact reference code.
     pub fn block_vertices(&self) -> usize {
         self.plan.as_ref().map_or(0, Plan::block_vertices)
     }

@@ -87,7 +87,7 @@ fn check_mesh(name: &str, mesh: &Mesh, edge: f64) {
         for masked in [false, true] {
             let s = Settings { mask: masked.then(|| mask.clone()), ..s.clone() };
             let (dev, blocks) = compare(mesh, &rest, &pose, &s);
-            let covered = s.rotation_mode == RotationMode::Fit || !patchrelax::has_block_kernels(&s) || blocks > 0;
+            let covered = !patchrelax::has_block_kernels(&s) || blocks > 0;
             assert!(covered, "{name} {mode}: no vertex ran on the block kernels");
             assert!(dev <= TOLERANCE, "{name} {mode} masked={masked}: fast path {dev:e} mean edges from the reference");
         }
