@@ -2,21 +2,37 @@
 //! `--frames` time samples and its clean rest prim, writes it as `.usdc` with openusd (fine as input: openusd
 //! reads its own crate files), runs the same job as `relax` into a `.usda`, and reports the total time, the
 //! read / relax / write shares, frames per second and the peak memory (VmHWM).
+//!
+//! Then a core throughput run on the same torus (its rest and frame 1's pose, no USD): `patchrelax::relax` with
+//! `Settings::default()` and `Settings::literal()`, best of a few runs, in M vertex-iterations/s. With
+//! `--peer-blender PYTHON` the same mesh goes to Blender's Corrective Smooth modifier in the same run: the mesh is
+//! written to the bench folder, `scripts/peer_blender.py` (embedded in the binary) is run with PYTHON, which must
+//! import `bpy`, and its JSON line is tabled against ours with the ratios patchrelax / Blender. Optional; never part
+//! of `scripts/test`.
 
 use crate::relax::run_job;
 use crate::{CliResult, init_threads, shapes};
 use clap::Args;
+use patchrelax::{Rest, Settings, Stencils};
 use patchrelax_usd::Job;
 use patchrelax_usd::openusd::sdf::Value;
 use patchrelax_usd::scene::Scene;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 use std::time::Instant;
 
 const EXAMPLES: &str = "\
 Examples:
   patchrelax bench
   patchrelax bench --vertices 20000 --frames 10 --iterations 10 --threads 2
-  patchrelax bench --keep /tmp/bench     # keep bench.usdc and bench.relaxed.usda";
+  patchrelax bench --keep /tmp/bench     # keep bench.usdc and bench.relaxed.usda
+  patchrelax bench --frames 2 --peer-blender /tmp/bpy-venv/bin/python
+
+--peer-blender PYTHON also times Blender's Corrective Smooth (factor 0.5, the same iterations, SIMPLE and
+LENGTH_WEIGHTED, rest = our rest) on the same mesh in the same run and prints the ratios patchrelax / Blender.
+PYTHON must import bpy, e.g. after `python3 -m venv /tmp/bpy-venv && /tmp/bpy-venv/bin/pip install bpy` with the
+Python version the bpy wheel is built for (a few hundred MB). With --keep the mesh (peer-mesh.bin) and the script
+(peer_blender.py) stay in the folder, to rerun the Blender side alone: PYTHON peer_blender.py peer-mesh.bin 20 2";
 
 /// Time a full relax run (read .usdc, relax every frame, write .usda) on a generated animated torus.
 #[derive(Args, Debug)]
@@ -37,7 +53,28 @@ pub struct BenchArgs {
     /// Keep the generated files in this folder instead of a temporary one.
     #[arg(long, value_name = "DIR")]
     pub keep: Option<PathBuf>,
+    /// Also time Blender's Corrective Smooth with this Python, which must import bpy (see below).
+    #[arg(long, value_name = "PYTHON")]
+    pub peer_blender: Option<PathBuf>,
 }
+
+/// The Blender side of `--peer-blender`, embedded so that an installed binary carries it.
+const PEER_SCRIPT: &str = include_str!("../../../scripts/peer_blender.py");
+
+/// Checks that the interpreter runs and imports bpy; prints Blender's version.
+const PEER_PROBE: &str = "\
+import sys
+try:
+    import bpy
+except Exception as e:
+    sys.exit('cannot import bpy: %s: %s' % (type(e).__name__, e))
+print(bpy.app.version_string)
+";
+
+/// Timed runs of the core per configuration (the best counts).
+const CORE_REPEATS: usize = 5;
+/// Timed depsgraph evaluations per smooth type in the Blender script (the best counts).
+const PEER_REPEATS: usize = 10;
 
 /// Peak resident memory of this process (VmHWM) in bytes, if the kernel reports it.
 fn peak_memory() -> Option<u64> {
@@ -61,19 +98,24 @@ pub fn run(args: BenchArgs) -> CliResult {
     if args.vertices < 16 || args.frames == 0 || args.iterations < 1 {
         return Err("bench needs --vertices >= 16, --frames >= 1 and --iterations >= 1".into());
     }
+    // Before anything is generated or written: a peer that cannot run fails the bench at once.
+    let peer = match &args.peer_blender {
+        Some(python) => Some(Peer { version: probe_peer(python)?, python: python.clone() }),
+        None => None,
+    };
     let (dir, temporary) = match &args.keep {
         Some(d) => (d.clone(), false),
         None => (std::env::temp_dir().join(format!("patchrelax-bench-{}", std::process::id())), true),
     };
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
-    let result = bench(&args, &dir);
+    let result = bench(&args, &dir, peer.as_ref());
     if temporary {
         let _ = std::fs::remove_dir_all(&dir);
     }
     result
 }
 
-fn bench(args: &BenchArgs, dir: &std::path::Path) -> CliResult {
+fn bench(args: &BenchArgs, dir: &Path, peer: Option<&Peer>) -> CliResult {
     // Major segments twice the minor ones: quads of similar shape.
     let nv = ((2.0 * args.vertices as f64).sqrt().round() as usize).max(4);
     let nu = (args.vertices as f64 / nv as f64).round().max(4.0) as usize;
@@ -145,5 +187,223 @@ fn bench(args: &BenchArgs, dir: &std::path::Path) -> CliResult {
         (Some(p), false) => println!("peak memory (VmHWM, including scene generation) {}", mib(p)),
         (None, _) => println!("peak memory: /proc/self/status not available"),
     }
+    let pose = shapes::torus_pose(&rest, 0, noise);
+    let mesh = MeshData { counts: &counts, indices: &indices, rest: &rest, pose: &pose };
+    throughput(args, &mesh, dir, peer)
+}
+
+/// The bench mesh for one frame: topology, rest and pose.
+struct MeshData<'a> {
+    counts: &'a [i32],
+    indices: &'a [i32],
+    rest: &'a [[f32; 3]],
+    pose: &'a [[f32; 3]],
+}
+
+/// A `--peer-blender` interpreter that imports bpy, and Blender's version.
+struct Peer {
+    python: PathBuf,
+    version: String,
+}
+
+/// One timed configuration: best wall and CPU seconds, and how far it moved the pose (mean distance of the result to
+/// the pose: a check that it did the work).
+struct Rate {
+    name: String,
+    wall: f64,
+    cpu: f64,
+    distance: f64,
+}
+
+/// The core on the bench mesh with defaults and literal settings, then the peer when given; prints one table.
+fn throughput(args: &BenchArgs, mesh: &MeshData, dir: &Path, peer: Option<&Peer>) -> CliResult {
+    let n = mesh.rest.len();
+    let k = args.iterations as u32;
+    let threads = rayon::current_num_threads();
+    let stencils = Stencils::from_polygons(mesh.counts, mesh.indices, n).map_err(|e| e.to_string())?;
+    let mut ours = Vec::new();
+    for (name, settings) in [("defaults", Settings::default()), ("literal", Settings::literal())] {
+        let settings = Settings { iterations: k, ..settings };
+        let rest = Rest::new(&stencils, mesh.rest, &settings).map_err(|e| e.to_string())?;
+        let (mut wall, mut cpu, mut out) = (f64::INFINITY, f64::INFINITY, Vec::new());
+        for _ in 0..CORE_REPEATS {
+            let mut x = mesh.pose.to_vec();
+            let (t, c) = (Instant::now(), cpu_seconds());
+            patchrelax::relax(&stencils, &rest, &mut x, &settings).map_err(|e| e.to_string())?;
+            wall = wall.min(t.elapsed().as_secs_f64());
+            cpu = cpu.min(cpu_seconds() - c);
+            out = x;
+        }
+        ours.push(Rate { name: format!("patchrelax {name}"), wall, cpu, distance: mean_distance(&out, mesh.pose) });
+    }
+    let theirs = match peer {
+        Some(p) => Some(run_peer(p, mesh, dir, k, threads)?),
+        None => None,
+    };
+
+    let work = n as f64 * k as f64 / 1e6;
+    let rate = |s: f64| if s.is_finite() && s > 0.0 { format!("{:>9.1}", work / s) } else { format!("{:>9}", "?") };
+    println!();
+    println!(
+        "core throughput: the same torus ({n} points), rest and frame 1's pose, {k} iterations, {threads} threads, \
+         best of {CORE_REPEATS} (peer: of {PEER_REPEATS}); CPU {}",
+        cpu_model()
+    );
+    println!("  {:<28} {:>9} {:>11}   mean |x - pose|", "M vertex-iterations/s", "wall", "per CPU s");
+    let rows = ours.iter().chain(theirs.iter().flat_map(|(_, r)| r));
+    for r in rows {
+        println!("  {:<28} {} {:>11}   {:.3e}", r.name, rate(r.wall), rate(r.cpu).trim(), r.distance);
+    }
+    let Some((info, blender)) = theirs else {
+        return Ok(());
+    };
+    println!("  ratio patchrelax / Blender, wall (per CPU s)");
+    print!("  {:<28}", "");
+    for b in &blender {
+        print!(" {:>26}", b.name.trim_start_matches("Blender "));
+    }
+    println!();
+    for o in &ours {
+        print!("  {:<28}", o.name);
+        for b in &blender {
+            print!(" {:>26}", format!("{:.2} ({:.2})", b.wall / o.wall, b.cpu / o.cpu));
+        }
+        println!();
+    }
+    println!("  {info}");
     Ok(())
+}
+
+/// Mean distance between two point lists of the same length.
+fn mean_distance(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
+    let d = |p: &[f32; 3], q: &[f32; 3]| (0..3).map(|i| (p[i] as f64 - q[i] as f64).powi(2)).sum::<f64>().sqrt();
+    a.iter().zip(b).map(|(p, q)| d(p, q)).sum::<f64>() / a.len().max(1) as f64
+}
+
+/// CPU time consumed so far by all threads of this process (NaN without `/proc`).
+fn cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
+    let mut ns = 0u64;
+    for task in tasks.flatten() {
+        if let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) {
+            ns += stat.split_whitespace().next().and_then(|t| t.parse::<u64>().ok()).unwrap_or(0);
+        }
+    }
+    ns as f64 * 1e-9
+}
+
+/// The CPU's model name, the CPUs this process may use and the load average (other work on the machine skews the
+/// wall times), as far as `/proc` tells.
+fn cpu_model() -> String {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let model = info
+        .lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split_once(':'))
+        .map(|(_, m)| m.trim().to_string())
+        .unwrap_or_else(|| "unknown".into());
+    let cpus = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load = load.split_whitespace().next().unwrap_or("?");
+    format!("{model}, {cpus} available, load average {load}")
+}
+
+/// The last non-empty line of a peer's stderr, or its exit status when it printed nothing.
+fn last_line(out: &std::process::Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    match stderr.lines().rev().map(str::trim).find(|l| !l.is_empty()) {
+        Some(line) => line.to_string(),
+        None => format!("exited with {} and no message", out.status),
+    }
+}
+
+/// Runs PYTHON with [`PEER_PROBE`]: the interpreter starts and imports bpy; returns Blender's version.
+fn probe_peer(python: &Path) -> CliResult<String> {
+    let out = Command::new(python)
+        .args(["-c", PEER_PROBE])
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("--peer-blender {}: cannot run the interpreter: {e}", python.display()))?;
+    if !out.status.success() {
+        return Err(format!("--peer-blender {}: {}", python.display(), last_line(&out)));
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    Ok(stdout.lines().rev().map(str::trim).find(|l| !l.is_empty()).unwrap_or("unknown version").to_string())
+}
+
+/// Writes the mesh as `peer-mesh.bin` (layout in scripts/peer_blender.py) and the script into `dir`, runs the
+/// script with the peer's interpreter and reads its JSON line: an info line and Blender's rates per smooth type.
+fn run_peer(
+    peer: &Peer,
+    mesh: &MeshData,
+    dir: &Path,
+    iterations: u32,
+    threads: usize,
+) -> CliResult<(String, Vec<Rate>)> {
+    let python = peer.python.display();
+    let script = dir.join("peer_blender.py");
+    let file = dir.join("peer-mesh.bin");
+    let mut bytes = Vec::with_capacity(20 + 4 * (mesh.counts.len() + mesh.indices.len()) + 24 * mesh.rest.len());
+    bytes.extend_from_slice(b"PRPEER01");
+    for len in [mesh.rest.len(), mesh.counts.len(), mesh.indices.len()] {
+        let len = u32::try_from(len).map_err(|_| "--peer-blender: mesh too large for the peer file".to_string())?;
+        bytes.extend_from_slice(&len.to_le_bytes());
+    }
+    for v in mesh.counts.iter().chain(mesh.indices) {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    for p in mesh.rest.iter().chain(mesh.pose) {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    std::fs::write(&file, bytes).map_err(|e| format!("{}: cannot write: {e}", file.display()))?;
+    std::fs::write(&script, PEER_SCRIPT).map_err(|e| format!("{}: cannot write: {e}", script.display()))?;
+    let out = Command::new(&peer.python)
+        .arg(&script)
+        .arg(&file)
+        .arg(iterations.to_string())
+        .arg(threads.to_string())
+        .arg(PEER_REPEATS.to_string())
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("--peer-blender {python}: cannot run the interpreter: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("--peer-blender {python}: peer_blender.py failed: {}", last_line(&out)));
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let json: serde_json::Value = stdout
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('{'))
+        .and_then(|l| serde_json::from_str(l).ok())
+        .filter(|v: &serde_json::Value| v["peer"] == "blender")
+        .ok_or_else(|| format!("--peer-blender {python}: peer_blender.py printed no result line"))?;
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let mut rates = Vec::new();
+    for mode in ["SIMPLE", "LENGTH_WEIGHTED"] {
+        let m = &json["modes"][mode];
+        if !m.is_object() {
+            return Err(format!("--peer-blender {python}: peer_blender.py reported no {mode} result"));
+        }
+        rates.push(Rate {
+            name: format!("Blender {mode}"),
+            wall: num(&m["modifier_wall_s"]),
+            cpu: num(&m["modifier_cpu_s"]),
+            distance: num(&m["mean_distance_to_pose"]),
+        });
+    }
+    let info = format!(
+        "peer: Blender {} (Python {}, {python}), Corrective Smooth factor {}, {} iterations, rest {}, \
+         {} CPUs, render threads {}; less {:.1} ms evaluation without the modifier",
+        json["blender"].as_str().unwrap_or(&peer.version),
+        json["python"].as_str().unwrap_or("?"),
+        num(&json["factor"]),
+        json["iterations"],
+        json["rest_source"].as_str().unwrap_or("?"),
+        json["cpus"],
+        json["render_threads"],
+        1e3 * num(&json["baseline_wall_s"]),
+    );
+    Ok((info, rates))
 }

@@ -270,3 +270,36 @@ fn mesh_under_instance_refused() {
     let src = write(&shot, &dir2, "shot.usda");
     fails(&dir2, &src, &[], &["/World/Inst/grid", "instance"]);
 }
+
+/// `bench --peer-blender` with an interpreter that does not exist: one line naming it, before anything is written
+/// (the `--keep` folder is not even created). Needs no bpy.
+#[test]
+fn bench_peer_blender_missing_interpreter() {
+    let dir = TempDir::new("peer-missing");
+    let keep = dir.path("keep");
+    let args = ["bench", "--vertices", "16", "--frames", "1", "--iterations", "1", "--keep"];
+    let mut args: Vec<&str> = args.to_vec();
+    args.extend([keep.to_str().unwrap(), "--peer-blender", "/nonexistent/python"]);
+    let out = run(&args);
+    assert_fails(&out, &keep, &["--peer-blender", "/nonexistent/python", "cannot run"], &[]);
+    assert!(out.stdout.is_empty(), "bench printed: {}", String::from_utf8_lossy(&out.stdout));
+}
+
+/// An interpreter that runs but cannot import bpy (a stand-in script that fails like Python does): its last stderr
+/// line is the message, nothing is written.
+#[test]
+fn bench_peer_blender_without_bpy() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = TempDir::new("peer-nobpy");
+    let python = dir.path("python");
+    std::fs::write(&python, "#!/bin/sh\necho \"ModuleNotFoundError: No module named 'bpy'\" >&2\nexit 1\n").unwrap();
+    std::fs::set_permissions(&python, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let keep = dir.path("keep");
+    let out = run(&["bench", "--vertices", "16", "--frames", "1", "--keep", keep.to_str().unwrap(), "--peer-blender"]
+        .into_iter()
+        .map(String::from)
+        .chain([python.display().to_string()])
+        .collect::<Vec<_>>());
+    assert_fails(&out, &keep, &[python.to_str().unwrap(), "No module named 'bpy'"], &["python"]);
+    assert!(out.stdout.is_empty(), "bench printed: {}", String::from_utf8_lossy(&out.stdout));
+}
