@@ -71,10 +71,8 @@ except Exception as e:
 print(bpy.app.version_string)
 ";
 
-/// Timed runs of the core per configuration (the best counts).
-const CORE_REPEATS: usize = 5;
-/// Timed depsgraph evaluations per smooth type in the Blender script (the best counts).
-const PEER_REPEATS: usize = 10;
+/// Timed runs per configuration, of the core and of each smooth type in the Blender script (the best counts).
+const REPEATS: usize = 10;
 
 /// Peak resident memory of this process (VmHWM) in bytes, if the kernel reports it.
 fn peak_memory() -> Option<u64> {
@@ -226,7 +224,7 @@ fn throughput(args: &BenchArgs, mesh: &MeshData, dir: &Path, peer: Option<&Peer>
         let settings = Settings { iterations: k, ..settings };
         let rest = Rest::new(&stencils, mesh.rest, &settings).map_err(|e| e.to_string())?;
         let (mut wall, mut cpu, mut out) = (f64::INFINITY, f64::INFINITY, Vec::new());
-        for _ in 0..CORE_REPEATS {
+        for _ in 0..REPEATS {
             let mut x = mesh.pose.to_vec();
             let (t, c) = (Instant::now(), cpu_seconds());
             patchrelax::relax(&stencils, &rest, &mut x, &settings).map_err(|e| e.to_string())?;
@@ -246,7 +244,7 @@ fn throughput(args: &BenchArgs, mesh: &MeshData, dir: &Path, peer: Option<&Peer>
     println!();
     println!(
         "core throughput: the same torus ({n} points), rest and frame 1's pose, {k} iterations, {threads} threads, \
-         best of {CORE_REPEATS} (peer: of {PEER_REPEATS}); CPU {}",
+         best of {REPEATS}; CPU {}",
         cpu_model()
     );
     println!("  {:<28} {:>9} {:>11}   mean |x - pose|", "M vertex-iterations/s", "wall", "per CPU s");
@@ -364,7 +362,7 @@ fn run_peer(
         .arg(&file)
         .arg(iterations.to_string())
         .arg(threads.to_string())
-        .arg(PEER_REPEATS.to_string())
+        .arg(REPEATS.to_string())
         .stdin(Stdio::null())
         .output()
         .map_err(|e| format!("--peer-blender {python}: cannot run the interpreter: {e}"))?;
