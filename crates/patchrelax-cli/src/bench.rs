@@ -393,7 +393,7 @@ fn run_peer(
     }
     let info = format!(
         "peer: Blender {} (Python {}, {python}), Corrective Smooth factor {}, {} iterations, rest {}, \
-         {} CPUs, render threads {}; less {:.1} ms evaluation without the modifier",
+         {} CPUs, render threads {}; less {:.2} ms evaluation without the modifier",
         json["blender"].as_str().unwrap_or(&peer.version),
         json["python"].as_str().unwrap_or("?"),
         num(&json["factor"]),
