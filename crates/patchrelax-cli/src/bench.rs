@@ -6,7 +6,7 @@
 //! Then a core throughput run on the same torus (its rest and frame 1's pose, no USD): `patchrelax::relax` with
 //! `Settings::default()` and `Settings::literal()`, best of a few runs, in M vertex-iterations/s. With
 //! `--peer-blender PYTHON` the same mesh goes to Blender's Corrective Smooth modifier in the same run: the mesh is
-//! written to the bench folder, `scripts/peer_blender.py` (embedded in the binary) is run with PYTHON, which must
+//! written to the bench folder, `crates/patchrelax-cli/peer/peer_blender.py` (embedded in the binary) is run with PYTHON, which must
 //! import `bpy`, and its JSON line is tabled against ours with the ratios patchrelax / Blender. Optional; never part
 //! of `scripts/test`.
 
@@ -59,7 +59,7 @@ pub struct BenchArgs {
 }
 
 /// The Blender side of `--peer-blender`, embedded so that an installed binary carries it.
-const PEER_SCRIPT: &str = include_str!("../../../scripts/peer_blender.py");
+const PEER_SCRIPT: &str = include_str!("../peer/peer_blender.py");
 
 /// Checks that the interpreter runs and imports bpy; prints Blender's version.
 const PEER_PROBE: &str = "\
@@ -329,7 +329,7 @@ fn probe_peer(python: &Path) -> CliResult<String> {
     Ok(stdout.lines().rev().map(str::trim).find(|l| !l.is_empty()).unwrap_or("unknown version").to_string())
 }
 
-/// Writes the mesh as `peer-mesh.bin` (layout in scripts/peer_blender.py) and the script into `dir`, runs the
+/// Writes the mesh as `peer-mesh.bin` (layout in crates/patchrelax-cli/peer/peer_blender.py) and the script into `dir`, runs the
 /// script with the peer's interpreter and reads its JSON line: an info line and Blender's rates per smooth type.
 fn run_peer(
     peer: &Peer,
