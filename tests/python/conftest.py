@@ -36,11 +36,8 @@ SETTINGS = {
     "maskPrimvar": Sdf.ValueTypeNames.Token,
 }
 
-# Input files in /work/shared/meshes; in CI shared/ is a copy beside the clone.
-MESHES = next(
-    (p for p in (REPO.parent / "shared" / "meshes", Path("/work/shared/meshes")) if p.is_dir()),
-    None,
-)
+# Real third-party meshes shipped with the repository (credits and licences in tests/data/README.md).
+MESHES = REPO / "tests" / "data"
 
 
 # ---------------------------------------------------------------- geometry

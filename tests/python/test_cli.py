@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import (
-    API, MESHES, as_np, build_simple, define_mesh, grid_pose, grid_rest,
+    API, MESHES, REPO, as_np, build_simple, define_mesh, grid_pose, grid_rest,
     grid_topology, hashes, open_prim, vec3f,
 )
 from pxr import Sdf, Usd, UsdGeom
@@ -523,9 +523,16 @@ def test_mesh_under_instance_refused(cli, shot, out_dir):
 
 
 def real_meshes():
-    if MESHES is None:
-        return []
     return sorted(p.name for p in MESHES.iterdir() if p.suffix in (".usda", ".usdc"))
+
+
+def test_every_real_mesh_is_credited():
+    # tests/data/README.md (and NOTICE) credit exactly the files shipped; an empty folder would also make the
+    # parametrised test below collect nothing.
+    listed = set(re.findall(r"^\| `([^`]+\.usd[ac])` \|", (MESHES / "README.md").read_text(), re.M))
+    assert listed and set(real_meshes()) == listed
+    notice = (REPO / "NOTICE").read_text()
+    assert all(f"tests/data/{name}" in notice for name in listed), "a shipped mesh is missing from NOTICE"
 
 
 @pytest.mark.parametrize("name", real_meshes())

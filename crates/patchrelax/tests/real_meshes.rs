@@ -1,5 +1,5 @@
-//! Real third-party meshes (`../shared/meshes/`) deformed and relaxed back toward their rest (issue 2): a twisted
-//! Suzanne and a twisted OpenSubdiv pawn, both with noise, recover their rest edge lengths with the defaults.
+//! Real third-party meshes (the repository's `tests/data/`) deformed and relaxed back toward their rest (issue 2): a
+//! twisted Suzanne and a twisted OpenSubdiv pawn, both with noise, recover their rest edge lengths with the defaults.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! Shared test helpers: a tiny reader for the shared `.usda` meshes, seeded noise and generated meshes.
+//! Shared test helpers: a tiny reader for the `.usda` meshes in `tests/data/`, seeded noise and generated meshes.
 #![allow(dead_code)]
 
 use glam::DVec3;
@@ -12,14 +12,14 @@ pub struct Mesh {
     pub points: Vec<DVec3>,
 }
 
-/// Path of a mesh in the project's `shared/meshes` folder (beside the checkout).
-pub fn shared_mesh_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes").join(name)
+/// Path of a mesh in the repository's `tests/data/` (third-party meshes; credits in `tests/data/README.md`).
+pub fn data_mesh_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data").join(name)
 }
 
-/// Read `faceVertexCounts`, `faceVertexIndices` and `points` of the single mesh in a shared `.usda` file.
+/// Read `faceVertexCounts`, `faceVertexIndices` and `points` of the single mesh in a `tests/data/` `.usda` file.
 pub fn read_usda(name: &str) -> Mesh {
-    let path = shared_mesh_path(name);
+    let path = data_mesh_path(name);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let array = |key: &str| -> String {
         let start = text.find(key).unwrap_or_else(|| panic!("{key} missing in {name}"));
