@@ -122,7 +122,7 @@ fn main() {
          * An annulus whose rings densify geometrically towards the hole was the first edge-flows input. Its grading \
          is nearly conformal, which uniform Laplacian smoothing already preserves, while span-aware smoothing (α 0, \
          3D mode) contracted the circular loops towards the hole; the figure uses straight loops instead.\n\
-         * The volume figure uses a generated cube-sphere; the shared bunny (triangles) is not read.\n",
+         * The volume figure uses a generated cube-sphere; the bunny of tests/data/ (triangles) is not read.\n",
     );
     std::fs::write(docs.join("comparison.md"), md).expect("write comparison.md");
 }
