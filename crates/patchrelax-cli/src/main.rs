@@ -15,7 +15,7 @@ mod relax;
 mod render_cmd;
 mod shapes;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// Patch-based surface relaxation (de Goes et al., SIGGRAPH 2018) for USD meshes.
@@ -52,8 +52,23 @@ enum Command {
 /// An error at the command's edge: one line for the user.
 pub type CliResult<T = ()> = Result<T, String>;
 
+/// What `patchrelax --version` prints after the name, one item per line: the version, then the git commit the binary
+/// was built from when known (build.rs). The single place to add build or run-time facts (e.g. the SIMD level).
+pub fn version_text() -> String {
+    let mut text = env!("CARGO_PKG_VERSION").to_owned();
+    let commit = env!("PATCHRELAX_GIT_COMMIT");
+    if !commit.is_empty() {
+        text.push_str(&format!("\ncommit {commit}"));
+    }
+    text
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // `--version` (long form; `-V` stays the bare version). Computed at run time so that run-time facts can join
+    // it; clap wants a `&'static str`, and this one string lives as long as the process anyway.
+    let version: &'static str = Box::leak(version_text().into_boxed_str());
+    let matches = Cli::command().long_version(version).get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Command::Relax(args) => relax::run(*args),
         Command::Info(args) => info::run(args),

@@ -232,3 +232,21 @@ fn literal_flag_runs_the_talks_method_and_is_recorded() {
     let text = std::fs::read_to_string(&literal).unwrap();
     assert!(text.contains("literal = 1") || text.contains("literal = true"), "{text}");
 }
+
+#[test]
+fn version_names_the_version_and_the_commit_it_was_built_from() {
+    let out = ok(&["--version"]);
+    let mut lines = out.lines();
+    assert_eq!(lines.next(), Some(concat!("patchrelax ", env!("CARGO_PKG_VERSION"))), "{out}");
+    let head = std::process::Command::new("git")
+        .args(["-C", env!("CARGO_MANIFEST_DIR"), "rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned());
+    match head {
+        Some(head) => assert_eq!(lines.next(), Some(format!("commit {head}").as_str()), "{out}"),
+        None => eprintln!("commit line not checked: no git, or the source is not a git checkout"),
+    }
+    assert_eq!(ok(&["-V"]).trim(), concat!("patchrelax ", env!("CARGO_PKG_VERSION")));
+}
