@@ -60,6 +60,7 @@ pub fn version_text() -> String {
     if !commit.is_empty() {
         text.push_str(&format!("\ncommit {commit}"));
     }
+    text.push_str(&format!("\nsimd {} (block kernels, chosen at run time)", patchrelax::simd_level()));
     text
 }
 
