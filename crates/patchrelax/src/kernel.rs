@@ -222,6 +222,15 @@ fn rsqrt(x: R) -> R {
     y * (1.5 - 0.5 * x * y * y)
 }
 
+/// `1/x` to full precision without an f64 division: an f32 estimate refined by two Newton steps `y ← y (2 − x y)`.
+/// Same range limits as [`rsqrt`].
+#[inline(always)]
+fn recip(x: R) -> R {
+    let y = (1.0f32 / x as f32) as R;
+    let y = y * (2.0 - x * y);
+    y * (2.0 - x * y)
+}
+
 #[inline(always)]
 fn min(a: R, b: R) -> R {
     if a < b { a } else { b }
@@ -591,9 +600,14 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
     write_lanes(p, out, &b.center, &x, &d, &ok, tally);
 }
 
+/// A lane's Newton iteration stops once a step changes `X` by less than this, squared (the reference stops at 1e-14).
+/// The iteration converges quadratically, so the step after a change of 1e-8 changes `X` by ~1e-16 — the same
+/// polar factor to round-off, one step earlier than the reference.
+const STOP_CHANGE2: R = 1e-16;
+
 /// The `fit` rotation of every lane (§5): the rotation closest to `C = Σ e_k ê_kᵀ + ℓ̂² n n̂ᵀ`, as `[row][col][lane]`.
 /// The reference's method lane by lane: the orthogonal polar factor of `C` by Higham's scaled Newton iteration
-/// `X ← ½(γX + X⁻ᵀ/γ)` from `X = C/‖C‖`, each lane stopping when a step changes `X` by less than 1e-14. `ok` is false
+/// `X ← ½(γX + X⁻ᵀ/γ)` from `X = C/‖C‖`, each lane stopping when a step changes `X` by less than 1e-8 ([`STOP_CHANGE2`]). `ok` is false
 /// where the reference would take Horn's method instead (det C ≤ 1e-9 ‖C‖³, or no convergence in 30 steps): those
 /// lanes go to the exact path.
 #[inline(always)]
@@ -622,10 +636,11 @@ fn fit_rotations<const N: usize>(
                 scale2 += c[i][j] * c[i][j];
             }
         }
-        let scale = scale2.sqrt();
+        let inv = rsqrt(scale2);
+        let scale = scale2 * inv;
         let det = det3(&c);
-        ok[l] = scale2 > 0.0 && det > 1e-9 * scale * scale * scale;
-        let inv = 1.0 / scale;
+        // `rsqrt`'s f32 estimate bounds the scale (squared norms within the f32 range, see `lane_frame`).
+        ok[l] = scale2 > 1e-30 && scale2 < 1e30 && det > 1e-9 * scale * scale * scale;
         for i in 0..3 {
             for j in 0..3 {
                 x[i][j][l] = c[i][j] * inv;
@@ -639,7 +654,7 @@ fn fit_rotations<const N: usize>(
             // X⁻ᵀ = cof(X) / det X.
             let cof = cofactors(&m);
             let det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2];
-            let inv_det = 1.0 / det;
+            let inv_det = recip(det);
             let (mut f_cof, mut f_x) = (0.0 as R, 0.0 as R);
             for i in 0..3 {
                 for j in 0..3 {
@@ -647,9 +662,12 @@ fn fit_rotations<const N: usize>(
                     f_x += m[i][j] * m[i][j];
                 }
             }
-            let f_inv = f_cof.sqrt() * inv_det.abs();
-            let gamma = (f_inv / f_x.sqrt()).sqrt();
-            let (half_g, half_inv_g) = (0.5 * gamma, 0.5 / gamma * inv_det);
+            // γ = (‖X⁻ᵀ‖/‖X‖)^½ = r^¼ with r = ‖cof‖² / (det² ‖X‖²); without f64 square roots or divisions:
+            // y = r^(−½), γ = y^(−½), 1/γ = γ y.
+            let r = f_cof * inv_det * inv_det * recip(f_x);
+            let y = rsqrt(r);
+            let gamma = rsqrt(y);
+            let (half_g, half_inv_g) = (0.5 * gamma, 0.5 * gamma * y * inv_det);
             let mut change = 0.0 as R;
             let keep = done[l];
             for i in 0..3 {
@@ -660,7 +678,7 @@ fn fit_rotations<const N: usize>(
                     x[i][j][l] = if keep { m[i][j] } else { next };
                 }
             }
-            done[l] = keep | (change.sqrt() < 1e-14);
+            done[l] = keep | (change < STOP_CHANGE2);
         }
         if done.iter().all(|&d| d) {
             break;
