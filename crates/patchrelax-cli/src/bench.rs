@@ -13,7 +13,7 @@
 use crate::relax::run_job;
 use crate::{CliResult, init_threads, shapes};
 use clap::Args;
-use patchrelax::{Rest, Settings, Stencils};
+use patchrelax::{Rest, RestSettings, Settings, Stencils};
 use patchrelax_usd::Job;
 use patchrelax_usd::openusd::sdf::Value;
 use patchrelax_usd::scene::Scene;
@@ -220,9 +220,12 @@ fn throughput(args: &BenchArgs, mesh: &MeshData, dir: &Path, peer: Option<&Peer>
     let threads = rayon::current_num_threads();
     let stencils = Stencils::from_polygons(mesh.counts, mesh.indices, n).map_err(|e| e.to_string())?;
     let mut ours = Vec::new();
-    for (name, settings) in [("defaults", Settings::default()), ("literal", Settings::literal())] {
+    for (name, rest_settings, settings) in [
+        ("defaults", RestSettings::default(), Settings::default()),
+        ("literal", RestSettings::literal(), Settings::literal()),
+    ] {
         let settings = Settings { iterations: k, ..settings };
-        let rest = Rest::new(&stencils, mesh.rest, &settings).map_err(|e| e.to_string())?;
+        let rest = Rest::new(&stencils, mesh.rest, &rest_settings).map_err(|e| e.to_string())?;
         let (mut wall, mut cpu, mut out) = (f64::INFINITY, f64::INFINITY, Vec::new());
         for _ in 0..REPEATS {
             let mut x = mesh.pose.to_vec();

@@ -5,7 +5,7 @@
 
 use crate::CliResult;
 use clap::Args;
-use patchrelax::{Rest, Settings, Stencils, relax};
+use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
 use patchrelax_usd::atomic::Staged;
 use std::path::PathBuf;
 
@@ -46,12 +46,13 @@ pub fn run(args: CoreArgs) -> CliResult {
     let indices: Vec<i32> = field!(doc, "faceVertexIndices", file);
     let rest: Vec<[f32; 3]> = field!(doc, "rest", file);
     let mut pose: Vec<[f32; 3]> = field!(doc, "pose", file);
-    let settings: Settings = match doc.get("settings") {
-        None | Some(serde_json::Value::Null) => Settings::default(),
-        Some(_) => field!(doc, "settings", file),
+    // One "settings" object: the rest settings (rotationMode, anchor, boundaryWeights) and the per-run ones.
+    let (rest_settings, settings): (RestSettings, Settings) = match doc.get("settings") {
+        None | Some(serde_json::Value::Null) => Default::default(),
+        Some(_) => (field!(doc, "settings", file), field!(doc, "settings", file)),
     };
     let stencils = Stencils::from_polygons(&counts, &indices, pose.len()).map_err(|e| format!("{file}: {e}"))?;
-    let prepared = Rest::new(&stencils, &rest, &settings).map_err(|e| format!("{file}: {e}"))?;
+    let prepared = Rest::new(&stencils, &rest, &rest_settings).map_err(|e| format!("{file}: {e}"))?;
     relax(&stencils, &prepared, &mut pose, &settings).map_err(|e| format!("{file}: {e}"))?;
     let out = serde_json::to_vec(&serde_json::json!({ "points": pose })).map_err(|e| e.to_string())?;
     Staged::write(&args.output, |w| w.write_all(&out)).and_then(Staged::commit).map_err(|e| e.to_string())

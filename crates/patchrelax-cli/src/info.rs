@@ -102,10 +102,7 @@ fn mesh_text(m: &MeshInfo) -> String {
                 num(p.surface_blend),
                 num(p.step),
                 p.pin_boundary,
-                match p.rotation_mode {
-                    patchrelax::RotationMode::Frames => "frames",
-                    patchrelax::RotationMode::Fit => "fit",
-                }
+                patchrelax::Named::name(p.rotation_mode)
             ));
             let rest = match p.layout {
                 patchrelax_usd::Layout::Current => "current frame".to_owned(),

@@ -2,8 +2,8 @@
 
 use crate::progress::Progress;
 use crate::{CliResult, init_threads};
-use clap::{ArgGroup, Args, ValueEnum};
-use patchrelax::RotationMode;
+use clap::{ArgGroup, Args};
+use patchrelax::{Named, RotationMode};
 use patchrelax_usd::{Job, Overrides, Report, RestOverride};
 use std::path::PathBuf;
 
@@ -68,9 +68,10 @@ pub struct RelaxArgs {
     /// Per-vertex float primvar in [0, 1] scaling each vertex's motion.
     #[arg(long, value_name = "NAME")]
     pub mask_primvar: Option<String>,
-    /// Rotation estimate from rest to pose.
-    #[arg(long, value_enum)]
-    pub rotation_mode: Option<Rotation>,
+    /// Rotation estimate from rest to pose: frames (orthonormal vertex frames, the talk's reading) or fit (best-fit
+    /// rotation of the one-ring spokes).
+    #[arg(long, value_name = "MODE", value_parser = rotation_mode())]
+    pub rotation_mode: Option<RotationMode>,
     /// Run the method exactly as the talk describes it (first-spoke anchor, half-disk boundary weights, no rotation
     /// smoothing, lifted surface mode) instead of the stabilised defaults; for reference: it diverges on some meshes.
     #[arg(long)]
@@ -89,13 +90,11 @@ pub struct RelaxArgs {
     pub threads: Option<usize>,
 }
 
-/// `--rotation-mode`.
-#[derive(ValueEnum, Clone, Copy, Debug)]
-pub enum Rotation {
-    /// Orthonormal vertex frames (the talk's reading).
-    Frames,
-    /// Best-fit rotation of the one-ring spokes.
-    Fit,
+/// `--rotation-mode`: the core's names (one table for schema, CLI, C++ and Python).
+fn rotation_mode() -> impl clap::builder::TypedValueParser<Value = RotationMode> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(RotationMode::NAMES.iter().map(|(name, _)| *name))
+        .map(|name: String| RotationMode::parse(&name).expect("a possible value"))
 }
 
 /// Parse `START:END` (closed range, START <= END).
@@ -133,10 +132,7 @@ impl RelaxArgs {
                 surface_blend: self.surface_blend,
                 step: self.step,
                 pin_boundary: self.pin_boundary.then_some(true),
-                rotation_mode: self.rotation_mode.map(|r| match r {
-                    Rotation::Frames => RotationMode::Frames,
-                    Rotation::Fit => RotationMode::Fit,
-                }),
+                rotation_mode: self.rotation_mode,
                 mask_primvar: self.mask_primvar.clone(),
                 rest,
                 literal: self.literal.then_some(true),

@@ -225,7 +225,11 @@ fn literal_flag_runs_the_talks_method_and_is_recorded() {
     {
         let pose = grid_pose(&rest, *t as u32);
         assert_eq!(got_stable, &core(&rest, &pose, &settings(4)), "time {t}");
-        assert_eq!(got_literal, &core(&rest, &pose, &want_literal), "time {t}");
+        assert_eq!(
+            got_literal,
+            &core_with(&rest, &pose, &patchrelax::RestSettings::literal(), &want_literal),
+            "time {t}"
+        );
     }
     // The grid's boundary stars take the mirrored weights by default, so the two methods differ there.
     assert_ne!(samples(&stable, "/Root/grid", "points"), samples(&literal, "/Root/grid", "points"));

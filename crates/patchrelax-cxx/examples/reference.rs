@@ -2,7 +2,7 @@
 //! `patchrelax core` (float32 points; settings in the core's camelCase names) but calling the core directly,
 //! so the C++ and Python bridge tests have a Rust-side answer even where the CLI is not built.
 
-use patchrelax::{Rest, Settings, Stencils, relax};
+use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -18,12 +18,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let indices: Vec<i32> = serde_json::from_value(field("faceVertexIndices")?)?;
     let rest: Vec<[f32; 3]> = serde_json::from_value(field("rest")?)?;
     let mut pose: Vec<[f32; 3]> = serde_json::from_value(field("pose")?)?;
-    let settings: Settings = match doc.get("settings") {
-        None | Some(serde_json::Value::Null) => Settings::default(),
-        Some(s) => serde_json::from_value(s.clone())?,
+    let (rest_settings, settings): (RestSettings, Settings) = match doc.get("settings") {
+        None | Some(serde_json::Value::Null) => Default::default(),
+        Some(s) => (serde_json::from_value(s.clone())?, serde_json::from_value(s.clone())?),
     };
     let stencils = Stencils::from_polygons(&counts, &indices, pose.len())?;
-    let prepared = Rest::new(&stencils, &rest, &settings)?;
+    let prepared = Rest::new(&stencils, &rest, &rest_settings)?;
     relax(&stencils, &prepared, &mut pose, &settings)?;
     std::fs::write(output, serde_json::to_vec(&serde_json::json!({ "points": pose }))?)?;
     Ok(())

@@ -6,7 +6,7 @@
 //! (`patchrelax::Relaxer`) is the header `usd_plugin/include/patchrelax/patchrelax.h`, which wraps the generated
 //! bridge header that `build.rs` copies to `<target>/<profile>/cxxbridge/`.
 
-use patchrelax::{Error, Rest, RotationMode, Settings, Stats, Stencils, relax};
+use patchrelax::{Error, Rest, RestSettings, RotationMode, Settings, Stats, Stencils, relax};
 
 #[cxx::bridge(namespace = "patchrelax::ffi")]
 mod ffi {
@@ -56,13 +56,13 @@ mod ffi {
     }
 }
 
-/// Topology, rest points and the rest precompute of the last settings; the precompute is rebuilt only when the
-/// settings it depends on (rotation mode, anchor, boundary weights) change, so one relaxer serves many frames.
+/// Topology, rest points and the rest precompute of the last rest settings (the `Rest` knows what it was built
+/// with); it is rebuilt only when a call asks for other rest settings (rotation mode, literal), so one relaxer serves
+/// many frames.
 pub struct RustRelaxer {
     stencils: Stencils,
     rest_points: Vec<[f64; 3]>,
     rest: Rest,
-    rest_settings: Settings,
 }
 
 /// A buffer length that is not a whole number of xyz triples.
@@ -89,9 +89,8 @@ impl RustRelaxer {
     /// Build stencils and the default rest precompute.
     pub fn new(counts: &[i32], indices: &[i32], rest_points: Vec<[f64; 3]>) -> Result<Self, Error> {
         let stencils = Stencils::from_polygons(counts, indices, rest_points.len())?;
-        let rest_settings = Settings::default();
-        let rest = Rest::new(&stencils, &rest_points, &rest_settings)?;
-        Ok(RustRelaxer { stencils, rest_points, rest, rest_settings })
+        let rest = Rest::new(&stencils, &rest_points, &RestSettings::default())?;
+        Ok(RustRelaxer { stencils, rest_points, rest })
     }
 
     /// Number of mesh points.
@@ -99,31 +98,33 @@ impl RustRelaxer {
         self.stencils.len()
     }
 
-    /// Relax `points` in place with `settings`, rebuilding the rest precompute first if it was made for other
-    /// rest-dependent settings.
-    pub fn relax<P: patchrelax::Point>(&mut self, points: &mut [P], settings: &Settings) -> Result<Stats, Error> {
-        let r = &self.rest_settings;
-        if (r.rotation_mode, r.anchor, r.boundary_weights)
-            != (settings.rotation_mode, settings.anchor, settings.boundary_weights)
-        {
-            self.rest = Rest::new(&self.stencils, &self.rest_points, settings)?;
-            self.rest_settings = settings.clone();
+    /// Relax `points` in place with `settings` against a rest built with `rest_settings`, rebuilding the rest
+    /// precompute first if it was built with others.
+    pub fn relax<P: patchrelax::Point>(
+        &mut self,
+        points: &mut [P],
+        rest_settings: &RestSettings,
+        settings: &Settings,
+    ) -> Result<Stats, Error> {
+        if self.rest.settings() != *rest_settings {
+            self.rest = Rest::new(&self.stencils, &self.rest_points, rest_settings)?;
         }
         relax(&self.stencils, &self.rest, points, settings)
     }
 
     fn relax_f32(&mut self, xyz: &mut [f32], s: &ffi::FfiSettings, mask: &[f64]) -> Result<ffi::FfiStats, Error> {
-        let settings = to_settings(s, mask)?;
-        self.relax(triples_mut("points", xyz)?, &settings).map(to_stats)
+        let (rest_settings, settings) = to_settings(s, mask)?;
+        self.relax(triples_mut("points", xyz)?, &rest_settings, &settings).map(to_stats)
     }
 
     fn relax_f64(&mut self, xyz: &mut [f64], s: &ffi::FfiSettings, mask: &[f64]) -> Result<ffi::FfiStats, Error> {
-        let settings = to_settings(s, mask)?;
-        self.relax(triples_mut("points", xyz)?, &settings).map(to_stats)
+        let (rest_settings, settings) = to_settings(s, mask)?;
+        self.relax(triples_mut("points", xyz)?, &rest_settings, &settings).map(to_stats)
     }
 }
 
-fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<Settings, Error> {
+/// The C++ settings as the core's rest settings and per-run settings.
+fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Settings), Error> {
     let rotation_mode = match s.rotation_mode {
         0 => RotationMode::Frames,
         1 => RotationMode::Fit,
@@ -135,17 +136,19 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<Settings, Error> {
             });
         }
     };
-    Ok(Settings {
+    let rest =
+        RestSettings { rotation_mode, ..if s.literal { RestSettings::literal() } else { RestSettings::default() } };
+    let run = Settings {
         iterations: s.iterations,
         alpha: s.alpha,
         surface_blend: s.surface_blend,
         step: s.step,
         pin_boundary: s.pin_boundary,
-        rotation_mode,
         tolerance: (s.tolerance >= 0.0 || s.tolerance.is_nan()).then_some(s.tolerance),
         mask: (!mask.is_empty()).then(|| mask.to_vec()),
         ..if s.literal { Settings::literal() } else { Settings::default() }
-    })
+    };
+    Ok((rest, run))
 }
 
 fn to_stats(s: Stats) -> ffi::FfiStats {
@@ -199,10 +202,10 @@ mod tests {
         for mode in [1u8, 0, 1] {
             let mut ours = pose.clone();
             relaxer.relax_f32(&mut ours, &settings(mode), &[]).unwrap();
-            let core_settings = to_settings(&settings(mode), &[]).unwrap();
+            let (rest_settings, core_settings) = to_settings(&settings(mode), &[]).unwrap();
             let st = Stencils::from_polygons(&counts, &indices, 9).unwrap();
             let rest3: Vec<[f32; 3]> = triples("rest", &rest).unwrap().to_vec();
-            let prepared = Rest::new(&st, &rest3, &core_settings).unwrap();
+            let prepared = Rest::new(&st, &rest3, &rest_settings).unwrap();
             let mut core: Vec<[f32; 3]> = triples("pose", &pose).unwrap().to_vec();
             relax(&st, &prepared, &mut core, &core_settings).unwrap();
             assert_eq!(ours, core.concat());

@@ -9,7 +9,7 @@ use numpy::ndarray::Array2;
 use numpy::{
     AllowTypeChange, Element, IntoPyArray, PyArrayLike1, PyArrayLike2, PyReadonlyArray2, PyUntypedArrayMethods,
 };
-use patchrelax::{Anchor, BoundaryWeights, Point, Rest, RotationMode, Settings, Stats, Stencils, SurfaceMode};
+use patchrelax::{Named, Point, Rest, RestSettings, Settings, Stats, Stencils};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -18,40 +18,38 @@ fn value_error(e: patchrelax::Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// Topology + rest points + the rest precompute made for `rest_settings`.
+/// Topology + rest points + the rest precompute (which knows the rest settings it was built with).
 struct Core {
     stencils: Stencils,
     rest_points: Vec<[f64; 3]>,
     rest: Rest,
-    rest_settings: Settings,
 }
 
 impl Core {
-    /// Relax in place, rebuilding the rest precompute only when a setting it depends on changed.
-    fn relax<P: Point>(&mut self, points: &mut [P], settings: &Settings) -> patchrelax::Result<Stats> {
-        let r = &self.rest_settings;
-        if (r.rotation_mode, r.anchor, r.boundary_weights)
-            != (settings.rotation_mode, settings.anchor, settings.boundary_weights)
-        {
-            self.rest = Rest::new(&self.stencils, &self.rest_points, settings)?;
-            self.rest_settings = settings.clone();
+    /// Relax in place, rebuilding the rest precompute only when other rest settings are asked for.
+    fn relax<P: Point>(&mut self, points: &mut [P], rest: &RestSettings, s: &Settings) -> patchrelax::Result<Stats> {
+        if self.rest.settings() != *rest {
+            self.rest = Rest::new(&self.stencils, &self.rest_points, rest)?;
         }
-        patchrelax::relax(&self.stencils, &self.rest, points, settings)
+        patchrelax::relax(&self.stencils, &self.rest, points, s)
     }
 }
 
-/// Apply keyword settings onto `s`. Names are the core's in snake_case; enums are lower-case strings.
-fn apply_settings(s: &mut Settings, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+/// The value of an enum keyword from the core's name table, or a `ValueError` listing the names.
+fn named<T: Named>(key: &str, value: &Bound<'_, PyAny>) -> PyResult<T> {
+    let text: String = value
+        .cast::<PyString>()
+        .map(|v| v.to_string())
+        .map_err(|_| PyTypeError::new_err(format!("{key} must be a string")))?;
+    T::parse(&text).ok_or_else(|| PyValueError::new_err(format!("{key} must be one of {}", T::choices())))
+}
+
+/// Apply keyword settings onto the rest settings `r` and the per-run settings `s`. Names are the core's in
+/// snake_case; enums are the core's lower-case names.
+fn apply_settings(r: &mut RestSettings, s: &mut Settings, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
     let Some(kwargs) = kwargs else { return Ok(()) };
     for (key, value) in kwargs.iter() {
         let key: String = key.extract()?;
-        let text = || -> PyResult<String> {
-            value
-                .cast::<PyString>()
-                .map(|v| v.to_string())
-                .map_err(|_| PyTypeError::new_err(format!("{key} must be a string")))
-        };
-        let choice = |options: &str| PyValueError::new_err(format!("{key} must be one of {options}"));
         match key.as_str() {
             "iterations" => s.iterations = value.extract()?,
             "alpha" => s.alpha = value.extract()?,
@@ -67,82 +65,14 @@ fn apply_settings(s: &mut Settings, kwargs: Option<&Bound<'_, PyDict>>) -> PyRes
                     Some(mask.as_array().to_vec())
                 }
             }
-            "rotation_mode" => {
-                s.rotation_mode = match text()?.as_str() {
-                    "frames" => RotationMode::Frames,
-                    "fit" => RotationMode::Fit,
-                    _ => return Err(choice("'frames', 'fit'")),
-                }
-            }
-            "anchor" => {
-                s.anchor = match text()?.as_str() {
-                    "tangential" => Anchor::Tangential,
-                    "first" => Anchor::First,
-                    _ => return Err(choice("'tangential', 'first'")),
-                }
-            }
-            "surface_mode" => {
-                s.surface_mode = match text()?.as_str() {
-                    "tangent" => SurfaceMode::Tangent,
-                    "lift" => SurfaceMode::Lift,
-                    _ => return Err(choice("'tangent', 'lift'")),
-                }
-            }
-            "boundary_weights" => {
-                s.boundary_weights = match text()?.as_str() {
-                    "mirrored" => BoundaryWeights::Mirrored,
-                    "halfdisk" => BoundaryWeights::HalfDisk,
-                    _ => return Err(choice("'mirrored', 'halfdisk'")),
-                }
-            }
+            "rotation_mode" => r.rotation_mode = named(&key, &value)?,
+            "anchor" => r.anchor = named(&key, &value)?,
+            "surface_mode" => s.surface_mode = named(&key, &value)?,
+            "boundary_weights" => r.boundary_weights = named(&key, &value)?,
             other => return Err(PyTypeError::new_err(format!("unknown setting {other:?}"))),
         }
     }
     Ok(())
-}
-
-fn lower<T: names::Named>(v: T) -> &'static str {
-    v.name()
-}
-
-/// Lower-case names of the enums, as `apply_settings` accepts them.
-mod names {
-    use patchrelax::{Anchor, BoundaryWeights, RotationMode, SurfaceMode};
-    pub trait Named {
-        fn name(self) -> &'static str;
-    }
-    impl Named for RotationMode {
-        fn name(self) -> &'static str {
-            match self {
-                RotationMode::Frames => "frames",
-                RotationMode::Fit => "fit",
-            }
-        }
-    }
-    impl Named for Anchor {
-        fn name(self) -> &'static str {
-            match self {
-                Anchor::Tangential => "tangential",
-                Anchor::First => "first",
-            }
-        }
-    }
-    impl Named for SurfaceMode {
-        fn name(self) -> &'static str {
-            match self {
-                SurfaceMode::Tangent => "tangent",
-                SurfaceMode::Lift => "lift",
-            }
-        }
-    }
-    impl Named for BoundaryWeights {
-        fn name(self) -> &'static str {
-            match self {
-                BoundaryWeights::Mirrored => "mirrored",
-                BoundaryWeights::HalfDisk => "halfdisk",
-            }
-        }
-    }
 }
 
 /// Points of an `(N, 3)` array as xyz triples: borrowed when C-contiguous, copied otherwise.
@@ -175,6 +105,7 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 #[pyclass(module = "patchrelax")]
 struct Relaxer {
     core: Core,
+    rest_settings: RestSettings,
     settings: Settings,
     stats: Stats,
 }
@@ -190,8 +121,8 @@ impl Relaxer {
         rest: &Bound<'_, PyAny>,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let mut s = Settings::default();
-        apply_settings(&mut s, settings)?;
+        let (mut r, mut s) = (RestSettings::default(), Settings::default());
+        apply_settings(&mut r, &mut s, settings)?;
         let rest_points = rest_points(rest)?;
         let counts = counts.as_array().to_vec();
         let indices = indices.as_array().to_vec();
@@ -199,11 +130,11 @@ impl Relaxer {
             .detach(|| {
                 let stencils = Stencils::from_polygons(&counts, &indices, rest_points.len())?;
                 s.validate(stencils.len())?;
-                let rest = Rest::new(&stencils, &rest_points, &s)?;
-                Ok(Core { stencils, rest_points, rest, rest_settings: s.clone() })
+                let rest = Rest::new(&stencils, &rest_points, &r)?;
+                Ok(Core { stencils, rest_points, rest })
             })
             .map_err(value_error)?;
-        Ok(Relaxer { core, settings: s, stats: Stats::default() })
+        Ok(Relaxer { core, rest_settings: r, settings: s, stats: Stats::default() })
     }
 
     /// Relax `points` (`(N, 3)` float32 or float64; other numbers are taken as float64) and return the relaxed
@@ -215,15 +146,15 @@ impl Relaxer {
         points: &Bound<'py, PyAny>,
         overrides: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let mut settings = self.settings.clone();
-        apply_settings(&mut settings, overrides)?;
+        let (mut rest_settings, mut settings) = (self.rest_settings, self.settings.clone());
+        apply_settings(&mut rest_settings, &mut settings, overrides)?;
         if let Ok(a) = points.extract::<PyReadonlyArray2<'py, f32>>() {
-            let out = self.run(py, triples(&a)?, &settings)?;
+            let out = self.run(py, triples(&a)?, &rest_settings, &settings)?;
             return Ok(out.into_pyarray(py).into_any());
         }
         let a: PyArrayLike2<'py, f64, AllowTypeChange> =
             points.extract().map_err(|_| PyValueError::new_err("points must be an (N, 3) array of numbers"))?;
-        let out = self.run(py, triples(&a)?, &settings)?;
+        let out = self.run(py, triples(&a)?, &rest_settings, &settings)?;
         Ok(out.into_pyarray(py).into_any())
     }
 
@@ -236,17 +167,17 @@ impl Relaxer {
     /// The relaxer's settings as a dict of keyword arguments.
     #[getter]
     fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = &self.settings;
+        let (r, s) = (&self.rest_settings, &self.settings);
         let d = PyDict::new(py);
         d.set_item("iterations", s.iterations)?;
         d.set_item("alpha", s.alpha)?;
         d.set_item("surface_blend", s.surface_blend)?;
         d.set_item("step", s.step)?;
         d.set_item("pin_boundary", s.pin_boundary)?;
-        d.set_item("rotation_mode", lower(s.rotation_mode))?;
-        d.set_item("anchor", lower(s.anchor))?;
-        d.set_item("surface_mode", lower(s.surface_mode))?;
-        d.set_item("boundary_weights", lower(s.boundary_weights))?;
+        d.set_item("rotation_mode", r.rotation_mode.name())?;
+        d.set_item("anchor", r.anchor.name())?;
+        d.set_item("surface_mode", s.surface_mode.name())?;
+        d.set_item("boundary_weights", r.boundary_weights.name())?;
         d.set_item("tolerance", s.tolerance)?;
         d.set_item("mask", s.mask.clone())?;
         Ok(d)
@@ -267,13 +198,19 @@ impl Relaxer {
 
 impl Relaxer {
     /// Relax with the GIL released; the result as an `(N, 3)` array.
-    fn run<T>(&mut self, py: Python<'_>, mut points: Vec<[T; 3]>, settings: &Settings) -> PyResult<Array2<T>>
+    fn run<T>(
+        &mut self,
+        py: Python<'_>,
+        mut points: Vec<[T; 3]>,
+        rest: &RestSettings,
+        settings: &Settings,
+    ) -> PyResult<Array2<T>>
     where
         T: Element + Copy + Send,
         [T; 3]: Point,
     {
         let core = &mut self.core;
-        let stats = py.detach(|| core.relax(&mut points, settings)).map_err(value_error)?;
+        let stats = py.detach(|| core.relax(&mut points, rest, settings)).map_err(value_error)?;
         self.stats = stats;
         let n = points.len();
         Ok(Array2::from_shape_vec((n, 3), points.into_flattened()).expect("n × 3 elements"))

@@ -7,7 +7,7 @@
 use crate::mesh::grid_topology;
 use crate::scenario::{Scenario, Size};
 use glam::{DMat3, DVec3};
-use patchrelax::Settings;
+use patchrelax::{RestSettings, Settings};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Half length of the limb; the joint sits at x = 0.
@@ -56,6 +56,7 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
         pose,
         ground_truth: None,
         orientation_reference: Some(orientation),
+        rest_settings: RestSettings::default(),
         settings,
         variants: Vec::new(),
         iterations,

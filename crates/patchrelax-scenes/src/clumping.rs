@@ -7,7 +7,7 @@ use crate::mesh::grid_topology;
 use crate::rng::SplitMix64;
 use crate::scenario::{Scenario, Size};
 use glam::DVec3;
-use patchrelax::{RotationMode, Settings};
+use patchrelax::{RestSettings, RotationMode, Settings};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Grid side length.
@@ -50,7 +50,7 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
         .collect();
     // Heavy clumping with folds: the best-fit rotation (no single spoke decides R) removes every fold; with the
     // default `frames` rotation 2 inversions of 79 remain at the docs size (measured).
-    let settings = Settings { iterations, alpha: 1.0, rotation_mode: RotationMode::Fit, ..Settings::default() };
+    let settings = Settings { iterations, alpha: 1.0, ..Settings::default() };
     Scenario {
         name: "clumping".into(),
         description: format!(
@@ -63,6 +63,7 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
         rest,
         pose,
         orientation_reference: None,
+        rest_settings: RestSettings { rotation_mode: RotationMode::Fit, ..RestSettings::default() },
         settings,
         variants: Vec::new(),
         iterations,

@@ -148,7 +148,7 @@ pub fn compare(scenario: &Scenario) -> ComparisonTable {
 }
 
 fn run_method(stencils: &Stencils, scenario: &Scenario, settings: &Settings) -> patchrelax::Result<Vec<DVec3>> {
-    let rest = Rest::new(stencils, &scenario.rest, settings)?;
+    let rest = Rest::new(stencils, &scenario.rest, &scenario.rest_settings)?;
     let mut x = scenario.pose.clone();
     relax(stencils, &rest, &mut x, settings)?;
     Ok(x)

@@ -14,7 +14,7 @@ use crate::mesh::grid_topology;
 use crate::rng::SplitMix64;
 use crate::scenario::{Scenario, Size};
 use glam::DVec3;
-use patchrelax::Settings;
+use patchrelax::{RestSettings, Settings};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Sheet size.
@@ -64,6 +64,7 @@ pub fn edge_flows(size: Size, seed: u64) -> Scenario {
         pose: noisy,
         ground_truth: Some(truth),
         orientation_reference: None,
+        rest_settings: RestSettings::default(),
         settings,
         variants: Vec::new(),
         iterations,

@@ -2,7 +2,7 @@
 //! settings for it — and the `Size` knob (small for tests, large for the docs).
 
 use glam::DVec3;
-use patchrelax::{Settings, Stencils};
+use patchrelax::{RestSettings, Settings, Stencils};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// How large a generated mesh is.
@@ -50,6 +50,8 @@ pub struct Scenario {
     /// Points whose face orientations define "not inverted" (defaults to the ground truth, else the rest). Used where
     /// the pose is legitimately rotated away from the rest (articulation).
     pub orientation_reference: Option<Vec<DVec3>>,
+    /// The method's rest settings for this scenario (shared by the variants).
+    pub rest_settings: RestSettings,
     /// The method's settings for this scenario (`settings.iterations == iterations`).
     pub settings: Settings,
     /// Further settings of the method to report next to the main one, each with a row label.

@@ -7,7 +7,7 @@ use crate::mesh::{cube_sphere, mean_edge_length};
 use crate::rng::SplitMix64;
 use crate::scenario::{Scenario, Size};
 use glam::DVec3;
-use patchrelax::Settings;
+use patchrelax::{RestSettings, Settings};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// The volume scenario at `size`, attractors and jitter drawn from `seed`.
@@ -50,6 +50,7 @@ pub fn volume(size: Size, seed: u64) -> Scenario {
         rest,
         pose,
         orientation_reference: None,
+        rest_settings: RestSettings::default(),
         settings: main,
         variants,
         iterations,

@@ -232,6 +232,7 @@ fn relax_prim(
     let point_count = poses[0].len();
     let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
     let mut core = settings.core();
+    let rest_settings = settings.rest();
     if !settings.mask_primvar.is_empty() {
         core.mask = Some(layout::read_mask(input, &prim, &settings.mask_primvar, point_count)?);
     }
@@ -244,7 +245,7 @@ fn relax_prim(
     core.validate(point_count).map_err(|e| Error::core(file, path, "", e))?;
     let prepared = match &rest {
         Rest::Fixed { points, source } => Some(
-            patchrelax::Rest::new(&stencils, points, &core)
+            patchrelax::Rest::new(&stencils, points, &rest_settings)
                 .map_err(|e| Error::core(file, path, format!(" (rest {source})"), e))?,
         ),
         Rest::Current => None,
@@ -268,7 +269,7 @@ fn relax_prim(
             };
             let result = match &prepared {
                 Some(r) => patchrelax::relax(&stencils, r, pose, &core).map_err(|e| (at, e)),
-                None => patchrelax::Rest::new(&stencils, pose, &core)
+                None => patchrelax::Rest::new(&stencils, pose, &rest_settings)
                     .and_then(|r| patchrelax::relax(&stencils, &r, pose, &core))
                     .map_err(|e| (at, e)),
             };

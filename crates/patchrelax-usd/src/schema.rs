@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
-use patchrelax::RotationMode;
+use patchrelax::{Named, RotationMode};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
 pub const IDENTITY_LAYOUT: &str = "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so \
@@ -152,7 +152,10 @@ impl PrimSettings {
         }
         if let Some(v) = reader.token("rotationMode")? {
             s.rotation_mode = parse_rotation_mode(&v).ok_or_else(|| {
-                reader.bad("rotationMode", format!("unknown rotation mode \"{v}\" (allowed: frames, fit)"))
+                reader.bad(
+                    "rotationMode",
+                    format!("unknown rotation mode \"{v}\" (allowed: {})", RotationMode::choices()),
+                )
             })?;
         }
         if let Some(v) = reader.token("layout")? {
@@ -249,19 +252,22 @@ impl PrimSettings {
             surface_blend: self.surface_blend,
             step: self.step,
             pin_boundary: self.pin_boundary,
-            rotation_mode: self.rotation_mode,
             ..if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() }
+        }
+    }
+
+    /// The core rest settings (what `patchrelax::Rest` is built with).
+    pub fn rest(&self) -> patchrelax::RestSettings {
+        patchrelax::RestSettings {
+            rotation_mode: self.rotation_mode,
+            ..if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() }
         }
     }
 }
 
-/// Parse a `patchRelax:rotationMode` token.
+/// Parse a `patchRelax:rotationMode` token (the core's name table).
 pub fn parse_rotation_mode(s: &str) -> Option<RotationMode> {
-    match s {
-        "frames" => Some(RotationMode::Frames),
-        "fit" => Some(RotationMode::Fit),
-        _ => None,
-    }
+    RotationMode::parse(s)
 }
 
 /// Parse a `patchRelax:layout` token.

@@ -16,7 +16,7 @@
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput};
 use glam::DVec3;
 use patchrelax::baselines::{SmoothParams, smooth_uniform};
-use patchrelax::{Anchor, Rest, RotationMode, Settings, Stencils, reference, relax};
+use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, reference, relax};
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::hint::black_box;
@@ -95,7 +95,7 @@ fn grid() -> Mesh {
 
 fn setup(mesh: &Mesh) -> (Stencils, Rest) {
     let stencils = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.rest.len()).expect("valid bench mesh");
-    let rest = Rest::new(&stencils, &mesh.rest, &Settings::default()).expect("valid bench rest");
+    let rest = Rest::new(&stencils, &mesh.rest, &RestSettings::default()).expect("valid bench rest");
     (stencils, rest)
 }
 
@@ -203,7 +203,7 @@ fn bench_setup(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
                 &format!("{}/rest", mesh.name),
                 iters,
                 || (),
-                |_| Rest::new(&stencils, &mesh.rest, &Settings::default()).expect("valid bench rest"),
+                |_| Rest::new(&stencils, &mesh.rest, &RestSettings::default()).expect("valid bench rest"),
             )
         })
     });
@@ -216,10 +216,11 @@ fn bench_setup(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
 /// What one iteration benchmark runs.
 enum Run {
     Laplacian(SmoothParams),
-    /// `relax`: the compiled plan's block kernels (and the exact path for the other vertices).
-    Kernels(Settings),
+    /// `relax`: the compiled plan's block kernels (and the exact path for the other vertices), with the rest built
+    /// for these rest settings.
+    Kernels(RestSettings, Settings),
     /// `reference::relax`: the scalar per-vertex code for every vertex.
-    Reference(Settings),
+    Reference(RestSettings, Settings),
 }
 
 /// The configurations of the table, each with its reference where the kernels cover it.
@@ -227,33 +228,34 @@ fn runs(k: u32) -> Vec<(&'static str, Run)> {
     let d = Settings { iterations: k, ..Settings::default() };
     let literal = Settings { iterations: k, ..Settings::literal() };
     let surface = Settings { iterations: k, surface_blend: 0.8, ..Settings::default() };
-    let fit = Settings { iterations: k, rotation_mode: RotationMode::Fit, ..Settings::default() };
+    let (rd, rl) = (RestSettings::default(), RestSettings::literal());
+    let rf = RestSettings { rotation_mode: RotationMode::Fit, ..rd };
     vec![
         ("laplacian", Run::Laplacian(SmoothParams { iterations: k, lambda: 0.5, pin_boundary: false })),
-        ("method3d", Run::Kernels(d.clone())),
-        ("method3d-reference", Run::Reference(d)),
-        ("literal", Run::Kernels(literal.clone())),
-        ("literal-reference", Run::Reference(literal)),
-        ("surface", Run::Kernels(surface.clone())),
-        ("surface-reference", Run::Reference(surface)),
-        ("fit", Run::Kernels(fit)),
+        ("method3d", Run::Kernels(rd, d.clone())),
+        ("method3d-reference", Run::Reference(rd, d.clone())),
+        ("literal", Run::Kernels(rl, literal.clone())),
+        ("literal-reference", Run::Reference(rl, literal)),
+        ("surface", Run::Kernels(rd, surface.clone())),
+        ("surface-reference", Run::Reference(rd, surface)),
+        ("fit", Run::Kernels(rf, d)),
     ]
 }
 
 fn bench_iterations(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
     let stencils = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.rest.len()).expect("valid bench mesh");
-    let frames = Rest::new(&stencils, &mesh.rest, &Settings::default()).expect("valid bench rest");
-    let fit_settings = Settings { rotation_mode: RotationMode::Fit, ..Settings::default() };
+    let frames = Rest::new(&stencils, &mesh.rest, &RestSettings::default()).expect("valid bench rest");
+    let fit_settings = RestSettings { rotation_mode: RotationMode::Fit, ..RestSettings::default() };
     let fit = Rest::new(&stencils, &mesh.rest, &fit_settings).expect("valid bench rest");
-    let literal = Rest::new(&stencils, &mesh.rest, &Settings::literal()).expect("valid bench rest");
+    let literal = Rest::new(&stencils, &mesh.rest, &RestSettings::literal()).expect("valid bench rest");
     let k = mesh.iterations;
     let mut group = c.benchmark_group(format!("iterate/{}", mesh.name));
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
     group.sampling_mode(SamplingMode::Flat);
     group.throughput(Throughput::Elements(mesh.rest.len() as u64 * k as u64));
-    let rest_for = |s: &Settings| match (s.rotation_mode, s.anchor) {
-        (RotationMode::Fit, _) => &fit,
-        (_, Anchor::First) => &literal,
+    let rest_for = |r: &RestSettings| match r {
+        r if *r == fit_settings => &fit,
+        r if *r == RestSettings::literal() => &literal,
         _ => &frames,
     };
     for threads in [1, 2] {
@@ -270,11 +272,11 @@ fn bench_iterations(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {
                                 Run::Laplacian(p) => {
                                     smooth_uniform(&stencils, &mut x, p).expect("valid bench input");
                                 }
-                                Run::Kernels(s) => {
-                                    relax(&stencils, rest_for(s), &mut x, s).expect("valid bench input");
+                                Run::Kernels(r, s) => {
+                                    relax(&stencils, rest_for(r), &mut x, s).expect("valid bench input");
                                 }
-                                Run::Reference(s) => {
-                                    reference::relax(&stencils, rest_for(s), &mut x, s).expect("valid bench input");
+                                Run::Reference(r, s) => {
+                                    reference::relax(&stencils, rest_for(r), &mut x, s).expect("valid bench input");
                                 }
                             });
                             x

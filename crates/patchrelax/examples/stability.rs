@@ -7,16 +7,16 @@
 mod common;
 
 use common::{Rng, mean_edge, read_usda};
-use patchrelax::{Rest, RotationMode, Settings, Stencils, relax};
+use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, relax};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let k: u32 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(400);
-    let base = match args.get(2).map(String::as_str) {
-        Some("literal") => Settings::literal(),
-        _ => Settings::default(),
+    let (rest_base, base) = match args.get(2).map(String::as_str) {
+        Some("literal") => (RestSettings::literal(), Settings::literal()),
+        _ => (RestSettings::default(), Settings::default()),
     };
-    println!("K = {k}, base = {:?}", base.anchor);
+    println!("K = {k}, base = {rest_base:?}");
     println!("{:<22} {:<7} {:<7} {:>8} {:>8} {:>8}", "mesh", "rot", "bound", "b=0", "b=0.8", "b=1");
     for name in ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"] {
         let mesh = read_usda(name);
@@ -31,14 +31,9 @@ fn main() {
                     .map(|v| v.split(',').map(|b| b.parse().unwrap()).collect())
                     .unwrap_or(vec![0.0, 0.8, 1.0]);
                 for &beta in &betas {
-                    let s = Settings {
-                        iterations: k,
-                        rotation_mode: rot,
-                        pin_boundary: pin,
-                        surface_blend: beta,
-                        ..base.clone()
-                    };
-                    let rest = Rest::new(&st, &mesh.points, &s).unwrap();
+                    let s = Settings { iterations: k, pin_boundary: pin, surface_blend: beta, ..base.clone() };
+                    let rest_settings = RestSettings { rotation_mode: rot, ..rest_base };
+                    let rest = Rest::new(&st, &mesh.points, &rest_settings).unwrap();
                     let mut x = noisy.clone();
                     relax(&st, &rest, &mut x, &s).unwrap();
                     let err = x.iter().zip(&mesh.points).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max) / l;

@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 use patchrelax::baselines::{SmoothParams, smooth_uniform};
-use patchrelax::{Rest, Settings, Stencils, relax};
+use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
 use std::time::Instant;
 
 fn torus(nu: usize, nv: usize) -> (Vec<i32>, Vec<i32>, Vec<DVec3>) {
@@ -48,17 +48,18 @@ fn main() {
         let t = Instant::now();
         let st = Stencils::from_polygons(&c, &i, rest.len()).unwrap();
         let ts = t.elapsed().as_secs_f64();
-        for (name, s) in [
-            ("3d", Settings { iterations: k, ..Settings::default() }),
-            ("3d-literal", Settings { iterations: k, ..Settings::literal() }),
-            ("3d-fit", Settings { iterations: k, rotation_mode: patchrelax::RotationMode::Fit, ..Settings::default() }),
-            ("surface0.8", Settings { iterations: k, surface_blend: 0.8, ..Settings::default() }),
+        let fit = RestSettings { rotation_mode: patchrelax::RotationMode::Fit, ..RestSettings::default() };
+        for (name, rs, s) in [
+            ("3d", RestSettings::default(), Settings { iterations: k, ..Settings::default() }),
+            ("3d-literal", RestSettings::literal(), Settings { iterations: k, ..Settings::literal() }),
+            ("3d-fit", fit, Settings { iterations: k, ..Settings::default() }),
+            ("surface0.8", RestSettings::default(), Settings { iterations: k, surface_blend: 0.8, ..Settings::default() }),
         ] {
             if std::env::var("ONLY").is_ok_and(|only| only != name) {
                 continue;
             }
             let t = Instant::now();
-            let r = Rest::new(&st, &rest, &s).unwrap();
+            let r = Rest::new(&st, &rest, &rs).unwrap();
             let tr = t.elapsed().as_secs_f64();
             println!(
                 "{name:<12} heap bytes per vertex: stencils {:.0}, rest {:.0}",

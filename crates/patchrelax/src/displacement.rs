@@ -43,7 +43,7 @@ pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Setti
     // R_i as a matrix applied to rest-frame coordinates: R F̂ (so R v̂ = (R F̂) v̂_local).
     let rotated_frame = match (rotate, pass.rotations.is_empty()) {
         (false, _) => None,
-        (true, true) => Some(pose_rotation_frame(stencils, rest, x, i, s, star)?),
+        (true, true) => Some(pose_rotation_frame(stencils, rest, x, i, star)?),
         (true, false) => Some(smoothed_frame(stencils, rest, pass.rotations, i)?),
     };
     if s.surface_blend == 0.0 || s.surface_mode == SurfaceMode::Tangent {
@@ -82,13 +82,12 @@ pub(crate) fn pose_rotation_frame(
     rest: &Rest,
     x: &[DVec3],
     i: usize,
-    s: &Settings,
     star: &Star,
 ) -> Option<DMat3> {
     let boundary = stencils.is_boundary(i);
     let l = star.mean_length;
     let n = star_normal(wedge_normal(&star.spokes, &star.degenerate, boundary), l, || face_normal_sum(stencils, x, i))?;
-    match (&rest.fit, s.rotation_mode) {
+    match (&rest.fit, rest.rotation_mode) {
         (Some(fit), RotationMode::Fit) => {
             let rest_frame = DMat3::from_quat(rest.frames[i]);
             Some(fit_rotation(fit_covariance(stencils, fit, i, &star.spokes, n, rest_frame.z_axis)) * rest_frame)
@@ -122,7 +121,7 @@ fn surface_lift(
     let rv2 = if s.alpha == 0.0 {
         DVec2::ZERO
     } else {
-        match (&rest.fit, s.rotation_mode) {
+        match (&rest.fit, rest.rotation_mode) {
             (Some(fit), RotationMode::Fit) => {
                 let rest_chart = &fit.chart[stencils.ring_offset(i)..stencils.ring_offset(i + 1)];
                 let (mut cross, mut dot) = (0.0, 0.0);

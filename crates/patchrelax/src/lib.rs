@@ -23,14 +23,14 @@
 //! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!
 //! ```
-//! use patchrelax::{Rest, Settings, Stencils, relax};
+//! use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
 //! // One quad split into a 3×3 grid of points; pose = rest shifted: relaxing with α = 1 keeps it.
 //! let counts = [4, 4, 4, 4];
 //! let indices = [0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7];
 //! let rest: Vec<[f32; 3]> = (0..9).map(|v| [(v % 3) as f32, (v / 3) as f32, 0.0]).collect();
 //! let stencils = Stencils::from_polygons(&counts, &indices, rest.len()).unwrap();
 //! let settings = Settings::default();
-//! let prepared = Rest::new(&stencils, &rest, &settings).unwrap();
+//! let prepared = Rest::new(&stencils, &rest, &RestSettings::default()).unwrap();
 //! let mut pose: Vec<[f32; 3]> = rest.iter().map(|p| [p[0] + 1.0, p[1], p[2]]).collect();
 //! let stats = relax(&stencils, &prepared, &mut pose, &settings).unwrap();
 //! assert_eq!(stats.iterations, 20);
@@ -62,5 +62,5 @@ pub use kernel::simd_level;
 pub use points::Point;
 pub use relax::{Stats, has_block_kernels, relax};
 pub use rest::Rest;
-pub use settings::{Anchor, BoundaryWeights, RotationMode, Settings, SurfaceMode};
+pub use settings::{Anchor, BoundaryWeights, Named, RestSettings, RotationMode, Settings, SurfaceMode};
 pub use stencil::Stencils;

@@ -26,7 +26,6 @@ const CHUNK: usize = 1024;
 /// agreement tests and benchmarks.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
-    rest.check_compatible(settings)?;
     let mut x = check_points("pose", points, stencils.len())?;
     let stats = relax_points(stencils, rest, &mut x, settings);
     write_points(points, &x);

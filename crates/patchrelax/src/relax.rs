@@ -51,7 +51,6 @@ pub struct Stats {
 /// are f64 throughout. Fails on invalid settings, a wrong point count or non-finite points.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
-    rest.check_compatible(settings)?;
     let mut x = check_points("pose", points, stencils.len())?;
     let stats = relax_points(stencils, rest, &mut x, settings);
     write_points(points, &x);

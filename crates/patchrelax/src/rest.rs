@@ -5,11 +5,11 @@
 //! frame itself (for rotation smoothing and the tangent surface mode), and the 2D rest offset `v̂^2D = Σ w û` in
 //! anchor-aligned chart coordinates for the literal surface mode (§7).
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::frame::{newell_normal, star_normal, wedge_normal};
 use crate::plan::Plan;
 use crate::points::{Point, check_points};
-use crate::settings::{Anchor, BoundaryWeights, RotationMode, Settings};
+use crate::settings::{Anchor, BoundaryWeights, RestSettings, RotationMode};
 use crate::stabilise::anchor::most_tangential;
 use crate::stabilise::boundary::mirrored_weights;
 use crate::star::Star;
@@ -68,13 +68,14 @@ struct VertexRest {
 }
 
 impl Rest {
-    /// Precompute the rest data of `rest_points` on `stencils` for the rotation mode and anchor rule of `settings`.
-    pub fn new<P: Point>(stencils: &Stencils, rest_points: &[P], settings: &Settings) -> Result<Self> {
+    /// Precompute the rest data of `rest_points` on `stencils` for `settings` (rotation mode, anchor rule, boundary
+    /// weights), which the rest then owns: every relaxation against it uses them.
+    pub fn new<P: Point>(stencils: &Stencils, rest_points: &[P], settings: &RestSettings) -> Result<Self> {
         let points = check_points("rest", rest_points, stencils.len())?;
         Self::from_dvec3(stencils, points, settings)
     }
 
-    fn from_dvec3(stencils: &Stencils, points: Vec<DVec3>, settings: &Settings) -> Result<Self> {
+    fn from_dvec3(stencils: &Stencils, points: Vec<DVec3>, settings: &RestSettings) -> Result<Self> {
         let n = stencils.len();
         let mut weights = vec![0.0; stencils.spoke_count()];
         let mut fit_chart = match settings.rotation_mode {
@@ -189,6 +190,15 @@ impl Rest {
         self.rotation_mode
     }
 
+    /// The settings this rest was built with.
+    pub fn settings(&self) -> RestSettings {
+        RestSettings {
+            rotation_mode: self.rotation_mode,
+            anchor: self.anchor_rule,
+            boundary_weights: self.boundary_rule,
+        }
+    }
+
     /// Anchor rule this rest was built for.
     pub fn anchor_rule(&self) -> Anchor {
         self.anchor_rule
@@ -213,32 +223,6 @@ impl Rest {
             + fit
             + self.plan.as_ref().map_or(0, Plan::heap_bytes)
     }
-
-    /// Refuse settings that need rest data this `Rest` was not built with.
-    pub(crate) fn check_compatible(&self, settings: &Settings) -> Result<()> {
-        if settings.rotation_mode != self.rotation_mode {
-            return Err(Error::BadSetting {
-                name: "rotationMode",
-                value: f64::NAN,
-                reason: "differs from the rotation mode the rest was built with",
-            });
-        }
-        if settings.boundary_weights != self.boundary_rule {
-            return Err(Error::BadSetting {
-                name: "boundaryWeights",
-                value: f64::NAN,
-                reason: "differs from the boundary weights the rest was built with",
-            });
-        }
-        if settings.anchor != self.anchor_rule {
-            return Err(Error::BadSetting {
-                name: "anchor",
-                value: f64::NAN,
-                reason: "differs from the anchor rule the rest was built with",
-            });
-        }
-        Ok(())
-    }
 }
 
 /// Rest data of one vertex; writes its weights (and `fit` chart) into the given slices.
@@ -246,7 +230,7 @@ fn vertex_rest(
     stencils: &Stencils,
     points: &[DVec3],
     i: usize,
-    settings: &Settings,
+    settings: &RestSettings,
     star: &mut Star,
     w: &mut [f64],
     fit_chart: Option<&mut [DVec2]>,

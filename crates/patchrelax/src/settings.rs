@@ -54,8 +54,72 @@ pub enum BoundaryWeights {
     HalfDisk,
 }
 
-/// All settings of one relaxation. `Settings::default()` is the stable production configuration;
-/// [`Settings::literal`] is §3–§8 exactly as the talk describes it.
+/// What the rest precompute depends on: owned by [`crate::Rest`] (built with it, fixed for its lifetime), so a
+/// relaxation cannot run with settings its rest was not made for. `RestSettings::default()` is the stable
+/// production configuration; [`RestSettings::literal`] is §3–§8 exactly as the talk describes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default, rename_all = "camelCase")]
+pub struct RestSettings {
+    /// Rotation estimate (default frames).
+    pub rotation_mode: RotationMode,
+    /// Anchor spoke rule (default tangential; literal: first).
+    pub anchor: Anchor,
+    /// Boundary star weights (default mirrored; literal: half-disk).
+    pub boundary_weights: BoundaryWeights,
+}
+
+impl RestSettings {
+    /// The rest part of the method exactly as ALGORITHM.md §3–§8 states it (first-spoke anchor, half-disk weights).
+    pub fn literal() -> Self {
+        RestSettings { anchor: Anchor::First, boundary_weights: BoundaryWeights::HalfDisk, ..RestSettings::default() }
+    }
+}
+
+/// The names of a settings enum, one table serving every front end (schema reader, CLI, C++ and Python): the
+/// lower-case words used in USD attributes, JSON and keyword arguments.
+pub trait Named: Sized + Copy + 'static {
+    /// Every value with its name.
+    const NAMES: &'static [(&'static str, Self)];
+
+    /// The value's name.
+    fn name(self) -> &'static str
+    where
+        Self: PartialEq,
+    {
+        Self::NAMES.iter().find(|(_, v)| *v == self).map_or("", |(n, _)| n)
+    }
+
+    /// The value named `name`, if any.
+    fn parse(name: &str) -> Option<Self> {
+        Self::NAMES.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+    }
+
+    /// The accepted names, quoted and comma-separated (for error messages).
+    fn choices() -> String {
+        Self::NAMES.iter().map(|(n, _)| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
+    }
+}
+
+impl Named for RotationMode {
+    const NAMES: &'static [(&'static str, Self)] = &[("frames", RotationMode::Frames), ("fit", RotationMode::Fit)];
+}
+
+impl Named for Anchor {
+    const NAMES: &'static [(&'static str, Self)] = &[("tangential", Anchor::Tangential), ("first", Anchor::First)];
+}
+
+impl Named for SurfaceMode {
+    const NAMES: &'static [(&'static str, Self)] = &[("tangent", SurfaceMode::Tangent), ("lift", SurfaceMode::Lift)];
+}
+
+impl Named for BoundaryWeights {
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("mirrored", BoundaryWeights::Mirrored), ("halfdisk", BoundaryWeights::HalfDisk)];
+}
+
+/// The per-run settings of one relaxation (everything the rest precompute does not depend on).
+/// `Settings::default()` is the stable production configuration; [`Settings::literal`] is §3–§8 exactly as the
+/// talk describes it (with a rest built from [`RestSettings::literal`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, rename_all = "camelCase")]
 pub struct Settings {
@@ -69,14 +133,8 @@ pub struct Settings {
     pub step: f64,
     /// Keep boundary vertices where they are (default false).
     pub pin_boundary: bool,
-    /// Rotation estimate (default frames).
-    pub rotation_mode: RotationMode,
-    /// Anchor spoke rule (default tangential; literal: first).
-    pub anchor: Anchor,
     /// Surface-constrained target (default tangent; literal: lift).
     pub surface_mode: SurfaceMode,
-    /// Boundary star weights (default mirrored; literal: half-disk).
-    pub boundary_weights: BoundaryWeights,
     /// Rotation smoothing (default on; literal: off): each vertex transfers its rest offset with the mean of its
     /// neighbours' rotations `R_j` instead of its own `R_i`, which removes the noise feedback through a single star's
     /// frame (§13).
@@ -95,10 +153,7 @@ impl Default for Settings {
             surface_blend: 0.0,
             step: 0.5,
             pin_boundary: false,
-            rotation_mode: RotationMode::Frames,
-            anchor: Anchor::Tangential,
             surface_mode: SurfaceMode::Tangent,
-            boundary_weights: BoundaryWeights::Mirrored,
             rotation_smoothing: true,
             tolerance: None,
             mask: None,
@@ -107,15 +162,10 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// The method exactly as ALGORITHM.md §3–§8 states it (reference behaviour, not stabilised).
+    /// The per-run part of the method exactly as ALGORITHM.md §3–§8 states it (reference behaviour, not
+    /// stabilised); use it with a rest built with [`RestSettings::literal`].
     pub fn literal() -> Self {
-        Settings {
-            anchor: Anchor::First,
-            surface_mode: SurfaceMode::Lift,
-            boundary_weights: BoundaryWeights::HalfDisk,
-            rotation_smoothing: false,
-            ..Settings::default()
-        }
+        Settings { surface_mode: SurfaceMode::Lift, rotation_smoothing: false, ..Settings::default() }
     }
 
     /// Check ranges; `point_count` validates the mask length.
@@ -148,5 +198,40 @@ impl Settings {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each name parses back to its value and equals the serde spelling (JSON, layer metadata).
+    fn names_round_trip<T: Named + PartialEq + std::fmt::Debug + serde::Serialize>() {
+        for &(name, value) in T::NAMES {
+            assert_eq!(T::parse(name), Some(value));
+            assert_eq!(value.name(), name);
+            assert_eq!(serde_json::to_value(value).unwrap(), serde_json::Value::from(name));
+        }
+        assert_eq!(T::parse("no such mode"), None);
+        assert!(T::choices().starts_with('"'));
+    }
+
+    #[test]
+    fn one_name_table_per_enum_matches_serde() {
+        names_round_trip::<RotationMode>();
+        names_round_trip::<Anchor>();
+        names_round_trip::<SurfaceMode>();
+        names_round_trip::<BoundaryWeights>();
+    }
+
+    #[test]
+    fn literal_rest_settings_are_the_talks() {
+        let r = RestSettings::literal();
+        assert_eq!(
+            (r.rotation_mode, r.anchor, r.boundary_weights),
+            (RotationMode::Frames, Anchor::First, BoundaryWeights::HalfDisk)
+        );
+        let json: RestSettings = serde_json::from_str(r#"{"rotationMode": "fit", "iterations": 3}"#).unwrap();
+        assert_eq!(json, RestSettings { rotation_mode: RotationMode::Fit, ..RestSettings::default() });
     }
 }

@@ -6,9 +6,9 @@
 
 mod common;
 
-use common::{Mesh, Rng, grid, mean_edge, read_usda, tri_lattice};
+use common::{Config, Mesh, Rng, grid, mean_edge, read_usda, tri_lattice};
 use glam::DVec3;
-use patchrelax::{Rest, RotationMode, Settings, Stencils, SurfaceMode, reference, relax};
+use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, SurfaceMode, reference, relax};
 use proptest::prelude::*;
 
 /// Largest allowed deviation between the two paths, in mean edge lengths (the bound).
@@ -35,27 +35,35 @@ fn torus(nu: usize, nv: usize) -> Mesh {
 }
 
 /// Every mode the kernels cover, plus the ones that run the reference loop throughout.
-fn modes() -> Vec<(&'static str, Settings)> {
+fn modes() -> Vec<(&'static str, Config)> {
     let mut out = Vec::new();
-    for (name, base) in [("default", Settings::default()), ("literal", Settings::literal())] {
+    for (name, base) in [("default", Config::default()), ("literal", Config::literal())] {
         for alpha in [1.0, 0.5, 0.0] {
             for beta in [0.0, 0.8, 1.0] {
-                out.push((name, Settings { alpha, surface_blend: beta, iterations: 20, ..base.clone() }));
+                out.push((
+                    name,
+                    base.with(Settings { alpha, surface_blend: beta, iterations: 20, ..base.run.clone() }),
+                ));
             }
         }
-        out.push((name, Settings { pin_boundary: true, surface_blend: 0.8, iterations: 20, ..base.clone() }));
-        out.push((name, Settings { rotation_mode: RotationMode::Fit, iterations: 20, ..base.clone() }));
+        out.push((
+            name,
+            base.with(Settings { pin_boundary: true, surface_blend: 0.8, iterations: 20, ..base.run.clone() }),
+        ));
+        out.push((name, base.rotation(RotationMode::Fit).with(Settings { iterations: 20, ..base.run.clone() })));
     }
-    out.push(("no smoothing", Settings { rotation_smoothing: false, iterations: 20, ..Settings::default() }));
-    out.push(("lift", Settings { surface_mode: SurfaceMode::Lift, surface_blend: 0.5, ..Settings::default() }));
-    out.push(("step", Settings { step: 0.8, ..Settings::default() }));
+    let d = Config::default();
+    out.push(("no smoothing", d.with(Settings { rotation_smoothing: false, iterations: 20, ..Settings::default() })));
+    out.push(("lift", d.with(Settings { surface_mode: SurfaceMode::Lift, surface_blend: 0.5, ..Settings::default() })));
+    out.push(("step", d.with(Settings { step: 0.8, ..Settings::default() })));
     out
 }
 
 /// Relax `pose` both ways; return (max deviation in mean edges, block vertices).
-fn compare(mesh: &Mesh, rest_points: &[DVec3], pose: &[DVec3], settings: &Settings) -> (f64, usize) {
+fn compare(mesh: &Mesh, rest_points: &[DVec3], pose: &[DVec3], config: &Config) -> (f64, usize) {
     let stencils = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.points.len()).unwrap();
-    let rest = Rest::new(&stencils, rest_points, settings).unwrap();
+    let rest = Rest::new(&stencils, rest_points, &config.rest).unwrap();
+    let settings = &config.run;
     let (mut fast, mut slow) = (pose.to_vec(), pose.to_vec());
     let a = relax(&stencils, &rest, &mut fast, settings).unwrap();
     let b = reference::relax(&stencils, &rest, &mut slow, settings).unwrap();
@@ -85,9 +93,9 @@ fn check_mesh(name: &str, mesh: &Mesh, edge: f64) {
     let mask: Vec<f64> = (0..mesh.points.len()).map(|i| [1.0, 0.5, 0.0, 1.0, 0.25][i % 5]).collect();
     for (mode, s) in modes() {
         for masked in [false, true] {
-            let s = Settings { mask: masked.then(|| mask.clone()), ..s.clone() };
+            let s = s.with(Settings { mask: masked.then(|| mask.clone()), ..s.run.clone() });
             let (dev, blocks) = compare(mesh, &rest, &pose, &s);
-            let covered = !patchrelax::has_block_kernels(&s) || blocks > 0;
+            let covered = !patchrelax::has_block_kernels(&s.run) || blocks > 0;
             assert!(covered, "{name} {mode}: no vertex ran on the block kernels");
             assert!(dev <= TOLERANCE, "{name} {mode} masked={masked}: fast path {dev:e} mean edges from the reference");
         }
@@ -128,7 +136,7 @@ fn kernels_cover_every_interior_valence_they_claim() {
     // Suzanne (subdivided once): interior valences 3 to 6 with open eye rims.
     let m = read_usda("suzanne_cc1.usda");
     let stencils = Stencils::from_polygons(&m.counts, &m.indices, m.points.len()).unwrap();
-    let rest = Rest::new(&stencils, &m.points, &Settings::default()).unwrap();
+    let rest = Rest::new(&stencils, &m.points, &RestSettings::default()).unwrap();
     let interior = (0..stencils.len()).filter(|&i| !stencils.is_boundary(i) && !stencils.is_frozen(i)).count();
     // All but the last partial block of each valence run on the kernels.
     assert!(rest.block_vertices() + 6 * 8 >= interior, "{} of {interior}", rest.block_vertices());

@@ -2,19 +2,19 @@
 
 mod common;
 
-use common::{Mesh, Rng, graded, grid, mean_edge};
+use common::{Config, Mesh, Rng, graded, grid, mean_edge};
 use glam::{DMat3, DQuat, DVec3};
-use patchrelax::{Rest, RotationMode, Settings, Stencils, relax};
+use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, relax};
 
 fn stencils(m: &Mesh) -> Stencils {
     Stencils::from_polygons(&m.counts, &m.indices, m.points.len()).unwrap()
 }
 
-fn run(m: &Mesh, rest: &[DVec3], pose: &[DVec3], s: &Settings) -> Vec<DVec3> {
+fn run(m: &Mesh, rest: &[DVec3], pose: &[DVec3], c: &Config) -> Vec<DVec3> {
     let st = stencils(m);
-    let r = Rest::new(&st, rest, s).unwrap();
+    let r = Rest::new(&st, rest, &c.rest).unwrap();
     let mut x = pose.to_vec();
-    relax(&st, &r, &mut x, s).unwrap();
+    relax(&st, &r, &mut x, &c.run).unwrap();
     x
 }
 
@@ -34,13 +34,14 @@ fn noisy(m: &Mesh, sigma: f64, seed: u64) -> Vec<DVec3> {
     m.points.iter().map(|p| *p + sigma * l * rng.gaussian3()).collect()
 }
 
-fn all_settings() -> Vec<Settings> {
+fn all_settings() -> Vec<Config> {
     let mut out = Vec::new();
-    for base in [Settings::default(), Settings::literal()] {
+    for base in [Config::default(), Config::literal()] {
         for rotation_mode in [RotationMode::Frames, RotationMode::Fit] {
             for surface_blend in [0.0, 0.8, 1.0] {
                 for pin_boundary in [false, true] {
-                    out.push(Settings { rotation_mode, surface_blend, pin_boundary, iterations: 7, ..base.clone() });
+                    let run = Settings { surface_blend, pin_boundary, iterations: 7, ..base.run.clone() };
+                    out.push(base.rotation(rotation_mode).with(run));
                 }
             }
         }
@@ -80,7 +81,7 @@ fn relaxation_is_equivariant_under_rigid_motion_scale_and_mirroring() {
     let mirror = DMat3::from_diagonal(DVec3::new(1.0, -1.0, 1.0));
     for s in all_settings() {
         for alpha in [0.0, 0.5, 1.0] {
-            let s = Settings { alpha, ..s.clone() };
+            let s = s.with(Settings { alpha, ..s.run.clone() });
             let base = run(&m, &m.points, &pose, &s);
             let moved_pose: Vec<DVec3> = pose.iter().map(|p| q * *p + t).collect();
             let out = run(&m, &m.points, &moved_pose, &s);
@@ -109,9 +110,9 @@ fn alpha_zero_step_is_half_way_to_the_weighted_average() {
     let m = bumpy();
     let pose = noisy(&m, 0.2, 4);
     let st = stencils(&m);
-    for base in [Settings::default(), Settings::literal()] {
-        let s = Settings { alpha: 0.0, iterations: 1, ..base };
-        let rest = Rest::new(&st, &m.points, &s).unwrap();
+    for base in [Config::default(), Config::literal()] {
+        let s = Settings { alpha: 0.0, iterations: 1, ..base.run };
+        let rest = Rest::new(&st, &m.points, &base.rest).unwrap();
         let mut out = pose.clone();
         relax(&st, &rest, &mut out, &s).unwrap();
         for i in 0..pose.len() {
@@ -128,7 +129,9 @@ fn one_step_is_affine_in_alpha() {
     let m = bumpy();
     let pose = noisy(&m, 0.2, 5);
     for rotation_mode in [RotationMode::Frames, RotationMode::Fit] {
-        let s = |alpha| Settings { alpha, iterations: 1, rotation_mode, ..Settings::default() };
+        let s = |alpha| {
+            Config::default().rotation(rotation_mode).with(Settings { alpha, iterations: 1, ..Settings::default() })
+        };
         let (y0, y1, yh) = (
             run(&m, &m.points, &pose, &s(0.0)),
             run(&m, &m.points, &pose, &s(1.0)),
@@ -144,8 +147,8 @@ fn one_step_is_affine_in_alpha() {
 fn tensor_product_grid_is_a_fixed_point_of_span_aware_smoothing() {
     let m = grid(&graded(9, 1.3), &[0.0, 0.2, 1.0, 1.1, 3.0, 3.5, 3.6], |_, _| 0.0);
     let st = stencils(&m);
-    let s = Settings { alpha: 0.0, pin_boundary: true, iterations: 50, ..Settings::default() };
-    let rest = Rest::new(&st, &m.points, &s).unwrap();
+    let s = Config::default().with(Settings { alpha: 0.0, pin_boundary: true, iterations: 50, ..Settings::default() });
+    let rest = Rest::new(&st, &m.points, &s.rest).unwrap();
     // v_i = 0 at every interior and straight-boundary vertex (corners excepted).
     for i in 0..m.points.len() {
         let v: DVec3 =
@@ -178,9 +181,10 @@ fn planar_surface_mode_equals_the_3d_update_inside() {
     let m = grid(&graded(8, 1.2), &graded(6, 0.85), |_, _| 0.0);
     let st = stencils(&m);
     let pose: Vec<DVec3> = noisy(&m, 0.1, 6).into_iter().map(|p| DVec3::new(p.x, p.y, 0.0)).collect();
-    for base in [Settings::default(), Settings::literal()] {
+    for base in [Config::default(), Config::literal()] {
         for rotation_mode in [RotationMode::Frames, RotationMode::Fit] {
-            let s = |b| Settings { surface_blend: b, iterations: 1, rotation_mode, ..base.clone() };
+            let s =
+                |b| base.rotation(rotation_mode).with(Settings { surface_blend: b, iterations: 1, ..base.run.clone() });
             let (a, b) = (run(&m, &m.points, &pose, &s(0.0)), run(&m, &m.points, &pose, &s(1.0)));
             for i in (0..pose.len()).filter(|&i| !st.is_boundary(i)) {
                 assert!((a[i] - b[i]).length() < 1e-13, "{rotation_mode:?} vertex {i}: {}", (a[i] - b[i]).length());
@@ -194,7 +198,7 @@ fn literal_surface_target_lies_on_a_wedge_triangle_of_its_star() {
     let m = bumpy();
     let st = stencils(&m);
     let pose = noisy(&m, 0.15, 8);
-    let s = Settings { surface_blend: 1.0, iterations: 1, ..Settings::literal() };
+    let s = Config::literal().with(Settings { surface_blend: 1.0, iterations: 1, ..Settings::literal() });
     let out = run(&m, &m.points, &pose, &s);
     for i in 0..pose.len() {
         let ring = st.ring(i);
@@ -236,7 +240,7 @@ fn restoration_error_falls_by_orders_of_magnitude_with_pinned_boundary() {
         .map(|(i, p)| if st.is_boundary(i) { *p } else { *p + 0.05 * rng.gaussian3() })
         .collect();
     let err = |k| {
-        let s = Settings { iterations: k, pin_boundary: true, ..Settings::default() };
+        let s = Config::default().with(Settings { iterations: k, pin_boundary: true, ..Settings::default() });
         max_diff(&run(&m, &m.points, &pose, &s), &m.points)
     };
     let (e0, e50, e200, e1000) = (max_diff(&pose, &m.points), err(50), err(200), err(1000));
@@ -278,7 +282,7 @@ fn masked_and_frozen_vertices_never_move() {
     mask[20] = 0.0;
     mask[21] = 0.5;
     for s in all_settings() {
-        let s = Settings { mask: Some(mask.clone()), alpha: 0.3, ..s };
+        let s = s.with(Settings { mask: Some(mask.clone()), alpha: 0.3, ..s.run.clone() });
         let out = run(&m, &m.points, &pose, &s);
         for i in [0usize, 20, base as usize + 2] {
             assert_eq!(out[i], pose[i], "vertex {i} {s:?}");
@@ -291,9 +295,10 @@ fn masked_and_frozen_vertices_never_move() {
 fn result_does_not_depend_on_the_thread_count() {
     let m = grid(&graded(60, 1.01), &graded(50, 0.99), |x, y| (0.1 * x).sin() + (0.13 * y).cos());
     let pose = noisy(&m, 0.1, 12);
-    for s in
-        [Settings::default(), Settings { surface_blend: 0.8, rotation_mode: RotationMode::Fit, ..Settings::default() }]
-    {
+    for s in [
+        Config::default(),
+        Config::default().rotation(RotationMode::Fit).with(Settings { surface_blend: 0.8, ..Settings::default() }),
+    ] {
         let one =
             rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&m, &m.points, &pose, &s));
         let two =
@@ -307,7 +312,7 @@ fn grid_vertex_weights_match_the_worked_example() {
     // Vertex 4 of a 3×3 grid with spans E = 1, W = 2, N = 0.5, S = 3 (§9).
     let m = grid(&[-2.0, 0.0, 1.0], &[-3.0, 0.0, 0.5], |_, _| 0.0);
     let st = stencils(&m);
-    let rest = Rest::new(&st, &m.points, &Settings::default()).unwrap();
+    let rest = Rest::new(&st, &m.points, &RestSettings::default()).unwrap();
     assert_eq!(st.ring(4), &[1, 5, 7, 3]); // S, E, N, W
     let w = rest.weights(&st, 4);
     let expected = [1.0 / 14.0, 1.0 / 3.0, 3.0 / 7.0, 1.0 / 6.0];
@@ -325,17 +330,17 @@ fn bad_input_is_rejected_with_the_vertex_named() {
     let st = stencils(&m);
     let mut bad = m.points.clone();
     bad[7].y = f64::NAN;
-    let e = Rest::new(&st, &bad, &Settings::default()).unwrap_err();
+    let e = Rest::new(&st, &bad, &RestSettings::default()).unwrap_err();
     assert!(e.to_string().contains("point 7"), "{e}");
-    let rest = Rest::new(&st, &m.points, &Settings::default()).unwrap();
+    let rest = Rest::new(&st, &m.points, &RestSettings::default()).unwrap();
     let e = relax(&st, &rest, &mut bad, &Settings::default()).unwrap_err();
     assert!(e.to_string().contains("pose point 7"), "{e}");
     let mut short = m.points[..10].to_vec();
     assert!(relax(&st, &rest, &mut short, &Settings::default()).is_err());
     let s = Settings { surface_blend: 2.0, ..Settings::default() };
     assert!(relax(&st, &rest, &mut m.points.clone(), &s).unwrap_err().to_string().contains("surfaceBlend"));
-    let s = Settings { rotation_mode: RotationMode::Fit, ..Settings::default() };
-    assert!(relax(&st, &rest, &mut m.points.clone(), &s).is_err());
+    // (A rotation mode the rest was not built for cannot be asked for: the rest owns it.)
+    assert_eq!(rest.settings(), RestSettings::default());
     let s = Settings { mask: Some(vec![2.0; m.points.len()]), ..Settings::default() };
     assert!(relax(&st, &rest, &mut m.points.clone(), &s).unwrap_err().to_string().contains("mask"));
 }

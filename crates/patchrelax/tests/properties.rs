@@ -2,7 +2,7 @@
 //! the relaxation never panics and never produces a non-finite point (ALGORITHM.md §10.3, issue 2).
 
 use glam::DVec3;
-use patchrelax::{Rest, RotationMode, Settings, Stencils, SurfaceMode, relax};
+use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, SurfaceMode, relax};
 use proptest::prelude::*;
 
 /// A random quad/triangle grid mesh with some faces dropped, split or fanned, and random (possibly degenerate) points.
@@ -64,7 +64,7 @@ proptest! {
     #[test]
     fn weights_are_finite_non_negative_and_sum_to_one((counts, indices, rest, _pose) in mesh()) {
         let st = Stencils::from_polygons(&counts, &indices, rest.len()).unwrap();
-        let r = Rest::new(&st, &rest, &Settings::default()).unwrap();
+        let r = Rest::new(&st, &rest, &RestSettings::default()).unwrap();
         for i in 0..rest.len() {
             if st.is_frozen(i) || !r.has_chart(i) {
                 continue;
@@ -86,16 +86,17 @@ proptest! {
         lift in any::<bool>(),
     ) {
         let st = Stencils::from_polygons(&counts, &indices, rest.len()).unwrap();
-        let base = if literal { Settings::literal() } else { Settings::default() };
+        let (rest_base, base) =
+            if literal { (RestSettings::literal(), Settings::literal()) } else { (RestSettings::default(), Settings::default()) };
+        let rest_settings = RestSettings { rotation_mode: if fit { RotationMode::Fit } else { RotationMode::Frames }, ..rest_base };
         let s = Settings {
             iterations: 5,
             alpha,
             surface_blend: beta,
-            rotation_mode: if fit { RotationMode::Fit } else { RotationMode::Frames },
             surface_mode: if lift { SurfaceMode::Lift } else { SurfaceMode::Tangent },
             ..base
         };
-        let r = Rest::new(&st, &rest, &s).unwrap();
+        let r = Rest::new(&st, &rest, &rest_settings).unwrap();
         let mut x = pose.clone();
         relax(&st, &r, &mut x, &s).unwrap();
         prop_assert!(x.iter().all(|p| DVec3::from_array(*p).is_finite()));

@@ -6,7 +6,7 @@ mod common;
 use common::{Rng, mean_edge, read_usda};
 use glam::{DQuat, DVec3};
 use patchrelax::metrics::edge_length_error;
-use patchrelax::{Rest, Settings, Stencils, relax};
+use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
 
 /// Twist about `axis` through the mesh centroid, angle growing linearly along the axis (`degrees` end to end).
 fn twist(points: &[DVec3], axis: DVec3, degrees: f64) -> Vec<DVec3> {
@@ -29,7 +29,7 @@ fn relaxed_error(name: &str, deform: impl Fn(&[DVec3]) -> Vec<DVec3>, settings: 
     let mut rng = Rng::new(3);
     let mut pose: Vec<DVec3> = deform(&mesh.points).into_iter().map(|p| p + 0.08 * l * rng.gaussian3()).collect();
     let before = edge_length_error(&st, &pose, &mesh.points).unwrap().mean;
-    let rest = Rest::new(&st, &mesh.points, settings).unwrap();
+    let rest = Rest::new(&st, &mesh.points, &RestSettings::default()).unwrap();
     relax(&st, &rest, &mut pose, settings).unwrap();
     assert!(pose.iter().all(|p| p.is_finite()));
     let after = edge_length_error(&st, &pose, &mesh.points).unwrap().mean;

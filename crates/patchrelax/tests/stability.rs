@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{Rng, mean_edge, read_usda};
+use common::{Config, Rng, mean_edge, read_usda};
 use glam::DVec3;
 use patchrelax::{Rest, RotationMode, Settings, Stencils, relax};
 
@@ -30,15 +30,15 @@ fn error(c: &Case, x: &[DVec3]) -> f64 {
     x.iter().zip(&c.rest).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max) / c.unit
 }
 
-fn run(c: &Case, s: &Settings) -> f64 {
-    let rest = Rest::new(&c.stencils, &c.rest, s).unwrap();
+fn run(c: &Case, s: &Config) -> f64 {
+    let rest = Rest::new(&c.stencils, &c.rest, &s.rest).unwrap();
     let mut x = c.noisy.clone();
-    relax(&c.stencils, &rest, &mut x, s).unwrap();
+    relax(&c.stencils, &rest, &mut x, &s.run).unwrap();
     assert!(x.iter().all(|p| p.is_finite()));
     error(c, &x)
 }
 
-fn table(base: &Settings) -> Vec<(String, f64, f64)> {
+fn table(base: &Config) -> Vec<(String, f64, f64)> {
     let mut rows = Vec::new();
     for name in ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"] {
         let c = case(name);
@@ -46,7 +46,8 @@ fn table(base: &Settings) -> Vec<(String, f64, f64)> {
         for rotation_mode in [RotationMode::Frames, RotationMode::Fit] {
             for pin_boundary in [false, true] {
                 for surface_blend in [0.0, 0.8, 1.0] {
-                    let s = Settings { iterations: K, rotation_mode, pin_boundary, surface_blend, ..base.clone() };
+                    let run_settings = Settings { iterations: K, pin_boundary, surface_blend, ..base.run.clone() };
+                    let s = base.rotation(rotation_mode).with(run_settings);
                     let label = format!("{name} {rotation_mode:?} pinned={pin_boundary} beta={surface_blend}");
                     rows.push((label, start, run(&c, &s)));
                 }
@@ -58,14 +59,14 @@ fn table(base: &Settings) -> Vec<(String, f64, f64)> {
 
 #[test]
 fn defaults_never_end_above_the_starting_error_on_the_stability_table() {
-    let rows = table(&Settings::default());
+    let rows = table(&Config::default());
     let bad: Vec<_> = rows.iter().filter(|(_, start, end)| end > start).collect();
     assert!(bad.is_empty(), "unstable rows: {bad:#?}");
 }
 
 #[test]
 fn literal_method_diverges_on_the_same_table() {
-    let rows = table(&Settings::literal());
+    let rows = table(&Config::literal());
     let worst = rows.iter().map(|(_, start, end)| end / start).fold(0.0, f64::max);
     assert!(worst > 10.0, "the literal method was expected to diverge (worst growth {worst})");
 }
@@ -74,7 +75,7 @@ fn literal_method_diverges_on_the_same_table() {
 fn closed_meshes_restore_well_below_the_noise_in_3d_mode() {
     for name in ["osd_catmark_pawn.usda", "bunny_npm.usda"] {
         let c = case(name);
-        let end = run(&c, &Settings { iterations: K, ..Settings::default() });
+        let end = run(&c, &Config::default().with(Settings { iterations: K, ..Settings::default() }));
         assert!(end < 0.25 * error(&c, &c.noisy), "{name}: {end}");
     }
 }

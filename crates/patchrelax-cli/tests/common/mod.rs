@@ -161,11 +161,21 @@ pub fn samples(layer: &Path, prim: &str, attr: &str) -> Vec<(f64, Vec<[f32; 3]>)
         .collect()
 }
 
-/// The core's result for one pose, computed in-process.
+/// The core's result for one pose, computed in-process (default rest settings).
 pub fn core(rest: &[[f32; 3]], pose: &[[f32; 3]], settings: &patchrelax::Settings) -> Vec<[f32; 3]> {
+    core_with(rest, pose, &patchrelax::RestSettings::default(), settings)
+}
+
+/// The core's result for one pose with the given rest settings.
+pub fn core_with(
+    rest: &[[f32; 3]],
+    pose: &[[f32; 3]],
+    rest_settings: &patchrelax::RestSettings,
+    settings: &patchrelax::Settings,
+) -> Vec<[f32; 3]> {
     let (counts, indices) = grid_topology(5);
     let stencils = patchrelax::Stencils::from_polygons(&counts, &indices, pose.len()).unwrap();
-    let r = patchrelax::Rest::new(&stencils, rest, settings).unwrap();
+    let r = patchrelax::Rest::new(&stencils, rest, rest_settings).unwrap();
     let mut p = pose.to_vec();
     patchrelax::relax(&stencils, &r, &mut p, settings).unwrap();
     p

@@ -28,7 +28,7 @@ pub fn local_state(
     if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
         return None;
     }
-    let q = match pose_rotation_frame(stencils, rest, x, i, s, star) {
+    let q = match pose_rotation_frame(stencils, rest, x, i, star) {
         // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
         Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
         None => NO_ROTATION,

@@ -133,3 +133,27 @@ pub fn tri_lattice(nx: usize, ny: usize) -> Mesh {
     let faces = indices.len() / 3;
     Mesh { counts: vec![3; faces], indices, points }
 }
+
+/// A full configuration of a test run: what the rest is built with and the per-run settings.
+#[derive(Clone, Debug, Default)]
+pub struct Config {
+    pub rest: patchrelax::RestSettings,
+    pub run: patchrelax::Settings,
+}
+
+impl Config {
+    /// The talk's method exactly (`RestSettings::literal()` + `Settings::literal()`).
+    pub fn literal() -> Self {
+        Config { rest: patchrelax::RestSettings::literal(), run: patchrelax::Settings::literal() }
+    }
+
+    /// The same with another rotation mode.
+    pub fn rotation(&self, rotation_mode: patchrelax::RotationMode) -> Self {
+        Config { rest: patchrelax::RestSettings { rotation_mode, ..self.rest }, run: self.run.clone() }
+    }
+
+    /// The same with other per-run settings.
+    pub fn with(&self, run: patchrelax::Settings) -> Self {
+        Config { rest: self.rest, run }
+    }
+}
