@@ -7,7 +7,7 @@ use crate::CliResult;
 use clap::{Args, ValueEnum};
 use patchrelax_scenes::compare::{COTANGENT, DELTA_MUSH, INPUT, LAPLACIAN, METHOD, MethodResult, TAUBIN};
 use patchrelax_scenes::{ComparisonTable, Scenario, Size, all_scenarios, compare, write_panel};
-use patchrelax_usd::atomic::{Staged, check_destination};
+use patchrelax_usd::atomic::{Destinations, Staged};
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\
@@ -68,11 +68,18 @@ pub fn select(size: Size, names: &[String]) -> CliResult<Vec<Scenario>> {
 pub fn run(args: CompareArgs) -> CliResult {
     let size = Size::from(args.size);
     let scenarios = select(size, &args.scenarios)?;
+    let mut dests = Destinations::new(&[]);
     if let Some(json) = &args.json {
-        check_destination(json).map_err(|e| e.to_string())?;
+        dests.add(json, "JSON tables", &["json"]).map_err(|e| e.to_string())?;
     }
     if let Some(dir) = &args.png {
+        if dir.is_file() {
+            return Err(format!("{}: --png wants a folder, and this is a file", dir.display()));
+        }
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create folder: {e}", dir.display()))?;
+        for s in &scenarios {
+            dests.add(&dir.join(format!("{}.png", s.name)), "panel", &["png"]).map_err(|e| e.to_string())?;
+        }
     }
     let mut tables = Vec::with_capacity(scenarios.len());
     for scenario in &scenarios {

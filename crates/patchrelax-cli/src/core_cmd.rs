@@ -6,7 +6,7 @@
 use crate::CliResult;
 use clap::Args;
 use patchrelax::{Rest, Settings, Stencils, relax};
-use patchrelax_usd::atomic::Staged;
+use patchrelax_usd::atomic::{Destinations, Staged};
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\
@@ -40,6 +40,7 @@ macro_rules! field {
 
 pub fn run(args: CoreArgs) -> CliResult {
     let file = args.input.display().to_string();
+    Destinations::new(&[&args.input]).add(&args.output, "output", &["json"]).map_err(|e| e.to_string())?;
     let text = std::fs::read_to_string(&args.input).map_err(|e| format!("{file}: cannot read: {e}"))?;
     let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{file}: not JSON: {e}"))?;
     let counts: Vec<i32> = field!(doc, "faceVertexCounts", file);

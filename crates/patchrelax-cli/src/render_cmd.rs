@@ -5,9 +5,9 @@
 use crate::CliResult;
 use clap::{ArgGroup, Args};
 use patchrelax_render::{
-    Camera, MAX_DIMENSION, MeshRef, RenderOptions, UpAxis, ViewDir, edge_length_log_ratio, render, write_png,
+    Camera, MAX_DIMENSION, MeshRef, RenderOptions, UpAxis, ViewDir, edge_length_log_ratio, encode_png, render,
 };
-use patchrelax_usd::atomic::check_destination;
+use patchrelax_usd::atomic::{Destinations, Staged};
 use patchrelax_usd::error::{Error, Time};
 use patchrelax_usd::layout::{self, Rest};
 use patchrelax_usd::read::{self, Input};
@@ -72,7 +72,7 @@ fn widen(points: &[[f32; 3]]) -> Vec<[f64; 3]> {
     points.iter().map(|p| p.map(f64::from)).collect()
 }
 
-fn read_mesh(args: &RenderArgs) -> patchrelax_usd::Result<Drawn> {
+fn read_mesh(args: &RenderArgs, dests: &Destinations) -> patchrelax_usd::Result<Drawn> {
     let input: Input = read::open(&args.input)?;
     let prim = input.prim(&args.prim)?;
     let type_name = input.type_name(&prim)?;
@@ -102,6 +102,7 @@ fn read_mesh(args: &RenderArgs) -> patchrelax_usd::Result<Drawn> {
         },
     };
     input.check_composition()?;
+    dests.check_layers(&input.layer_files())?;
     let up = match input.layer_metadata()?.up_axis.as_deref() {
         Some("Z") => UpAxis::Z,
         _ => UpAxis::Y,
@@ -115,8 +116,9 @@ pub fn run(args: RenderArgs) -> CliResult {
             return Err(format!("{name} must be between 1 and {MAX_DIMENSION}, got {v}"));
         }
     }
-    check_destination(&args.output).map_err(|e| e.to_string())?;
-    let d = read_mesh(&args).map_err(|e| e.to_string())?;
+    let mut dests = Destinations::new(&[&args.input]);
+    dests.add(&args.output, "image", &["png"]).map_err(|e| e.to_string())?;
+    let d = read_mesh(&args, &dests).map_err(|e| e.to_string())?;
     let file = args.input.display();
     let mesh = MeshRef { points: &d.points, face_vertex_counts: &d.counts, face_vertex_indices: &d.indices };
     mesh.validate().map_err(|e| format!("{file}: {}: cannot draw at {}: {e}", args.prim, Time(d.time)))?;
@@ -137,7 +139,8 @@ pub fn run(args: RenderArgs) -> CliResult {
         ..RenderOptions::default()
     };
     let image = render(&mesh, &camera, &options);
-    write_png(&args.output, &image).map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
+    let png = encode_png(&image);
+    Staged::write(&args.output, |w| w.write_all(&png)).and_then(Staged::commit).map_err(|e| e.to_string())?;
     let coloured = match &d.rest {
         Some((_, source)) => format!(", coloured against {source}"),
         None => String::new(),

@@ -6,9 +6,33 @@ use crate::error::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+/// Temporary files that exist right now (being written, or written and waiting for their rename), so that a
+/// signal handler can remove them: see [`remove_temporaries`].
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn forget(tmp: &Path) {
+    live().retain(|p| p != tmp);
+}
+
+/// Remove every temporary file this process is writing and keep any new one from being created; for a
+/// signal handler (SIGINT, SIGTERM) that then exits. Returns how many were removed. The lock is kept, so a
+/// writer thread still running blocks before it can create, rename or register another file.
+pub fn remove_temporaries() -> usize {
+    let mut guard = live();
+    let n = guard.iter().filter(|p| std::fs::remove_file(p).is_ok()).count();
+    guard.clear();
+    std::mem::forget(guard);
+    n
+}
 
 /// A written temporary file waiting to be renamed to its destination; removed when dropped uncommitted.
 #[derive(Debug)]
@@ -22,8 +46,13 @@ impl Staged {
     /// Write `dest` through a temporary sibling: `write` fills the file, which is then flushed and synced.
     pub fn write(dest: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<Staged> {
         let tmp = temp_path(dest)?;
-        let staged = Staged { tmp: tmp.clone(), dest: dest.to_owned(), committed: false };
-        let file = File::create(&tmp).map_err(|e| Error::output(dest, format!("cannot write: {e}")))?;
+        let file = {
+            let mut live = live();
+            let file = File::create(&tmp).map_err(|e| Error::output(dest, format!("cannot write: {e}")))?;
+            live.push(tmp.clone());
+            file
+        };
+        let staged = Staged { tmp, dest: dest.to_owned(), committed: false };
         let mut out = BufWriter::with_capacity(1 << 20, file);
         write(&mut out).map_err(|e| Error::output(dest, format!("cannot write: {e}")))?;
         let file = out.into_inner().map_err(|e| Error::output(dest, format!("cannot write: {}", e.error())))?;
@@ -33,7 +62,9 @@ impl Staged {
 
     /// Rename the temporary file to its destination.
     pub fn commit(mut self) -> Result<()> {
+        let mut live = live();
         std::fs::rename(&self.tmp, &self.dest).map_err(|e| Error::output(&self.dest, format!("cannot write: {e}")))?;
+        live.retain(|p| *p != self.tmp);
         self.committed = true;
         Ok(())
     }
@@ -43,6 +74,7 @@ impl Drop for Staged {
     fn drop(&mut self) {
         if !self.committed {
             let _ = std::fs::remove_file(&self.tmp);
+            forget(&self.tmp);
         }
     }
 }
@@ -59,13 +91,18 @@ pub fn check_destination(dest: &Path) -> Result<()> {
         return Err(Error::output(dest, "is a folder; give a file name"));
     }
     let tmp = temp_path(dest)?;
-    match File::create(&tmp) {
-        Ok(_) => {
+    // Under the lock, so a signal's cleanup cannot miss the probe file.
+    let created = {
+        let _live = live();
+        let created = File::create(&tmp);
+        if created.is_ok() {
             let _ = std::fs::remove_file(&tmp);
-            Ok(())
         }
-        Err(e) => Err(Error::output(dest, format!("cannot write into folder {}: {e}", folder(dest).display()))),
-    }
+        created
+    };
+    created
+        .map(drop)
+        .map_err(|e| Error::output(dest, format!("cannot write into folder {}: {e}", folder(dest).display())))
 }
 
 /// The folder a file goes into (`.` for a bare name).
@@ -76,6 +113,9 @@ pub fn folder(dest: &Path) -> PathBuf {
     }
 }
 
+/// Longest prefix of the destination's name kept in its temporary name (which adds at most 37 bytes).
+const TEMP_STEM: usize = 200;
+
 /// A unique hidden sibling of `dest`, after checking the folder exists.
 fn temp_path(dest: &Path) -> Result<PathBuf> {
     let dir = folder(dest);
@@ -84,7 +124,13 @@ fn temp_path(dest: &Path) -> Result<PathBuf> {
     }
     let name = dest.file_name().ok_or_else(|| Error::output(dest, "has no file name"))?;
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    Ok(dir.join(format!(".{}.{}-{n}.tmp", name.to_string_lossy(), std::process::id())))
+    // A legal name of up to 255 bytes must not make an illegal temporary name: keep at most TEMP_STEM bytes.
+    let name = name.to_string_lossy();
+    let mut cut = name.len().min(TEMP_STEM);
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    Ok(dir.join(format!(".{}.{}-{n}.tmp", &name[..cut], std::process::id())))
 }
 
 /// `dest` as an absolute path with its folder resolved through symlinks (the file itself need not exist), for
@@ -99,6 +145,92 @@ pub fn absolute(dest: &Path) -> PathBuf {
         }
         None => dir,
     }
+}
+
+/// The files one command writes, checked together before any work, so that no command can destroy what it
+/// reads: each destination must have the extension of what is written into it, must not be one of the inputs
+/// (compared as absolute paths with `..` and symlinks resolved, and by file identity, which also catches hard
+/// links), must not be another destination of the same run, and its folder must accept a new file. Layers the
+/// input stage composes (sublayers, references, payloads) are checked with [`Destinations::check_layers`] once the
+/// stage is open.
+#[derive(Debug, Default)]
+pub struct Destinations {
+    inputs: Vec<(PathBuf, Option<FileId>)>,
+    dests: Vec<(PathBuf, &'static str)>,
+}
+
+/// Device and inode of an existing file.
+type FileId = (u64, u64);
+
+fn file_id(path: &Path) -> Option<FileId> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+impl Destinations {
+    /// Destinations of a command reading `inputs`.
+    pub fn new(inputs: &[&Path]) -> Self {
+        let inputs = inputs.iter().map(|p| (absolute(p), file_id(p))).collect();
+        Destinations { inputs, dests: Vec::new() }
+    }
+
+    /// Check one destination (`what` names it in messages: "output", "preview", "report", …) against the inputs,
+    /// the destinations added before and `extensions` (lowercase, without the dot; empty: any). Returns its
+    /// absolute path.
+    pub fn add(&mut self, path: &Path, what: &'static str, extensions: &[&str]) -> Result<PathBuf> {
+        check_extension(path, what, extensions)?;
+        let abs = absolute(path);
+        let id = file_id(path);
+        if self.inputs.iter().any(|(p, i)| *p == abs || (id.is_some() && *i == id)) {
+            return Err(Error::output(
+                path,
+                format!("the {what} path is an input file; choose a new file (inputs are never modified)"),
+            ));
+        }
+        if let Some((_, other)) = self.dests.iter().find(|(p, _)| *p == abs) {
+            return Err(Error::output(path, format!("the {what} path is also the {other} path")));
+        }
+        check_destination(path)?;
+        self.dests.push((abs.clone(), what));
+        Ok(abs)
+    }
+
+    /// Refuse every destination that is one of `layers` (the files an opened stage composes).
+    pub fn check_layers(&self, layers: &[PathBuf]) -> Result<()> {
+        let layers: Vec<(PathBuf, Option<FileId>)> =
+            layers.iter().map(|p| (p.canonicalize().unwrap_or_else(|_| p.clone()), file_id(p))).collect();
+        for (dest, what) in &self.dests {
+            let id = file_id(dest);
+            if layers.iter().any(|(p, i)| p == dest || (id.is_some() && *i == id)) {
+                return Err(Error::output(
+                    dest,
+                    format!(
+                        "the {what} path is a layer of the input stage; choose a new file (inputs are never modified)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The checked destinations (absolute paths) with their roles.
+    pub fn paths(&self) -> &[(PathBuf, &'static str)] {
+        &self.dests
+    }
+}
+
+/// Refuse a destination whose extension is not one of `extensions` (case-insensitive; empty: any).
+pub fn check_extension(path: &Path, what: &str, extensions: &[&str]) -> Result<()> {
+    if extensions.is_empty() {
+        return Ok(());
+    }
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or_default().to_ascii_lowercase();
+    if extensions.contains(&ext.as_str()) {
+        return Ok(());
+    }
+    let wanted: Vec<String> = extensions.iter().map(|e| format!(".{e}")).collect();
+    let found = if ext.is_empty() { "no extension".to_owned() } else { format!("extension .{ext}") };
+    Err(Error::output(path, format!("the {what} is written as {}, but the path has {found}", wanted.join(" or "))))
 }
 
 #[cfg(test)]

@@ -64,7 +64,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     let input = read::open(&job.input)?;
     let targets = select_prims(&input, &job.prims)?;
     input.check_composition()?;
-    check_not_input(&input, &dests)?;
+    dests.check_layers(&input.layer_files())?;
     timings.open = start.elapsed().as_secs_f64();
 
     let mut outputs = Vec::with_capacity(targets.len());
@@ -121,48 +121,19 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     Ok(report)
 }
 
-/// Destinations: formats, folders, and no two the same. Returns their absolute paths.
-fn check_destinations(job: &Job) -> Result<Vec<(PathBuf, &'static str)>> {
+/// Destinations: formats, folders, no two the same, none an input (see [`atomic::Destinations`]).
+fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
     write::check_format(&job.output)?;
-    let mut dests = vec![(job.output.as_path(), "output")];
+    let mut dests = atomic::Destinations::new(&[&job.input]);
+    dests.add(&job.output, "output", &["usda"])?;
     if let Some(p) = &job.preview {
         write::check_format(p)?;
-        dests.push((p.as_path(), "preview"));
+        dests.add(p, "preview", &["usda"])?;
     }
     if let Some(p) = &job.report {
-        dests.push((p.as_path(), "report"));
+        dests.add(p, "report", &["json"])?;
     }
-    let input = atomic::absolute(&job.input);
-    let mut seen: Vec<(PathBuf, &'static str)> = Vec::new();
-    for (path, what) in dests {
-        let abs = atomic::absolute(path);
-        if abs == input {
-            return Err(Error::output(
-                path,
-                format!("the {what} path is the input file; choose a new file (the input is never modified)"),
-            ));
-        }
-        if let Some((_, other)) = seen.iter().find(|(p, _)| *p == abs) {
-            return Err(Error::output(path, format!("the {what} path is also the {other} path")));
-        }
-        atomic::check_destination(path)?;
-        seen.push((abs, what));
-    }
-    Ok(seen)
-}
-
-/// No destination may overwrite a layer the stage reads (a sublayer, a referenced asset).
-fn check_not_input(input: &Input, dests: &[(PathBuf, &'static str)]) -> Result<()> {
-    let layers: Vec<PathBuf> = input.layer_files().into_iter().map(|p| p.canonicalize().unwrap_or(p)).collect();
-    for (dest, what) in dests {
-        if layers.contains(dest) {
-            return Err(Error::output(
-                dest,
-                format!("the {what} path is a layer of the input stage; choose a new file (inputs are never modified)"),
-            ));
-        }
-    }
-    Ok(())
+    Ok(dests)
 }
 
 /// The prims to relax: the given paths (checked), or every Mesh applying `PatchRelaxAPI`.

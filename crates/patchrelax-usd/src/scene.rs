@@ -214,12 +214,14 @@ impl Scene {
         let fail = |e: &dyn std::fmt::Display| Error::output(dest, format!("cannot write: {}", chain(&e)));
         if ext.eq_ignore_ascii_case("usda") {
             let text = openusd::usda::TextWriter::write_to_string(&self.data).map_err(|e| fail(&e))?;
-            return std::fs::write(dest, bracket_single_api_schemas(&text)).map_err(|e| fail(&e));
+            let text = bracket_single_api_schemas(&text);
+            return crate::atomic::Staged::write(dest, |w| w.write_all(text.as_bytes()))?.commit();
         }
         let format = sdf::LayerRegistry::find_by_extension(ext)
             .ok_or_else(|| Error::output(dest, format!("unknown layer extension {ext:?}")))?;
-        let mut file = std::fs::File::create(dest).map_err(|e| fail(&e))?;
-        format.write(&self.data, &mut file).map_err(|e| fail(&e))
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        format.write(&self.data, &mut bytes).map_err(|e| fail(&e))?;
+        crate::atomic::Staged::write(dest, |w| w.write_all(bytes.get_ref()))?.commit()
     }
 }
 
