@@ -14,6 +14,7 @@ mod progress;
 mod relax;
 mod render_cmd;
 mod shapes;
+mod signals;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -53,8 +54,12 @@ enum Command {
 pub type CliResult<T = ()> = Result<T, String>;
 
 fn main() -> ExitCode {
+    signals::install();
     let cli = Cli::parse();
-    let result = match cli.command {
+    // Panics become the usual one-line error (reader panics on crafted files are already caught closer to the
+    // read and name the file; this is the last line).
+    patchrelax_usd::guard::quiet_panics();
+    let result = patchrelax_usd::guard::caught(|| match cli.command {
         Command::Relax(args) => relax::run(*args),
         Command::Info(args) => info::run(args),
         Command::Core(args) => core_cmd::run(args),
@@ -62,7 +67,8 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Render(args) => render_cmd::run(*args),
-    };
+    })
+    .unwrap_or_else(|e| Err(format!("internal error: {e}")));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {

@@ -118,8 +118,8 @@ pub fn run(args: RenderArgs) -> CliResult {
     }
     let mut dests = Destinations::new(&[&args.input]);
     dests.add(&args.output, "image", &["png"]).map_err(|e| e.to_string())?;
-    let d = read_mesh(&args, &dests).map_err(|e| e.to_string())?;
-    let file = args.input.display();
+    let file = args.input.display().to_string();
+    let d = patchrelax_usd::guard::contain(&file, || read_mesh(&args, &dests)).map_err(|e| e.to_string())?;
     let mesh = MeshRef { points: &d.points, face_vertex_counts: &d.counts, face_vertex_indices: &d.indices };
     mesh.validate().map_err(|e| format!("{file}: {}: cannot draw at {}: {e}", args.prim, Time(d.time)))?;
     let camera = Camera::frame_meshes_with(&[mesh], ViewDir::ThreeQuarter, d.up);

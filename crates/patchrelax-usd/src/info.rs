@@ -33,6 +33,10 @@ pub struct MeshInfo {
 
 /// Summarise the stage at `path`.
 pub fn info(path: &Path) -> Result<StageInfo> {
+    crate::guard::contain(&path.display().to_string(), || info_contained(path))
+}
+
+fn info_contained(path: &Path) -> Result<StageInfo> {
     let input = read::open(path)?;
     let entries = input.meshes()?;
     input.check_composition()?;

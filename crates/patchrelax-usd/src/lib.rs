@@ -22,6 +22,7 @@
 pub mod atomic;
 pub mod derived;
 pub mod error;
+pub mod guard;
 pub mod info;
 pub mod layout;
 pub mod preview;

@@ -57,6 +57,11 @@ pub enum Progress<'a> {
 
 /// Run the job; `progress` is told about prims and frames as they go.
 pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
+    // openusd reads values lazily: a reader panic anywhere in the job is reported as an error of the input.
+    crate::guard::contain(&job.input.display().to_string(), || run_contained(job, progress))
+}
+
+fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     let start = Instant::now();
     let mut timings = Timings::default();
     let dests = check_destinations(job)?;

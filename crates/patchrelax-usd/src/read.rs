@@ -30,12 +30,18 @@ pub fn open(path: &Path) -> Result<Input> {
         std::io::ErrorKind::NotFound => fail("no such file".into()),
         _ => fail(format!("cannot read: {e}")),
     })?;
-    if meta.is_dir() {
-        return Err(fail("is a folder, not a USD layer".into()));
+    if !meta.is_file() {
+        return Err(fail(crate::guard::not_regular(&meta).into()));
     }
     std::fs::File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?;
     let name = path.to_str().ok_or_else(|| fail("path is not valid UTF-8".into()))?;
-    let stage = usd::Stage::open(name).map_err(|e| fail(format!("not a readable USD layer: {}", chain(&e))))?;
+    // Every layer is checked by the guarded resolver before openusd decodes it; a panic is a one-line error.
+    let stage = crate::guard::contain(&file, || {
+        usd::Stage::builder()
+            .resolver(crate::guard::GuardedResolver::default())
+            .open(name)
+            .map_err(|e| fail(format!("not a readable USD layer: {}", chain(&e))))
+    })?;
     Ok(Input { stage, path: path.to_owned(), file })
 }
 
