@@ -4,7 +4,7 @@
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
 use crate::displacement::{NO_ROTATION, Pass, local_state, update, update_from_state};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::frame::{star_normal, wedge_normal};
 use crate::points::{Point, check_points, write_points};
 use crate::rest::Rest;
@@ -42,6 +42,14 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
     let mut x = check_points("pose", points, stencils.len())?;
     let stats = relax_points(stencils, rest, &mut x, settings);
     write_points(points, &x);
+    // Never hand back non-finite points: checked after the write-back, so a value that overflows the caller's
+    // float type (f32) is caught too.
+    check_points("relaxed", points, stencils.len()).map_err(|e| match e {
+        Error::NonFinite { vertex, x, y, z, .. } => {
+            Error::NonFiniteResult { vertex, iterations: settings.iterations, x, y, z }
+        }
+        other => other,
+    })?;
     Ok(stats)
 }
 

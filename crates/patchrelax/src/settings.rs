@@ -61,7 +61,7 @@ pub enum BoundaryWeights {
 pub struct Settings {
     /// Number of Jacobi iterations `K` (default 20).
     pub iterations: u32,
-    /// Rest-layout blend `α`: 0 = span-aware smoothing, 1 = transfer the rest layout (default 1).
+    /// Rest-layout blend `α ∈ [0, 1]`: 0 = span-aware smoothing, 1 = transfer the rest layout (default 1).
     pub alpha: f64,
     /// Surface blend `β ∈ [0, 1]`: 0 = pure 3D update, 1 = pure surface-constrained update (default 0).
     pub surface_blend: f64,
@@ -126,6 +126,9 @@ impl Settings {
         finite("alpha", self.alpha)?;
         finite("surfaceBlend", self.surface_blend)?;
         finite("step", self.step)?;
+        if !(0.0..=1.0).contains(&self.alpha) {
+            return Err(Error::BadSetting { name: "alpha", value: self.alpha, reason: "must lie in [0, 1]" });
+        }
         if !(0.0..=1.0).contains(&self.surface_blend) {
             return Err(Error::BadSetting {
                 name: "surfaceBlend",
