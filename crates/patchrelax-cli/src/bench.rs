@@ -23,16 +23,16 @@ Examples:
 #[command(after_help = EXAMPLES)]
 pub struct BenchArgs {
     /// Approximate number of mesh points.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, allow_negative_numbers = true)]
     pub vertices: usize,
     /// Number of time samples.
-    #[arg(long, default_value_t = 48)]
+    #[arg(long, default_value_t = 48, allow_negative_numbers = true)]
     pub frames: usize,
     /// Relaxation iterations per frame.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
     pub iterations: i32,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
+    /// Worker threads, 1 to 4 x the available cores (default: one per core).
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::parse_threads)]
     pub threads: Option<usize>,
     /// Keep the generated files in this folder instead of a temporary one.
     #[arg(long, value_name = "DIR")]

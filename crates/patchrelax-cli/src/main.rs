@@ -78,9 +78,41 @@ fn main() -> ExitCode {
     }
 }
 
-/// Size rayon's global pool (`--threads`); 0 or absent keeps rayon's default (one thread per core).
+/// The most `--threads` accepts: four per available core (more only adds scheduling overhead).
+pub fn max_threads() -> usize {
+    4 * std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+/// Parse `--threads N`: a whole number in `1..=max_threads()`.
+pub fn parse_threads(s: &str) -> Result<usize, String> {
+    let max = max_threads();
+    match s.trim().parse::<i64>() {
+        Ok(n) if (1..=max as i64).contains(&n) => Ok(n as usize),
+        _ => Err(format!("must be a whole number from 1 to {max} (4 x the available cores), got {s:?}")),
+    }
+}
+
+/// Parse a number that must be finite (time codes).
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(format!("must be a finite number, got {s:?}")),
+        Err(_) => Err(format!("{s:?} is not a number")),
+    }
+}
+
+/// Parse a whole number >= 0 (iteration counts), with a message that speaks for negative values too.
+pub fn parse_count(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n) if (0..=u32::MAX as i64).contains(&n) => Ok(n as u32),
+        _ => Err(format!("must be a whole number from 0 to {}, got {s:?}", u32::MAX)),
+    }
+}
+
+/// Size rayon's global pool (`--threads`, already range-checked); absent keeps rayon's default (one thread per
+/// core).
 pub fn init_threads(threads: Option<usize>) -> CliResult {
-    if let Some(n) = threads.filter(|&n| n > 0) {
+    if let Some(n) = threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()

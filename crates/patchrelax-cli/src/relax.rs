@@ -42,7 +42,7 @@ pub struct RelaxArgs {
     #[arg(long, value_name = "PATH")]
     pub rest_prim: Option<String>,
     /// Rest = the mesh's own points at this time code (layout restTime).
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = crate::parse_finite)]
     pub rest_time: Option<f64>,
     /// Rest = this point-like attribute or vertex primvar of the mesh (layout restAttr).
     #[arg(long, value_name = "NAME")]
@@ -51,16 +51,16 @@ pub struct RelaxArgs {
     #[arg(long)]
     pub rest_current: bool,
     /// Jacobi iterations per frame.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
     pub iterations: Option<u32>,
-    /// Rest-layout blend: 0 = span-aware smoothing, 1 = restore the rest layout.
+    /// Rest-layout blend in [0, 1]: 0 = span-aware smoothing, 1 = restore the rest layout.
     #[arg(long, value_name = "A", allow_negative_numbers = true)]
     pub alpha: Option<f64>,
     /// Surface blend in [0, 1]: 0 = 3D update, 1 = slide along the surface.
-    #[arg(long, value_name = "B")]
+    #[arg(long, value_name = "B", allow_negative_numbers = true)]
     pub surface_blend: Option<f64>,
     /// Step towards the target per iteration, in (0, 1].
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub step: Option<f64>,
     /// Keep boundary vertices in place.
     #[arg(long)]
@@ -84,8 +84,8 @@ pub struct RelaxArgs {
     /// Write a JSON report: per prim settings, frames, core statistics, timings.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
-    /// Worker threads (default: one per core).
-    #[arg(long, value_name = "N")]
+    /// Worker threads, 1 to 4 x the available cores (default: one per core).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_threads)]
     pub threads: Option<usize>,
 }
 
@@ -103,7 +103,10 @@ pub fn parse_frames(s: &str) -> Result<(f64, f64), String> {
     let (a, b) = s.split_once(':').ok_or_else(|| format!("expected START:END, got {s:?}"))?;
     let num = |x: &str| x.trim().parse::<f64>().map_err(|_| format!("{x:?} is not a number in {s:?}"));
     let (a, b) = (num(a)?, num(b)?);
-    if !(a.is_finite() && b.is_finite()) || a > b {
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(format!("START and END must be finite numbers in {s:?}"));
+    }
+    if a > b {
         return Err(format!("START must not exceed END in {s:?}"));
     }
     Ok((a, b))

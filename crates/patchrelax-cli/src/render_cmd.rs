@@ -39,19 +39,19 @@ pub struct RenderArgs {
     #[arg(long, value_name = "PATH")]
     pub prim: String,
     /// Time code to read the points at (default: the earliest sample, else the default value).
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = crate::parse_finite)]
     pub frame: Option<f64>,
     /// Colour by edge-length change against this prim's points (default value, else earliest sample).
     #[arg(long, value_name = "PATH")]
     pub rest_prim: Option<String>,
     /// Colour by edge-length change against the mesh's own points at this time code.
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = crate::parse_finite)]
     pub rest_time: Option<f64>,
     /// Image width in pixels.
-    #[arg(long, value_name = "W", default_value_t = 800)]
+    #[arg(long, value_name = "W", default_value_t = 800, allow_negative_numbers = true)]
     pub width: u32,
     /// Image height in pixels.
-    #[arg(long, value_name = "H", default_value_t = 600)]
+    #[arg(long, value_name = "H", default_value_t = 600, allow_negative_numbers = true)]
     pub height: u32,
     /// Output PNG.
     #[arg(short, long, value_name = "OUT.png")]

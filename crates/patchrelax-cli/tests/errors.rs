@@ -37,8 +37,12 @@ fn unreadable_input_file() {
     let src = write(&grid_scene(&[]), &dir, "locked.usda");
     std::fs::set_permissions(&src, std::fs::Permissions::from_mode(0o000)).unwrap();
     if std::fs::read(&src).is_ok() {
-        eprintln!("skipped: running as root, permissions do not stop reading");
-        return;
+        // Root reads whatever the permissions say; a write-only /proc file (reading it fails with EINVAL) is
+        // unreadable for root too.
+        std::fs::remove_file(&src).unwrap();
+        std::os::unix::fs::symlink("/proc/self/clear_refs", &src).unwrap();
+        assert!(std::fs::read(&src).is_err(), "/proc/self/clear_refs is readable here: no unreadable file to test");
+        eprintln!("root: testing an unreadable input through a symlink to /proc/self/clear_refs");
     }
     fails(&dir, &src, &[], &["locked.usda", "cannot read"]);
 }
@@ -214,32 +218,54 @@ fn output_folder_missing() {
     assert!(!dir.path("missing").exists());
 }
 
+/// A folder no one may create files in, with what makes it so: mode 555 (not root); as root, the immutable
+/// attribute (needs CAP_LINUX_IMMUTABLE), else /sys (sysfs refuses new files, and containers mount it read-only).
+fn read_only_folder(dir: &TempDir) -> Option<(std::path::PathBuf, &'static str)> {
+    use std::os::unix::fs::PermissionsExt;
+    let ro = dir.sub("ro");
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let probe = ro.join("probe");
+    if std::fs::write(&probe, b"").is_err() {
+        return Some((ro, "mode 555"));
+    }
+    let _ = std::fs::remove_file(&probe);
+    let chattr = std::process::Command::new("chattr").arg("+i").arg(&ro).output();
+    if chattr.is_ok_and(|o| o.status.success()) {
+        if std::fs::write(&probe, b"").is_err() {
+            return Some((ro, "chattr +i"));
+        }
+        let _ = std::fs::remove_file(&probe);
+        let _ = std::process::Command::new("chattr").arg("-i").arg(&ro).output();
+    }
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let sys = std::path::PathBuf::from("/sys");
+    (sys.is_dir() && std::fs::write(sys.join(".patchrelax-probe"), b"").is_err()).then_some((sys, "/sys"))
+}
+
 #[test]
 fn output_folder_read_only() {
     use std::os::unix::fs::PermissionsExt;
     let dir = TempDir::new("readonly");
     let src = write(&grid_scene(&[]), &dir, "in.usda");
-    let ro = dir.sub("ro");
-    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
-    let probe = ro.join("probe");
-    let mut immutable = false;
-    if std::fs::write(&probe, b"").is_ok() {
-        // Root ignores permissions; the immutable attribute still stops writes.
-        let _ = std::fs::remove_file(&probe);
-        immutable = std::process::Command::new("chattr").arg("+i").arg(&ro).output().is_ok_and(|o| o.status.success());
-        if !immutable {
-            eprintln!("skipped: running as root without chattr, no folder is read-only");
-            std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
-            return;
-        }
-    }
-    let out = ro.join("o.usda");
+    let Some((ro, how)) = read_only_folder(&dir) else {
+        eprintln!("SKIPPED output_folder_read_only: root without chattr and without /sys; no folder is read-only");
+        return;
+    };
+    eprintln!("read-only folder {} ({how})", ro.display());
+    let out = ro.join(format!("o-{}.usda", std::process::id()));
     let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
-    if immutable {
+    if how == "chattr +i" {
         let _ = std::process::Command::new("chattr").arg("-i").arg(&ro).output();
     }
-    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
-    assert_fails(&r, &out, &["o.usda", "cannot write"], &[]);
+    if ro.starts_with(&dir.0) {
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+        assert_fails(&r, &out, &["o-", "cannot write"], &[]);
+    } else {
+        // /sys: check the contract without listing the folder.
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success() && stderr.lines().count() == 1 && stderr.contains("cannot write"), "{stderr}");
+        assert!(!out.exists());
+    }
 }
 
 #[test]

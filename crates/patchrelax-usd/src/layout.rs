@@ -65,6 +65,19 @@ pub fn resolve(
                 Error::Prim { reason, .. } => Error::prim(&input.file, path, format!("rest prim {target}: {reason}")),
                 other => other,
             })?;
+            let declared = rest.attribute("points").type_name().map_err(|e| input.attr_err(target, "points", &e))?;
+            if declared.is_none() {
+                let type_name = input.type_name(&rest)?;
+                let shown = if type_name.is_empty() { "an untyped prim".to_owned() } else { format!("a {type_name}") };
+                return Err(Error::prim(
+                    &input.file,
+                    path,
+                    format!(
+                        "rest prim {target} is {shown} without points; it must be a Mesh (or another point-based \
+                         prim) with this mesh's topology"
+                    ),
+                ));
+            }
             let (points, when) = read_points(input, &rest, "points", settings.rest_time)?;
             if has_topology(&rest) {
                 let rest_topo = input.topology(&rest)?;

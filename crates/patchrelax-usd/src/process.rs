@@ -143,6 +143,9 @@ fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
 
 /// The prims to relax: the given paths (checked), or every Mesh applying `PatchRelaxAPI`.
 fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
+    // Traverse the whole stage even for explicit prims: openusd reports composition errors (a missing reference
+    // anywhere) only for what was composed, and `relax` must refuse the same stages `info` refuses.
+    let meshes = input.meshes()?;
     if !explicit.is_empty() {
         let mut out: Vec<String> = Vec::new();
         for p in explicit {
@@ -153,7 +156,6 @@ fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
         }
         return Ok(out);
     }
-    let meshes = input.meshes()?;
     let selected: Vec<&read::MeshEntry> = meshes.iter().filter(|m| m.has_api).collect();
     if selected.is_empty() {
         input.check_composition()?;

@@ -33,7 +33,9 @@ pub fn open(path: &Path) -> Result<Input> {
     if !meta.is_file() {
         return Err(fail(crate::guard::not_regular(&meta).into()));
     }
-    std::fs::File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    // Read one byte: some files open but cannot be read (permissions, a write-only /proc file).
+    std::io::Read::read(&mut std::fs::File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?, &mut [0u8; 1])
+        .map_err(|e| fail(format!("cannot read: {e}")))?;
     let name = path.to_str().ok_or_else(|| fail("path is not valid UTF-8".into()))?;
     // Every layer is checked by the guarded resolver before openusd decodes it; a panic is a one-line error.
     let stage = crate::guard::contain(&file, || {
@@ -119,6 +121,21 @@ impl Input {
             let shown =
                 if type_name.is_empty() { "an untyped prim".to_owned() } else { format!("of type {type_name}") };
             return Err(Error::prim(&self.file, path, format!("is {shown}, not a Mesh")));
+        }
+        if !prim.is_active().map_err(|e| self.prim_err(path, &e))? {
+            return Err(Error::prim(
+                &self.file,
+                path,
+                "is inactive (active = false, or under an inactive prim): USD composes nothing there; activate it to \
+                 relax it",
+            ));
+        }
+        if prim.is_abstract().map_err(|e| self.prim_err(path, &e))? {
+            return Err(Error::prim(
+                &self.file,
+                path,
+                "is a class (abstract) prim, which USD does not draw; relax the prims that inherit it",
+            ));
         }
         if let Some(instance) = self.enclosing_instance(&prim)? {
             return Err(Error::prim(

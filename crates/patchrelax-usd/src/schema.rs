@@ -229,6 +229,9 @@ impl PrimSettings {
         if self.iterations == 0 {
             return Err(Error::prim(file, prim, "iterations is 0: nothing would be relaxed (use at least 1)"));
         }
+        if let Some(t) = self.rest_time.filter(|t| !t.is_finite()) {
+            return Err(Error::prim(file, prim, format!("rest time {t} is not a finite time code")));
+        }
         if self.layout == Layout::Current && self.alpha == 1.0 {
             return Err(Error::prim(
                 file,
