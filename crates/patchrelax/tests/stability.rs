@@ -1,6 +1,7 @@
 //! ALGORITHM.md §13 as a test: pose = rest + Gaussian noise (σ = 0.05 mean edge), α = 1, K = 400 iterations.
 //! With the default settings no run may end above its starting error, on every mesh × rotation × boundary × β row of
-//! the table; the literal method (kept selectable) is shown to diverge on the same data, so the test can fail.
+//! the table, and every row must make real progress (the RMS error of the movable vertices at least halves; ⅘ in
+//! pure surface mode); the literal method (kept selectable) is shown to diverge on the same data.
 
 mod common;
 
@@ -31,11 +32,58 @@ fn error(c: &Case, x: &[DVec3]) -> f64 {
 }
 
 fn run(c: &Case, s: &Settings) -> f64 {
+    error(c, &relaxed(c, s))
+}
+
+fn relaxed(c: &Case, s: &Settings) -> Vec<DVec3> {
     let rest = Rest::new(&c.stencils, &c.rest, s).unwrap();
     let mut x = c.noisy.clone();
     relax(&c.stencils, &rest, &mut x, s).unwrap();
     assert!(x.iter().all(|p| p.is_finite()));
-    error(c, &x)
+    x
+}
+
+/// Root-mean-square distance to the rest (in mean edges) over the vertices the settings let move (pinned
+/// boundary vertices keep their noise by definition).
+fn rms_free(c: &Case, x: &[DVec3], pinned: bool) -> f64 {
+    let free: Vec<usize> =
+        (0..x.len()).filter(|&i| !c.stencils.is_frozen(i) && !(pinned && c.stencils.is_boundary(i))).collect();
+    let sum: f64 = free.iter().map(|&i| (x[i] - c.rest[i]).length_squared()).sum();
+    (sum / free.len().max(1) as f64).sqrt() / c.unit
+}
+
+/// One row of the table: its label, β, the max error before and after, the free RMS error before and after.
+struct Row {
+    label: String,
+    beta: f64,
+    start: f64,
+    end: f64,
+    rms_start: f64,
+    rms_end: f64,
+}
+
+fn progress_table(base: &Settings) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for name in ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"] {
+        let c = case(name);
+        for rotation_mode in [RotationMode::Frames, RotationMode::Fit] {
+            for pin_boundary in [false, true] {
+                for surface_blend in [0.0, 0.8, 1.0] {
+                    let s = Settings { iterations: K, rotation_mode, pin_boundary, surface_blend, ..base.clone() };
+                    let x = relaxed(&c, &s);
+                    rows.push(Row {
+                        label: format!("{name} {rotation_mode:?} pinned={pin_boundary} beta={surface_blend}"),
+                        beta: surface_blend,
+                        start: error(&c, &c.noisy),
+                        end: error(&c, &x),
+                        rms_start: rms_free(&c, &c.noisy, pin_boundary),
+                        rms_end: rms_free(&c, &x, pin_boundary),
+                    });
+                }
+            }
+        }
+    }
+    rows
 }
 
 fn table(base: &Settings) -> Vec<(String, f64, f64)> {
@@ -58,9 +106,24 @@ fn table(base: &Settings) -> Vec<(String, f64, f64)> {
 
 #[test]
 fn defaults_never_end_above_the_starting_error_on_the_stability_table() {
-    let rows = table(&Settings::default());
-    let bad: Vec<_> = rows.iter().filter(|(_, start, end)| end > start).collect();
+    let rows = progress_table(&Settings::default());
+    let bad: Vec<_> = rows.iter().filter(|r| r.end > r.start).map(|r| &r.label).collect();
     assert!(bad.is_empty(), "unstable rows: {bad:#?}");
+}
+
+/// Real progress, not just "not worse" (which a relaxer that does nothing passes): on every row the RMS distance
+/// of the movable vertices to the rest at least halves. Pure surface mode (β = 1) slides along the noisy surface
+/// and cannot remove the noise normal to it (about √⅓ of the RMS), so there the bound is ⅘.
+#[test]
+fn defaults_make_real_progress_on_every_row_of_the_stability_table() {
+    let rows = progress_table(&Settings::default());
+    let bound = |beta: f64| if beta < 1.0 { 0.5 } else { 0.8 };
+    let bad: Vec<String> = rows
+        .iter()
+        .filter(|r| r.rms_end > bound(r.beta) * r.rms_start)
+        .map(|r| format!("{}: rms {:.4} -> {:.4} (bound {})", r.label, r.rms_start, r.rms_end, bound(r.beta)))
+        .collect();
+    assert!(bad.is_empty(), "rows without enough progress:\n{}", bad.join("\n"));
 }
 
 #[test]
