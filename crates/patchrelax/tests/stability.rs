@@ -47,7 +47,7 @@ fn relaxed(c: &Case, s: &Settings) -> Vec<DVec3> {
 /// boundary vertices keep their noise by definition).
 fn rms_free(c: &Case, x: &[DVec3], pinned: bool) -> f64 {
     let free: Vec<usize> =
-        (0..x.len()).filter(|&i| !c.stencils.is_frozen(i) && !(pinned && c.stencils.is_boundary(i))).collect();
+        (0..x.len()).filter(|&i| !(c.stencils.is_frozen(i) || pinned && c.stencils.is_boundary(i))).collect();
     let sum: f64 = free.iter().map(|&i| (x[i] - c.rest[i]).length_squared()).sum();
     (sum / free.len().max(1) as f64).sqrt() / c.unit
 }
