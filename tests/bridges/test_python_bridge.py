@@ -83,3 +83,85 @@ def test_errors_are_value_errors_with_core_message(mesh):
         relaxer.relax(pose, rotation_mode="spin")
     with pytest.raises(TypeError, match="unknown setting"):
         patchrelax.Relaxer(counts, indices, rest, iteratons=3)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.int64(2**32 + 15),
+        np.uint64(2**63),
+        np.int64(-(2**31) - 1),
+    ],
+)
+def test_indices_outside_int32_are_refused_naming_the_first(mesh, bad):
+    """int64/uint64 indices used to wrap silently (2**32 + 15 became 15): a wrong topology with no error."""
+    counts, indices, rest, _ = mesh
+    wide = indices.astype(type(bad))
+    wide[5] = bad
+    wide[9] = bad
+    with pytest.raises(ValueError, match=rf"^indices\[5\] = {int(bad)} is outside int32"):
+        patchrelax.Relaxer(counts, wide, rest)
+    as_list = indices.tolist()
+    as_list[7] = int(bad)
+    with pytest.raises(ValueError, match=r"^indices\[7\] = "):
+        patchrelax.Relaxer(counts, as_list, rest)
+    big_counts = counts.astype(np.int64)
+    big_counts[0] = 2**32 + 4
+    with pytest.raises(ValueError, match=r"^counts\[0\] = 4294967300 is outside int32"):
+        patchrelax.Relaxer(big_counts, indices, rest)
+
+
+def test_python_ints_beyond_int64_are_refused(mesh):
+    counts, indices, rest, _ = mesh
+    as_list = indices.tolist()
+    as_list[3] = 2**70
+    with pytest.raises(ValueError, match=r"^indices\[3\] = 1180591620717411303424 is outside int32"):
+        patchrelax.Relaxer(counts, as_list, rest)
+
+
+def test_float_indices_are_refused(mesh):
+    """A float index of 14.7 used to become 14."""
+    counts, indices, rest, _ = mesh
+    floats = indices.astype(np.float64)
+    floats[2] = 14.7
+    with pytest.raises(ValueError, match=r"^indices must be an array of integers, got dtype float64; e\.g\. indices\[2\] = "):
+        patchrelax.Relaxer(counts, floats, rest)
+    with pytest.raises(ValueError, match=r"^indices must be an array of integers, got dtype float64"):
+        patchrelax.Relaxer(counts, indices.astype(np.float64), rest)  # integral floats too: no silent cast
+    as_list = indices.tolist()
+    as_list[4] = 14.7
+    with pytest.raises(ValueError, match=r"^indices\[4\] = 14\.7 is not an integer$"):
+        patchrelax.Relaxer(counts, as_list, rest)
+    with pytest.raises(ValueError, match=r"^counts must be a 1-D array of integers, got shape"):
+        patchrelax.Relaxer(counts.reshape(-1, 1), indices, rest)
+    # Every integer dtype within range is fine and gives the same relaxer.
+    want = patchrelax.Relaxer(counts, indices, rest).relax(mesh[3])
+    for dtype in (np.int8, np.int16, np.int64, np.uint16, np.uint32, np.uint64):
+        if np.iinfo(dtype).max < indices.max():
+            continue
+        got = patchrelax.Relaxer(counts.astype(dtype), indices.astype(dtype), rest).relax(mesh[3])
+        assert np.array_equal(got, want), dtype
+
+
+def test_two_dimensional_mask_gets_a_clear_message(mesh):
+    counts, indices, rest, pose = mesh
+    relaxer = patchrelax.Relaxer(counts, indices, rest)
+    with pytest.raises(ValueError, match=r"^mask must be a 1-D array with one value per point, got an array of shape \[49, 1\]$"):
+        relaxer.relax(pose, mask=np.ones((49, 1)))
+    with pytest.raises(ValueError, match=r"^mask must be a 1-D array"):
+        patchrelax.Relaxer(counts, indices, rest, mask=np.ones((7, 7)))
+
+
+def test_one_relaxer_from_several_threads(mesh):
+    """Used to raise 'Already borrowed' when a second thread called relax while the first ran."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    counts, indices, rest, pose = mesh
+    relaxer = patchrelax.Relaxer(counts, indices, rest, iterations=200)
+    frames = [pose + np.float32(0.01 * k) * rest[:, [1, 2, 0]] for k in range(8)]
+    want = [patchrelax.Relaxer(counts, indices, rest, iterations=200).relax(f) for f in frames]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        got = list(pool.map(relaxer.relax, frames * 3))
+    for k, g in enumerate(got):
+        assert np.array_equal(g, want[k % len(frames)]), k
+    assert relaxer.stats["iterations"] == 200

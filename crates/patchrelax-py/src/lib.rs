@@ -7,12 +7,19 @@
 
 use numpy::ndarray::Array2;
 use numpy::{
-    AllowTypeChange, Element, IntoPyArray, PyArrayLike1, PyArrayLike2, PyReadonlyArray2, PyUntypedArrayMethods,
+    AllowTypeChange, Element, IntoPyArray, PyArrayLike1, PyArrayLike2, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
 };
 use patchrelax::{Anchor, BoundaryWeights, Point, Rest, RotationMode, Settings, Stats, Stencils, SurfaceMode};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
+use std::sync::Mutex;
+
+/// Lock a mutex; a panic while it was held cannot leave the core inconsistent (it is rebuilt or read only).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 fn value_error(e: patchrelax::Error) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -59,14 +66,7 @@ fn apply_settings(s: &mut Settings, kwargs: Option<&Bound<'_, PyDict>>) -> PyRes
             "step" => s.step = value.extract()?,
             "pin_boundary" => s.pin_boundary = value.extract()?,
             "tolerance" => s.tolerance = value.extract()?,
-            "mask" => {
-                s.mask = if value.is_none() {
-                    None
-                } else {
-                    let mask: PyArrayLike1<f64, AllowTypeChange> = value.extract()?;
-                    Some(mask.as_array().to_vec())
-                }
-            }
+            "mask" => s.mask = if value.is_none() { None } else { Some(mask_values(&value)?) },
             "rotation_mode" => {
                 s.rotation_mode = match text()?.as_str() {
                     "frames" => RotationMode::Frames,
@@ -145,6 +145,107 @@ mod names {
     }
 }
 
+/// `value` as a numpy array (`numpy.asarray`), with its shape and dtype for messages.
+fn as_array<'py>(value: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyAny>, Vec<usize>, String)> {
+    let array = value.py().import("numpy")?.call_method1("asarray", (value,))?;
+    let shape: Vec<usize> = array.getattr("shape")?.extract()?;
+    let dtype: String = array.getattr("dtype")?.str()?.extract()?;
+    Ok((array, shape, dtype))
+}
+
+/// A per-point mask: one number per point, 1-D.
+fn mask_values(value: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let (array, shape, dtype) = as_array(value)?;
+    if shape.len() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "mask must be a 1-D array with one value per point, got an array of shape {shape:?}"
+        )));
+    }
+    let mask: PyArrayLike1<'_, f64, AllowTypeChange> = array
+        .extract()
+        .map_err(|_| PyValueError::new_err(format!("mask must be an array of numbers, got dtype {dtype}")))?;
+    Ok(mask.as_array().to_vec())
+}
+
+/// Face vertex counts or indices (`name`): a 1-D array of integers (any integer dtype, or a list of ints), each
+/// within int32. Floats are refused (a float index such as 14.7 would silently become 14), and so is any entry
+/// outside int32 (an int64 of 2³² + 15 would wrap to 15); the message names the first bad entry.
+fn int32_array(name: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<i32>> {
+    if !value.hasattr("dtype")? {
+        // A list or other sequence: checked item by item (numpy would turn ints beyond int64 into floats).
+        return int32_items(name, value);
+    }
+    let (array, shape, dtype) = as_array(value)?;
+    if shape.len() != 1 {
+        return Err(PyValueError::new_err(format!("{name} must be a 1-D array of integers, got shape {shape:?}")));
+    }
+    if shape[0] == 0 {
+        return Ok(Vec::new());
+    }
+    let kind: String = array.getattr("dtype")?.getattr("kind")?.extract()?;
+    match kind.as_str() {
+        "i" | "u" => {}
+        "O" => return int32_items(name, &array.call_method0("tolist")?),
+        _ => {
+            let np = value.py().import("numpy")?;
+            let fractional = match kind.as_str() {
+                "f" => np.call_method1(
+                    "flatnonzero",
+                    (np.call_method1("not_equal", (&array, np.call_method1("round", (&array,))?))?,),
+                )?,
+                _ => np.call_method1("zeros", (0,))?,
+            };
+            let first = fractional;
+            let example = if first.len()? > 0 {
+                let k: usize = first.get_item(0)?.extract()?;
+                format!("; e.g. {name}[{k}] = {}", array.get_item(k)?.repr()?)
+            } else {
+                String::new()
+            };
+            return Err(PyValueError::new_err(format!(
+                "{name} must be an array of integers, got dtype {dtype}{example} (cast explicitly if intended)"
+            )));
+        }
+    }
+    let np = value.py().import("numpy")?;
+    let low = array.rich_compare(i32::MIN as i64, pyo3::basic::CompareOp::Lt)?;
+    let high = array.rich_compare(i32::MAX as i64, pyo3::basic::CompareOp::Gt)?;
+    let bad = np.call_method1("flatnonzero", (np.call_method1("logical_or", (low, high))?,))?;
+    if bad.len()? > 0 {
+        let k: usize = bad.get_item(0)?.extract()?;
+        let v = array.get_item(k)?.str()?;
+        return Err(PyValueError::new_err(format!(
+            "{name}[{k}] = {v} is outside int32 [-2147483648, 2147483647] ({dtype} array)"
+        )));
+    }
+    let narrow = array.call_method1("astype", ("int32",))?;
+    let ints: PyReadonlyArray1<'_, i32> = narrow.extract()?;
+    Ok(ints.as_array().to_vec())
+}
+
+/// The items of a sequence as int32, each an integer (a Python int or anything with `__index__`, not a bool or a
+/// float) within int32.
+fn int32_items(name: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<i32>> {
+    let mut out = Vec::new();
+    let items = value
+        .try_iter()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a 1-D array or sequence of integers")))?;
+    for (k, item) in items.enumerate() {
+        let item = item?;
+        let integer = !item.is_instance_of::<pyo3::types::PyBool>()
+            && !item.is_instance_of::<pyo3::types::PyFloat>()
+            && item.hasattr("__index__")?;
+        if !integer {
+            return Err(PyValueError::new_err(format!("{name}[{k}] = {} is not an integer", item.repr()?)));
+        }
+        let v = item.call_method0("__index__")?;
+        out.push(v.extract::<i32>().map_err(|_| {
+            PyValueError::new_err(format!("{name}[{k}] = {v} is outside int32 [-2147483648, 2147483647]"))
+        })?);
+    }
+    Ok(out)
+}
+
 /// Points of an `(N, 3)` array as xyz triples: borrowed when C-contiguous, copied otherwise.
 fn triples<T: Element + Copy>(array: &PyReadonlyArray2<'_, T>) -> PyResult<Vec<[T; 3]>> {
     let shape = array.shape();
@@ -172,11 +273,15 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 /// `relaxer.relax(points, **overrides)` per frame. Settings: iterations, alpha, surface_blend, step,
 /// pin_boundary, rotation_mode ('frames'|'fit'), anchor ('tangential'|'first'), surface_mode ('tangent'|'lift'),
 /// boundary_weights ('mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None).
-#[pyclass(module = "patchrelax")]
+///
+/// One Relaxer may be used from several threads: calls run one at a time (each with the GIL released), so
+/// threads relaxing different frames with one relaxer get the same answers as one thread would.
+#[pyclass(module = "patchrelax", frozen)]
 struct Relaxer {
-    core: Core,
+    core: Mutex<Core>,
+    point_count: usize,
     settings: Settings,
-    stats: Stats,
+    stats: Mutex<Stats>,
 }
 
 #[pymethods]
@@ -185,16 +290,16 @@ impl Relaxer {
     #[pyo3(signature = (counts, indices, rest, **settings))]
     fn new(
         py: Python<'_>,
-        counts: PyArrayLike1<'_, i32, AllowTypeChange>,
-        indices: PyArrayLike1<'_, i32, AllowTypeChange>,
+        counts: &Bound<'_, PyAny>,
+        indices: &Bound<'_, PyAny>,
         rest: &Bound<'_, PyAny>,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let mut s = Settings::default();
         apply_settings(&mut s, settings)?;
         let rest_points = rest_points(rest)?;
-        let counts = counts.as_array().to_vec();
-        let indices = indices.as_array().to_vec();
+        let counts = int32_array("counts", counts)?;
+        let indices = int32_array("indices", indices)?;
         let core = py
             .detach(|| {
                 let stencils = Stencils::from_polygons(&counts, &indices, rest_points.len())?;
@@ -203,14 +308,15 @@ impl Relaxer {
                 Ok(Core { stencils, rest_points, rest, rest_settings: s.clone() })
             })
             .map_err(value_error)?;
-        Ok(Relaxer { core, settings: s, stats: Stats::default() })
+        let point_count = core.stencils.len();
+        Ok(Relaxer { core: Mutex::new(core), point_count, settings: s, stats: Mutex::new(Stats::default()) })
     }
 
     /// Relax `points` (`(N, 3)` float32 or float64; other numbers are taken as float64) and return the relaxed
     /// points as a new array of the same dtype. Keyword settings override the relaxer's for this call only.
     #[pyo3(signature = (points, **overrides))]
     fn relax<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         points: &Bound<'py, PyAny>,
         overrides: Option<&Bound<'py, PyDict>>,
@@ -230,7 +336,7 @@ impl Relaxer {
     /// Number of mesh points.
     #[getter]
     fn point_count(&self) -> usize {
-        self.core.stencils.len()
+        self.point_count
     }
 
     /// The relaxer's settings as a dict of keyword arguments.
@@ -255,26 +361,31 @@ impl Relaxer {
     /// Statistics of the last `relax` call: iterations, last_step, converged, frozen_vertices, skipped_updates.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let stats = *lock(&self.stats);
         let d = PyDict::new(py);
-        d.set_item("iterations", self.stats.iterations)?;
-        d.set_item("last_step", self.stats.last_step)?;
-        d.set_item("converged", self.stats.converged)?;
-        d.set_item("frozen_vertices", self.stats.frozen_vertices)?;
-        d.set_item("skipped_updates", self.stats.skipped_updates)?;
+        d.set_item("iterations", stats.iterations)?;
+        d.set_item("last_step", stats.last_step)?;
+        d.set_item("converged", stats.converged)?;
+        d.set_item("frozen_vertices", stats.frozen_vertices)?;
+        d.set_item("skipped_updates", stats.skipped_updates)?;
         Ok(d)
     }
 }
 
 impl Relaxer {
     /// Relax with the GIL released; the result as an `(N, 3)` array.
-    fn run<T>(&mut self, py: Python<'_>, mut points: Vec<[T; 3]>, settings: &Settings) -> PyResult<Array2<T>>
+    fn run<T>(&self, py: Python<'_>, mut points: Vec<[T; 3]>, settings: &Settings) -> PyResult<Array2<T>>
     where
         T: Element + Copy + Send,
         [T; 3]: Point,
     {
-        let core = &mut self.core;
-        let stats = py.detach(|| core.relax(&mut points, settings)).map_err(value_error)?;
-        self.stats = stats;
+        // The lock is taken with the GIL released, so a thread waiting for it never blocks the one holding it.
+        py.detach(|| -> patchrelax::Result<()> {
+            let stats = lock(&self.core).relax(&mut points, settings)?;
+            *lock(&self.stats) = stats;
+            Ok(())
+        })
+        .map_err(value_error)?;
         let n = points.len();
         Ok(Array2::from_shape_vec((n, 3), points.into_flattened()).expect("n × 3 elements"))
     }
