@@ -341,7 +341,8 @@ impl Crate<'_> {
         }
         if let Some(s) = find("PATHS") {
             let (paths, n) = (self.u64(s)?, self.u64(s + 8)?);
-            if paths > n {
+            // Pixar's writer counts one path more than it encodes (the empty path); allow slack, not 10⁹ more.
+            if paths > n.saturating_mul(2).saturating_add(1) {
                 return Err(format!("PATHS section claims {paths} paths but encodes {n}"));
             }
             let mut at = s + 16;
