@@ -50,7 +50,7 @@ impl Resolver for GuardedResolver {
         let bytes = self.0.open_asset(resolved)?.read_all()?;
         check_asset(&bytes)
             .map_err(|reason| io::Error::new(io::ErrorKind::InvalidData, format!("{name}: {reason}")))?;
-        Ok(Box::new(Cursor::new(bytes)))
+        Ok(Box::new(Checked(Cursor::new(bytes))))
     }
     fn get_extension<'a>(&self, asset_path: &'a str) -> &'a str {
         self.0.get_extension(asset_path)
@@ -67,6 +67,36 @@ impl Resolver for GuardedResolver {
     }
     fn identity(&self) -> String {
         self.0.identity()
+    }
+}
+
+/// A checked asset's bytes. `read_all` hands the buffer over instead of copying it (openusd reads whole layers),
+/// so the check costs no second copy of the file in memory.
+struct Checked(Cursor<Vec<u8>>);
+
+impl Read for Checked {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        self.0.read(buf)
+    }
+}
+
+impl io::Seek for Checked {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        self.0.seek(pos)
+    }
+}
+
+impl Asset for Checked {
+    fn size(&self) -> io::Result<u64> {
+        Ok(self.0.get_ref().len() as u64)
+    }
+    fn read_all(&mut self) -> io::Result<Vec<u8>> {
+        if self.0.position() == 0 {
+            return Ok(std::mem::take(self.0.get_mut()));
+        }
+        let mut rest = Vec::new();
+        self.0.read_to_end(&mut rest)?;
+        Ok(rest)
     }
 }
 
