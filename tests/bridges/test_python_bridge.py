@@ -165,3 +165,32 @@ def test_one_relaxer_from_several_threads(mesh):
     for k, g in enumerate(got):
         assert np.array_equal(g, want[k % len(frames)]), k
     assert relaxer.stats["iterations"] == 200
+
+
+def test_ctrl_c_interrupts_a_long_relax():
+    """Relaxer.relax used to hold the caller until the whole run ended; now Ctrl-C raises KeyboardInterrupt."""
+    import _thread
+    import threading
+    import time
+
+    n = 120
+    jj, ii = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    rest = np.stack([ii.ravel(), jj.ravel(), np.zeros(n * n)], axis=1).astype(np.float32)
+    counts = np.full((n - 1) ** 2, 4, dtype=np.int32)
+    a = (jj[:-1, :-1] * n + ii[:-1, :-1]).ravel()
+    indices = np.stack([a, a + 1, a + n + 1, a + n], axis=1).ravel().astype(np.int32)
+    pose = rest + np.random.default_rng(3).normal(0, 0.1, rest.shape).astype(np.float32)
+    relaxer = patchrelax.Relaxer(counts, indices, rest)
+    start = time.monotonic()
+    relaxer.relax(pose, iterations=20)
+    per_iteration = (time.monotonic() - start) / 20
+    iterations = int(4.0 / max(per_iteration, 1e-6))  # about 4 s uninterrupted
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        relaxer.relax(pose, iterations=iterations)
+    elapsed = time.monotonic() - start
+    assert elapsed < 2.0, f"KeyboardInterrupt came after {elapsed:.1f} s of an ~4 s run"
+    # The relaxer still works (the next call waits for the abandoned run to finish).
+    assert relaxer.relax(pose, iterations=2).shape == pose.shape

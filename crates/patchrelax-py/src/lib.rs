@@ -14,7 +14,7 @@ use patchrelax::{Anchor, BoundaryWeights, Point, Rest, RotationMode, Settings, S
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 /// Lock a mutex; a panic while it was held cannot leave the core inconsistent (it is rebuilt or read only).
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -278,10 +278,10 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 /// threads relaxing different frames with one relaxer get the same answers as one thread would.
 #[pyclass(module = "patchrelax", frozen)]
 struct Relaxer {
-    core: Mutex<Core>,
+    core: Arc<Mutex<Core>>,
+    stats: Arc<Mutex<Stats>>,
     point_count: usize,
     settings: Settings,
-    stats: Mutex<Stats>,
 }
 
 #[pymethods]
@@ -309,7 +309,8 @@ impl Relaxer {
             })
             .map_err(value_error)?;
         let point_count = core.stencils.len();
-        Ok(Relaxer { core: Mutex::new(core), point_count, settings: s, stats: Mutex::new(Stats::default()) })
+        let (core, stats) = (Arc::new(Mutex::new(core)), Arc::new(Mutex::new(Stats::default())));
+        Ok(Relaxer { core, stats, point_count, settings: s })
     }
 
     /// Relax `points` (`(N, 3)` float32 or float64; other numbers are taken as float64) and return the relaxed
@@ -373,19 +374,41 @@ impl Relaxer {
 }
 
 impl Relaxer {
-    /// Relax with the GIL released; the result as an `(N, 3)` array.
+    /// Relax on a worker thread with the GIL released, honouring Ctrl-C; the result as an `(N, 3)` array.
     fn run<T>(&self, py: Python<'_>, mut points: Vec<[T; 3]>, settings: &Settings) -> PyResult<Array2<T>>
     where
-        T: Element + Copy + Send,
+        T: Element + Copy + Send + 'static,
         [T; 3]: Point,
     {
-        // The lock is taken with the GIL released, so a thread waiting for it never blocks the one holding it.
-        py.detach(|| -> patchrelax::Result<()> {
-            let stats = lock(&self.core).relax(&mut points, settings)?;
-            *lock(&self.stats) = stats;
-            Ok(())
-        })
-        .map_err(value_error)?;
+        // The relaxation runs on its own thread while this one, GIL released, waits in slices of POLL and checks
+        // for signals between them: Ctrl-C raises KeyboardInterrupt within a slice instead of after the whole
+        // run. An abandoned run finishes in the background (the core has no cancellation point) and its result
+        // is dropped; the next call waits for it on the core's lock, which is always taken without the GIL.
+        const POLL: std::time::Duration = std::time::Duration::from_millis(50);
+        let (core, stats, settings) = (Arc::clone(&self.core), Arc::clone(&self.stats), settings.clone());
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::Builder::new()
+            .name("patchrelax-relax".into())
+            .spawn(move || {
+                let result = lock(&core).relax(&mut points, &settings).map(|s| {
+                    *lock(&stats) = s;
+                    points
+                });
+                let _ = tx.send(result);
+            })
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("cannot start the relax thread: {e}")))?;
+        let mut rx = rx;
+        let points = loop {
+            let (received, back) = py.detach(move || (rx.recv_timeout(POLL), rx));
+            rx = back;
+            match received {
+                Ok(result) => break result.map_err(value_error)?,
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(pyo3::exceptions::PyRuntimeError::new_err("the relax thread panicked"));
+                }
+            }
+        };
         let n = points.len();
         Ok(Array2::from_shape_vec((n, 3), points.into_flattened()).expect("n × 3 elements"))
     }
