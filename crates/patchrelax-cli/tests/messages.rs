@@ -207,3 +207,21 @@ fn a_missing_reference_anywhere_fails_relax_like_info() {
     let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap(), "--prim", "/Root/grid"]);
     assert_fails(&r, &out, &["in.usda", "gone.usda"], &["in.usda"]);
 }
+
+#[test]
+fn inactive_and_class_meshes_are_not_found_by_discovery() {
+    // Both carry PatchRelaxAPI, but USD composes neither into the scene: without --prim nothing is relaxed, and
+    // the message says no Mesh applies the API rather than writing overs for them.
+    let text = ODD_PRIMS
+        .replace(
+            "def Mesh \"off\" (active = false)",
+            "def Mesh \"off\" (active = false\n        prepend apiSchemas = [\"PatchRelaxAPI\"])",
+        )
+        .replace("class Mesh \"proto\" {", "class Mesh \"proto\" (prepend apiSchemas = [\"PatchRelaxAPI\"]) {");
+    let dir = TempDir::new("odd-discovery");
+    let src = dir.path("odd.usda");
+    std::fs::write(&src, text).unwrap();
+    let out = dir.path("o.usda");
+    let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_fails(&r, &out, &["odd.usda", "no Mesh applies PatchRelaxAPI", "/Root/good"], &["odd.usda"]);
+}
