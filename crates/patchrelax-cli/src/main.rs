@@ -14,6 +14,7 @@ mod progress;
 mod relax;
 mod render_cmd;
 mod shapes;
+mod signals;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
@@ -65,12 +66,16 @@ pub fn version_text() -> String {
 }
 
 fn main() -> ExitCode {
+    signals::install();
     // `--version` (long form; `-V` stays the bare version). Computed at run time so that run-time facts can join
     // it; clap wants a `&'static str`, and this one string lives as long as the process anyway.
     let version: &'static str = Box::leak(version_text().into_boxed_str());
     let matches = Cli::command().long_version(version).get_matches();
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
-    let result = match cli.command {
+    // Panics become the usual one-line error (reader panics on crafted files are already caught closer to the
+    // read and name the file; this is the last line).
+    patchrelax_usd::guard::quiet_panics();
+    let result = patchrelax_usd::guard::caught(|| match cli.command {
         Command::Relax(args) => relax::run(*args),
         Command::Info(args) => info::run(args),
         Command::Core(args) => core_cmd::run(args),
@@ -78,7 +83,8 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Render(args) => render_cmd::run(*args),
-    };
+    })
+    .unwrap_or_else(|e| Err(format!("internal error: {e}")));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
@@ -88,9 +94,41 @@ fn main() -> ExitCode {
     }
 }
 
-/// Size rayon's global pool (`--threads`); 0 or absent keeps rayon's default (one thread per core).
+/// The most `--threads` accepts: four per available core (more only adds scheduling overhead).
+pub fn max_threads() -> usize {
+    4 * std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+/// Parse `--threads N`: a whole number in `1..=max_threads()`.
+pub fn parse_threads(s: &str) -> Result<usize, String> {
+    let max = max_threads();
+    match s.trim().parse::<i64>() {
+        Ok(n) if (1..=max as i64).contains(&n) => Ok(n as usize),
+        _ => Err(format!("must be a whole number from 1 to {max} (4 x the available cores), got {s:?}")),
+    }
+}
+
+/// Parse a number that must be finite (time codes).
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(format!("must be a finite number, got {s:?}")),
+        Err(_) => Err(format!("{s:?} is not a number")),
+    }
+}
+
+/// Parse a whole number >= 0 (iteration counts), with a message that speaks for negative values too.
+pub fn parse_count(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n) if (0..=u32::MAX as i64).contains(&n) => Ok(n as u32),
+        _ => Err(format!("must be a whole number from 0 to {}, got {s:?}", u32::MAX)),
+    }
+}
+
+/// Size rayon's global pool (`--threads`, already range-checked); absent keeps rayon's default (one thread per
+/// core).
 pub fn init_threads(threads: Option<usize>) -> CliResult {
-    if let Some(n) = threads.filter(|&n| n > 0) {
+    if let Some(n) = threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()

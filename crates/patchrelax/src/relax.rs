@@ -10,7 +10,7 @@
 #![allow(clippy::unnecessary_cast)]
 
 use crate::displacement::{Pass, update};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::kernel::{
     Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, fit_direct_blocks, fit_state_blocks, flat,
     smoothed_blocks, state_blocks,
@@ -54,6 +54,14 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
     let mut x = check_points("pose", points, stencils.len())?;
     let stats = relax_points(stencils, rest, &mut x, settings);
     write_points(points, &x);
+    // Never hand back non-finite points: checked after the write-back, so a value that overflows the caller's
+    // float type (f32) is caught too.
+    check_points("relaxed", points, stencils.len()).map_err(|e| match e {
+        Error::NonFinite { vertex, x, y, z, .. } => {
+            Error::NonFiniteResult { vertex, iterations: settings.iterations, x, y, z }
+        }
+        other => other,
+    })?;
     Ok(stats)
 }
 
