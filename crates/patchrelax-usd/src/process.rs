@@ -173,30 +173,106 @@ fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
     Ok(selected.into_iter().map(|m| m.path.clone()).collect())
 }
 
-/// Relax one mesh; returns its output layer data and its report entry.
+/// One mesh's relax: read it, build its stencils and rest, relax the selected frames, derive extent and normals.
 fn relax_prim(
     input: &Input,
     path: &str,
     job: &Job,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(PrimOutput, PrimReport)> {
-    let file = input.file.as_str();
     let mut timings = PrimTimings::default();
     let t = Instant::now();
+    let mut mesh = read_mesh(input, path, job)?;
+    timings.read = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let prepared = prepare(input.file.as_str(), path, &mesh)?;
+    timings.setup = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let relaxed = relax_frames(input.file.as_str(), path, &mut mesh, &prepared, progress)?;
+    timings.relax = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let (extents, normals) = derive(&mesh);
+    timings.derived = t.elapsed().as_secs_f64();
+
+    let report = PrimReport {
+        path: path.to_owned(),
+        rest: mesh.rest.describe(),
+        points: mesh.point_count(),
+        faces: mesh.topo.counts.len(),
+        frames: relaxed.frames,
+        copied_frames: relaxed.copied,
+        stats: relaxed.stats,
+        normals: normals
+            .iter()
+            .map(|n| match n.interpolation {
+                Some(i) => format!("{} ({}, recomputed)", n.attr, i.token()),
+                None => format!("{} (blocked)", n.attr),
+            })
+            .collect(),
+        settings: mesh.settings,
+        timings,
+    };
+    let output = PrimOutput { path: path.to_owned(), times: mesh.times, points: mesh.poses, extents, normals };
+    Ok((output, report))
+}
+
+/// Everything read from the stage for one mesh.
+struct MeshInput {
+    settings: PrimSettings,
+    topo: read::Topology,
+    /// Stage times of the `points` samples (`None`: a default value only).
+    times: Option<Vec<f64>>,
+    /// Which of them `--frames` selects.
+    selected: Vec<bool>,
+    poses: Vec<Vec<[f32; 3]>>,
+    rest: Rest,
+    /// Per-run core settings (with the mask primvar read) and the rest settings.
+    core: patchrelax::Settings,
+    rest_settings: patchrelax::RestSettings,
+    normals: Vec<NormalsOutput>,
+}
+
+impl MeshInput {
+    fn point_count(&self) -> usize {
+        self.poses[0].len()
+    }
+}
+
+/// Read a mesh's settings (schema, then overrides), topology, posed points, rest, mask and authored normals.
+fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
+    let file = input.file.as_str();
     let prim = input.mesh(path)?;
     let mut settings = PrimSettings::read(input, &prim)?;
     settings.apply(&job.overrides);
     settings.check(file, path)?;
     let topo = input.topology(&prim)?;
-
     let all_times = input.sample_times(&prim, "points")?;
     let times = (!all_times.is_empty()).then_some(all_times);
-    let selected: Vec<bool> = match (&times, job.frames) {
+    let selected = select_frames(file, path, times.as_deref(), job.frames)?;
+    let poses = input.read_vec3(&prim, "points", times.as_deref())?;
+    let point_count = poses[0].len();
+    let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
+    let mut core = settings.core();
+    if !settings.mask_primvar.is_empty() {
+        core.mask = Some(layout::read_mask(input, &prim, &settings.mask_primvar, point_count)?);
+    }
+    let normals = authored_normals(input, &prim)?;
+    let rest_settings = settings.rest();
+    Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, normals })
+}
+
+/// Which samples `--frames START:END` selects (all without it; the single default value when there are no samples);
+/// a range that selects none of the mesh's samples is an error naming them.
+fn select_frames(file: &str, path: &str, times: Option<&[f64]>, frames: Option<(f64, f64)>) -> Result<Vec<bool>> {
+    let selected: Vec<bool> = match (times, frames) {
         (Some(ts), Some((a, b))) => ts.iter().map(|t| (a..=b).contains(t)).collect(),
         (Some(ts), None) => vec![true; ts.len()],
         (None, _) => vec![true],
     };
-    if let (Some(ts), Some((a, b))) = (&times, job.frames)
+    if let (Some(ts), Some((a, b))) = (times, frames)
         && !selected.contains(&true)
     {
         let (first, last) = (ts[0], ts[ts.len() - 1]);
@@ -206,105 +282,103 @@ fn relax_prim(
             format!("no points samples in --frames {a}:{b} (its {} samples lie in {first}..{last})", ts.len()),
         ));
     }
-    let mut poses = input.read_vec3(&prim, "points", times.as_deref())?;
-    let point_count = poses[0].len();
-    let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
-    let mut core = settings.core();
-    let rest_settings = settings.rest();
-    if !settings.mask_primvar.is_empty() {
-        core.mask = Some(layout::read_mask(input, &prim, &settings.mask_primvar, point_count)?);
-    }
-    let normals = authored_normals(input, &prim)?;
-    timings.read = t.elapsed().as_secs_f64();
+    Ok(selected)
+}
 
-    let t = Instant::now();
-    let stencils = Stencils::from_polygons(&topo.counts, &topo.indices, point_count)
+/// The mesh's stencils and, for a fixed rest, its rest precompute (built once, shared by every frame).
+struct Prepared {
+    stencils: Stencils,
+    rest: Option<patchrelax::Rest>,
+}
+
+fn prepare(file: &str, path: &str, mesh: &MeshInput) -> Result<Prepared> {
+    let point_count = mesh.point_count();
+    let stencils = Stencils::from_polygons(&mesh.topo.counts, &mesh.topo.indices, point_count)
         .map_err(|e| Error::core(file, path, " (topology)", e))?;
-    core.validate(point_count).map_err(|e| Error::core(file, path, "", e))?;
-    let prepared = match &rest {
+    mesh.core.validate(point_count).map_err(|e| Error::core(file, path, "", e))?;
+    let rest = match &mesh.rest {
         Rest::Fixed { points, source } => Some(
-            patchrelax::Rest::new(&stencils, points, &rest_settings)
+            patchrelax::Rest::new(&stencils, points, &mesh.rest_settings)
                 .map_err(|e| Error::core(file, path, format!(" (rest {source})"), e))?,
         ),
         Rest::Current => None,
     };
-    timings.setup = t.elapsed().as_secs_f64();
+    Ok(Prepared { stencils, rest })
+}
 
-    let t = Instant::now();
-    let frame_count = selected.iter().filter(|s| **s).count();
+/// What relaxing a mesh's frames did: the relaxed and the copied sample times, and the core's stats per frame.
+struct Relaxed {
+    frames: Vec<Option<f64>>,
+    copied: Vec<f64>,
+    stats: Vec<FrameStats>,
+}
+
+/// Relax the selected frames in place, in parallel (each from its own input pose, A30); the first failure, in time
+/// order, is the error.
+fn relax_frames(
+    file: &str,
+    path: &str,
+    mesh: &mut MeshInput,
+    prepared: &Prepared,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Relaxed> {
+    let frame_count = mesh.selected.iter().filter(|s| **s).count();
     progress(Progress::Prim { index: 0, count: 1, path, frames: frame_count });
-    let results: Vec<Option<std::result::Result<Stats, (String, patchrelax::Error)>>> = poses
+    let (stencils, times, core, rest_settings) = (&prepared.stencils, &mesh.times, &mesh.core, &mesh.rest_settings);
+    let results: Vec<Option<std::result::Result<Stats, (String, patchrelax::Error)>>> = mesh
+        .poses
         .par_iter_mut()
-        .zip(selected.par_iter())
+        .zip(mesh.selected.par_iter())
         .enumerate()
         .map(|(i, (pose, &sel))| {
             if !sel {
                 return None;
             }
-            let at = match &times {
+            let at = match times {
                 Some(ts) => format!(" at time {}", ts[i]),
                 None => " at the default time".to_owned(),
             };
-            let result = match &prepared {
-                Some(r) => patchrelax::relax(&stencils, r, pose, &core).map_err(|e| (at, e)),
-                None => patchrelax::Rest::new(&stencils, pose, &rest_settings)
-                    .and_then(|r| patchrelax::relax(&stencils, &r, pose, &core))
+            let result = match &prepared.rest {
+                Some(r) => patchrelax::relax(stencils, r, pose, core).map_err(|e| (at, e)),
+                None => patchrelax::Rest::new(stencils, pose, rest_settings)
+                    .and_then(|r| patchrelax::relax(stencils, &r, pose, core))
                     .map_err(|e| (at, e)),
             };
             progress(Progress::Frame);
             Some(result)
         })
         .collect();
-    let mut stats = Vec::with_capacity(frame_count);
-    let mut frames = Vec::with_capacity(frame_count);
-    let mut copied = Vec::new();
+    let mut relaxed =
+        Relaxed { frames: Vec::with_capacity(frame_count), copied: Vec::new(), stats: Vec::with_capacity(frame_count) };
     for (i, r) in results.into_iter().enumerate() {
         let time = times.as_ref().map(|ts| ts[i]);
         match r {
-            None => copied.extend(time),
+            None => relaxed.copied.extend(time),
             Some(Err((at, e))) => return Err(Error::core(file, path, at, e)),
             Some(Ok(s)) => {
-                frames.push(time);
-                stats.push(FrameStats { time, stats: s });
+                relaxed.frames.push(time);
+                relaxed.stats.push(FrameStats { time, stats: s });
             }
         }
     }
-    timings.relax = t.elapsed().as_secs_f64();
+    Ok(relaxed)
+}
 
-    let t = Instant::now();
-    let extents: Vec<[[f32; 3]; 2]> = poses.par_iter().map(|p| derived::extent(p)).collect();
-    let normals_out: Vec<NormalsOutput> = normals
+/// Extent of every frame and the authored normals recomputed for the relaxed points (blocked ones stay blocked).
+fn derive(mesh: &MeshInput) -> (Vec<[[f32; 3]; 2]>, Vec<NormalsOutput>) {
+    let extents = mesh.poses.par_iter().map(|p| derived::extent(p)).collect();
+    let normals = mesh
+        .normals
         .iter()
         .map(|n| NormalsOutput {
             values: match n.interpolation {
-                Some(interp) => poses.par_iter().map(|p| derived::normals(&topo, p, interp)).collect(),
+                Some(interp) => mesh.poses.par_iter().map(|p| derived::normals(&mesh.topo, p, interp)).collect(),
                 None => Vec::new(),
             },
             ..n.clone()
         })
         .collect();
-    timings.derived = t.elapsed().as_secs_f64();
-
-    let report = PrimReport {
-        path: path.to_owned(),
-        settings,
-        rest: rest.describe(),
-        points: point_count,
-        faces: topo.counts.len(),
-        frames,
-        copied_frames: copied,
-        stats,
-        normals: normals_out
-            .iter()
-            .map(|n| match n.interpolation {
-                Some(i) => format!("{} ({}, recomputed)", n.attr, i.token()),
-                None => format!("{} (blocked)", n.attr),
-            })
-            .collect(),
-        timings,
-    };
-    let output = PrimOutput { path: path.to_owned(), times, points: poses, extents, normals: normals_out };
-    Ok((output, report))
+    (extents, normals)
 }
 
 /// The normals attributes the mesh authors (`normals`, `primvars:normals`) with their interpolation.
