@@ -36,10 +36,7 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
-    let mut stats = Stats {
-        frozen_vertices: (0..stencils.len()).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count(),
-        ..Stats::default()
-    };
+    let mut stats = Stats::start(stencils, rest);
     let mask = s.mask.as_deref();
     let input_normals = match (s.surface_blend > 0.0, s.surface_mode) {
         (true, SurfaceMode::Tangent) => input_normals(stencils, x),
@@ -102,17 +99,11 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
-        stats.iterations += 1;
-        stats.last_step = max_step / unit;
-        stats.skipped_updates += skipped;
-        if s.tolerance.is_some_and(|t| stats.last_step <= t) {
-            stats.converged = true;
+        if stats.record(max_step, unit, skipped, s.tolerance) {
             break;
         }
     }
-    stats.skipped_updates =
-        stats.skipped_updates.saturating_sub(stats.frozen_vertices as u64 * stats.iterations as u64);
-    stats
+    stats.finish()
 }
 
 /// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps

@@ -47,6 +47,31 @@ pub struct Stats {
     pub skipped_updates: u64,
 }
 
+impl Stats {
+    /// Stats of a loop that has not run yet: the vertices that never move counted.
+    pub(crate) fn start(stencils: &Stencils, rest: &Rest) -> Stats {
+        let frozen_vertices = (0..stencils.len()).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count();
+        Stats { frozen_vertices, ..Stats::default() }
+    }
+
+    /// Record one iteration (its longest step, in the rest's mean edge lengths `unit`, and its skipped vertices);
+    /// true when the stopping tolerance is reached.
+    pub(crate) fn record(&mut self, longest_step: f64, unit: f64, skipped: u64, tolerance: Option<f64>) -> bool {
+        self.iterations += 1;
+        self.last_step = longest_step / unit;
+        self.skipped_updates += skipped;
+        self.converged = tolerance.is_some_and(|t| self.last_step <= t);
+        self.converged
+    }
+
+    /// Close the loop: frozen vertices are not counted as skipped (they never move by definition).
+    pub(crate) fn finish(mut self) -> Stats {
+        self.skipped_updates =
+            self.skipped_updates.saturating_sub(self.frozen_vertices as u64 * self.iterations as u64);
+        self
+    }
+}
+
 /// Relax `points` in place against `rest` (§8). Points may be `[R; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; positions
 /// are f64 throughout. Fails on invalid settings, a wrong point count or non-finite points.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
@@ -142,10 +167,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let n = stencils.len();
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
-    let mut stats = Stats {
-        frozen_vertices: (0..n).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count(),
-        ..Stats::default()
-    };
+    let mut stats = Stats::start(stencils, rest);
     let mask = s.mask.as_deref();
     let input_normals = if s.surface_blend > 0.0 { reference::input_normals(stencils, x) } else { Vec::new() };
     let smoothed = s.rotation_smoothing && s.alpha != 0.0;
@@ -228,17 +250,11 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
-        stats.iterations += 1;
-        stats.last_step = max_step2.sqrt() / unit;
-        stats.skipped_updates += skipped;
-        if s.tolerance.is_some_and(|t| stats.last_step <= t) {
-            stats.converged = true;
+        if stats.record(max_step2.sqrt(), unit, skipped, s.tolerance) {
             break;
         }
     }
-    stats.skipped_updates =
-        stats.skipped_updates.saturating_sub(stats.frozen_vertices as u64 * stats.iterations as u64);
-    stats
+    stats.finish()
 }
 
 /// Second pass of a smoothed iteration for one vertex of the exact path, from the first pass's state: the
