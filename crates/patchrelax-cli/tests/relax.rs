@@ -255,6 +255,10 @@ fn version_names_the_version_and_the_commit_it_was_built_from() {
     // The SIMD level the core picked at run time, the same as the library reports in this process.
     let simd = out.lines().last().unwrap_or_default();
     assert_eq!(simd, format!("simd {} (block kernels, chosen at run time)", patchrelax::simd_level()), "{out}");
-    assert!(["avx512", "avx2+fma", "neon", "portable"].iter().any(|l| simd.starts_with(&format!("simd {l} "))));
+    assert!(
+        ["avx512", "avx2+fma", "fma", "neon", "portable", "none"]
+            .iter()
+            .any(|l| simd.starts_with(&format!("simd {l} ")))
+    );
     assert_eq!(ok(&["-V"]).trim(), concat!("patchrelax ", env!("CARGO_PKG_VERSION")));
 }

@@ -1,11 +1,12 @@
 //! Block kernels of one iteration (ALGORITHM.md §5–§6, the §13 rotation smoothing and the tangent surface mode):
 //! the same per-vertex formulas as the reference code, evaluated on [`LANES`] vertices of one valence at a time.
 //!
-//! Positions stay f64; each star's spokes `e_k = x_j − x_i` are formed in f64 and then measured in R (weights,
-//! Laplacian `v = Σ w e`, wedge normal, anchor frame, `R = F F̂ᵀ` and its quaternion, the smoothed rotation, the
-//! rotated rest offset). The displacement is added back to the f64 position. Every lane loop is straight-line code
-//! (selects, no branches) over structure-of-arrays data, so the compiler vectorises it across the lanes; each entry
-//! point is compiled for AVX-512, AVX2+FMA and NEON besides the portable baseline and picked at run time.
+//! Positions are f64 and so is the star arithmetic (`R`; the §10 invariants are tested to 1e-13, which f32 cannot
+//! meet): Laplacian `v = Σ w e`, wedge normal, anchor frame, `R = F F̂ᵀ` and its quaternion, the smoothed rotation,
+//! the rotated rest offset, with fused multiply-adds. Every lane loop is straight-line code (selects, no branches)
+//! over structure-of-arrays data, so the compiler vectorises it across the lanes; each entry point is compiled for
+//! AVX-512 and AVX2+FMA (x86-64) and NEON (aarch64) and picked at run time ([`simd_level`]). CPUs without fused
+//! multiply-add run the reference loop instead.
 //!
 //! A lane whose star is near a degenerate case (a spoke shorter than [`SPOKE_MARGIN`] × the longest, a wedge normal
 //! or anchor tangent that small) is reported back and recomputed by the exact reference code, so the fast path only
@@ -231,6 +232,41 @@ fn recip(x: R) -> R {
     y * (2.0 - x * y)
 }
 
+/// `a b + c` fused (one rounding). The block kernels run only where the CPU has fused multiply-add (x86-64 with
+/// FMA, aarch64: [`has_fma`]); elsewhere the reference loop runs, so the portable build never calls a software fma.
+#[inline(always)]
+fn mad(a: R, b: R, c: R) -> R {
+    a.mul_add(b, c)
+}
+
+/// `a·b` of two 3-vectors, fused.
+#[inline(always)]
+fn dot3(a: [R; 3], b: [R; 3]) -> R {
+    mad(a[0], b[0], mad(a[1], b[1], a[2] * b[2]))
+}
+
+/// `a × b`, fused.
+#[inline(always)]
+fn cross3(a: [R; 3], b: [R; 3]) -> [R; 3] {
+    [mad(a[1], b[2], -(a[2] * b[1])), mad(a[2], b[0], -(a[0] * b[2])), mad(a[0], b[1], -(a[1] * b[0]))]
+}
+
+/// True when this CPU has fused multiply-add, which the block kernels need to be fast.
+pub(crate) fn has_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        true
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        false
+    }
+}
+
 #[inline(always)]
 fn min(a: R, b: R) -> R {
     if a < b { a } else { b }
@@ -250,27 +286,27 @@ fn lane_frame<const N: usize>(e: &[[Lanes<R>; 3]; N], w: &[Lanes<R>; N], l: usiz
     let (mut vx, mut vy, mut vz) = (0.0 as R, 0.0 as R, 0.0 as R);
     let (mut nx, mut ny, mut nz) = (0.0 as R, 0.0 as R, 0.0 as R);
     for k in 0..N {
-        let (ax, ay, az) = (e[k][0][l], e[k][1][l], e[k][2][l]);
-        let s = ax * ax + ay * ay + az * az;
+        let a = [e[k][0][l], e[k][1][l], e[k][2][l]];
+        let s = dot3(a, a);
         min2 = min(min2, s);
         max2 = max(max2, s);
         let wk = w[k][l];
-        vx += wk * ax;
-        vy += wk * ay;
-        vz += wk * az;
+        vx = mad(wk, a[0], vx);
+        vy = mad(wk, a[1], vy);
+        vz = mad(wk, a[2], vz);
         let k1 = if k + 1 == N { 0 } else { k + 1 };
         let (bx, by, bz) = (e[k1][0][l], e[k1][1][l], e[k1][2][l]);
-        nx += ay * bz - az * by;
-        ny += az * bx - ax * bz;
-        nz += ax * by - ay * bx;
+        nx = mad(a[1], bz, mad(-a[2], by, nx));
+        ny = mad(a[2], bx, mad(-a[0], bz, ny));
+        nz = mad(a[0], by, mad(-a[1], bx, nz));
     }
-    let n2 = nx * nx + ny * ny + nz * nz;
+    let n2 = dot3([nx, ny, nz], [nx, ny, nz]);
     let inv_n = rsqrt(n2);
     let (nx, ny, nz) = (nx * inv_n, ny * inv_n, nz * inv_n);
     let (ax, ay, az) = (e[0][0][l], e[0][1][l], e[0][2][l]);
-    let d = ax * nx + ay * ny + az * nz;
-    let (tx, ty, tz) = (ax - d * nx, ay - d * ny, az - d * nz);
-    let t2 = tx * tx + ty * ty + tz * tz;
+    let d = dot3([ax, ay, az], [nx, ny, nz]);
+    let (tx, ty, tz) = (mad(-d, nx, ax), mad(-d, ny, ay), mad(-d, nz, az));
+    let t2 = dot3([tx, ty, tz], [tx, ty, tz]);
     let inv_t = rsqrt(t2);
     let (tx, ty, tz) = (tx * inv_t, ty * inv_t, tz * inv_t);
     // The f32 estimate in `rsqrt` bounds the scale: squared spoke lengths within [1e-18, 1e18].
@@ -279,7 +315,7 @@ fn lane_frame<const N: usize>(e: &[[Lanes<R>; 3]; N], w: &[Lanes<R>; N], l: usiz
     LaneFrame {
         v: [vx, vy, vz],
         t: [tx, ty, tz],
-        b: [ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx],
+        b: cross3([nx, ny, nz], [tx, ty, tz]),
         n: [nx, ny, nz],
         ok: spokes_ok & (frame_ok | !need_frame),
         frame_ok,
@@ -368,12 +404,11 @@ fn quat_from_rows(r0: [R; 3], r1: [R; 3], r2: [R; 3]) -> [R; 4] {
 /// Rotate `v` by the unit quaternion `q = [x, y, z, w]`.
 #[inline(always)]
 fn rotate(q: [R; 4], v: [R; 3]) -> [R; 3] {
-    let (qx, qy, qz, qw) = (q[0], q[1], q[2], q[3]);
+    let (u, qw) = ([q[0], q[1], q[2]], q[3]);
     // t = 2 q⃗ × v; v' = v + w t + q⃗ × t
-    let tx = 2.0 * (qy * v[2] - qz * v[1]);
-    let ty = 2.0 * (qz * v[0] - qx * v[2]);
-    let tz = 2.0 * (qx * v[1] - qy * v[0]);
-    [v[0] + qw * tx + (qy * tz - qz * ty), v[1] + qw * ty + (qz * tx - qx * tz), v[2] + qw * tz + (qx * ty - qy * tx)]
+    let t = cross3(u, v).map(|c| 2.0 * c);
+    let ut = cross3(u, t);
+    [mad(qw, t[0], v[0] + ut[0]), mad(qw, t[1], v[1] + ut[1]), mad(qw, t[2], v[2] + ut[2])]
 }
 
 /// `v̂ = F̂ l` and the tangent surface mode's `F̂ (l_x, l_y, keep·l_z)` of lane `l`.
@@ -382,12 +417,12 @@ fn rest_offsets<const N: usize>(b: &Block<N>, l: usize, keep: R) -> ([R; 3], [R;
     let (t, n, o) = (&b.rest_t, &b.rest_n, &b.offset);
     let (tx, ty, tz) = (t[0][l], t[1][l], t[2][l]);
     let (nx, ny, nz) = (n[0][l], n[1][l], n[2][l]);
-    let (bx, by, bz) = (ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx);
+    let [bx, by, bz] = cross3([nx, ny, nz], [tx, ty, tz]);
     let (lx, ly, lz) = (o[0][l], o[1][l], o[2][l]);
-    let planar = [lx * tx + ly * bx, lx * ty + ly * by, lx * tz + ly * bz];
-    let full = [planar[0] + lz * nx, planar[1] + lz * ny, planar[2] + lz * nz];
+    let planar = [mad(lx, tx, ly * bx), mad(lx, ty, ly * by), mad(lx, tz, ly * bz)];
+    let full = [mad(lz, nx, planar[0]), mad(lz, ny, planar[1]), mad(lz, nz, planar[2])];
     let lzs = keep * lz;
-    (full, [planar[0] + lzs * nx, planar[1] + lzs * ny, planar[2] + lzs * nz])
+    (full, [mad(lzs, nx, planar[0]), mad(lzs, ny, planar[1]), mad(lzs, nz, planar[2])])
 }
 
 /// Displacement of one lane from its Laplacian `v`, rotated rest offsets `rv` (3D) and `rvs` (surface share), and
@@ -395,12 +430,12 @@ fn rest_offsets<const N: usize>(b: &Block<N>, l: usize, keep: R) -> ([R; 3], [R;
 #[inline(always)]
 fn displacement(p: &Params, v: [R; 3], rv: [R; 3], rvs: [R; 3], n0: [R; 3]) -> [R; 3] {
     let a = p.alpha;
-    let d3 = [v[0] - a * rv[0], v[1] - a * rv[1], v[2] - a * rv[2]];
-    let ds = [v[0] - a * rvs[0], v[1] - a * rvs[1], v[2] - a * rvs[2]];
-    let dn = ds[0] * n0[0] + ds[1] * n0[1] + ds[2] * n0[2];
-    let st = [ds[0] - dn * n0[0], ds[1] - dn * n0[1], ds[2] - dn * n0[2]];
+    let d3: [R; 3] = std::array::from_fn(|c| mad(-a, rv[c], v[c]));
+    let ds: [R; 3] = std::array::from_fn(|c| mad(-a, rvs[c], v[c]));
+    let dn = dot3(ds, n0);
+    let st: [R; 3] = std::array::from_fn(|c| mad(-dn, n0[c], ds[c]));
     let (c3, cs) = (p.step * (1.0 - p.beta), p.step * p.beta);
-    [c3 * d3[0] + cs * st[0], c3 * d3[1] + cs * st[1], c3 * d3[2] + cs * st[2]]
+    std::array::from_fn(|c| mad(c3, d3[c], cs * st[c]))
 }
 
 /// Apply the mask and write `y_i = x_i + m_i d_i`. Every lane is written; lanes that did not take the fast path
@@ -500,7 +535,8 @@ fn state_block<const N: usize>(b: &Block<N>, x: &[f64], out: &StateOut, fallback
         let rb = [ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx];
         let (rt, rn) = ([tx, ty, tz], [nx, ny, nz]);
         // Row r of F F̂ᵀ: t_r t̂ᵀ + b_r b̂ᵀ + n_r n̂ᵀ.
-        let row = |r: usize| -> [R; 3] { std::array::from_fn(|c| f.t[r] * rt[c] + f.b[r] * rb[c] + f.n[r] * rn[c]) };
+        let row =
+            |r: usize| -> [R; 3] { std::array::from_fn(|c| mad(f.t[r], rt[c], mad(f.b[r], rb[c], f.n[r] * rn[c]))) };
         let ql = quat_from_rows(row(0), row(1), row(2));
         for c in 0..4 {
             q[c][l] = ql[c];
@@ -577,13 +613,13 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
         let mut sum = [0.0 as R; 4];
         for k in 0..N {
             let qk = [nq[k][0][l], nq[k][1][l], nq[k][2][l], nq[k][3][l]];
-            let dot = qk[0] * o[0] + qk[1] * o[1] + qk[2] * o[2] + qk[3] * o[3];
+            let dot = mad(qk[0], o[0], mad(qk[1], o[1], mad(qk[2], o[2], qk[3] * o[3])));
             let w = if dot < 0.0 { -b.weight[k][l] } else { b.weight[k][l] };
             for c in 0..4 {
-                sum[c] += w * qk[c];
+                sum[c] = mad(w, qk[c], sum[c]);
             }
         }
-        let len2 = sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2] + sum[3] * sum[3];
+        let len2 = mad(sum[0], sum[0], mad(sum[1], sum[1], mad(sum[2], sum[2], sum[3] * sum[3])));
         let own2 = o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3];
         let use_sum = len2 > 1e-12;
         let inv = rsqrt(len2);
@@ -625,7 +661,7 @@ fn fit_rotations<const N: usize>(
             for j in 0..3 {
                 let mut sum = fb.length2[l] * n[i][l] * rest_n[j][l];
                 for k in 0..N {
-                    sum += e[k][i][l] * fb.spoke[k][j][l];
+                    sum = mad(e[k][i][l], fb.spoke[k][j][l], sum);
                 }
                 c[i][j] = sum;
             }
@@ -658,8 +694,8 @@ fn fit_rotations<const N: usize>(
             let (mut f_cof, mut f_x) = (0.0 as R, 0.0 as R);
             for i in 0..3 {
                 for j in 0..3 {
-                    f_cof += cof[i][j] * cof[i][j];
-                    f_x += m[i][j] * m[i][j];
+                    f_cof = mad(cof[i][j], cof[i][j], f_cof);
+                    f_x = mad(m[i][j], m[i][j], f_x);
                 }
             }
             // γ = (‖X⁻ᵀ‖/‖X‖)^½ = r^¼ with r = ‖cof‖² / (det² ‖X‖²); without f64 square roots or divisions:
@@ -672,9 +708,9 @@ fn fit_rotations<const N: usize>(
             let keep = done[l];
             for i in 0..3 {
                 for j in 0..3 {
-                    let next = half_g * m[i][j] + half_inv_g * cof[i][j];
+                    let next = mad(half_g, m[i][j], half_inv_g * cof[i][j]);
                     let dv = next - m[i][j];
-                    change += dv * dv;
+                    change = mad(dv, dv, change);
                     x[i][j][l] = if keep { m[i][j] } else { next };
                 }
             }
@@ -818,6 +854,9 @@ fit_entry!(fit_state_blocks, fit_state_block, (x: &[f64], out: &StateOut, fallba
 
 /// The instruction set the block kernels run with on this CPU (what the run-time dispatch picks).
 pub fn simd_level() -> &'static str {
+    if !has_fma() {
+        return "none (no fused multiply-add: the reference loop runs)";
+    }
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f")
@@ -825,19 +864,16 @@ pub fn simd_level() -> &'static str {
             && std::arch::is_x86_feature_detected!("avx512dq")
             && std::arch::is_x86_feature_detected!("avx512bw")
             && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
         {
             return "avx512";
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if std::arch::is_x86_feature_detected!("avx2") {
             return "avx2+fma";
         }
+        "fma (portable vectors)"
     }
-    #[cfg(target_arch = "aarch64")]
+    #[cfg(not(target_arch = "x86_64"))]
     {
-        if std::arch::is_aarch64_feature_detected!("neon") {
-            return "neon";
-        }
+        if cfg!(target_arch = "aarch64") { "neon" } else { "portable" }
     }
-    "portable"
 }

@@ -100,8 +100,13 @@ pub fn has_block_kernels(settings: &Settings) -> bool {
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
     match rest.plan.as_ref() {
         // The kernels index points by the plan's vertex ids without bounds checks: only with the topology the
-        // plan was compiled for.
-        Some(plan) if has_block_kernels(s) && plan.point_count == x.len() && plan.point_count == stencils.len() => {
+        // plan was compiled for; and only on CPUs with fused multiply-add (elsewhere they would call a software fma).
+        Some(plan)
+            if has_block_kernels(s)
+                && crate::kernel::has_fma()
+                && plan.point_count == x.len()
+                && plan.point_count == stencils.len() =>
+        {
             relax_planned(stencils, rest, plan, x, s)
         }
         _ => reference::relax_points(stencils, rest, x, s),
