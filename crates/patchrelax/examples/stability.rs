@@ -1,7 +1,8 @@
 //! Reproduce the stability table of ALGORITHM.md §13: pose = rest + Gaussian noise (σ = 0.05 mean edge), α = 1,
 //! K iterations; prints max |x − rest| / mean edge per mesh, rotation mode, boundary handling and surface blend.
 //!
-//! `cargo run --release -p patchrelax --example stability -- [K] [literal|default]`
+//! `cargo run --release -p patchrelax --example stability -- [K] [literal|default]`; `STEP=τ`, `SIGMA=noise`
+//! (mean edges) and `MESHES=a.usda,b.usda` (from `tests/data/`) vary the table.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -16,14 +17,20 @@ fn main() {
         Some("literal") => (RestSettings::literal(), Settings::literal()),
         _ => (RestSettings::default(), Settings::default()),
     };
-    println!("K = {k}, base = {rest_base:?}");
+    // STEP=τ (default ½) and SIGMA=noise in mean edges (default 0.05) for exploring the stable range.
+    let step: f64 = std::env::var("STEP").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
+    let sigma: f64 = std::env::var("SIGMA").ok().and_then(|v| v.parse().ok()).unwrap_or(0.05);
+    let base = Settings { step, ..base };
+    println!("K = {k}, step = {step}, sigma = {sigma}, base = {rest_base:?}");
     println!("{:<22} {:<7} {:<7} {:>8} {:>8} {:>8}", "mesh", "rot", "bound", "b=0", "b=0.8", "b=1");
-    for name in ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"] {
+    let meshes = std::env::var("MESHES")
+        .unwrap_or("suzanne_cc0.usda,suzanne_cc1.usda,osd_catmark_pawn.usda,bunny_npm.usda".into());
+    for name in meshes.split(',') {
         let mesh = read_usda(name);
         let st = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.points.len()).unwrap();
         let l = mean_edge(&st, &mesh.points);
         let mut rng = Rng::new(7);
-        let noisy: Vec<_> = mesh.points.iter().map(|p| *p + 0.05 * l * rng.gaussian3()).collect();
+        let noisy: Vec<_> = mesh.points.iter().map(|p| *p + sigma * l * rng.gaussian3()).collect();
         for rot in [RotationMode::Frames, RotationMode::Fit] {
             for pin in [false, true] {
                 let mut row = Vec::new();
