@@ -16,9 +16,9 @@
 //! | [`displacement`] | §6 3D displacement `d = v − α R v̂`, blended with §7 |
 //! | [`surface`] | §7 surface-constrained lift |
 //! | `plan` | §8 precompute compiled for the block kernels: interior stars in blocks of one valence |
-//! | `kernel` | §5–§6 and §13 on blocks of vertices (f32 star arithmetic, SIMD across vertices, run-time dispatch) |
-//! | [`relax`] | §8 Jacobi loop (block kernels, exact path for the other vertices) |
-//! | [`reference`] | §8 the scalar f64 loop: the reference the block kernels are tested against |
+//! | `kernel` | §5–§6 and §13 on blocks of vertices (f64 star arithmetic with FMA, SIMD across vertices, run-time dispatch) |
+//! | [`relax`](mod@relax) | §8 Jacobi loop (block kernels, exact path for the other vertices) |
+//! | [`reference`](mod@reference) | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
 //! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!

@@ -4,7 +4,8 @@
 //! - **blocks**: interior, non-frozen stars with a rest chart and frame and a valence in
 //!   [`MIN_VALENCE`]`..=`[`MAX_VALENCE`], [`LANES`] vertices of one valence per block, structure of arrays: each
 //!   ring rotated so the anchor spoke comes first (the cyclic wedge normal does not depend on the ring's start), the
-//!   transfer weights in the same order, the rest frame's tangent and normal and the rest offset `F̂ᵀ v̂`, all in R.
+//!   transfer weights in the same order, the rest frame's tangent and normal and the rest offset `F̂ᵀ v̂`, in the
+//!   kernels' precision `R` (f64); with the `fit` rotation also each block's rest spokes ([`FitPlan`]).
 //!   Blocks are filled in vertex order, so the lanes of a block (and their neighbours) sit close in memory.
 //! - **exact**: everything else (boundary stars with their mirrored weights, irregular valences, stars without a
 //!   rest frame, the last partial block of each valence); these run the reference per-vertex code.

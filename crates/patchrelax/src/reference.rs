@@ -22,7 +22,7 @@ use rayon::prelude::*;
 /// Vertices per rayon task.
 const CHUNK: usize = 1024;
 
-/// [`crate::relax`] computed by the reference code only (every vertex through the scalar f64 per-vertex path), for
+/// [`crate::relax()`] computed by the reference code only (every vertex through the scalar f64 per-vertex path), for
 /// agreement tests and benchmarks.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;

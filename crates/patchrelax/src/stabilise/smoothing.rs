@@ -15,7 +15,7 @@ use glam::{DMat3, DQuat, DVec3};
 pub const NO_ROTATION: DQuat = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
 
 /// First pass of a smoothed iteration: vertex `i`'s own rotation `R_i = F_i F̂_iᵀ` ([`NO_ROTATION`] when it has
-/// none) and its [`laplacian`]; `None` when the vertex does not move (frozen, no rest chart, no rest frame).
+/// none) and its weighted Laplacian; `None` when the vertex does not move (frozen, no rest chart, no rest frame).
 #[inline]
 pub fn local_state(
     stencils: &Stencils,
