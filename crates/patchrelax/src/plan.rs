@@ -16,6 +16,7 @@ use crate::kernel::R;
 use crate::rest::Rest;
 use crate::stencil::Stencils;
 use glam::DMat3;
+use rayon::prelude::*;
 
 /// Vertices per block (one SIMD lane each).
 pub(crate) const LANES: usize = 8;
@@ -82,7 +83,6 @@ pub(crate) struct Plan {
 impl Plan {
     /// Compile the plan of `rest` on `stencils`.
     pub fn new(stencils: &Stencils, rest: &Rest) -> Plan {
-        let mut plan = Plan { point_count: stencils.len(), ..Plan::default() };
         let fast = |i: usize| {
             !stencils.is_frozen(i)
                 && !stencils.is_boundary(i)
@@ -90,60 +90,52 @@ impl Plan {
                 && rest.half_disk_weights(stencils, i).is_none()
                 && (MIN_VALENCE..=MAX_VALENCE).contains(&stencils.ring(i).len())
         };
-        // Exact capacities first, so the block vectors are allocated once.
-        let mut count = [0usize; MAX_VALENCE + 1];
+        // Sort the vertices by valence in vertex order (sequential, cheap); the last partial block of each valence
+        // goes to the exact path. Then build the blocks in parallel, each vector allocated once.
+        let mut by_valence: [Vec<u32>; MAX_VALENCE + 1] = Default::default();
+        let mut exact = Vec::new();
         for i in 0..stencils.len() {
             if fast(i) {
-                count[stencils.ring(i).len()] += 1;
+                by_valence[stencils.ring(i).len()].push(i as u32);
+            } else {
+                exact.push(i as u32);
             }
         }
-        plan.v3.reserve_exact(count[3] / LANES);
-        plan.v4.reserve_exact(count[4] / LANES);
-        plan.v5.reserve_exact(count[5] / LANES);
-        plan.v6.reserve_exact(count[6] / LANES);
-        plan.v7.reserve_exact(count[7] / LANES);
-        plan.v8.reserve_exact(count[8] / LANES);
-        let mut pending: [Vec<u32>; MAX_VALENCE + 1] = Default::default();
-        for i in 0..stencils.len() {
-            let n = stencils.ring(i).len();
-            if !fast(i) {
-                plan.exact.push(i as u32);
-                continue;
-            }
-            pending[n].push(i as u32);
-            if pending[n].len() == LANES {
-                plan.push(n, stencils, rest, &pending[n]);
-                pending[n].clear();
-            }
+        for ids in &mut by_valence {
+            let full = ids.len() / LANES * LANES;
+            exact.extend_from_slice(&ids[full..]);
+            ids.truncate(full);
         }
-        for p in &pending {
-            plan.exact.extend_from_slice(p);
+        exact.sort_unstable();
+        fn blocks<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Vec<Block<N>> {
+            ids.par_chunks(LANES).map(|lanes| block(stencils, rest, lanes)).collect()
         }
-        plan.exact.sort_unstable();
+        let mut plan = Plan {
+            v3: blocks(stencils, rest, &by_valence[3]),
+            v4: blocks(stencils, rest, &by_valence[4]),
+            v5: blocks(stencils, rest, &by_valence[5]),
+            v6: blocks(stencils, rest, &by_valence[6]),
+            v7: blocks(stencils, rest, &by_valence[7]),
+            v8: blocks(stencils, rest, &by_valence[8]),
+            exact,
+            point_count: stencils.len(),
+            fit: None,
+        };
         if let Some(fit) = &rest.fit {
-            let rest_points = &fit.points;
+            let p = &fit.points;
+            fn fits<const N: usize>(blocks: &[Block<N>], p: &[glam::DVec3]) -> Vec<FitBlock<N>> {
+                blocks.par_iter().map(|b| fit_block(b, p)).collect()
+            }
             plan.fit = Some(FitPlan {
-                v3: plan.v3.iter().map(|b| fit_block(b, rest_points)).collect(),
-                v4: plan.v4.iter().map(|b| fit_block(b, rest_points)).collect(),
-                v5: plan.v5.iter().map(|b| fit_block(b, rest_points)).collect(),
-                v6: plan.v6.iter().map(|b| fit_block(b, rest_points)).collect(),
-                v7: plan.v7.iter().map(|b| fit_block(b, rest_points)).collect(),
-                v8: plan.v8.iter().map(|b| fit_block(b, rest_points)).collect(),
+                v3: fits(&plan.v3, p),
+                v4: fits(&plan.v4, p),
+                v5: fits(&plan.v5, p),
+                v6: fits(&plan.v6, p),
+                v7: fits(&plan.v7, p),
+                v8: fits(&plan.v8, p),
             });
         }
         plan
-    }
-
-    fn push(&mut self, n: usize, stencils: &Stencils, rest: &Rest, ids: &[u32]) {
-        match n {
-            3 => self.v3.push(block(stencils, rest, ids)),
-            4 => self.v4.push(block(stencils, rest, ids)),
-            5 => self.v5.push(block(stencils, rest, ids)),
-            6 => self.v6.push(block(stencils, rest, ids)),
-            7 => self.v7.push(block(stencils, rest, ids)),
-            8 => self.v8.push(block(stencils, rest, ids)),
-            _ => unreachable!("valence {n} has no block kernel"),
-        }
     }
 
     /// Vertices compiled into blocks (the rest run the exact path).
