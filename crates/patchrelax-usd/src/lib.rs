@@ -2,7 +2,7 @@
 //!
 //! Opens a composed stage with the pure-Rust `openusd` crate, packs each selected Mesh's topology, posed points
 //! (every stage time sample) and rest points into plain arrays, calls the [`patchrelax`] core, and writes the
-//! relaxed points as a **new** `.usda` layer of `over`s; the input files are never touched.
+//! relaxed points as a **new** layer of `over`s (`.usdc` or `.usda`); the input files are never touched.
 //!
 //! | file | concept |
 //! |---|---|
@@ -11,6 +11,7 @@
 //! | [`layout`] | the rest layout: rest prim, rest time, rest attribute, current frame; the mask primvar |
 //! | [`derived`] | `extent` and normals recomputed from the relaxed points |
 //! | [`write`] | the output layer |
+//! | [`crate_repair`] | `.usdc` output: openusd's crate writer plus the repair of its two defects, verified |
 //! | [`preview`] | the preview root layer sublayering output over input |
 //! | [`process`] | the relax job tying it together, frames in parallel |
 //! | [`report`] | the job report (`--report`) |
@@ -20,6 +21,7 @@
 //! | [`error`] | errors naming file, prim, attribute, time |
 
 pub mod atomic;
+pub mod crate_repair;
 pub mod derived;
 pub mod error;
 pub mod guard;

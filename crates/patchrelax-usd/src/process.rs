@@ -30,7 +30,7 @@ use std::time::Instant;
 pub struct Job {
     /// Input stage (usda, usdc, usdz).
     pub input: PathBuf,
-    /// Output layer (`.usda`).
+    /// Output layer (`.usdc` or `.usd`: crate, `.usda`: text; see [`write::check_format`]).
     pub output: PathBuf,
     /// Prims to relax; empty: every Mesh applying `PatchRelaxAPI`.
     pub prims: Vec<String>,
@@ -130,9 +130,9 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
 fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
     write::check_format(&job.output)?;
     let mut dests = atomic::Destinations::new(&[&job.input]);
-    dests.add(&job.output, "output", &["usda"])?;
+    dests.add(&job.output, "output", &write::LAYER_EXTENSIONS)?;
     if let Some(p) = &job.preview {
-        write::check_format(p)?;
+        // The preview root only sublayers two files: it stays text, readable and editable.
         dests.add(p, "preview", &["usda"])?;
     }
     if let Some(p) = &job.report {

@@ -1,4 +1,4 @@
-//! The output layer: a new `.usda` layer holding only `over` prims on the relaxed meshes' paths with
+//! The output layer: a new layer holding only `over` prims on the relaxed meshes' paths with
 //!
 //! - `points` time samples at the same stage times as the input (or a default when the input had none),
 //! - `extent` recomputed per sample,
@@ -8,9 +8,10 @@
 //! `metersPerUnit`, `defaultPrim`) and a `customLayerData["patchRelax"]` dictionary with the tool version and the
 //! settings used per prim. Nothing else is authored and no input file is touched.
 //!
-//! The layer is built as plain `sdf::Data` and written with openusd's usda writer; each attribute's whole
-//! `timeSamples` map is set once (per-sample authoring rewrites the map every call). `.usdc` output is refused:
-//! openusd 0.6.0's crate writer produces files Pixar's USD cannot read.
+//! The layer is built as plain `sdf::Data`; each attribute's whole `timeSamples` map is set once (per-sample
+//! authoring rewrites the map every call). The format follows the destination's extension: `.usdc` and `.usd`
+//! are written as crate files through openusd's crate writer and the verified repair of its two defects
+//! ([`crate::crate_repair`]), `.usda` as text through openusd's usda writer. `.usdz` is refused.
 
 use crate::atomic::Staged;
 use crate::derived::Interpolation;
@@ -51,21 +52,33 @@ pub struct NormalsOutput {
     pub block_indices: bool,
 }
 
-/// Refuse output formats that cannot be written correctly; returns the accepted extension.
-pub fn check_format(dest: &Path) -> Result<()> {
+/// How a layer is written, from its destination's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// `.usda`: text.
+    Text,
+    /// `.usdc`, `.usd`: crate (binary).
+    Crate,
+}
+
+/// The format of an output layer at `dest`, or why it cannot be written.
+pub fn check_format(dest: &Path) -> Result<Format> {
     let ext = dest.extension().and_then(|e| e.to_str()).unwrap_or_default().to_ascii_lowercase();
     match ext.as_str() {
-        "usda" => Ok(()),
-        "usdc" | "usd" => Err(Error::output(
+        "usda" => Ok(Format::Text),
+        "usdc" | "usd" => Ok(Format::Crate),
+        "usdz" => Err(Error::output(
             dest,
-            "refusing to write binary USD: openusd 0.6.0's .usdc writer produces files Pixar's USD cannot read; \
-             write .usda instead (usdcat can convert it to .usdc)",
+            "cannot write a .usdz package (a zip archive of layers and assets, which openusd 0.6.0 cannot \
+             write); write .usdc (or .usda) and package it with Pixar's usdzip",
         )),
-        "usdz" => Err(Error::output(dest, "cannot write .usdz packages; write .usda instead")),
-        "" => Err(Error::output(dest, "has no extension; write a .usda file")),
-        other => Err(Error::output(dest, format!("unknown extension .{other}; write a .usda file"))),
+        "" => Err(Error::output(dest, "has no extension; write a .usdc or .usda file")),
+        other => Err(Error::output(dest, format!("unknown extension .{other}; write a .usdc or .usda file"))),
     }
 }
+
+/// Output layer extensions accepted by [`check_format`].
+pub const LAYER_EXTENSIONS: [&str; 3] = ["usdc", "usda", "usd"];
 
 /// Build the output layer. Takes the prims by value to move their arrays into the layer.
 pub fn build(meta: &LayerMetadata, prims: Vec<PrimOutput>, custom: Value) -> Result<sdf::Data> {
@@ -164,8 +177,15 @@ fn author_attr(
     Ok(())
 }
 
-/// Write a layer as usda text into a staged temporary file next to `dest`.
+/// Write a layer into a staged temporary file next to `dest`, in the format its extension names (see
+/// [`check_format`]). A crate layer whose repair cannot be verified is refused: nothing is written.
 pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
+    if check_format(dest)? == Format::Crate {
+        let bytes = crate::crate_repair::write(data).map_err(|reason| {
+            Error::output(dest, format!("refusing to write a .usdc layer Pixar's USD could misread: {reason}"))
+        })?;
+        return Staged::write(dest, |w| w.write_all(&bytes));
+    }
     let mut failure = None;
     let staged = Staged::write(dest, |w| {
         let mut adapter = IoAdapter(w);
@@ -199,7 +219,9 @@ pub fn dictionary(pairs: impl IntoIterator<Item = (String, Value)>) -> Value {
 }
 
 /// A JSON value (the serialised settings) as a USD dictionary value: objects become dictionaries, numbers
-/// doubles (integers ints), strings strings, `null` is left out.
+/// doubles (integers ints), strings strings, `null` is left out. Arrays become typed arrays (`int[]`,
+/// `double[]`, `string[]`, `bool[]`; an empty one `string[]`); a mixed or nested array becomes its JSON text, as
+/// USD has no heterogeneous array a crate file can hold.
 pub fn from_json(v: &serde_json::Value) -> Option<Value> {
     use serde_json::Value as J;
     match v {
@@ -210,9 +232,27 @@ pub fn from_json(v: &serde_json::Value) -> Option<Value> {
             _ => n.as_f64().map(Value::Double),
         },
         J::String(s) => Some(Value::String(s.clone())),
-        J::Array(a) => Some(Value::ValueVec(a.iter().filter_map(from_json).collect())),
+        J::Array(a) => Some(array_from_json(a).unwrap_or_else(|| Value::String(v.to_string()))),
         J::Object(o) => Some(dictionary(o.iter().filter_map(|(k, v)| from_json(v).map(|v| (k.clone(), v))))),
     }
+}
+
+fn array_from_json(a: &[serde_json::Value]) -> Option<Value> {
+    let ints: Option<Vec<i32>> = a.iter().map(|x| x.as_i64().and_then(|i| i32::try_from(i).ok())).collect();
+    if let Some(v) = ints.filter(|v| !v.is_empty()) {
+        return Some(Value::IntVec(v));
+    }
+    if let Some(v) = a.iter().map(|x| x.as_number().and_then(|n| n.as_f64())).collect::<Option<Vec<_>>>()
+        && !v.is_empty()
+    {
+        return Some(Value::DoubleVec(v));
+    }
+    if let Some(v) = a.iter().map(|x| x.as_bool()).collect::<Option<Vec<_>>>()
+        && !v.is_empty()
+    {
+        return Some(Value::BoolVec(v));
+    }
+    a.iter().map(|x| x.as_str().map(str::to_owned)).collect::<Option<Vec<_>>>().map(Value::StringVec)
 }
 
 #[cfg(test)]
@@ -220,13 +260,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn only_usda_output_is_accepted() {
-        assert!(check_format(Path::new("a/out.usda")).is_ok());
-        for bad in ["out.usdc", "out.usd", "out.usdz", "out", "out.json"] {
+    fn output_format_follows_the_extension() {
+        assert_eq!(check_format(Path::new("a/out.usda")).unwrap(), Format::Text);
+        assert_eq!(check_format(Path::new("out.usdc")).unwrap(), Format::Crate);
+        assert_eq!(check_format(Path::new("out.USD")).unwrap(), Format::Crate);
+        for bad in ["out.usdz", "out", "out.json"] {
             assert!(check_format(Path::new(bad)).is_err(), "{bad}");
         }
-        let msg = check_format(Path::new("o.usdc")).unwrap_err().to_string();
-        assert!(msg.contains("o.usdc") && msg.contains("Pixar"), "{msg}");
+        let msg = check_format(Path::new("o.usdz")).unwrap_err().to_string();
+        assert!(msg.contains("o.usdz") && msg.contains("zip") && msg.contains(".usdc"), "{msg}");
+    }
+
+    #[test]
+    fn json_arrays_become_typed_arrays() {
+        let v = from_json(&serde_json::json!([1, 2])).unwrap();
+        assert_eq!(v, Value::IntVec(vec![1, 2]));
+        assert_eq!(from_json(&serde_json::json!([1, 2.5])).unwrap(), Value::DoubleVec(vec![1.0, 2.5]));
+        assert_eq!(from_json(&serde_json::json!(["a"])).unwrap(), Value::StringVec(vec!["a".into()]));
+        assert_eq!(from_json(&serde_json::json!([])).unwrap(), Value::StringVec(vec![]));
+        assert_eq!(from_json(&serde_json::json!([1, "a"])).unwrap(), Value::String("[1,\"a\"]".into()));
     }
 
     #[test]

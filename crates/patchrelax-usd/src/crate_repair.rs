@@ -1,0 +1,373 @@
+//! `.usdc` output: openusd 0.6.0's crate writer plus a repair of its two known defects, verified before anything
+//! is written.
+//!
+//! openusd 0.6.0's `CrateWriter` produces crate files that openusd reads back but Pixar's USD does not read
+//! correctly (both found against pxr 26.11, both fixed in openusd 0.8.0, which needs Rust 1.96; see
+//! `../shared/USD-NOTES.md`). **Remove this file when the crate can be upgraded.**
+//!
+//! - **Defect (a): vector fields written as arrays.** `sdf::Value` has one variant for token lists and one for
+//!   string lists, and the writer's field loop does not know the field's name, so the spec-children and ordering
+//!   fields (`primChildren`, `properties`, `variantChildren`, `variantSetChildren`, `primOrder`,
+//!   `propertyOrder`) are written as `token[]` *arrays* and `subLayers` as a `string[]` array. Pixar wants the
+//!   `TokenVector` / `StringVector` types there and refuses the layer ("Invalid children found in primChildren
+//!   field"). The payload (u64 count, u32 indices) is the same; only the value rep's type and array bit differ,
+//!   so the repair rewrites the rep in the fields table.
+//! - **Defect (b): short int arrays compressed.** The writer integer-compresses int/uint/int64/uint64 arrays of
+//!   4 or more elements; Pixar's reader decompresses only arrays of 16 or more and reads a shorter one as raw
+//!   bytes whatever its compressed bit says, so a one-quad `faceVertexIndices [0, 1, 2, 3]` reads as
+//!   `[8, 0, 90112, 65536]`: silent corruption. The repair decodes each compressed int array of fewer than 16
+//!   elements (through openusd's public [`CrateFile::value`]), stores it again uncompressed at the end of the
+//!   value heap and repoints its value rep, wherever the rep lives: in the fields table, in a time-sample map's
+//!   values, or in a dictionary (recursively).
+//!
+//! The repaired file is the original's bootstrap and value heap (with the rewritten reps and the appended arrays),
+//! its structural sections copied byte for byte except `FIELDS` (re-encoded with the new reps), and a new table of
+//! contents. Only openusd's public reading API is used; the crate is not patched or vendored.
+//!
+//! [`verify`] then checks the result with code independent of the repair: the guard's size checks, Pixar's rules
+//! for both defects on every value rep reachable from the fields table, and a full read back through openusd's
+//! reader compared spec by spec, field by field and value by value with the layer that was meant to be written.
+//! With no short compressed array left, openusd's reader and Pixar's agree on every int array, so this read back
+//! stands for Pixar's. Any failure refuses the write.
+
+use openusd::sdf::{self, AbstractData};
+use openusd::usdc::{CrateData, CrateFile, CrateWriter};
+use std::collections::{HashMap, HashSet};
+use std::io::Cursor;
+
+type R<T = ()> = Result<T, String>;
+
+/// Fields Pixar types as `TokenVector`.
+const TOKEN_VECTOR_FIELDS: [&str; 6] =
+    ["primChildren", "properties", "variantChildren", "variantSetChildren", "primOrder", "propertyOrder"];
+/// Fields Pixar types as `StringVector`.
+const STRING_VECTOR_FIELDS: [&str; 1] = ["subLayers"];
+
+/// Pixar's `Usd_CrateFile::MinCompressedArraySize`: int arrays shorter than this are never compressed.
+const PIXAR_MIN_COMPRESSED: u64 = 16;
+
+// Crate value type codes (Pixar's `Usd_CrateFile::TypeEnum`).
+const TY_INT: u64 = 3;
+const TY_INT64_LAST: u64 = 6; // 3 int, 4 uint, 5 int64, 6 uint64
+const TY_STRING: u64 = 10;
+const TY_TOKEN: u64 = 11;
+const TY_DICTIONARY: u64 = 31;
+const TY_REFERENCE_LIST_OP: u64 = 35;
+const TY_TOKEN_VECTOR: u64 = 41;
+const TY_TIME_SAMPLES: u64 = 46;
+const TY_STRING_VECTOR: u64 = 50;
+
+// Value rep bits.
+const ARRAY_BIT: u64 = 1 << 63;
+const INLINED_BIT: u64 = 1 << 62;
+const COMPRESSED_BIT: u64 = 1 << 61;
+const PAYLOAD: u64 = (1 << 48) - 1;
+const TYPE_MASK: u64 = 0xFF << 48;
+
+/// Bootstrap header: magic, version, table-of-contents offset, reserved.
+const BOOTSTRAP_LEN: usize = 32;
+const TOC_OFFSET_AT: usize = 16;
+
+fn ty(rep: u64) -> u64 {
+    (rep >> 48) & 0xFF
+}
+
+fn with_type(rep: u64, t: u64) -> u64 {
+    (rep & !TYPE_MASK) | (t << 48)
+}
+
+fn is_int_array(rep: u64) -> bool {
+    rep & ARRAY_BIT != 0 && (TY_INT..=TY_INT64_LAST).contains(&ty(rep))
+}
+
+/// Write `data` as a crate file Pixar reads: openusd's writer, the repair, then [`verify`]. Returns the bytes
+/// to write, or why none may be written.
+pub fn write(data: &sdf::Data) -> R<Vec<u8>> {
+    let mut raw = Cursor::new(Vec::new());
+    CrateWriter::write(data, &mut raw).map_err(|e| format!("the crate writer failed: {e:#}"))?;
+    let repaired = repair(raw.get_ref())?;
+    verify(&repaired, data)?;
+    Ok(repaired)
+}
+
+fn open(bytes: &[u8]) -> R<CrateFile<Cursor<&[u8]>>> {
+    crate::guard::caught(|| CrateFile::open(Cursor::new(bytes)))
+        .map_err(|e| format!("cannot read the written crate back: {e}"))?
+        .map_err(|e| format!("cannot read the written crate back: {e:#}"))
+}
+
+fn le_u64(b: &[u8], pos: u64) -> R<u64> {
+    let p = usize::try_from(pos).map_err(|_| format!("offset {pos} out of range"))?;
+    b.get(p..p + 8)
+        .map(|s| u64::from_le_bytes(s.try_into().unwrap_or_default()))
+        .ok_or_else(|| format!("crate truncated at byte {pos}"))
+}
+
+/// The position a recursive offset (an i64 relative to its own position) at `pos` points to.
+fn jump(b: &[u8], pos: u64) -> R<u64> {
+    let off = le_u64(b, pos)? as i64;
+    (pos as i64)
+        .checked_add(off)
+        .filter(|&t| t >= 0 && (t as usize) < b.len())
+        .map(|t| t as u64)
+        .ok_or_else(|| format!("offset at byte {pos} points outside the crate"))
+}
+
+/// Where the value reps nested in the value `rep` refers to are stored (time-sample values, dictionary
+/// entries); `Err` for a value that may nest reps this module does not walk.
+fn nested_slots(b: &[u8], rep: u64) -> R<Vec<u64>> {
+    if rep & INLINED_BIT != 0 || rep & ARRAY_BIT != 0 {
+        return Ok(Vec::new());
+    }
+    let p = rep & PAYLOAD;
+    match ty(rep) {
+        TY_TIME_SAMPLES => {
+            // [i64 → times rep] … [times rep][i64 → values] … [u64 count][count reps]
+            let times_rep = jump(b, p)?;
+            let values = jump(b, times_rep + 8)?;
+            let count = le_u64(b, values)?;
+            if count > b.len() as u64 / 8 {
+                return Err(format!("time samples at byte {p} claim {count} values"));
+            }
+            Ok((0..count).map(|k| values + 8 + 8 * k).collect())
+        }
+        TY_DICTIONARY => {
+            // [u64 count] then per entry: [u32 key][i64 → rep] … [rep]
+            let count = le_u64(b, p)?;
+            if count > b.len() as u64 / 12 {
+                return Err(format!("dictionary at byte {p} claims {count} entries"));
+            }
+            let mut at = p + 8;
+            let mut slots = Vec::with_capacity(count as usize);
+            for _ in 0..count {
+                let slot = jump(b, at + 4)?;
+                slots.push(slot);
+                at = slot + 8;
+            }
+            Ok(slots)
+        }
+        // A reference's customData is a dictionary inlined in the list op; the output never has references.
+        TY_REFERENCE_LIST_OP => Err("references are not supported by the .usdc repair".to_owned()),
+        _ => Ok(Vec::new()),
+    }
+}
+
+struct Repair<'a> {
+    file: CrateFile<Cursor<&'a [u8]>>,
+    src: &'a [u8],
+    /// Bootstrap and value heap of the repaired file.
+    heap: Vec<u8>,
+    /// Reps already repaired: old → new.
+    done: HashMap<u64, u64>,
+}
+
+impl Repair<'_> {
+    /// The repaired form of `rep` (defect (b)), after repairing the reps nested in it in place.
+    fn value(&mut self, rep: u64, depth: usize) -> R<u64> {
+        if depth > crate::guard::MAX_DEPTH {
+            return Err("values nested too deeply".to_owned());
+        }
+        if let Some(&new) = self.done.get(&rep) {
+            return Ok(new);
+        }
+        let new = if is_int_array(rep) && rep & COMPRESSED_BIT != 0 && rep & INLINED_BIT == 0 {
+            let count = le_u64(self.src, rep & PAYLOAD)?;
+            if count < PIXAR_MIN_COMPRESSED { self.store_uncompressed(rep, count)? } else { rep }
+        } else {
+            for slot in nested_slots(self.src, rep)? {
+                let inner = le_u64(self.src, slot)?;
+                let fixed = self.value(inner, depth + 1)?;
+                if fixed != inner {
+                    let at = slot as usize;
+                    self.heap[at..at + 8].copy_from_slice(&fixed.to_le_bytes());
+                }
+            }
+            rep
+        };
+        self.done.insert(rep, new);
+        Ok(new)
+    }
+
+    /// Store the compressed int array `rep` (of `count` elements) raw at the end of the heap; its new rep.
+    fn store_uncompressed(&mut self, rep: u64, count: u64) -> R<u64> {
+        let mut probe = self.file.fields[0].value_rep;
+        probe.0 = rep;
+        let value = self.file.value(probe).map_err(|e| format!("cannot decode an int array: {e:#}"))?;
+        let offset = self.heap.len() as u64;
+        if offset > PAYLOAD {
+            return Err("crate too large for the repair".to_owned());
+        }
+        self.heap.extend_from_slice(&count.to_le_bytes());
+        let n = match &value {
+            sdf::Value::IntVec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
+            sdf::Value::UintVec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
+            sdf::Value::Int64Vec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
+            sdf::Value::Uint64Vec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
+            other => return Err(format!("an int array decoded as {other:?}")),
+        };
+        if n as u64 != count {
+            return Err(format!("an int array of {count} elements decoded to {n}"));
+        }
+        Ok((rep & !(COMPRESSED_BIT | PAYLOAD)) | offset)
+    }
+
+    fn push<const N: usize>(&mut self, items: impl Iterator<Item = [u8; N]>) -> usize {
+        items.map(|b| self.heap.extend_from_slice(&b)).count()
+    }
+}
+
+/// Repair both defects in the crate file `src` written by openusd 0.6.0 (see the module documentation).
+pub fn repair(src: &[u8]) -> R<Vec<u8>> {
+    let file = open(src)?;
+    if file.fields.is_empty() {
+        return Err("the written crate has no fields".to_owned());
+    }
+    let mut sections: Vec<(String, u64, u64)> =
+        file.sections.iter().map(|s| (s.name().to_owned(), s.start, s.size)).collect();
+    sections.sort_by_key(|s| s.1);
+    let heap_end = sections.first().map_or(src.len() as u64, |s| s.1) as usize;
+    if heap_end < BOOTSTRAP_LEN || heap_end > src.len() {
+        return Err("the written crate has no value heap".to_owned());
+    }
+    let fields: Vec<(String, u64)> =
+        file.fields.iter().map(|f| (file.tokens[f.token_index].clone(), f.value_rep.0)).collect();
+    let mut fix = Repair { file, src, heap: src[..heap_end].to_vec(), done: HashMap::new() };
+
+    let mut reps = Vec::with_capacity(fields.len());
+    for (name, rep) in &fields {
+        // Defect (a): the vector type on the children / ordering / sublayer fields.
+        let array = rep & ARRAY_BIT != 0;
+        let rep = if array && ty(*rep) == TY_TOKEN && TOKEN_VECTOR_FIELDS.contains(&name.as_str()) {
+            with_type(rep & !ARRAY_BIT, TY_TOKEN_VECTOR)
+        } else if array && ty(*rep) == TY_STRING && STRING_VECTOR_FIELDS.contains(&name.as_str()) {
+            with_type(rep & !ARRAY_BIT, TY_STRING_VECTOR)
+        } else {
+            *rep
+        };
+        // Defect (b): short compressed int arrays, here or nested.
+        reps.push(fix.value(rep, 0)?);
+    }
+
+    let mut out = fix.heap;
+    let mut toc = Vec::with_capacity(sections.len());
+    for (name, start, size) in &sections {
+        let bytes = src.get(*start as usize..(*start + *size) as usize).ok_or("a section lies outside the crate")?;
+        let at = out.len() as u64;
+        if name == "FIELDS" {
+            // [u64 count][u64 size][token indices, compressed][u64 size][value reps, compressed]: the indices
+            // block is kept, the reps block re-encoded.
+            let count = le_u64(bytes, 0)?;
+            if count != reps.len() as u64 {
+                return Err("the FIELDS section does not match the fields read".to_owned());
+            }
+            let indices_len = le_u64(bytes, 8)? as usize;
+            let indices = bytes.get(..16 + indices_len).ok_or("the FIELDS section is truncated")?;
+            out.extend_from_slice(indices);
+            let raw: Vec<u8> = reps.iter().flat_map(|r| r.to_le_bytes()).collect();
+            // TfFastCompression: a leading 0 (one chunk), then one LZ4 block.
+            let mut block = vec![0u8];
+            block.extend_from_slice(&lz4_flex::block::compress(&raw));
+            out.extend_from_slice(&(block.len() as u64).to_le_bytes());
+            out.extend_from_slice(&block);
+        } else {
+            out.extend_from_slice(bytes);
+        }
+        toc.push((name.clone(), at, out.len() as u64 - at));
+    }
+    let toc_at = out.len() as u64;
+    out.extend_from_slice(&(toc.len() as u64).to_le_bytes());
+    for (name, start, size) in &toc {
+        let mut raw = [0u8; 16];
+        let n = name.len().min(15);
+        raw[..n].copy_from_slice(&name.as_bytes()[..n]);
+        out.extend_from_slice(&raw);
+        out.extend_from_slice(&start.to_le_bytes());
+        out.extend_from_slice(&size.to_le_bytes());
+    }
+    out[TOC_OFFSET_AT..TOC_OFFSET_AT + 8].copy_from_slice(&toc_at.to_le_bytes());
+    Ok(out)
+}
+
+/// Check a repaired crate: sizes sound, Pixar's rules for both defects hold on every reachable value rep, and
+/// openusd reads back exactly `expected` (same specs, spec types, fields and values).
+pub fn verify(bytes: &[u8], expected: &dyn AbstractData) -> R {
+    crate::guard::check_crate(bytes)?;
+    check_pixar_rules(bytes)?;
+    let read = crate::guard::caught(|| CrateData::open(Cursor::new(bytes), true))
+        .map_err(|e| format!("cannot read the written crate back: {e}"))?
+        .map_err(|e| format!("cannot read the written crate back: {e:#}"))?;
+    crate::guard::caught(|| compare(&read, expected)).map_err(|e| format!("reading the crate back failed: {e}"))?
+}
+
+/// Defect (a): the vector fields have the vector types. Defect (b): no int array of fewer than 16 elements is
+/// compressed, in the fields table, time samples or dictionaries.
+fn check_pixar_rules(bytes: &[u8]) -> R {
+    let file = open(bytes)?;
+    let mut seen = HashSet::new();
+    let mut todo: Vec<(u64, usize)> = Vec::new();
+    for f in &file.fields {
+        let name = file.tokens.get(f.token_index).map(String::as_str).unwrap_or_default();
+        let rep = f.value_rep.0;
+        let want = if TOKEN_VECTOR_FIELDS.contains(&name) {
+            Some(TY_TOKEN_VECTOR)
+        } else if STRING_VECTOR_FIELDS.contains(&name) {
+            Some(TY_STRING_VECTOR)
+        } else {
+            None
+        };
+        if let Some(want) = want
+            && (ty(rep) != want || rep & ARRAY_BIT != 0)
+        {
+            return Err(format!("field {name} is not stored as the vector type Pixar expects"));
+        }
+        todo.push((rep, 0));
+    }
+    while let Some((rep, depth)) = todo.pop() {
+        if depth > crate::guard::MAX_DEPTH || !seen.insert(rep) {
+            continue;
+        }
+        if is_int_array(rep) && rep & COMPRESSED_BIT != 0 && rep & INLINED_BIT == 0 {
+            let count = le_u64(bytes, rep & PAYLOAD)?;
+            if count < PIXAR_MIN_COMPRESSED {
+                return Err(format!(
+                    "an int array of {count} elements is stored compressed, which Pixar's USD would misread"
+                ));
+            }
+        }
+        for slot in nested_slots(bytes, rep)? {
+            todo.push((le_u64(bytes, slot)?, depth + 1));
+        }
+    }
+    Ok(())
+}
+
+/// `read` holds exactly the specs, fields and values of `expected`.
+fn compare(read: &dyn AbstractData, expected: &dyn AbstractData) -> R {
+    let mut want = expected.spec_paths();
+    let mut got = read.spec_paths();
+    want.sort();
+    got.sort();
+    if want != got {
+        return Err(format!("it holds {} specs instead of {}", got.len(), want.len()));
+    }
+    for path in &want {
+        if read.spec_type(path) != expected.spec_type(path) {
+            return Err(format!("the spec type of {path} differs"));
+        }
+        let mut fields = expected.list_fields(path).unwrap_or_default();
+        let mut found = read.list_fields(path).unwrap_or_default();
+        fields.sort();
+        found.sort();
+        if fields != found {
+            return Err(format!("{path} has fields {found:?} instead of {fields:?}"));
+        }
+        for name in &fields {
+            let a = expected.get_field(path, name).map_err(|e| format!("{path}.{name}: {e}"))?;
+            let b = read.get_field(path, name).map_err(|e| format!("{path}.{name} does not read back: {e}"))?;
+            if a != b {
+                return Err(format!("{path} field {name} reads back different"));
+            }
+        }
+    }
+    Ok(())
+}
