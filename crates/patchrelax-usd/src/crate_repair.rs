@@ -153,7 +153,6 @@ fn nested_slots(b: &[u8], rep: u64) -> R<Vec<u64>> {
 }
 
 struct Repair<'a> {
-    file: CrateFile<Cursor<&'a [u8]>>,
     src: &'a [u8],
     /// Bootstrap and value heap of the repaired file.
     heap: Vec<u8>,
@@ -190,30 +189,69 @@ impl Repair<'_> {
 
     /// Store the compressed int array `rep` (of `count` elements) raw at the end of the heap; its new rep.
     fn store_uncompressed(&mut self, rep: u64, count: u64) -> R<u64> {
-        let mut probe = self.file.fields[0].value_rep;
-        probe.0 = rep;
-        let value = self.file.value(probe).map_err(|e| format!("cannot decode an int array: {e:#}"))?;
+        let wide = ty(rep) >= 5; // int64, uint64
+        let values = decode_ints(self.src, (rep & PAYLOAD) + 8, count as usize, wide)?;
         let offset = self.heap.len() as u64;
         if offset > PAYLOAD {
             return Err("crate too large for the repair".to_owned());
         }
         self.heap.extend_from_slice(&count.to_le_bytes());
-        let n = match &value {
-            sdf::Value::IntVec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
-            sdf::Value::UintVec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
-            sdf::Value::Int64Vec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
-            sdf::Value::Uint64Vec(v) => self.push(v.iter().map(|x| x.to_le_bytes())),
-            other => return Err(format!("an int array decoded as {other:?}")),
-        };
-        if n as u64 != count {
-            return Err(format!("an int array of {count} elements decoded to {n}"));
+        for v in values {
+            // Two's complement bits: the same for the signed and unsigned types.
+            if wide {
+                self.heap.extend_from_slice(&v.to_le_bytes());
+            } else {
+                self.heap.extend_from_slice(&(v as i32).to_le_bytes());
+            }
         }
         Ok((rep & !(COMPRESSED_BIT | PAYLOAD)) | offset)
     }
+}
 
-    fn push<const N: usize>(&mut self, items: impl Iterator<Item = [u8; N]>) -> usize {
-        items.map(|b| self.heap.extend_from_slice(&b)).count()
+/// Decode `count` integer-compressed ints (Pixar's `Usd_IntegerCompression`, as openusd's writer encodes them)
+/// from the block at `pos`: `[u64 size][0][LZ4 block]` decompressing to `[common delta][2-bit codes][deltas]`.
+/// openusd 0.6.0's own reader sizes the buffer for 32-bit ints and fails on some 64-bit arrays, so this is
+/// decoded here.
+fn decode_ints(b: &[u8], pos: u64, count: usize, wide: bool) -> R<Vec<i64>> {
+    let size = le_u64(b, pos)? as usize;
+    let start = pos as usize + 8;
+    let block = b.get(start..start.saturating_add(size)).ok_or("a compressed int array is truncated")?;
+    let Some((0, lz4)) = block.split_first() else {
+        return Err("a compressed int array is not a single LZ4 chunk".to_owned());
+    };
+    let w = if wide { 8 } else { 4 };
+    let codes_len = (count * 2).div_ceil(8);
+    let raw = lz4_flex::block::decompress(lz4, w + codes_len + w * count)
+        .map_err(|e| format!("a compressed int array does not decompress: {e}"))?;
+    let read = |at: usize, n: usize| -> R<i64> {
+        let s = raw.get(at..at + n).ok_or("a compressed int array is short")?;
+        Ok(match n {
+            1 => s[0] as i8 as i64,
+            2 => i16::from_le_bytes([s[0], s[1]]) as i64,
+            4 => i32::from_le_bytes(s.try_into().unwrap_or_default()) as i64,
+            _ => i64::from_le_bytes(s.try_into().unwrap_or_default()),
+        })
+    };
+    let common = read(0, w)?;
+    // Delta widths of codes 1, 2, 3.
+    let widths = if wide { [2, 4, 8] } else { [1, 2, 4] };
+    let mut at = w + codes_len;
+    let mut prev = 0i64;
+    let mut out = Vec::with_capacity(count);
+    for i in 0..count {
+        let code = (raw.get(w + i / 4).ok_or("a compressed int array is short")? >> (2 * (i % 4))) & 3;
+        let delta = match code {
+            0 => common,
+            c => {
+                let n = widths[c as usize - 1];
+                at += n;
+                read(at - n, n)?
+            }
+        };
+        prev = prev.wrapping_add(delta);
+        out.push(prev);
     }
+    Ok(out)
 }
 
 /// Repair both defects in the crate file `src` written by openusd 0.6.0 (see the module documentation).
@@ -231,7 +269,7 @@ pub fn repair(src: &[u8]) -> R<Vec<u8>> {
     }
     let fields: Vec<(String, u64)> =
         file.fields.iter().map(|f| (file.tokens[f.token_index].clone(), f.value_rep.0)).collect();
-    let mut fix = Repair { file, src, heap: src[..heap_end].to_vec(), done: HashMap::new() };
+    let mut fix = Repair { src, heap: src[..heap_end].to_vec(), done: HashMap::new() };
 
     let mut reps = Vec::with_capacity(fields.len());
     for (name, rep) in &fields {
