@@ -409,3 +409,139 @@ fn compare(read: &dyn AbstractData, expected: &dyn AbstractData) -> R {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use openusd::sdf::Value;
+
+    fn layer(text: &str) -> sdf::Data {
+        let dir = std::env::temp_dir().join(format!("patchrelax-crate-repair-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let file = dir.join(format!("l{}.usda", N.fetch_add(1, std::sync::atomic::Ordering::Relaxed)));
+        std::fs::write(&file, text).unwrap();
+        let mut data = openusd::usda::read_file(&file).unwrap();
+        std::fs::remove_file(&file).unwrap();
+        // The usda parser has no unsigned arrays: author them directly.
+        let over = sdf::Path::new("/Over").unwrap();
+        if data.has_spec(&over) {
+            for (name, ty, value) in [
+                ("u", "uint[]", Value::UintVec(vec![4_000_000_000, 1, 2, 3])),
+                ("v", "uint64[]", Value::Uint64Vec(vec![18_000_000_000_000_000_000, 1, 2, 3, 4, 5])),
+            ] {
+                let path = over.append_property(name).unwrap();
+                sdf::AttributeSpec::new(&mut data, path.clone(), ty, sdf::Variability::Varying, false).unwrap();
+                data.set_field(&path, "default", value);
+            }
+        }
+        data
+    }
+
+    const QUAD: &str = r#"#usda 1.0
+(
+    customLayerData = {
+        dictionary patchRelax = {
+            int[] ids = [5, 6, 7, 8, 9]
+            dictionary nested = {
+                int64[] big = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17]
+            }
+        }
+    }
+)
+def Xform "World"
+{
+    def Mesh "quad"
+    {
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        int[] primvars:ids.timeSamples = {
+            1: [3, 1, 4, 1, 5, 9, 2, 6],
+            2: [2, 7, 1, 8, 2, 8, 1, 8, 2, 8, 4, 5, 9, 0, 4],
+        }
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+    }
+}
+over "Over"
+{
+    int64[] l = [-9000000000, 1, 2, 3, 4]
+}
+"#;
+
+    fn raw(data: &sdf::Data) -> Vec<u8> {
+        let mut out = Cursor::new(Vec::new());
+        CrateWriter::write(data, &mut out).unwrap();
+        out.into_inner()
+    }
+
+    /// Every int array rep reachable in `bytes` with its element count and compressed bit.
+    fn int_arrays(bytes: &[u8]) -> Vec<(u64, bool)> {
+        let file = open(bytes).unwrap();
+        let mut todo: Vec<u64> = file.fields.iter().map(|f| f.value_rep.0).collect();
+        let mut out = Vec::new();
+        while let Some(rep) = todo.pop() {
+            if is_int_array(rep) {
+                out.push((le_u64(bytes, rep & PAYLOAD).unwrap(), rep & COMPRESSED_BIT != 0));
+            }
+            todo.extend(nested_slots(bytes, rep).unwrap().into_iter().map(|s| le_u64(bytes, s).unwrap()));
+        }
+        out
+    }
+
+    #[test]
+    fn openusd_writer_output_fails_verification() {
+        let data = layer(QUAD);
+        let err = verify(&raw(&data), &data).unwrap_err();
+        assert!(err.contains("primChildren") || err.contains("properties"), "{err}");
+    }
+
+    #[test]
+    fn repaired_one_quad_layer_follows_pixar_rules_and_reads_back() {
+        let data = layer(QUAD);
+        let before = int_arrays(&raw(&data));
+        assert!(before.iter().any(|&(n, c)| n == 4 && c), "defect (b) not reproduced: {before:?}");
+        let bytes = write(&data).unwrap();
+        let after = int_arrays(&bytes);
+        assert_eq!(before.len(), after.len());
+        assert!(after.iter().all(|&(n, c)| c == (n >= PIXAR_MIN_COMPRESSED)), "{after:?}");
+        let read = CrateData::open(Cursor::new(&bytes[..]), true).unwrap();
+        let path = sdf::Path::new("/World/quad.faceVertexIndices").unwrap();
+        assert_eq!(read.get_field(&path, "default").unwrap().into_owned(), Value::IntVec(vec![0, 1, 2, 3]));
+    }
+
+    #[test]
+    fn int_arrays_of_every_length_round_trip() {
+        let mut text = String::from("#usda 1.0\ndef \"D\"\n{\n");
+        for n in 0..=40i64 {
+            let v: Vec<String> = (0..n).map(|i| ((i * 7919) % 2001 - 1000 + (i % 3) * 100_000).to_string()).collect();
+            let l: Vec<String> = (0..n).map(|i| (i * 3_000_000_007 - 5).to_string()).collect();
+            text += &format!("    int[] i{n} = [{}]\n    int64[] l{n} = [{}]\n", v.join(", "), l.join(", "));
+            text += &format!("    int[] t{n}.timeSamples = {{ 1: [{}], 2: [] }}\n", v.join(", "));
+        }
+        text += "}\n";
+        let data = layer(&text);
+        let bytes = write(&data).unwrap();
+        assert!(int_arrays(&bytes).iter().all(|&(n, c)| c == (n >= PIXAR_MIN_COMPRESSED)));
+    }
+
+    #[test]
+    fn a_different_layer_is_refused() {
+        let data = layer(QUAD);
+        let bytes = write(&data).unwrap();
+        let other = layer(&QUAD.replace("[0, 1, 2, 3]", "[0, 1, 3, 2]"));
+        let err = verify(&bytes, &other).unwrap_err();
+        assert!(err.contains("faceVertexIndices"), "{err}");
+    }
+
+    #[test]
+    fn an_unwritable_layer_leaves_nothing() {
+        let dir = std::env::temp_dir().join(format!("patchrelax-crate-refuse-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut data = layer(QUAD);
+        data.set_field(&sdf::Path::abs_root(), "customLayerData", Value::ValueVec(vec![Value::Int(1)]));
+        let err = crate::write::stage_layer(&data, &dir.join("o.usdc")).unwrap_err().to_string();
+        assert!(err.contains("o.usdc") && !err.contains('\n'), "{err}");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
