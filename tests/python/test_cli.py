@@ -379,9 +379,11 @@ def test_rest_flags_choose_the_rest(cli, tmp_path, out_dir, flags, layout, kw):
 # ---------------------------------------------------------------- refused output and bad input
 
 
-def test_usdc_output_refused_and_no_file(cli, shot, out_dir):
-    out = out_dir / "o.usdc"
-    assert_fails(cli.run("relax", shot.shot, "-o", out), out, "usdc")
+def test_usdz_output_refused_and_no_file(cli, shot, out_dir):
+    # .usdc output is written (tests/python/test_usdc.py); a .usdz package cannot be.
+    out = out_dir / "o.usdz"
+    assert_fails(cli.run("relax", shot.shot, "-o", out), out, "o.usdz", "zip", ".usdc")
+    assert list(out_dir.iterdir()) == []
 
 
 def test_missing_input_file(cli, tmp_path, out_dir):

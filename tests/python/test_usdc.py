@@ -182,15 +182,6 @@ def test_preview_over_usdc_output_composes_like_usda(cli, shot, out_dir):
             assert np.array_equal(x, y), k
 
 
-def test_usdz_output_refused_with_reason(cli, shot, out_dir):
-    out = out_dir / "o.usdz"
-    r = cli.run("relax", shot.shot, "-o", out)
-    assert r.returncode != 0 and not out.exists()
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and "o.usdz" in lines[0] and "zip" in lines[0] and ".usdc" in lines[0], r.stderr
-    assert sorted(p.name for p in out_dir.iterdir()) == []
-
-
 def test_usdc_preview_refused(cli, shot, out_dir):
     out, preview = out_dir / "o.usdc", out_dir / "p.usdc"
     r = cli.run("relax", shot.shot, "-o", out, "--preview", preview)

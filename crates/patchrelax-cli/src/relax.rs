@@ -10,7 +10,7 @@ use std::path::PathBuf;
 const EXAMPLES: &str = "\
 Examples:
   # every Mesh applying PatchRelaxAPI, settings from the schema attributes
-  patchrelax relax shot.usda -o shot.relaxed.usda
+  patchrelax relax shot.usda -o shot.relaxed.usdc
   # one mesh, rest from another prim, preview layer for usdview
   patchrelax relax shot.usda -o out.usda --prim /World/Char/Geo/body --rest-prim /World/Char/Rest --preview view.usda
   # modeling mode: span-aware smoothing of the current shape
@@ -18,12 +18,14 @@ Examples:
   # frames 1001..1010 only, with a JSON report, on 4 threads
   patchrelax relax anim.usdc -o fix.usda --frames 1001:1010 --report fix.json --threads 4
 
-The output is a new .usda layer of `over`s holding points and extent at every time sample of the input (a
+The output is a new layer of `over`s holding points and extent at every time sample of the input (a
 default when it has none); authored normals are recomputed to match their interpolation (vertex/varying:
 area-weighted vertex normals, faceVarying: the vertex normal at each corner, uniform: face normals). Sublayer it
 over the input, or use --preview. Command-line settings override the PatchRelaxAPI attributes, which override
 the schema fallbacks. With --frames, samples outside the range are copied unchanged (a stronger layer's samples
-hide all weaker ones). .usdc output is refused: openusd 0.6.0 writes crate files Pixar's USD cannot read.";
+hide all weaker ones). The output format follows the -o extension: .usdc (recommended: ~5x smaller than
+.usda and fast to open) or .usd are binary crate files, checked to read back exactly before they are written;
+.usda is text; .usdz is refused. The --preview layer is always .usda.";
 
 /// Relax meshes and write the relaxed points as a new layer.
 #[derive(Args, Debug)]
@@ -32,7 +34,7 @@ hide all weaker ones). .usdc output is refused: openusd 0.6.0 writes crate files
 pub struct RelaxArgs {
     /// Input stage (.usda, .usdc, .usd, .usdz).
     pub input: PathBuf,
-    /// Output layer (.usda; .usdc is refused).
+    /// Output layer: .usdc or .usd (binary crate), .usda (text); .usdz is refused.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Mesh to relax (repeatable); default: every Mesh applying PatchRelaxAPI.

@@ -170,12 +170,37 @@ fn frames_range_without_samples() {
 }
 
 #[test]
-fn usdc_output_refused() {
+fn usdz_output_refused() {
+    let dir = TempDir::new("usdz");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let out = dir.sub("out").join("o.usdz");
+    let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_fails(&r, &out, &["o.usdz", "zip", ".usdc"], &[]);
+}
+
+/// `.usdc` and `.usd` outputs are crate files that openusd reads back with the same points as the `.usda` one
+/// (Pixar's reading is checked in tests/python/test_usdc.py).
+#[test]
+fn usdc_and_usd_outputs_are_crate_files_with_the_usda_values() {
     let dir = TempDir::new("usdc");
     let src = write(&grid_scene(&[]), &dir, "in.usda");
-    let out = dir.sub("out").join("o.usdc");
-    let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
-    assert_fails(&r, &out, &["o.usdc", "usdc", ".usda"], &[]);
+    let out_dir = dir.sub("out");
+    let mut points = Vec::new();
+    for name in ["o.usda", "o.usdc", "o.usd"] {
+        let out = out_dir.join(name);
+        let r = run(&["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        assert!(r.status.success(), "{name}: {}", String::from_utf8_lossy(&r.stderr));
+        let bytes = std::fs::read(&out).unwrap();
+        assert_eq!(bytes.starts_with(b"PXR-USDC"), name != "o.usda", "{name}");
+        let stage = patchrelax_usd::openusd::usd::Stage::open(out.to_str().unwrap()).unwrap();
+        let attr = stage.prim("/Root/grid").attribute("points");
+        let query = attr.query();
+        let at = |t: f64| query.get_at::<Value>(patchrelax_usd::openusd::usd::TimeCode::new(t)).unwrap();
+        points.push((attr.time_sample_times().unwrap(), at(1.0), at(3.0)));
+    }
+    assert!(points[0].1.is_some() && points[0].0.len() == 3, "{points:?}");
+    assert_eq!(points[0], points[1]);
+    assert_eq!(points[0], points[2]);
 }
 
 #[test]
