@@ -1,7 +1,8 @@
 //! `patchrelax bench`: an end-to-end timing run. Generates a noisy quad torus of about `--vertices` points with
 //! `--frames` time samples and its clean rest prim, writes it as `.usdc` with openusd (fine as input: openusd
-//! reads its own crate files), runs the same job as `relax` into a `.usda`, and reports the total time, the
-//! read / relax / write shares, frames per second and the peak memory (VmHWM).
+//! reads its own crate files), runs the same job as `relax` into a `.usdc` (the recommended output), and reports
+//! the total time, the read / relax / write shares, frames per second and the peak memory (VmHWM). The job is then
+//! run again into a `.usda`, to compare the two output formats' write time and size.
 //!
 //! Then a core throughput run on the same torus (its rest and frame 1's pose, no USD): `patchrelax::relax` with
 //! `Settings::default()` and `Settings::literal()`, best of a few runs, in M vertex-iterations/s. With
@@ -25,7 +26,7 @@ const EXAMPLES: &str = "\
 Examples:
   patchrelax bench
   patchrelax bench --vertices 20000 --frames 10 --iterations 10 --threads 2
-  patchrelax bench --keep /tmp/bench     # keep bench.usdc and bench.relaxed.usda
+  patchrelax bench --keep /tmp/bench     # keep bench.usdc, bench.relaxed.usdc and bench.relaxed.usda
   patchrelax bench --frames 2 --peer-blender /tmp/bpy-venv/bin/python
 
 --peer-blender PYTHON also times Blender's Corrective Smooth (factor 0.5, the same iterations, SIMPLE and
@@ -34,7 +35,8 @@ PYTHON must import bpy, e.g. after `python3 -m venv /tmp/bpy-venv && /tmp/bpy-ve
 Python version the bpy wheel is built for (a few hundred MB). With --keep the mesh (peer-mesh.bin) and the script
 (peer_blender.py) stay in the folder, to rerun the Blender side alone: PYTHON peer_blender.py peer-mesh.bin 20 2";
 
-/// Time a full relax run (read .usdc, relax every frame, write .usda) on a generated animated torus.
+/// Time a full relax run (read .usdc, relax every frame, write .usdc; then again writing .usda) on a generated
+/// animated torus.
 #[derive(Args, Debug)]
 #[command(after_help = EXAMPLES)]
 pub struct BenchArgs {
@@ -91,6 +93,10 @@ fn mib(bytes: u64) -> String {
     format!("{:.0} MiB", bytes as f64 / (1024.0 * 1024.0))
 }
 
+fn mib1(bytes: u64) -> String {
+    format!("{:.1} MiB", bytes as f64 / (1024.0 * 1024.0))
+}
+
 pub fn run(args: BenchArgs) -> CliResult {
     init_threads(args.threads)?;
     if args.vertices < 16 || args.frames == 0 || args.iterations < 1 {
@@ -143,9 +149,12 @@ fn bench(args: &BenchArgs, dir: &Path, peer: Option<&Peer>) -> CliResult {
     let generate_peak = peak_memory();
     let reset = reset_peak_memory();
 
-    let job = Job { input: input.clone(), output: dir.join("bench.relaxed.usda"), ..Job::default() };
+    let job = Job { input: input.clone(), output: dir.join("bench.relaxed.usdc"), ..Job::default() };
     let report = run_job(&job)?;
     let peak = peak_memory();
+    // The same job into the text format, for the output comparison only.
+    let text = Job { output: dir.join("bench.relaxed.usda"), ..job.clone() };
+    let text_report = run_job(&text)?;
 
     let size = |p: &std::path::Path| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
     let tm = &report.timings;
@@ -174,8 +183,20 @@ fn bench(args: &BenchArgs, dir: &Path, peer: Option<&Peer>) -> CliResult {
         (n * frames) as f64 * args.iterations as f64 / tm.relax.max(1e-9) / 1e6
     );
     println!("derived   {}", share(tm.derived));
-    println!("write     {}", share(tm.write));
+    println!("write     {}   (.usdc, repaired and verified)", share(tm.write));
     println!("total     {total:>7.2} s            {:.2} frames/s end to end", frames as f64 / total);
+    let (crate_size, text_size) = (size(&job.output), size(&text.output));
+    let text_write = text_report.timings.write;
+    println!(
+        "output formats: .usdc {} written in {:.2} s; .usda {} written in {:.2} s; .usda is {:.1}x the size and \
+         {:.1}x the write time",
+        mib1(crate_size),
+        tm.write,
+        mib1(text_size),
+        text_write,
+        text_size as f64 / crate_size.max(1) as f64,
+        text_write / tm.write.max(1e-9)
+    );
     match (peak, reset) {
         (Some(p), true) => println!(
             "peak memory (VmHWM) during the job {}; while generating the scene {}",
