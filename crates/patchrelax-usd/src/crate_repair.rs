@@ -257,9 +257,6 @@ fn decode_ints(b: &[u8], pos: u64, count: usize, wide: bool) -> R<Vec<i64>> {
 /// Repair both defects in the crate file `src` written by openusd 0.6.0 (see the module documentation).
 pub fn repair(src: &[u8]) -> R<Vec<u8>> {
     let file = open(src)?;
-    if file.fields.is_empty() {
-        return Err("the written crate has no fields".to_owned());
-    }
     let mut sections: Vec<(String, u64, u64)> =
         file.sections.iter().map(|s| (s.name().to_owned(), s.start, s.size)).collect();
     sections.sort_by_key(|s| s.1);
