@@ -20,7 +20,8 @@ Examples:
 
 The output is a new .usda layer of `over`s holding points and extent at every time sample of the input (a
 default when it has none); authored normals are recomputed to match their interpolation (vertex/varying:
-area-weighted vertex normals, faceVarying: the vertex normal at each corner, uniform: face normals). Sublayer it
+area-weighted vertex normals; faceVarying and uniform keep the smoothing groups of their authored values, so hard
+edges stay hard and equal corners stay equal). Sublayer it
 over the input, or use --preview. Command-line settings override the PatchRelaxAPI attributes, which override
 the schema fallbacks. With --frames, samples outside the range are copied unchanged (a stronger layer's samples
 hide all weaker ones). .usdc output is refused: openusd 0.6.0 writes crate files Pixar's USD cannot read.";

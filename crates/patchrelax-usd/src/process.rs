@@ -11,7 +11,7 @@
 //! whose `points` have no samples (only a default) is relaxed whatever the range.
 
 use crate::atomic::{self, Staged};
-use crate::derived::{self, Interpolation};
+use crate::derived::{self, Interpolation, SmoothingGroups};
 use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
 use crate::read::{self, Input};
@@ -205,13 +205,7 @@ fn relax_prim(
         frames: relaxed.frames,
         copied_frames: relaxed.copied,
         stats: relaxed.stats,
-        normals: normals
-            .iter()
-            .map(|n| match n.interpolation {
-                Some(i) => format!("{} ({}, recomputed)", n.attr, i.token()),
-                None => format!("{} (blocked)", n.attr),
-            })
-            .collect(),
+        normals: mesh.normals.iter().map(AuthoredNormals::describe).collect(),
         settings: mesh.settings,
         timings,
     };
@@ -232,7 +226,33 @@ struct MeshInput {
     /// Per-run core settings (with the mask primvar read) and the rest settings.
     core: patchrelax::Settings,
     rest_settings: patchrelax::RestSettings,
-    normals: Vec<NormalsOutput>,
+    normals: Vec<AuthoredNormals>,
+}
+
+/// An authored normals attribute and, for `faceVarying`/`uniform` values that fit the topology, the smoothing
+/// groups its values define (kept by the recomputed normals, see [`crate::derived`]).
+struct AuthoredNormals {
+    output: NormalsOutput,
+    groups: Option<SmoothingGroups>,
+}
+
+impl AuthoredNormals {
+    /// For the report, e.g. `normals (faceVarying, recomputed keeping 500 smoothing groups)`.
+    fn describe(&self) -> String {
+        let n = &self.output;
+        match (n.interpolation, &self.groups) {
+            (None, _) => format!("{} (blocked)", n.attr),
+            (Some(i), Some(g)) => {
+                format!("{} ({}, recomputed keeping {} smoothing groups)", n.attr, i.token(), g.len())
+            }
+            (Some(i @ (Interpolation::FaceVarying | Interpolation::Uniform)), None) => format!(
+                "{} ({}, recomputed without smoothing groups: the authored values do not fit the topology)",
+                n.attr,
+                i.token()
+            ),
+            (Some(i), None) => format!("{} ({}, recomputed)", n.attr, i.token()),
+        }
+    }
 }
 
 impl MeshInput {
@@ -259,7 +279,7 @@ fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
     if !settings.mask_primvar.is_empty() {
         core.mask = Some(layout::read_mask(input, &prim, &settings.mask_primvar, point_count)?);
     }
-    let normals = authored_normals(input, &prim)?;
+    let normals = authored_normals(input, &prim, &topo)?;
     let rest_settings = settings.rest();
     Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, normals })
 }
@@ -364,48 +384,69 @@ fn relax_frames(
     Ok(relaxed)
 }
 
-/// Extent of every frame and the authored normals recomputed for the relaxed points (blocked ones stay blocked).
+/// Extent of every frame and the authored normals recomputed for the relaxed points, keeping their smoothing
+/// groups (blocked ones stay blocked).
 fn derive(mesh: &MeshInput) -> (Vec<[[f32; 3]; 2]>, Vec<NormalsOutput>) {
     let extents = mesh.poses.par_iter().map(|p| derived::extent(p)).collect();
     let normals = mesh
         .normals
         .iter()
         .map(|n| NormalsOutput {
-            values: match n.interpolation {
-                Some(interp) => mesh.poses.par_iter().map(|p| derived::normals(&mesh.topo, p, interp)).collect(),
+            values: match n.output.interpolation {
+                Some(interp) => mesh
+                    .poses
+                    .par_iter()
+                    .map(|p| derived::normals_keeping(&mesh.topo, p, interp, n.groups.as_ref()))
+                    .collect(),
                 None => Vec::new(),
             },
-            ..n.clone()
+            ..n.output.clone()
         })
         .collect();
     (extents, normals)
 }
 
-/// The normals attributes the mesh authors (`normals`, `primvars:normals`) with their interpolation.
-fn authored_normals(input: &Input, prim: &usd::Prim) -> Result<Vec<NormalsOutput>> {
+/// The normals attributes the mesh authors (`normals`, `primvars:normals`) with their interpolation and, for
+/// faceVarying and uniform ones, the smoothing groups of their values (default, else earliest sample; indices
+/// expanded).
+fn authored_normals(input: &Input, prim: &usd::Prim, topo: &read::Topology) -> Result<Vec<AuthoredNormals>> {
     let path = prim.path().as_str();
     let mut out = Vec::new();
     for (name, fallback) in [("normals", Interpolation::Vertex), ("primvars:normals", Interpolation::Constant)] {
         let attr = prim.attribute(name);
         let Some(type_name) = attr.type_name().map_err(|e| input.attr_err(path, name, &e))? else { continue };
-        let has_value = read::static_value(&attr).map_err(|e| input.attr_err(path, name, &e))?.is_some();
-        if !has_value {
-            continue;
-        }
+        let Some(value) = read::static_value(&attr).map_err(|e| input.attr_err(path, name, &e))? else { continue };
         let interp = attr.get_metadata::<Value>("interpolation").map_err(|e| input.attr_err(path, name, &e))?;
         let interpolation = match interp.as_ref().and_then(|v| v.as_str()) {
             None => Some(fallback),
             Some(token) => Interpolation::parse(token),
         };
-        let block_indices =
-            name.starts_with("primvars:") && layout::primvar_indices(input, prim, name, None)?.is_some();
-        out.push(NormalsOutput {
+        let indices = layout::primvar_indices(input, prim, name, None)?;
+        let block_indices = indices.is_some();
+        let groups = match interpolation {
+            Some(i @ (Interpolation::FaceVarying | Interpolation::Uniform)) => {
+                // Values that are not 3-vectors or indices out of range: no groups (recomputed as without them).
+                let values = read::vec3_array(value).ok();
+                let values = match (values, &indices) {
+                    (Some(v), Some(ix)) => ix
+                        .iter()
+                        .map(|&k| usize::try_from(k).ok().and_then(|k| v.get(k).copied()))
+                        .collect::<Option<Vec<_>>>(),
+                    (v, None) => v,
+                    (None, Some(_)) => None,
+                };
+                values.and_then(|v| SmoothingGroups::new(&topo.counts, &topo.indices, i, &v))
+            }
+            _ => None,
+        };
+        let output = NormalsOutput {
             attr: name.to_owned(),
             type_name: type_name.as_str().to_owned(),
             interpolation,
             values: Vec::new(),
             block_indices,
-        });
+        };
+        out.push(AuthoredNormals { output, groups });
     }
     Ok(out)
 }

@@ -8,6 +8,7 @@
 //! |---|---|
 //! | [`stencil`] | §2 ordered edge stars, boundary flags, frozen irregular stars |
 //! | [`polygon`] | §1 the polygon walk and the Newell normal (the one copy, also used by the USD crate and the renderer) |
+//! | [`normals`] | extent and normals of relaxed points (vertex, face-corner with the authored smoothing groups, face) |
 //! | [`star`] | §1 spokes of one star measured on a point set |
 //! | [`decal`] | §3 decal map (length-preserving, angle-normalised polar chart) |
 //! | [`weights`] | §4 span-aware weights `w = |c̲|(f̄ − f̲)` and their fallbacks |
@@ -44,6 +45,7 @@ pub mod error;
 pub mod frame;
 mod kernel;
 pub mod metrics;
+pub mod normals;
 mod plan;
 pub mod points;
 pub mod polygon;
