@@ -351,10 +351,65 @@ impl Relaxer {
     }
 }
 
+/// float32 `(N, 3)` points from any numeric array-like.
+fn points_f32(name: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<[f32; 3]>> {
+    let a: PyArrayLike2<'_, f32, AllowTypeChange> =
+        value.extract().map_err(|_| PyValueError::new_err(format!("{name} must be an (N, 3) array of numbers")))?;
+    triples(&a)
+}
+
+fn into_array(py: Python<'_>, rows: Vec<[f32; 3]>) -> Bound<'_, numpy::PyArray2<f32>> {
+    let n = rows.len();
+    Array2::from_shape_vec((n, 3), rows.into_flattened()).expect("n × 3 elements").into_pyarray(py)
+}
+
+/// `normals(counts, indices, points, interpolation, authored=None, left_handed=False)`: the normals the USD
+/// processor writes for relaxed `points` (the core's `patchrelax::normals`): `interpolation` is a UsdGeom token;
+/// for faceVarying and uniform, `authored` (the input's values, expanded to one per face-corner or face) keeps
+/// their smoothing groups. Returns a float32 `(M, 3)` array.
+#[pyfunction]
+#[pyo3(signature = (counts, indices, points, interpolation, authored=None, left_handed=false))]
+fn normals<'py>(
+    py: Python<'py>,
+    counts: &Bound<'py, PyAny>,
+    indices: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
+    interpolation: &str,
+    authored: Option<&Bound<'py, PyAny>>,
+    left_handed: bool,
+) -> PyResult<Bound<'py, numpy::PyArray2<f32>>> {
+    use patchrelax::normals::{Interpolation, SmoothingGroups, grouped_normals};
+    let (counts, indices) = (int32_array("counts", counts)?, int32_array("indices", indices)?);
+    let points = points_f32("points", points)?;
+    let interp = Interpolation::parse(interpolation).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "interpolation must be one of constant, uniform, varying, vertex, faceVarying; got {interpolation:?}"
+        ))
+    })?;
+    let groups = match authored {
+        Some(a) => SmoothingGroups::new(&counts, &indices, interp, &points_f32("authored", a)?),
+        None => None,
+    };
+    let out = py.detach(|| match &groups {
+        Some(g) => grouped_normals(&counts, &indices, left_handed, &points, g),
+        None => patchrelax::normals::normals(&counts, &indices, left_handed, &points, interp),
+    });
+    Ok(into_array(py, out))
+}
+
+/// `extent(points)`: the `[min, max]` box the USD processor writes, as a float32 `(2, 3)` array.
+#[pyfunction]
+fn extent<'py>(py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray2<f32>>> {
+    let box_ = patchrelax::normals::extent(&points_f32("points", points)?);
+    Ok(into_array(py, box_.to_vec()))
+}
+
 /// The native half of the `patchrelax` Python package.
 #[pymodule]
 #[pyo3(name = "_native")]
 fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Relaxer>()?;
+    m.add_function(wrap_pyfunction!(normals, m)?)?;
+    m.add_function(wrap_pyfunction!(extent, m)?)?;
     Ok(())
 }
