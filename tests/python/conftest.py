@@ -34,6 +34,7 @@ SETTINGS = {
     "restTime": Sdf.ValueTypeNames.Double,
     "restAttr": Sdf.ValueTypeNames.Token,
     "maskPrimvar": Sdf.ValueTypeNames.Token,
+    "envelope": Sdf.ValueTypeNames.Double,
 }
 
 # Real third-party meshes shipped with the repository (credits and licences in tests/data/README.md).

@@ -66,9 +66,14 @@ pub struct RelaxArgs {
     /// Keep boundary vertices in place.
     #[arg(long)]
     pub pin_boundary: bool,
-    /// Per-vertex float primvar in [0, 1] scaling each vertex's motion.
+    /// Per-vertex float primvar in [0, 1] scaling each vertex's motion (read at each frame when time-sampled).
     #[arg(long, value_name = "NAME")]
     pub mask_primvar: Option<String>,
+    /// Blend of each frame's result with its input, in [0, 1]: output = input + E x (relaxed - input) (0: the
+    /// input, 1: fully relaxed). Overrides patchRelax:envelope, which may be time-sampled; other schema settings
+    /// are uniform.
+    #[arg(long, value_name = "E", allow_negative_numbers = true, value_parser = parse_envelope)]
+    pub envelope: Option<f64>,
     /// Rotation estimate from rest to pose: frames (orthonormal vertex frames, the talk's reading) or fit (best-fit
     /// rotation of the one-ring spokes).
     #[arg(long, value_name = "MODE", value_parser = rotation_mode())]
@@ -96,6 +101,13 @@ fn rotation_mode() -> impl clap::builder::TypedValueParser<Value = RotationMode>
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(RotationMode::NAMES.iter().map(|(name, _)| *name))
         .map(|name: String| RotationMode::parse(&name).expect("a possible value"))
+}
+
+/// `--envelope`: a number in [0, 1] (the library's check, so the flag and the schema say the same).
+fn parse_envelope(s: &str) -> Result<f64, String> {
+    let e: f64 = s.trim().parse().map_err(|_| format!("{s:?} is not a number"))?;
+    patchrelax_usd::schema::check_envelope(e)?;
+    Ok(e)
 }
 
 /// Parse `START:END` (closed range, START <= END).
@@ -138,6 +150,7 @@ impl RelaxArgs {
                 pin_boundary: self.pin_boundary.then_some(true),
                 rotation_mode: self.rotation_mode,
                 mask_primvar: self.mask_primvar.clone(),
+                envelope: self.envelope,
                 rest,
                 literal: self.literal.then_some(true),
             },

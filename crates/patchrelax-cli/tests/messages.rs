@@ -34,6 +34,8 @@ fn negative_values_reach_the_range_checks() {
     refused(&["--threads", "-1"], 2, &["--threads", "from 1 to"]);
     refused(&["--rest-time", "-inf"], 2, &["--rest-time", "finite"]);
     refused(&["--iterations", "-1"], 2, &["--iterations", "whole number"]);
+    refused(&["--envelope", "-0.1"], 2, &["--envelope", "outside [0, 1]"]);
+    refused(&["--envelope", "nan"], 2, &["--envelope", "NaN", "outside [0, 1]"]);
 }
 
 #[test]

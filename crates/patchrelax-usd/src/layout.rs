@@ -240,8 +240,8 @@ pub(crate) fn expand<T: Copy>(input: &Input, path: &str, name: &str, values: &[T
         .collect()
 }
 
-/// Read the per-vertex mask primvar named `name` (also found as `primvars:{name}`), values in [0, 1].
-pub fn read_mask(input: &Input, mesh: &usd::Prim, name: &str, point_count: usize) -> Result<Vec<f64>> {
+/// The mask attribute `name` names on the mesh (`name` itself, else `primvars:{name}`), checked to be per vertex.
+pub fn mask_attribute(input: &Input, mesh: &usd::Prim, name: &str) -> Result<String> {
     let path = mesh.path().as_str();
     let exists = |n: &str| mesh.attribute(n).type_name().ok().flatten().is_some();
     let name = if exists(name) {
@@ -252,14 +252,48 @@ pub fn read_mask(input: &Input, mesh: &usd::Prim, name: &str, point_count: usize
         return Err(Error::prim(&input.file, path, format!("mask primvar {name} does not exist on the mesh")));
     };
     check_vertex_interpolation(input, mesh, &name)?;
+    Ok(name)
+}
+
+/// Whether the mask attribute (as [`mask_attribute`] resolved it) or its indices are time-sampled.
+pub fn mask_is_animated(input: &Input, mesh: &usd::Prim, name: &str) -> Result<bool> {
+    let path = mesh.path().as_str();
+    for n in [name.to_owned(), format!("{name}:indices")] {
+        let samples = mesh.attribute(n.as_str()).num_time_samples().map_err(|e| input.attr_err(path, &n, &e))?;
+        if samples > 0 {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
+/// Read the per-vertex mask attribute `name` (as [`mask_attribute`] resolved it), values in [0, 1]: at `time`
+/// (interpolated between samples as USD does), or with `None` at its default, else its earliest sample.
+pub fn read_mask(
+    input: &Input,
+    mesh: &usd::Prim,
+    name: &str,
+    point_count: usize,
+    time: Option<f64>,
+) -> Result<Vec<f64>> {
+    let path = mesh.path().as_str();
+    let name = name.to_owned();
     let attr = mesh.attribute(name.as_str());
-    let value = default_or_earliest(&attr)
-        .map_err(|e| input.attr_err(path, &name, &e))?
-        .ok_or_else(|| Error::attribute(&input.file, path, &name, "has no value"))?;
+    let at = match time {
+        Some(t) => format!(" at time {t}"),
+        None => String::new(),
+    };
+    let value = match time {
+        Some(t) => attr.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, &name, &e))?,
+        None => default_or_earliest(&attr).map_err(|e| input.attr_err(path, &name, &e))?,
+    };
+    let value = value
+        .filter(|v| !v.is_value_block())
+        .ok_or_else(|| Error::attribute(&input.file, path, &name, format!("has no value{at}")))?;
     let values = crate::read::scalar_array(&value).ok_or_else(|| {
         Error::attribute(&input.file, path, &name, format!("expected float[] or double[], found {}", type_of(&value)))
     })?;
-    let values = match primvar_indices(input, mesh, &name, None)? {
+    let values = match primvar_indices(input, mesh, &name, time)? {
         None => values,
         Some(indices) => expand(input, path, &name, &values, &indices)?,
     };
@@ -268,11 +302,16 @@ pub fn read_mask(input: &Input, mesh: &usd::Prim, name: &str, point_count: usize
             &input.file,
             path,
             &name,
-            format!("has {} values but the mesh has {point_count} points", values.len()),
+            format!("has {} values{at} but the mesh has {point_count} points", values.len()),
         ));
     }
     if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v)) {
-        return Err(Error::attribute(&input.file, path, &name, format!("value {v} at vertex {i} is outside [0, 1]")));
+        return Err(Error::attribute(
+            &input.file,
+            path,
+            &name,
+            format!("value {v} at vertex {i}{at} is outside [0, 1]"),
+        ));
     }
     Ok(values)
 }

@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
 use crate::read::{self, Input};
 use crate::report::{FrameStats, PrimReport, PrimTimings, Report, Timings, Totals};
-use crate::schema::{Overrides, PrimSettings};
+use crate::schema::{self, Overrides, PrimSettings};
 use crate::write::{self, NormalsOutput, PrimOutput};
 use openusd::sdf::Value;
 use openusd::usd;
@@ -226,6 +226,11 @@ struct MeshInput {
     /// Per-run core settings (with the mask primvar read) and the rest settings.
     core: patchrelax::Settings,
     rest_settings: patchrelax::RestSettings,
+    /// A time-sampled mask read at each selected frame (same layout as `poses`; `None` for the others); empty when
+    /// the mask is static (then it is `core.mask`) or there is none.
+    frame_masks: Vec<Option<Vec<f64>>>,
+    /// The envelope of each pose: output = input + envelope · (relaxed − input).
+    envelopes: Vec<f64>,
     normals: Vec<AuthoredNormals>,
 }
 
@@ -276,12 +281,26 @@ fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
     let point_count = poses[0].len();
     let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
     let mut core = settings.core();
+    let mut frame_masks = Vec::new();
     if !settings.mask_primvar.is_empty() {
-        core.mask = Some(layout::read_mask(input, &prim, &settings.mask_primvar, point_count)?);
+        let name = layout::mask_attribute(input, &prim, &settings.mask_primvar)?;
+        match times.as_deref() {
+            Some(ts) if layout::mask_is_animated(input, &prim, &name)? => {
+                frame_masks = ts
+                    .iter()
+                    .zip(&selected)
+                    .map(|(&t, &sel)| {
+                        sel.then(|| layout::read_mask(input, &prim, &name, point_count, Some(t))).transpose()
+                    })
+                    .collect::<Result<_>>()?;
+            }
+            _ => core.mask = Some(layout::read_mask(input, &prim, &name, point_count, None)?),
+        }
     }
+    let envelopes = schema::envelopes(input, &prim, &settings, job.overrides.envelope.is_some(), times.as_deref())?;
     let normals = authored_normals(input, &prim, &topo)?;
     let rest_settings = settings.rest();
-    Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, normals })
+    Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, frame_masks, envelopes, normals })
 }
 
 /// Which samples `--frames START:END` selects (all without it; the single default value when there are no samples);
@@ -344,7 +363,8 @@ fn relax_frames(
 ) -> Result<Relaxed> {
     let frame_count = mesh.selected.iter().filter(|s| **s).count();
     progress(Progress::Prim { index: 0, count: 1, path, frames: frame_count });
-    let (stencils, times, core, rest_settings) = (&prepared.stencils, &mesh.times, &mesh.core, &mesh.rest_settings);
+    let (stencils, times, rest_settings) = (&prepared.stencils, &mesh.times, &mesh.rest_settings);
+    let (frame_masks, envelopes) = (&mesh.frame_masks, &mesh.envelopes);
     let results: Vec<Option<std::result::Result<Stats, (String, patchrelax::Error)>>> = mesh
         .poses
         .par_iter_mut()
@@ -358,12 +378,25 @@ fn relax_frames(
                 Some(ts) => format!(" at time {}", ts[i]),
                 None => " at the default time".to_owned(),
             };
+            let framed;
+            let core = match frame_masks.get(i) {
+                Some(Some(mask)) => {
+                    framed = patchrelax::Settings { mask: Some(mask.clone()), ..mesh.core.clone() };
+                    &framed
+                }
+                _ => &mesh.core,
+            };
+            let envelope = envelopes[i];
+            let before = (envelope < 1.0).then(|| pose.clone());
             let result = match &prepared.rest {
                 Some(r) => patchrelax::relax(stencils, r, pose, core).map_err(|e| (at, e)),
                 None => patchrelax::Rest::new(stencils, pose, rest_settings)
                     .and_then(|r| patchrelax::relax(stencils, &r, pose, core))
                     .map_err(|e| (at, e)),
             };
+            if let (Ok(_), Some(before)) = (&result, before) {
+                blend(pose, &before, envelope);
+            }
             progress(Progress::Frame);
             Some(result)
         })
@@ -377,11 +410,21 @@ fn relax_frames(
             Some(Err((at, e))) => return Err(Error::core(file, path, at, e)),
             Some(Ok(s)) => {
                 relaxed.frames.push(time);
-                relaxed.stats.push(FrameStats { time, stats: s });
+                relaxed.stats.push(FrameStats { time, envelope: mesh.envelopes[i], stats: s });
             }
         }
     }
     Ok(relaxed)
+}
+
+/// `relaxed ← input + envelope · (relaxed − input)`, per coordinate in f64 (envelope 0 gives the input back exactly).
+fn blend(relaxed: &mut [[f32; 3]], input: &[[f32; 3]], envelope: f64) {
+    for (r, p) in relaxed.iter_mut().zip(input) {
+        for k in 0..3 {
+            let (a, b) = (f64::from(p[k]), f64::from(r[k]));
+            r[k] = (a + envelope * (b - a)) as f32;
+        }
+    }
 }
 
 /// Extent of every frame and the authored normals recomputed for the relaxed points, keeping their smoothing

@@ -53,6 +53,10 @@ pub struct PrimReport {
 pub struct FrameStats {
     /// Stage time (`null` for a default value).
     pub time: Option<f64>,
+    /// The envelope applied (1: the relaxed points as they are).
+    pub envelope: f64,
+    /// The core's statistics: `iterations` run, `lastStep` (the longest step of the last iteration, in mean rest
+    /// edge lengths), `converged` (the tolerance was reached), `frozenVertices`, `skippedUpdates`.
     #[serde(flatten)]
     pub stats: Stats,
 }

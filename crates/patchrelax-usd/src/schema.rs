@@ -4,6 +4,10 @@
 //! authors takes the value below. Settings are read at their default value (like `UsdAttribute::Get()`), else
 //! at their earliest time sample. Command-line [`Overrides`] then win over both.
 //!
+//! Settings are **uniform** (one value for all frames), except two that are read per frame when time-sampled:
+//! `patchRelax:envelope` (the blend of each frame's result with its input) and the mask primvar named by
+//! `patchRelax:maskPrimvar` (read at each frame's time, interpolated between samples as USD does).
+//!
 //! | attribute | type | fallback |
 //! |---|---|---|
 //! | `patchRelax:iterations` | int | 20 |
@@ -17,6 +21,7 @@
 //! | `patchRelax:restTime` | double | none (the earliest sample of `points`) |
 //! | `patchRelax:restAttr` | token | `primvars:rest` |
 //! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
+//! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 
 use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
@@ -76,6 +81,9 @@ pub struct PrimSettings {
     pub rest_attr: String,
     /// Empty: no mask.
     pub mask_primvar: String,
+    /// `patchRelax:envelope` at its default (else earliest sample), or `--envelope`: output = input + envelope ·
+    /// (relaxed − input). A time-sampled envelope is read per frame (see the report's frames).
+    pub envelope: f64,
     /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
     /// false: the stabilised production defaults.
     pub literal: bool,
@@ -96,6 +104,7 @@ impl Default for PrimSettings {
             rest_time: None,
             rest_attr: "primvars:rest".to_owned(),
             mask_primvar: String::new(),
+            envelope: 1.0,
             literal: false,
         }
     }
@@ -124,6 +133,8 @@ pub struct Overrides {
     pub pin_boundary: Option<bool>,
     pub rotation_mode: Option<RotationMode>,
     pub mask_primvar: Option<String>,
+    /// `--envelope E`: one envelope for every frame (the authored one, even time-sampled, is not read).
+    pub envelope: Option<f64>,
     pub rest: Option<RestOverride>,
     pub literal: Option<bool>,
 }
@@ -170,6 +181,9 @@ impl PrimSettings {
         if let Some(v) = reader.token("maskPrimvar")? {
             s.mask_primvar = v;
         }
+        if let Some(v) = reader.double("envelope")? {
+            s.envelope = v;
+        }
         let rel = "patchRelax:restPrim";
         let targets = prim.relationship(rel).targets().map_err(|e| input.attr_err(path, rel, &e))?;
         match targets.as_slice() {
@@ -210,6 +224,9 @@ impl PrimSettings {
         if let Some(v) = &o.mask_primvar {
             self.mask_primvar = v.clone();
         }
+        if let Some(v) = o.envelope {
+            self.envelope = v;
+        }
         if let Some(v) = o.literal {
             self.literal = v;
         }
@@ -241,6 +258,7 @@ impl PrimSettings {
         if let Some(t) = self.rest_time.filter(|t| !t.is_finite()) {
             return Err(Error::prim(file, prim, format!("rest time {t} is not a finite time code")));
         }
+        check_envelope(self.envelope).map_err(|reason| Error::prim(file, prim, reason))?;
         if self.layout == Layout::Current && self.alpha == 1.0 {
             return Err(Error::prim(file, prim, IDENTITY_LAYOUT));
         }
@@ -266,6 +284,44 @@ impl PrimSettings {
             ..if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() }
         }
     }
+}
+
+/// An envelope must lie in [0, 1] (NaN does not); `Err` is the reason.
+pub fn check_envelope(e: f64) -> std::result::Result<(), String> {
+    if (0.0..=1.0).contains(&e) { Ok(()) } else { Err(format!("envelope {e} is outside [0, 1]")) }
+}
+
+/// The envelope of each of `times` (`None`: the default time): `--envelope` when given, else
+/// `patchRelax:envelope` read at each time when it is time-sampled, else `settings.envelope` for all. Each value is
+/// checked; the error names the attribute and the time.
+pub fn envelopes(
+    input: &Input,
+    prim: &usd::Prim,
+    settings: &PrimSettings,
+    overridden: bool,
+    times: Option<&[f64]>,
+) -> Result<Vec<f64>> {
+    let path = prim.path().as_str();
+    let name = "patchRelax:envelope";
+    let attr = prim.attribute(name);
+    let sampled = !overridden && attr.num_time_samples().map_err(|e| input.attr_err(path, name, &e))? > 0;
+    let Some(times) = times.filter(|_| sampled) else {
+        return Ok(vec![settings.envelope; times.map_or(1, <[f64]>::len)]);
+    };
+    let reader = Reader { input, prim, path };
+    let query = attr.query();
+    times
+        .iter()
+        .map(|&t| {
+            let value = query.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, name, &e))?;
+            let e = match value.filter(|v| !v.is_value_block()) {
+                None => settings.envelope,
+                Some(v) => reader.as_double("envelope", v)?,
+            };
+            check_envelope(e).map_err(|reason| reader.bad("envelope", format!("{reason} at time {t}")))?;
+            Ok(e)
+        })
+        .collect()
 }
 
 /// Parse a `patchRelax:rotationMode` token (the core's name table).
@@ -317,6 +373,10 @@ impl Reader<'_> {
 
     fn double(&self, name: &str) -> Result<Option<f64>> {
         let Some(v) = self.value(name)? else { return Ok(None) };
+        self.as_double(name, v).map(Some)
+    }
+
+    fn as_double(&self, name: &str, v: Value) -> Result<f64> {
         let d = match v {
             Value::Double(d) => d,
             Value::Float(f) => f as f64,
@@ -329,7 +389,7 @@ impl Reader<'_> {
         if !d.is_finite() {
             return Err(self.bad(name, format!("{d} is not finite")));
         }
-        Ok(Some(d))
+        Ok(d)
     }
 
     fn bool(&self, name: &str) -> Result<Option<bool>> {

@@ -1,0 +1,110 @@
+"""Settings that vary over time, checked with Pixar's USD: a time-sampled mask primvar is read at each frame, and
+`patchRelax:envelope` (time-sampled) / `--envelope` blend each frame's result with its input."""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import as_np, open_prim
+from pxr import Sdf, Usd, UsdGeom
+from test_cli import assert_fails, assert_points_equal, expected_points, out_samples, relax, settings_scene
+
+GRID = "/Root/grid"
+
+
+def author(src, fn):
+    stage = Usd.Stage.Open(str(src))
+    fn(stage.GetPrimAtPath(GRID))
+    stage.Save()
+
+
+def envelope_attr(prim):
+    return prim.CreateAttribute("patchRelax:envelope", Sdf.ValueTypeNames.Double, custom=False)
+
+
+def test_time_sampled_mask_is_read_per_frame(cli, tmp_path, out_dir):
+    early = np.where(np.arange(25) < 10, 0.0, 1.0).astype(np.float32)  # t=1: the first 10 vertices held
+    late = np.where(np.arange(25) >= 15, 0.0, 0.6).astype(np.float32)  # t=2: the last 10 held, others 0.6
+    src = settings_scene(tmp_path, iterations=3, maskPrimvar="relaxMask")
+
+    def masks(prim):
+        pv = UsdGeom.PrimvarsAPI(prim).CreatePrimvar("relaxMask", Sdf.ValueTypeNames.FloatArray,
+                                                     UsdGeom.Tokens.vertex)
+        pv.Set(early.tolist(), 1.0)
+        pv.Set(late.tolist(), 2.0)
+    author(src, masks)
+    layer = relax(cli, src, out_dir / "o.usda")
+    prim = open_prim(src, GRID)
+    got = {t: as_np(v) for t, v in out_samples(layer, GRID).items()}
+    for t, mask in ((1.0, early), (2.0, late)):
+        assert_points_equal(got[t], expected_points(cli, prim, t, mask=mask.tolist()))
+        pose = as_np(prim.GetAttribute("points").Get(t))
+        held = mask == 0
+        np.testing.assert_array_equal(got[t][held], pose[held])
+        assert not np.allclose(got[t][~held], pose[~held])
+    # Frame 2 did not reuse frame 1's mask.
+    wrong = expected_points(cli, prim, 2.0, mask=early.tolist())
+    assert not np.allclose(got[2.0], wrong, atol=1e-4)
+
+
+def test_time_sampled_envelope_blends_each_frame(cli, tmp_path, out_dir):
+    src = settings_scene(tmp_path, iterations=3)
+
+    def envelope(prim):
+        attr = envelope_attr(prim)
+        attr.Set(0.0, 1.0)
+        attr.Set(0.5, 2.0)
+    author(src, envelope)
+    report = out_dir / "r.json"
+    layer = relax(cli, src, out_dir / "o.usda", "--report", report)
+    prim = open_prim(src, GRID)
+    got = {t: as_np(v) for t, v in out_samples(layer, GRID).items()}
+    pose1 = as_np(prim.GetAttribute("points").Get(1.0))
+    np.testing.assert_array_equal(got[1.0], pose1)  # envelope 0: the input, exactly
+    pose2 = as_np(prim.GetAttribute("points").Get(2.0)).astype(np.float64)
+    full = expected_points(cli, prim, 2.0).astype(np.float64)
+    assert not np.allclose(full, pose2, atol=1e-3)
+    np.testing.assert_allclose(got[2.0], pose2 + 0.5 * (full - pose2), atol=1e-5)
+    frames = json.loads(report.read_text())["prims"][0]["stats"]
+    assert [(f["time"], f["envelope"]) for f in frames] == [(1.0, 0.0), (2.0, 0.5)]
+    assert all(f["iterations"] == 3 and f["lastStep"] > 0 for f in frames)
+
+
+def test_envelope_flag_overrides_the_schema_even_a_bad_one(cli, tmp_path, out_dir):
+    src = settings_scene(tmp_path, iterations=3)
+
+    def envelope(prim):
+        attr = envelope_attr(prim)
+        attr.Set(1.5, 1.0)  # out of range: refused unless the flag overrides it
+        attr.Set(0.0, 2.0)
+    author(src, envelope)
+    layer = relax(cli, src, out_dir / "o.usda", "--envelope", 0.25)
+    prim = open_prim(src, GRID)
+    for t, v in out_samples(layer, GRID).items():
+        pose = as_np(prim.GetAttribute("points").Get(t)).astype(np.float64)
+        full = expected_points(cli, prim, t).astype(np.float64)
+        np.testing.assert_allclose(as_np(v), pose + 0.25 * (full - pose), atol=1e-5)
+
+
+def test_bad_schema_envelope_names_prim_attribute_and_time(cli, tmp_path, out_dir):
+    src = settings_scene(tmp_path, iterations=3)
+
+    def envelope(prim):
+        attr = envelope_attr(prim)
+        attr.Set(1.0, 1.0)
+        attr.Set(1.5, 2.0)
+    author(src, envelope)
+    out = out_dir / "o.usda"
+    r = cli.run("relax", src, "-o", out)
+    assert_fails(r, out, GRID, "patchRelax:envelope", "1.5", "outside [0, 1]", "time 2")
+
+
+@pytest.mark.parametrize("value", ["nan", "1.01", "-0.5", "x"])
+def test_bad_envelope_flag_refused(cli, tmp_path, out_dir, value):
+    src = settings_scene(tmp_path, iterations=3)
+    out = out_dir / "o.usda"
+    r = cli.run("relax", src, "-o", out, "--envelope", value)
+    assert r.returncode == 2, r.stderr
+    first = r.stderr.splitlines()[0]  # clap's usage error: the reason, then its "--help" hint
+    assert "--envelope" in first and ("outside [0, 1]" in first or "not a number" in first), first
+    assert not out.exists() and not list(out_dir.iterdir())
