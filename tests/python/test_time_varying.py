@@ -108,3 +108,25 @@ def test_bad_envelope_flag_refused(cli, tmp_path, out_dir, value):
     first = r.stderr.splitlines()[0]  # clap's usage error: the reason, then its "--help" hint
     assert "--envelope" in first and ("outside [0, 1]" in first or "not a number" in first), first
     assert not out.exists() and not list(out_dir.iterdir())
+
+
+# ---------------------------------------------------------------- flags override bad schema values
+
+
+def test_flags_override_bad_schema_values(cli, tmp_path, out_dir):
+    """A bad authored value is an error only when it is used: the flag that replaces it wins."""
+    src = settings_scene(tmp_path, iterations=3, rotationMode="sideways")
+
+    def more(prim):
+        prim.GetAttribute("patchRelax:layout").Set("nowhere")
+        prim.CreateRelationship("patchRelax:restPrim", custom=False).SetTargets(["/Root/a", "/Root/b"])
+        envelope_attr(prim).Set(7.0)
+    author(src, more)
+    out = out_dir / "o.usda"
+    assert_fails(cli.run("relax", src, "-o", out), out, "patchRelax:rotationMode", "sideways")
+    assert_fails(cli.run("relax", src, "-o", out, "--rotation-mode", "fit"), out, "patchRelax:layout", "nowhere")
+    layer = relax(cli, src, out, "--rotation-mode", "fit", "--rest-current", "--envelope", 1)
+    prim = open_prim(src, GRID)
+    got = out_samples(layer, GRID)
+    for t in (1.0, 2.0):
+        assert_points_equal(as_np(got[t]), expected_points(cli, prim, t, layout="current", rotationMode="fit"))

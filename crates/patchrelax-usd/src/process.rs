@@ -270,7 +270,7 @@ impl MeshInput {
 fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
     let file = input.file.as_str();
     let prim = input.mesh(path)?;
-    let mut settings = PrimSettings::read(input, &prim)?;
+    let mut settings = PrimSettings::read_except(input, &prim, &job.overrides)?;
     settings.apply(&job.overrides);
     settings.check(file, path)?;
     let topo = input.topology(&prim)?;

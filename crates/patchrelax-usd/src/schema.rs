@@ -143,25 +143,44 @@ impl PrimSettings {
     /// Read the authored settings of `prim` (fallbacks for what is not authored). Works on any prim: a mesh
     /// passed with `--prim` need not apply the schema.
     pub fn read(input: &Input, prim: &usd::Prim) -> Result<Self> {
+        Self::read_except(input, prim, &Overrides::default())
+    }
+
+    /// Like [`PrimSettings::read`], but the settings `overrides` replace are not read at all, so a bad authored
+    /// value under an override is not an error (then [`PrimSettings::apply`] the same overrides).
+    pub fn read_except(input: &Input, prim: &usd::Prim, overrides: &Overrides) -> Result<Self> {
         let path = prim.path().as_str();
         let reader = Reader { input, prim, path };
+        let o = overrides;
         let mut s = PrimSettings::default();
-        if let Some(v) = reader.int("iterations")? {
+        if o.iterations.is_none()
+            && let Some(v) = reader.int("iterations")?
+        {
             s.iterations = v;
         }
-        if let Some(v) = reader.double("alpha")? {
+        if o.alpha.is_none()
+            && let Some(v) = reader.double("alpha")?
+        {
             s.alpha = v;
         }
-        if let Some(v) = reader.double("surfaceBlend")? {
+        if o.surface_blend.is_none()
+            && let Some(v) = reader.double("surfaceBlend")?
+        {
             s.surface_blend = v;
         }
-        if let Some(v) = reader.double("step")? {
+        if o.step.is_none()
+            && let Some(v) = reader.double("step")?
+        {
             s.step = v;
         }
-        if let Some(v) = reader.bool("pinBoundary")? {
+        if o.pin_boundary.is_none()
+            && let Some(v) = reader.bool("pinBoundary")?
+        {
             s.pin_boundary = v;
         }
-        if let Some(v) = reader.token("rotationMode")? {
+        if o.rotation_mode.is_none()
+            && let Some(v) = reader.token("rotationMode")?
+        {
             s.rotation_mode = parse_rotation_mode(&v).ok_or_else(|| {
                 reader.bad(
                     "rotationMode",
@@ -169,20 +188,34 @@ impl PrimSettings {
                 )
             })?;
         }
-        if let Some(v) = reader.token("layout")? {
+        if o.rest.is_none()
+            && let Some(v) = reader.token("layout")?
+        {
             s.layout = parse_layout(&v).ok_or_else(|| {
                 reader.bad("layout", format!("unknown layout \"{v}\" (allowed: current, restPrim, restTime, restAttr)"))
             })?;
         }
-        s.rest_time = reader.double("restTime")?;
-        if let Some(v) = reader.token("restAttr")? {
+        // An authored restTime still picks the sample of an overriding rest prim or rest attribute.
+        if !matches!(o.rest, Some(RestOverride::Time(_))) {
+            s.rest_time = reader.double("restTime")?;
+        }
+        if o.rest.is_none()
+            && let Some(v) = reader.token("restAttr")?
+        {
             s.rest_attr = v;
         }
-        if let Some(v) = reader.token("maskPrimvar")? {
+        if o.mask_primvar.is_none()
+            && let Some(v) = reader.token("maskPrimvar")?
+        {
             s.mask_primvar = v;
         }
-        if let Some(v) = reader.double("envelope")? {
+        if o.envelope.is_none()
+            && let Some(v) = reader.double("envelope")?
+        {
             s.envelope = v;
+        }
+        if o.rest.is_some() {
+            return Ok(s);
         }
         let rel = "patchRelax:restPrim";
         let targets = prim.relationship(rel).targets().map_err(|e| input.attr_err(path, rel, &e))?;
