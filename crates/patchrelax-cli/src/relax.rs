@@ -15,6 +15,8 @@ Examples:
   patchrelax relax shot.usda -o out.usda --prim /World/Char/Geo/body --rest-prim /World/Char/Rest --preview view.usda
   # modeling mode: span-aware smoothing of the current shape
   patchrelax relax model.usda -o smooth.usda --prim /Model/mesh --rest-current --alpha 0 --iterations 10
+  # two meshes, each with its own rest (one --rest-prim per --prim, in order)
+  patchrelax relax shot.usda -o out.usda --prim /World/A --prim /World/B --rest-prim /World/RestA --rest-prim /World/RestB
   # frames 1001..1010 only, with a JSON report, on 4 threads
   patchrelax relax anim.usdc -o fix.usda --frames 1001:1010 --report fix.json --threads 4
 
@@ -39,9 +41,10 @@ pub struct RelaxArgs {
     /// Mesh to relax (repeatable); default: every Mesh applying PatchRelaxAPI.
     #[arg(long = "prim", value_name = "PATH")]
     pub prims: Vec<String>,
-    /// Rest = the points of this prim (layout restPrim).
-    #[arg(long, value_name = "PATH")]
-    pub rest_prim: Option<String>,
+    /// Rest = the points of this prim (layout restPrim). With several meshes give it once per --prim, in the same
+    /// order (the first --rest-prim is the first --prim's rest, ...); one --rest-prim for several meshes is refused.
+    #[arg(long = "rest-prim", value_name = "PATH")]
+    pub rest_prim: Vec<String>,
     /// Rest = the mesh's own points at this time code (layout restTime).
     #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = crate::parse_finite)]
     pub rest_time: Option<f64>,
@@ -126,8 +129,20 @@ pub fn parse_frames(s: &str) -> Result<(f64, f64), String> {
 
 impl RelaxArgs {
     /// The job these arguments describe.
-    pub fn job(&self) -> Job {
-        let rest = if let Some(p) = &self.rest_prim {
+    pub fn job(&self) -> CliResult<Job> {
+        let (n, m) = (self.rest_prim.len(), self.prims.len());
+        if n > 1 && n != m {
+            return Err(format!(
+                "--rest-prim given {n} times for {m} --prim: give one --rest-prim per --prim, in the same order"
+            ));
+        }
+        let per_prim = n > 1 || (n == 1 && m > 1);
+        if per_prim && n != m {
+            return Err(format!(
+                "one --rest-prim for {m} --prim is ambiguous: give one --rest-prim per --prim, in the same order"
+            ));
+        }
+        let rest = if let (Some(p), false) = (self.rest_prim.first(), per_prim) {
             Some(RestOverride::Prim(p.clone()))
         } else if let Some(t) = self.rest_time {
             Some(RestOverride::Time(t))
@@ -138,10 +153,11 @@ impl RelaxArgs {
         } else {
             None
         };
-        Job {
+        Ok(Job {
             input: self.input.clone(),
             output: self.output.clone(),
             prims: self.prims.clone(),
+            rest_prims: if per_prim { self.rest_prim.clone() } else { Vec::new() },
             overrides: Overrides {
                 iterations: self.iterations,
                 alpha: self.alpha,
@@ -157,13 +173,13 @@ impl RelaxArgs {
             frames: self.frames,
             preview: self.preview.clone(),
             report: self.report.clone(),
-        }
+        })
     }
 }
 
 pub fn run(args: RelaxArgs) -> CliResult {
     init_threads(args.threads)?;
-    let job = args.job();
+    let job = args.job()?;
     let report = run_job(&job)?;
     println!("{}", summary(&report));
     Ok(())
@@ -179,7 +195,9 @@ pub fn run_job(job: &Job) -> CliResult<Report> {
 
 /// The command-line spelling of a library error's advice.
 fn with_hint(message: String) -> String {
-    if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
+    if message.contains("one rest prim (") && message.contains("is ambiguous") {
+        format!("{message} (on the command line: --prim MESH --rest-prim REST for each mesh, in order)")
+    } else if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
         format!("{message} (on the command line: --alpha 0, or --rest-prim, --rest-time or --rest-attr)")
     } else {
         message

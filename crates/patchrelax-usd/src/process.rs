@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
 use crate::read::{self, Input};
 use crate::report::{FrameStats, PrimReport, PrimTimings, Report, Timings, Totals};
-use crate::schema::{self, Overrides, PrimSettings};
+use crate::schema::{self, Overrides, PrimSettings, RestOverride};
 use crate::write::{self, NormalsOutput, PrimOutput};
 use openusd::sdf::Value;
 use openusd::usd;
@@ -34,6 +34,9 @@ pub struct Job {
     pub output: PathBuf,
     /// Prims to relax; empty: every Mesh applying `PatchRelaxAPI`.
     pub prims: Vec<String>,
+    /// One rest prim per entry of `prims`, in the same order (empty: none; the rest comes from `overrides` or the
+    /// schema). A rest prim in `overrides` is for a single mesh: with several it is refused as ambiguous.
+    pub rest_prims: Vec<String>,
     /// Command-line settings.
     pub overrides: Overrides,
     /// Closed range of stage times to relax.
@@ -68,6 +71,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
 
     let input = read::open(&job.input)?;
     let targets = select_prims(&input, &job.prims)?;
+    let rests = rests_per_prim(job, &targets)?;
     input.check_composition()?;
     dests.check_layers(&input.layer_files())?;
     timings.open = start.elapsed().as_secs_f64();
@@ -75,7 +79,11 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     let mut outputs = Vec::with_capacity(targets.len());
     let mut prims = Vec::with_capacity(targets.len());
     for (index, path) in targets.iter().enumerate() {
-        let (out, rep) = relax_prim(&input, path, job, &|p| match p {
+        let overrides = match &rests[index] {
+            Some(rest) => Overrides { rest: Some(RestOverride::Prim(rest.clone())), ..job.overrides.clone() },
+            None => job.overrides.clone(),
+        };
+        let (out, rep) = relax_prim(&input, path, job, &overrides, &|p| match p {
             Progress::Prim { frames, .. } => progress(Progress::Prim { index, count: targets.len(), path, frames }),
             other => progress(other),
         })?;
@@ -141,6 +149,38 @@ fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
     Ok(dests)
 }
 
+/// The rest prim of each target from `job.rest_prims` (paired with `job.prims` in order), checking the counts.
+fn rests_per_prim(job: &Job, targets: &[String]) -> Result<Vec<Option<String>>> {
+    if job.rest_prims.is_empty() {
+        if let (Some(RestOverride::Prim(rest)), true) = (&job.overrides.rest, targets.len() > 1) {
+            return Err(Error::Usage(format!(
+                "one rest prim ({rest}) for {} meshes ({}) is ambiguous: give one rest prim per mesh, in order",
+                targets.len(),
+                targets.join(", ")
+            )));
+        }
+        return Ok(vec![None; targets.len()]);
+    }
+    if job.rest_prims.len() != job.prims.len() {
+        return Err(Error::Usage(format!(
+            "{} rest prims for {} prims: give exactly one rest prim per prim, in the same order",
+            job.rest_prims.len(),
+            job.prims.len()
+        )));
+    }
+    let mut pairs: Vec<(&String, &String)> = Vec::new();
+    for (prim, rest) in job.prims.iter().zip(&job.rest_prims) {
+        match pairs.iter().find(|(p, _)| *p == prim) {
+            Some((_, other)) if *other != rest => {
+                return Err(Error::Usage(format!("{prim} is given twice with different rest prims ({other}, {rest})")));
+            }
+            Some(_) => {}
+            None => pairs.push((prim, rest)),
+        }
+    }
+    Ok(targets.iter().map(|t| pairs.iter().find(|(p, _)| *p == t).map(|(_, r)| (*r).clone())).collect())
+}
+
 /// The prims to relax: the given paths (checked), or every Mesh applying `PatchRelaxAPI`.
 fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
     // Traverse the whole stage even for explicit prims: openusd reports composition errors (a missing reference
@@ -178,11 +218,12 @@ fn relax_prim(
     input: &Input,
     path: &str,
     job: &Job,
+    overrides: &Overrides,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(PrimOutput, PrimReport)> {
     let mut timings = PrimTimings::default();
     let t = Instant::now();
-    let mut mesh = read_mesh(input, path, job)?;
+    let mut mesh = read_mesh(input, path, job, overrides)?;
     timings.read = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -267,11 +308,11 @@ impl MeshInput {
 }
 
 /// Read a mesh's settings (schema, then overrides), topology, posed points, rest, mask and authored normals.
-fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
+fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides) -> Result<MeshInput> {
     let file = input.file.as_str();
     let prim = input.mesh(path)?;
-    let mut settings = PrimSettings::read_except(input, &prim, &job.overrides)?;
-    settings.apply(&job.overrides);
+    let mut settings = PrimSettings::read_except(input, &prim, overrides)?;
+    settings.apply(overrides);
     settings.check(file, path)?;
     let topo = input.topology(&prim)?;
     let all_times = input.sample_times(&prim, "points")?;
@@ -297,7 +338,7 @@ fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
             _ => core.mask = Some(layout::read_mask(input, &prim, &name, point_count, None)?),
         }
     }
-    let envelopes = schema::envelopes(input, &prim, &settings, job.overrides.envelope.is_some(), times.as_deref())?;
+    let envelopes = schema::envelopes(input, &prim, &settings, overrides.envelope.is_some(), times.as_deref())?;
     let normals = authored_normals(input, &prim, &topo)?;
     let rest_settings = settings.rest();
     Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, frame_masks, envelopes, normals })
