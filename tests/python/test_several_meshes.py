@@ -1,9 +1,11 @@
 """Several meshes in one job, checked with Pixar's USD: one rest prim per mesh (`--rest-prim` once per `--prim`, in
 the same order), ambiguous counts refused."""
 
+import json
+
 import numpy as np
 from conftest import API, as_np, define_mesh, grid_pose, grid_rest, open_prim
-from pxr import Usd
+from pxr import Sdf, Usd
 from test_cli import assert_fails, assert_points_equal, expected_points, out_samples, relax
 
 
@@ -48,3 +50,53 @@ def test_ambiguous_rest_prim_counts_refused(cli, tmp_path, out_dir):
     # Without --prim the schema selects both meshes: one rest prim for both is ambiguous too.
     assert_fails(cli.run("relax", src, "-o", out, "--rest-prim", "/Root/ra"), out,
                  "/Root/a", "/Root/b", "ambiguous", "--rest-prim")
+
+
+def test_keep_going_relaxes_the_others_and_reports_the_failures(cli, tmp_path, out_dir):
+    src = two_meshes(tmp_path)
+    stage = Usd.Stage.Open(str(src))
+    stage.GetPrimAtPath("/Root/b").CreateAttribute("patchRelax:iterations", Sdf.ValueTypeNames.Int).Set(0)
+    stage.Save()
+    out, report = out_dir / "o.usda", out_dir / "r.json"
+    args = ["relax", src, "-o", out, "--rest-prim", "/Root/ra", "--prim", "/Root/a", "--prim", "/Root/b",
+            "--rest-prim", "/Root/ra", "--prim", "/Root/missing", "--rest-prim", "/Root/ra"]
+    # Without --keep-going the first failure stops the job and nothing is written.
+    assert_fails(cli.run(*args), out, "/Root/missing")
+    r = cli.run(*args, "--keep-going", "--report", report)
+    assert r.returncode == 1, r.stderr
+    lines = r.stderr.splitlines()
+    assert any("/Root/b" in line and "iterations is 0" in line for line in lines), r.stderr
+    assert any("/Root/missing" in line for line in lines), r.stderr
+    assert "2 of 3 meshes not relaxed" in lines[-1], r.stderr
+    data = json.loads(report.read_text())
+    assert [p["path"] for p in data["prims"]] == ["/Root/a"]
+    assert sorted(f["path"] for f in data["failed"]) == ["/Root/b", "/Root/missing"]
+    layer = Sdf.Layer.OpenAsAnonymous(str(out))
+    assert layer.GetPrimAtPath("/Root/a") and not layer.GetPrimAtPath("/Root/b")
+    prim = open_prim(src, "/Root/a")
+    rest = as_np(open_prim(src, "/Root/ra").GetAttribute("points").Get())
+    assert_points_equal(as_np(out_samples(layer, "/Root/a")[1.0]), expected_points(cli, prim, 1.0, rest=rest))
+
+
+def test_keep_going_with_nothing_relaxable_fails_and_writes_nothing(cli, tmp_path, out_dir):
+    src = two_meshes(tmp_path)
+    out = out_dir / "o.usda"
+    r = cli.run("relax", src, "-o", out, "--prim", "/Root/x", "--prim", "/Root/y", "--keep-going", "--rest-current",
+                "--alpha", 0)
+    assert_fails(r, out, "none of the 2 meshes", "/Root/x")
+
+
+def test_keep_going_skips_an_instanced_mesh(cli, shot, out_dir):
+    s = Usd.Stage.Open(str(shot.shot))
+    inst = s.DefinePrim("/World/Inst")
+    inst.GetReferences().AddReference("./asset.usdc")
+    inst.SetInstanceable(True)
+    s.Save()
+    proxy = "/World/Inst/Geo/grid"
+    assert open_prim(shot.shot, proxy).HasAPI(API)
+    out = out_dir / "o.usda"
+    assert_fails(cli.run("relax", shot.shot, "-o", out), out, proxy)  # one instanced mesh stops the job
+    r = cli.run("relax", shot.shot, "-o", out, "--keep-going")
+    assert r.returncode == 1 and proxy in r.stderr, r.stderr
+    layer = Sdf.Layer.OpenAsAnonymous(str(out))
+    assert layer.GetPrimAtPath(shot.grid) and not layer.GetPrimAtPath(proxy)

@@ -94,6 +94,10 @@ pub struct RelaxArgs {
     /// Write a JSON report: per prim settings, frames, core statistics, timings.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+    /// Relax the meshes that can be relaxed and report the others (on stderr and in the report, exit status 1)
+    /// instead of stopping at the first that cannot.
+    #[arg(long)]
+    pub keep_going: bool,
     /// Worker threads, 1 to 4 x the available cores (default: one per core).
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_threads)]
     pub threads: Option<usize>,
@@ -173,6 +177,7 @@ impl RelaxArgs {
             frames: self.frames,
             preview: self.preview.clone(),
             report: self.report.clone(),
+            keep_going: self.keep_going,
         })
     }
 }
@@ -182,7 +187,17 @@ pub fn run(args: RelaxArgs) -> CliResult {
     let job = args.job()?;
     let report = run_job(&job)?;
     println!("{}", summary(&report));
-    Ok(())
+    if report.failed.is_empty() {
+        return Ok(());
+    }
+    for f in &report.failed {
+        eprintln!("patchrelax: not relaxed: {}", with_hint(f.error.clone()).replace('\n', " "));
+    }
+    Err(format!(
+        "{} of {} meshes not relaxed (listed above and in the report); the output holds the others",
+        report.failed.len(),
+        report.failed.len() + report.prims.len()
+    ))
 }
 
 /// Run a job with a progress line on a terminal.

@@ -15,7 +15,7 @@ use crate::derived::{self, Interpolation, SmoothingGroups};
 use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
 use crate::read::{self, Input};
-use crate::report::{FrameStats, PrimReport, PrimTimings, Report, Timings, Totals};
+use crate::report::{FrameStats, PrimFailure, PrimReport, PrimTimings, Report, Timings, Totals};
 use crate::schema::{self, Overrides, PrimSettings, RestOverride};
 use crate::write::{self, NormalsOutput, PrimOutput};
 use openusd::sdf::Value;
@@ -45,6 +45,9 @@ pub struct Job {
     pub preview: Option<PathBuf>,
     /// JSON report.
     pub report: Option<PathBuf>,
+    /// Relax the meshes that can be and report the others ([`Report::failed`]) instead of stopping at the first
+    /// failure; still an error when none can be relaxed.
+    pub keep_going: bool,
 }
 
 /// Progress notifications (called from worker threads).
@@ -70,7 +73,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     let dests = check_destinations(job)?;
 
     let input = read::open(&job.input)?;
-    let targets = select_prims(&input, &job.prims)?;
+    let targets = select_prims(&input, &job.prims, job.keep_going)?;
     let rests = rests_per_prim(job, &targets)?;
     input.check_composition()?;
     dests.check_layers(&input.layer_files())?;
@@ -78,15 +81,26 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
 
     let mut outputs = Vec::with_capacity(targets.len());
     let mut prims = Vec::with_capacity(targets.len());
+    let mut failed = Vec::new();
     for (index, path) in targets.iter().enumerate() {
         let overrides = match &rests[index] {
             Some(rest) => Overrides { rest: Some(RestOverride::Prim(rest.clone())), ..job.overrides.clone() },
             None => job.overrides.clone(),
         };
-        let (out, rep) = relax_prim(&input, path, job, &overrides, &|p| match p {
+        let result = relax_prim(&input, path, job, &overrides, &|p| match p {
             Progress::Prim { frames, .. } => progress(Progress::Prim { index, count: targets.len(), path, frames }),
             other => progress(other),
-        })?;
+        });
+        let (out, rep) = match result {
+            Ok(r) => r,
+            Err(e)
+                if job.keep_going && matches!(e, Error::Prim { .. } | Error::Attribute { .. } | Error::Core { .. }) =>
+            {
+                failed.push(PrimFailure { path: path.clone(), error: e.to_string() });
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         timings.read += rep.timings.read;
         timings.relax += rep.timings.setup + rep.timings.relax;
         timings.derived += rep.timings.derived;
@@ -94,6 +108,15 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
         prims.push(rep);
     }
     input.check_composition()?;
+    if outputs.is_empty()
+        && let Some(first) = failed.first()
+    {
+        return Err(Error::Usage(format!(
+            "none of the {} meshes could be relaxed; the first: {}",
+            failed.len(),
+            first.error
+        )));
+    }
 
     let t = Instant::now();
     progress(Progress::Write { path: &job.output });
@@ -121,6 +144,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
         preview: job.preview.as_ref().map(|p| p.display().to_string()),
         frame_range: job.frames.map(|(a, b)| [a, b]),
         prims,
+        failed,
         totals,
         timings,
     };
@@ -182,14 +206,16 @@ fn rests_per_prim(job: &Job, targets: &[String]) -> Result<Vec<Option<String>>> 
 }
 
 /// The prims to relax: the given paths (checked), or every Mesh applying `PatchRelaxAPI`.
-fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
+fn select_prims(input: &Input, explicit: &[String], keep_going: bool) -> Result<Vec<String>> {
     // Traverse the whole stage even for explicit prims: openusd reports composition errors (a missing reference
     // anywhere) only for what was composed, and `relax` must refuse the same stages `info` refuses.
     let meshes = input.meshes()?;
     if !explicit.is_empty() {
         let mut out: Vec<String> = Vec::new();
         for p in explicit {
-            input.mesh(p)?;
+            if !keep_going {
+                input.mesh(p)?; // else checked (and reported) when the prim is relaxed
+            }
             if !out.contains(p) {
                 out.push(p.clone());
             }
@@ -206,7 +232,7 @@ fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
         };
         return Err(Error::NothingToRelax { file: input.file.clone(), found });
     }
-    if let Some(m) = selected.iter().find(|m| m.instance.is_some()) {
+    if let Some(m) = selected.iter().find(|m| m.instance.is_some() && !keep_going) {
         // Reported like an explicit --prim: the over would be ignored.
         input.mesh(&m.path)?;
     }

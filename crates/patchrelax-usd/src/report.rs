@@ -21,6 +21,8 @@ pub struct Report {
     /// `--frames START:END` when given.
     pub frame_range: Option<[f64; 2]>,
     pub prims: Vec<PrimReport>,
+    /// Meshes that could not be relaxed (only with `keep_going`; they are not in the output layer).
+    pub failed: Vec<PrimFailure>,
     pub totals: Totals,
     pub timings: Timings,
 }
@@ -45,6 +47,14 @@ pub struct PrimReport {
     /// Authored normals attributes that were recomputed or blocked.
     pub normals: Vec<String>,
     pub timings: PrimTimings,
+}
+
+/// A mesh that could not be relaxed, and why (the one-line error).
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PrimFailure {
+    pub path: String,
+    pub error: String,
 }
 
 /// Core statistics of one frame.
