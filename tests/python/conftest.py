@@ -35,6 +35,7 @@ SETTINGS = {
     "restAttr": Sdf.ValueTypeNames.Token,
     "maskPrimvar": Sdf.ValueTypeNames.Token,
     "envelope": Sdf.ValueTypeNames.Double,
+    "tolerance": Sdf.ValueTypeNames.Double,
 }
 
 # Real third-party meshes shipped with the repository (credits and licences in tests/data/README.md).

@@ -130,3 +130,37 @@ def test_flags_override_bad_schema_values(cli, tmp_path, out_dir):
     got = out_samples(layer, GRID)
     for t in (1.0, 2.0):
         assert_points_equal(as_np(got[t]), expected_points(cli, prim, t, layout="current", rotationMode="fit"))
+
+
+# ---------------------------------------------------------------- tolerance
+
+
+@pytest.mark.parametrize("how", ["schema", "flag"])
+def test_tolerance_stops_early_and_the_report_says_when(cli, tmp_path, out_dir, how):
+    src = settings_scene(tmp_path, iterations=400, **({"tolerance": 1e-3} if how == "schema" else {}))
+    report = out_dir / "r.json"
+    flags = ["--tolerance", "1e-3"] if how == "flag" else []
+    layer = relax(cli, src, out_dir / "o.usda", "--report", report, *flags)
+    data = json.loads(report.read_text())["prims"][0]
+    assert data["settings"]["tolerance"] == 1e-3
+    prim = open_prim(src, GRID)
+    got = out_samples(layer, GRID)
+    for frame in data["stats"]:
+        assert frame["converged"] and frame["lastStep"] <= 1e-3 and 1 < frame["iterations"] < 400, frame
+        # Stopping after k iterations is running k iterations.
+        want = expected_points(cli, prim, frame["time"], iterations=frame["iterations"])
+        assert_points_equal(as_np(got[frame["time"]]), want)
+
+
+def test_without_tolerance_every_iteration_runs(cli, tmp_path, out_dir):
+    src = settings_scene(tmp_path, iterations=7)
+    report = out_dir / "r.json"
+    relax(cli, src, out_dir / "o.usda", "--report", report)
+    frames = json.loads(report.read_text())["prims"][0]["stats"]
+    assert [(f["iterations"], f["converged"]) for f in frames] == [(7, False), (7, False)]
+
+
+def test_negative_tolerance_refused(cli, tmp_path, out_dir):
+    src = settings_scene(tmp_path, iterations=3)
+    out = out_dir / "o.usda"
+    assert_fails(cli.run("relax", src, "-o", out, "--tolerance", "-1"), out, "tolerance", GRID)

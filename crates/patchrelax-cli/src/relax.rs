@@ -54,7 +54,9 @@ pub struct RelaxArgs {
     /// Rest = each frame itself (layout current, modeling mode; needs --alpha below 1).
     #[arg(long)]
     pub rest_current: bool,
-    /// Jacobi iterations per frame.
+    /// Jacobi iterations per frame (the cap when --tolerance is given). 20 (the default) settles a pose cleanup;
+    /// smoothing (--alpha 0) and strongly deformed poses may want 50-200: raise it with --tolerance and read each
+    /// frame's iterations and lastStep in --report.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
     pub iterations: Option<u32>,
     /// Rest-layout blend in [0, 1]: 0 = span-aware smoothing, 1 = restore the rest layout.
@@ -77,6 +79,11 @@ pub struct RelaxArgs {
     /// are uniform.
     #[arg(long, value_name = "E", allow_negative_numbers = true, value_parser = parse_envelope)]
     pub envelope: Option<f64>,
+    /// Stop a frame early once the longest single-vertex step of an iteration is at most T mean rest edge lengths
+    /// (the mesh's mean edge length in its rest layout, so T does not depend on scene units), e.g. 1e-4; 0 (the
+    /// default): always run --iterations. The report gives each frame's iterations run and last step in that unit.
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    pub tolerance: Option<f64>,
     /// Rotation estimate from rest to pose: frames (orthonormal vertex frames, the talk's reading) or fit (best-fit
     /// rotation of the one-ring spokes).
     #[arg(long, value_name = "MODE", value_parser = rotation_mode())]
@@ -171,6 +178,7 @@ impl RelaxArgs {
                 rotation_mode: self.rotation_mode,
                 mask_primvar: self.mask_primvar.clone(),
                 envelope: self.envelope,
+                tolerance: self.tolerance,
                 rest,
                 literal: self.literal.then_some(true),
             },

@@ -21,6 +21,7 @@
 //! | `patchRelax:restTime` | double | none (the earliest sample of `points`) |
 //! | `patchRelax:restAttr` | token | `primvars:rest` |
 //! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
+//! | `patchRelax:tolerance` | double | 0 (off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 
 use crate::error::{Error, Result};
@@ -84,6 +85,9 @@ pub struct PrimSettings {
     /// `patchRelax:envelope` at its default (else earliest sample), or `--envelope`: output = input + envelope ·
     /// (relaxed − input). A time-sampled envelope is read per frame (see the report's frames).
     pub envelope: f64,
+    /// `patchRelax:tolerance` / `--tolerance`: stop a frame early once the longest step of an iteration is at most
+    /// this many mean rest edge lengths (`iterations` stays the cap); 0: off.
+    pub tolerance: f64,
     /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
     /// false: the stabilised production defaults.
     pub literal: bool,
@@ -105,6 +109,7 @@ impl Default for PrimSettings {
             rest_attr: "primvars:rest".to_owned(),
             mask_primvar: String::new(),
             envelope: 1.0,
+            tolerance: 0.0,
             literal: false,
         }
     }
@@ -135,6 +140,7 @@ pub struct Overrides {
     pub mask_primvar: Option<String>,
     /// `--envelope E`: one envelope for every frame (the authored one, even time-sampled, is not read).
     pub envelope: Option<f64>,
+    pub tolerance: Option<f64>,
     pub rest: Option<RestOverride>,
     pub literal: Option<bool>,
 }
@@ -214,6 +220,11 @@ impl PrimSettings {
         {
             s.envelope = v;
         }
+        if o.tolerance.is_none()
+            && let Some(v) = reader.double("tolerance")?
+        {
+            s.tolerance = v;
+        }
         if o.rest.is_some() {
             return Ok(s);
         }
@@ -259,6 +270,9 @@ impl PrimSettings {
         }
         if let Some(v) = o.envelope {
             self.envelope = v;
+        }
+        if let Some(v) = o.tolerance {
+            self.tolerance = v;
         }
         if let Some(v) = o.literal {
             self.literal = v;
@@ -306,6 +320,8 @@ impl PrimSettings {
             surface_blend: self.surface_blend,
             step: self.step,
             pin_boundary: self.pin_boundary,
+            // 0 is the schema's "off"; negative values reach the core's range check.
+            tolerance: (self.tolerance != 0.0).then_some(self.tolerance),
             ..if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() }
         }
     }
