@@ -117,7 +117,12 @@ fn mesh_text(m: &MeshInfo) -> String {
                 patchrelax_usd::Layout::RestAttr => format!("attribute {}", p.rest_attr),
             };
             let mask = if p.mask_primvar.is_empty() { "none".to_owned() } else { p.mask_primvar.clone() };
-            s.push_str(&format!("      layout {} (rest: {rest}), mask {mask}\n", p.layout.token()));
+            s.push_str(&format!(
+                "      layout {} (rest: {rest}), mask {mask}, envelope {}, tolerance {}\n",
+                p.layout.token(),
+                num(p.envelope),
+                if p.tolerance == 0.0 { "off".to_owned() } else { num(p.tolerance) }
+            ));
         }
     }
     s
