@@ -15,12 +15,15 @@ Examples:
   patchrelax relax shot.usda -o out.usda --prim /World/Char/Geo/body --rest-prim /World/Char/Rest --preview view.usda
   # modeling mode: span-aware smoothing of the current shape
   patchrelax relax model.usda -o smooth.usda --prim /Model/mesh --rest-current --alpha 0 --iterations 10
+  # two meshes, each with its own rest (one --rest-prim per --prim, in order)
+  patchrelax relax shot.usda -o out.usda --prim /World/A --prim /World/B --rest-prim /World/RestA --rest-prim /World/RestB
   # frames 1001..1010 only, with a JSON report, on 4 threads
   patchrelax relax anim.usdc -o fix.usda --frames 1001:1010 --report fix.json --threads 4
 
 The output is a new layer of `over`s holding points and extent at every time sample of the input (a
 default when it has none); authored normals are recomputed to match their interpolation (vertex/varying:
-area-weighted vertex normals, faceVarying: the vertex normal at each corner, uniform: face normals). Sublayer it
+area-weighted vertex normals; faceVarying and uniform keep the smoothing groups of their authored values, so hard
+edges stay hard and equal corners stay equal). Sublayer it
 over the input, or use --preview. Command-line settings override the PatchRelaxAPI attributes, which override
 the schema fallbacks. With --frames, samples outside the range are copied unchanged (a stronger layer's samples
 hide all weaker ones). The output format follows the -o extension: .usdc (recommended: ~5x smaller than
@@ -40,9 +43,10 @@ pub struct RelaxArgs {
     /// Mesh to relax (repeatable); default: every Mesh applying PatchRelaxAPI.
     #[arg(long = "prim", value_name = "PATH")]
     pub prims: Vec<String>,
-    /// Rest = the points of this prim (layout restPrim).
-    #[arg(long, value_name = "PATH")]
-    pub rest_prim: Option<String>,
+    /// Rest = the points of this prim (layout restPrim). With several meshes give it once per --prim, in the same
+    /// order (the first --rest-prim is the first --prim's rest, ...); one --rest-prim for several meshes is refused.
+    #[arg(long = "rest-prim", value_name = "PATH")]
+    pub rest_prim: Vec<String>,
     /// Rest = the mesh's own points at this time code (layout restTime).
     #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = crate::parse_finite)]
     pub rest_time: Option<f64>,
@@ -52,7 +56,9 @@ pub struct RelaxArgs {
     /// Rest = each frame itself (layout current, modeling mode; needs --alpha below 1).
     #[arg(long)]
     pub rest_current: bool,
-    /// Jacobi iterations per frame.
+    /// Jacobi iterations per frame (the cap when --tolerance is given). 20 (the default) settles a pose cleanup;
+    /// smoothing (--alpha 0) and strongly deformed poses may want 50-200: raise it with --tolerance and read each
+    /// frame's iterations and lastStep in --report.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
     pub iterations: Option<u32>,
     /// Rest-layout blend in [0, 1]: 0 = span-aware smoothing, 1 = restore the rest layout.
@@ -67,9 +73,19 @@ pub struct RelaxArgs {
     /// Keep boundary vertices in place.
     #[arg(long)]
     pub pin_boundary: bool,
-    /// Per-vertex float primvar in [0, 1] scaling each vertex's motion.
+    /// Per-vertex float primvar in [0, 1] scaling each vertex's motion (read at each frame when time-sampled).
     #[arg(long, value_name = "NAME")]
     pub mask_primvar: Option<String>,
+    /// Blend of each frame's result with its input, in [0, 1]: output = input + E x (relaxed - input) (0: the
+    /// input, 1: fully relaxed). Overrides patchRelax:envelope, which may be time-sampled; other schema settings
+    /// are uniform.
+    #[arg(long, value_name = "E", allow_negative_numbers = true, value_parser = parse_envelope)]
+    pub envelope: Option<f64>,
+    /// Stop a frame early once the longest single-vertex step of an iteration is at most T mean rest edge lengths
+    /// (the mesh's mean edge length in its rest layout, so T does not depend on scene units), e.g. 1e-4; 0 (the
+    /// default): always run --iterations. The report gives each frame's iterations run and last step in that unit.
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    pub tolerance: Option<f64>,
     /// Rotation estimate from rest to pose: frames (orthonormal vertex frames, the talk's reading) or fit (best-fit
     /// rotation of the one-ring spokes).
     #[arg(long, value_name = "MODE", value_parser = rotation_mode())]
@@ -87,6 +103,10 @@ pub struct RelaxArgs {
     /// Write a JSON report: per prim settings, frames, core statistics, timings.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+    /// Relax the meshes that can be relaxed and report the others (on stderr and in the report, exit status 1)
+    /// instead of stopping at the first that cannot.
+    #[arg(long)]
+    pub keep_going: bool,
     /// Worker threads, 1 to 4 x the available cores (default: one per core).
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_threads)]
     pub threads: Option<usize>,
@@ -97,6 +117,13 @@ fn rotation_mode() -> impl clap::builder::TypedValueParser<Value = RotationMode>
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(RotationMode::NAMES.iter().map(|(name, _)| *name))
         .map(|name: String| RotationMode::parse(&name).expect("a possible value"))
+}
+
+/// `--envelope`: a number in [0, 1] (the library's check, so the flag and the schema say the same).
+fn parse_envelope(s: &str) -> Result<f64, String> {
+    let e: f64 = s.trim().parse().map_err(|_| format!("{s:?} is not a number"))?;
+    patchrelax_usd::schema::check_envelope(e)?;
+    Ok(e)
 }
 
 /// Parse `START:END` (closed range, START <= END).
@@ -115,8 +142,20 @@ pub fn parse_frames(s: &str) -> Result<(f64, f64), String> {
 
 impl RelaxArgs {
     /// The job these arguments describe.
-    pub fn job(&self) -> Job {
-        let rest = if let Some(p) = &self.rest_prim {
+    pub fn job(&self) -> CliResult<Job> {
+        let (n, m) = (self.rest_prim.len(), self.prims.len());
+        if n > 1 && n != m {
+            return Err(format!(
+                "--rest-prim given {n} times for {m} --prim: give one --rest-prim per --prim, in the same order"
+            ));
+        }
+        let per_prim = n > 1 || (n == 1 && m > 1);
+        if per_prim && n != m {
+            return Err(format!(
+                "one --rest-prim for {m} --prim is ambiguous: give one --rest-prim per --prim, in the same order"
+            ));
+        }
+        let rest = if let (Some(p), false) = (self.rest_prim.first(), per_prim) {
             Some(RestOverride::Prim(p.clone()))
         } else if let Some(t) = self.rest_time {
             Some(RestOverride::Time(t))
@@ -127,10 +166,11 @@ impl RelaxArgs {
         } else {
             None
         };
-        Job {
+        Ok(Job {
             input: self.input.clone(),
             output: self.output.clone(),
             prims: self.prims.clone(),
+            rest_prims: if per_prim { self.rest_prim.clone() } else { Vec::new() },
             overrides: Overrides {
                 iterations: self.iterations,
                 alpha: self.alpha,
@@ -139,22 +179,35 @@ impl RelaxArgs {
                 pin_boundary: self.pin_boundary.then_some(true),
                 rotation_mode: self.rotation_mode,
                 mask_primvar: self.mask_primvar.clone(),
+                envelope: self.envelope,
+                tolerance: self.tolerance,
                 rest,
                 literal: self.literal.then_some(true),
             },
             frames: self.frames,
             preview: self.preview.clone(),
             report: self.report.clone(),
-        }
+            keep_going: self.keep_going,
+        })
     }
 }
 
 pub fn run(args: RelaxArgs) -> CliResult {
     init_threads(args.threads)?;
-    let job = args.job();
+    let job = args.job()?;
     let report = run_job(&job)?;
     println!("{}", summary(&report));
-    Ok(())
+    if report.failed.is_empty() {
+        return Ok(());
+    }
+    for f in &report.failed {
+        eprintln!("patchrelax: not relaxed: {}", with_hint(f.error.clone()).replace('\n', " "));
+    }
+    Err(format!(
+        "{} of {} meshes not relaxed (listed above and in the report); the output holds the others",
+        report.failed.len(),
+        report.failed.len() + report.prims.len()
+    ))
 }
 
 /// Run a job with a progress line on a terminal.
@@ -167,7 +220,9 @@ pub fn run_job(job: &Job) -> CliResult<Report> {
 
 /// The command-line spelling of a library error's advice.
 fn with_hint(message: String) -> String {
-    if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
+    if message.contains("one rest prim (") && message.contains("is ambiguous") {
+        format!("{message} (on the command line: --prim MESH --rest-prim REST for each mesh, in order)")
+    } else if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
         format!("{message} (on the command line: --alpha 0, or --rest-prim, --rest-time or --rest-attr)")
     } else {
         message

@@ -11,12 +11,12 @@
 //! whose `points` have no samples (only a default) is relaxed whatever the range.
 
 use crate::atomic::{self, Staged};
-use crate::derived::{self, Interpolation};
+use crate::derived::{self, Interpolation, SmoothingGroups};
 use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
 use crate::read::{self, Input};
-use crate::report::{FrameStats, PrimReport, PrimTimings, Report, Timings, Totals};
-use crate::schema::{Overrides, PrimSettings};
+use crate::report::{FrameStats, PrimFailure, PrimReport, PrimTimings, Report, Timings, Totals};
+use crate::schema::{self, Overrides, PrimSettings, RestOverride};
 use crate::write::{self, NormalsOutput, PrimOutput};
 use openusd::sdf::Value;
 use openusd::usd;
@@ -34,6 +34,9 @@ pub struct Job {
     pub output: PathBuf,
     /// Prims to relax; empty: every Mesh applying `PatchRelaxAPI`.
     pub prims: Vec<String>,
+    /// One rest prim per entry of `prims`, in the same order (empty: none; the rest comes from `overrides` or the
+    /// schema). A rest prim in `overrides` is for a single mesh: with several it is refused as ambiguous.
+    pub rest_prims: Vec<String>,
     /// Command-line settings.
     pub overrides: Overrides,
     /// Closed range of stage times to relax.
@@ -42,6 +45,9 @@ pub struct Job {
     pub preview: Option<PathBuf>,
     /// JSON report.
     pub report: Option<PathBuf>,
+    /// Relax the meshes that can be and report the others ([`Report::failed`]) instead of stopping at the first
+    /// failure; still an error when none can be relaxed.
+    pub keep_going: bool,
 }
 
 /// Progress notifications (called from worker threads).
@@ -67,18 +73,34 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     let dests = check_destinations(job)?;
 
     let input = read::open(&job.input)?;
-    let targets = select_prims(&input, &job.prims)?;
+    let targets = select_prims(&input, &job.prims, job.keep_going)?;
+    let rests = rests_per_prim(job, &targets)?;
     input.check_composition()?;
     dests.check_layers(&input.layer_files())?;
     timings.open = start.elapsed().as_secs_f64();
 
     let mut outputs = Vec::with_capacity(targets.len());
     let mut prims = Vec::with_capacity(targets.len());
+    let mut failed = Vec::new();
     for (index, path) in targets.iter().enumerate() {
-        let (out, rep) = relax_prim(&input, path, job, &|p| match p {
+        let overrides = match &rests[index] {
+            Some(rest) => Overrides { rest: Some(RestOverride::Prim(rest.clone())), ..job.overrides.clone() },
+            None => job.overrides.clone(),
+        };
+        let result = relax_prim(&input, path, job, &overrides, &|p| match p {
             Progress::Prim { frames, .. } => progress(Progress::Prim { index, count: targets.len(), path, frames }),
             other => progress(other),
-        })?;
+        });
+        let (out, rep) = match result {
+            Ok(r) => r,
+            Err(e)
+                if job.keep_going && matches!(e, Error::Prim { .. } | Error::Attribute { .. } | Error::Core { .. }) =>
+            {
+                failed.push(PrimFailure { path: path.clone(), error: e.to_string() });
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         timings.read += rep.timings.read;
         timings.relax += rep.timings.setup + rep.timings.relax;
         timings.derived += rep.timings.derived;
@@ -86,6 +108,15 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
         prims.push(rep);
     }
     input.check_composition()?;
+    if outputs.is_empty()
+        && let Some(first) = failed.first()
+    {
+        return Err(Error::Usage(format!(
+            "none of the {} meshes could be relaxed; the first: {}",
+            failed.len(),
+            first.error
+        )));
+    }
 
     let t = Instant::now();
     progress(Progress::Write { path: &job.output });
@@ -113,6 +144,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
         preview: job.preview.as_ref().map(|p| p.display().to_string()),
         frame_range: job.frames.map(|(a, b)| [a, b]),
         prims,
+        failed,
         totals,
         timings,
     };
@@ -141,15 +173,49 @@ fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
     Ok(dests)
 }
 
+/// The rest prim of each target from `job.rest_prims` (paired with `job.prims` in order), checking the counts.
+fn rests_per_prim(job: &Job, targets: &[String]) -> Result<Vec<Option<String>>> {
+    if job.rest_prims.is_empty() {
+        if let (Some(RestOverride::Prim(rest)), true) = (&job.overrides.rest, targets.len() > 1) {
+            return Err(Error::Usage(format!(
+                "one rest prim ({rest}) for {} meshes ({}) is ambiguous: give one rest prim per mesh, in order",
+                targets.len(),
+                targets.join(", ")
+            )));
+        }
+        return Ok(vec![None; targets.len()]);
+    }
+    if job.rest_prims.len() != job.prims.len() {
+        return Err(Error::Usage(format!(
+            "{} rest prims for {} prims: give exactly one rest prim per prim, in the same order",
+            job.rest_prims.len(),
+            job.prims.len()
+        )));
+    }
+    let mut pairs: Vec<(&String, &String)> = Vec::new();
+    for (prim, rest) in job.prims.iter().zip(&job.rest_prims) {
+        match pairs.iter().find(|(p, _)| *p == prim) {
+            Some((_, other)) if *other != rest => {
+                return Err(Error::Usage(format!("{prim} is given twice with different rest prims ({other}, {rest})")));
+            }
+            Some(_) => {}
+            None => pairs.push((prim, rest)),
+        }
+    }
+    Ok(targets.iter().map(|t| pairs.iter().find(|(p, _)| *p == t).map(|(_, r)| (*r).clone())).collect())
+}
+
 /// The prims to relax: the given paths (checked), or every Mesh applying `PatchRelaxAPI`.
-fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
+fn select_prims(input: &Input, explicit: &[String], keep_going: bool) -> Result<Vec<String>> {
     // Traverse the whole stage even for explicit prims: openusd reports composition errors (a missing reference
     // anywhere) only for what was composed, and `relax` must refuse the same stages `info` refuses.
     let meshes = input.meshes()?;
     if !explicit.is_empty() {
         let mut out: Vec<String> = Vec::new();
         for p in explicit {
-            input.mesh(p)?;
+            if !keep_going {
+                input.mesh(p)?; // else checked (and reported) when the prim is relaxed
+            }
             if !out.contains(p) {
                 out.push(p.clone());
             }
@@ -166,7 +232,7 @@ fn select_prims(input: &Input, explicit: &[String]) -> Result<Vec<String>> {
         };
         return Err(Error::NothingToRelax { file: input.file.clone(), found });
     }
-    if let Some(m) = selected.iter().find(|m| m.instance.is_some()) {
+    if let Some(m) = selected.iter().find(|m| m.instance.is_some() && !keep_going) {
         // Reported like an explicit --prim: the over would be ignored.
         input.mesh(&m.path)?;
     }
@@ -178,11 +244,12 @@ fn relax_prim(
     input: &Input,
     path: &str,
     job: &Job,
+    overrides: &Overrides,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(PrimOutput, PrimReport)> {
     let mut timings = PrimTimings::default();
     let t = Instant::now();
-    let mut mesh = read_mesh(input, path, job)?;
+    let mut mesh = read_mesh(input, path, job, overrides)?;
     timings.read = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -205,13 +272,7 @@ fn relax_prim(
         frames: relaxed.frames,
         copied_frames: relaxed.copied,
         stats: relaxed.stats,
-        normals: normals
-            .iter()
-            .map(|n| match n.interpolation {
-                Some(i) => format!("{} ({}, recomputed)", n.attr, i.token()),
-                None => format!("{} (blocked)", n.attr),
-            })
-            .collect(),
+        normals: mesh.normals.iter().map(AuthoredNormals::describe).collect(),
         settings: mesh.settings,
         timings,
     };
@@ -232,7 +293,38 @@ struct MeshInput {
     /// Per-run core settings (with the mask primvar read) and the rest settings.
     core: patchrelax::Settings,
     rest_settings: patchrelax::RestSettings,
-    normals: Vec<NormalsOutput>,
+    /// A time-sampled mask read at each selected frame (same layout as `poses`; `None` for the others); empty when
+    /// the mask is static (then it is `core.mask`) or there is none.
+    frame_masks: Vec<Option<Vec<f64>>>,
+    /// The envelope of each pose: output = input + envelope · (relaxed − input).
+    envelopes: Vec<f64>,
+    normals: Vec<AuthoredNormals>,
+}
+
+/// An authored normals attribute and, for `faceVarying`/`uniform` values that fit the topology, the smoothing
+/// groups its values define (kept by the recomputed normals, see [`crate::derived`]).
+struct AuthoredNormals {
+    output: NormalsOutput,
+    groups: Option<SmoothingGroups>,
+}
+
+impl AuthoredNormals {
+    /// For the report, e.g. `normals (faceVarying, recomputed keeping 500 smoothing groups)`.
+    fn describe(&self) -> String {
+        let n = &self.output;
+        match (n.interpolation, &self.groups) {
+            (None, _) => format!("{} (blocked)", n.attr),
+            (Some(i), Some(g)) => {
+                format!("{} ({}, recomputed keeping {} smoothing groups)", n.attr, i.token(), g.len())
+            }
+            (Some(i @ (Interpolation::FaceVarying | Interpolation::Uniform)), None) => format!(
+                "{} ({}, recomputed without smoothing groups: the authored values do not fit the topology)",
+                n.attr,
+                i.token()
+            ),
+            (Some(i), None) => format!("{} ({}, recomputed)", n.attr, i.token()),
+        }
+    }
 }
 
 impl MeshInput {
@@ -242,11 +334,11 @@ impl MeshInput {
 }
 
 /// Read a mesh's settings (schema, then overrides), topology, posed points, rest, mask and authored normals.
-fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
+fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides) -> Result<MeshInput> {
     let file = input.file.as_str();
     let prim = input.mesh(path)?;
-    let mut settings = PrimSettings::read(input, &prim)?;
-    settings.apply(&job.overrides);
+    let mut settings = PrimSettings::read_except(input, &prim, overrides)?;
+    settings.apply(overrides);
     settings.check(file, path)?;
     let topo = input.topology(&prim)?;
     let all_times = input.sample_times(&prim, "points")?;
@@ -256,12 +348,26 @@ fn read_mesh(input: &Input, path: &str, job: &Job) -> Result<MeshInput> {
     let point_count = poses[0].len();
     let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
     let mut core = settings.core();
+    let mut frame_masks = Vec::new();
     if !settings.mask_primvar.is_empty() {
-        core.mask = Some(layout::read_mask(input, &prim, &settings.mask_primvar, point_count)?);
+        let name = layout::mask_attribute(input, &prim, &settings.mask_primvar)?;
+        match times.as_deref() {
+            Some(ts) if layout::mask_is_animated(input, &prim, &name)? => {
+                frame_masks = ts
+                    .iter()
+                    .zip(&selected)
+                    .map(|(&t, &sel)| {
+                        sel.then(|| layout::read_mask(input, &prim, &name, point_count, Some(t))).transpose()
+                    })
+                    .collect::<Result<_>>()?;
+            }
+            _ => core.mask = Some(layout::read_mask(input, &prim, &name, point_count, None)?),
+        }
     }
-    let normals = authored_normals(input, &prim)?;
+    let envelopes = schema::envelopes(input, &prim, &settings, overrides.envelope.is_some(), times.as_deref())?;
+    let normals = authored_normals(input, &prim, &topo)?;
     let rest_settings = settings.rest();
-    Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, normals })
+    Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, frame_masks, envelopes, normals })
 }
 
 /// Which samples `--frames START:END` selects (all without it; the single default value when there are no samples);
@@ -324,7 +430,8 @@ fn relax_frames(
 ) -> Result<Relaxed> {
     let frame_count = mesh.selected.iter().filter(|s| **s).count();
     progress(Progress::Prim { index: 0, count: 1, path, frames: frame_count });
-    let (stencils, times, core, rest_settings) = (&prepared.stencils, &mesh.times, &mesh.core, &mesh.rest_settings);
+    let (stencils, times, rest_settings) = (&prepared.stencils, &mesh.times, &mesh.rest_settings);
+    let (frame_masks, envelopes) = (&mesh.frame_masks, &mesh.envelopes);
     let results: Vec<Option<std::result::Result<Stats, (String, patchrelax::Error)>>> = mesh
         .poses
         .par_iter_mut()
@@ -338,12 +445,25 @@ fn relax_frames(
                 Some(ts) => format!(" at time {}", ts[i]),
                 None => " at the default time".to_owned(),
             };
+            let framed;
+            let core = match frame_masks.get(i) {
+                Some(Some(mask)) => {
+                    framed = patchrelax::Settings { mask: Some(mask.clone()), ..mesh.core.clone() };
+                    &framed
+                }
+                _ => &mesh.core,
+            };
+            let envelope = envelopes[i];
+            let before = (envelope < 1.0).then(|| pose.clone());
             let result = match &prepared.rest {
                 Some(r) => patchrelax::relax(stencils, r, pose, core).map_err(|e| (at, e)),
                 None => patchrelax::Rest::new(stencils, pose, rest_settings)
                     .and_then(|r| patchrelax::relax(stencils, &r, pose, core))
                     .map_err(|e| (at, e)),
             };
+            if let (Ok(_), Some(before)) = (&result, before) {
+                blend(pose, &before, envelope);
+            }
             progress(Progress::Frame);
             Some(result)
         })
@@ -357,55 +477,86 @@ fn relax_frames(
             Some(Err((at, e))) => return Err(Error::core(file, path, at, e)),
             Some(Ok(s)) => {
                 relaxed.frames.push(time);
-                relaxed.stats.push(FrameStats { time, stats: s });
+                relaxed.stats.push(FrameStats { time, envelope: mesh.envelopes[i], stats: s });
             }
         }
     }
     Ok(relaxed)
 }
 
-/// Extent of every frame and the authored normals recomputed for the relaxed points (blocked ones stay blocked).
+/// `relaxed ← input + envelope · (relaxed − input)`, per coordinate in f64 (envelope 0 gives the input back exactly).
+fn blend(relaxed: &mut [[f32; 3]], input: &[[f32; 3]], envelope: f64) {
+    for (r, p) in relaxed.iter_mut().zip(input) {
+        for k in 0..3 {
+            let (a, b) = (f64::from(p[k]), f64::from(r[k]));
+            r[k] = (a + envelope * (b - a)) as f32;
+        }
+    }
+}
+
+/// Extent of every frame and the authored normals recomputed for the relaxed points, keeping their smoothing
+/// groups (blocked ones stay blocked).
 fn derive(mesh: &MeshInput) -> (Vec<[[f32; 3]; 2]>, Vec<NormalsOutput>) {
     let extents = mesh.poses.par_iter().map(|p| derived::extent(p)).collect();
     let normals = mesh
         .normals
         .iter()
         .map(|n| NormalsOutput {
-            values: match n.interpolation {
-                Some(interp) => mesh.poses.par_iter().map(|p| derived::normals(&mesh.topo, p, interp)).collect(),
+            values: match n.output.interpolation {
+                Some(interp) => mesh
+                    .poses
+                    .par_iter()
+                    .map(|p| derived::normals_keeping(&mesh.topo, p, interp, n.groups.as_ref()))
+                    .collect(),
                 None => Vec::new(),
             },
-            ..n.clone()
+            ..n.output.clone()
         })
         .collect();
     (extents, normals)
 }
 
-/// The normals attributes the mesh authors (`normals`, `primvars:normals`) with their interpolation.
-fn authored_normals(input: &Input, prim: &usd::Prim) -> Result<Vec<NormalsOutput>> {
+/// The normals attributes the mesh authors (`normals`, `primvars:normals`) with their interpolation and, for
+/// faceVarying and uniform ones, the smoothing groups of their values (default, else earliest sample; indices
+/// expanded).
+fn authored_normals(input: &Input, prim: &usd::Prim, topo: &read::Topology) -> Result<Vec<AuthoredNormals>> {
     let path = prim.path().as_str();
     let mut out = Vec::new();
     for (name, fallback) in [("normals", Interpolation::Vertex), ("primvars:normals", Interpolation::Constant)] {
         let attr = prim.attribute(name);
         let Some(type_name) = attr.type_name().map_err(|e| input.attr_err(path, name, &e))? else { continue };
-        let has_value = read::static_value(&attr).map_err(|e| input.attr_err(path, name, &e))?.is_some();
-        if !has_value {
-            continue;
-        }
+        let Some(value) = read::static_value(&attr).map_err(|e| input.attr_err(path, name, &e))? else { continue };
         let interp = attr.get_metadata::<Value>("interpolation").map_err(|e| input.attr_err(path, name, &e))?;
         let interpolation = match interp.as_ref().and_then(|v| v.as_str()) {
             None => Some(fallback),
             Some(token) => Interpolation::parse(token),
         };
-        let block_indices =
-            name.starts_with("primvars:") && layout::primvar_indices(input, prim, name, None)?.is_some();
-        out.push(NormalsOutput {
+        let indices = layout::primvar_indices(input, prim, name, None)?;
+        let block_indices = indices.is_some();
+        let groups = match interpolation {
+            Some(i @ (Interpolation::FaceVarying | Interpolation::Uniform)) => {
+                // Values that are not 3-vectors or indices out of range: no groups (recomputed as without them).
+                let values = read::vec3_array(value).ok();
+                let values = match (values, &indices) {
+                    (Some(v), Some(ix)) => ix
+                        .iter()
+                        .map(|&k| usize::try_from(k).ok().and_then(|k| v.get(k).copied()))
+                        .collect::<Option<Vec<_>>>(),
+                    (v, None) => v,
+                    (None, Some(_)) => None,
+                };
+                values.and_then(|v| SmoothingGroups::new(&topo.counts, &topo.indices, i, &v))
+            }
+            _ => None,
+        };
+        let output = NormalsOutput {
             attr: name.to_owned(),
             type_name: type_name.as_str().to_owned(),
             interpolation,
             values: Vec::new(),
             block_indices,
-        });
+        };
+        out.push(AuthoredNormals { output, groups });
     }
     Ok(out)
 }

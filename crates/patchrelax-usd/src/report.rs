@@ -21,6 +21,8 @@ pub struct Report {
     /// `--frames START:END` when given.
     pub frame_range: Option<[f64; 2]>,
     pub prims: Vec<PrimReport>,
+    /// Meshes that could not be relaxed (only with `keep_going`; they are not in the output layer).
+    pub failed: Vec<PrimFailure>,
     pub totals: Totals,
     pub timings: Timings,
 }
@@ -47,12 +49,24 @@ pub struct PrimReport {
     pub timings: PrimTimings,
 }
 
+/// A mesh that could not be relaxed, and why (the one-line error).
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PrimFailure {
+    pub path: String,
+    pub error: String,
+}
+
 /// Core statistics of one frame.
 #[derive(Debug, Clone, serde::Serialize)]
 #[serde(rename_all = "camelCase")]
 pub struct FrameStats {
     /// Stage time (`null` for a default value).
     pub time: Option<f64>,
+    /// The envelope applied (1: the relaxed points as they are).
+    pub envelope: f64,
+    /// The core's statistics: `iterations` run, `lastStep` (the longest step of the last iteration, in mean rest
+    /// edge lengths), `converged` (the tolerance was reached), `frozenVertices`, `skippedUpdates`.
     #[serde(flatten)]
     pub stats: Stats,
 }
