@@ -619,3 +619,20 @@ def test_core_moves_a_noisy_pose(cli):
     got = cli.core(counts, indices, rest, pose, iterations=5)
     assert got.shape == pose.shape and np.isfinite(got).all()
     assert np.abs(got - pose).max() > 1e-3
+
+
+def test_custom_layer_data_records_provenance_and_keeps_the_inputs_entries(cli, shot, out_dir):
+    import datetime
+
+    out = out_dir / "prov.usda"
+    before = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
+    layer = relax(cli, shot.shot, out, "--prim", shot.grid, "--frames", "12:14")
+    after = datetime.datetime.now(datetime.timezone.utc)
+    data = layer.customLayerData
+    assert data.get("studio") == "test", data  # the input root layer's own entry is kept
+    ours = data["patchRelax"]
+    assert ours["inputLayer"] == str(shot.shot), ours
+    assert ours["frames"] == "12:14", ours
+    assert "relax" in ours["commandLine"] and str(out) in ours["commandLine"] and "--frames 12:14" in ours["commandLine"]
+    stamp = datetime.datetime.strptime(ours["time"], "%Y-%m-%dT%H:%M:%SZ").replace(tzinfo=datetime.timezone.utc)
+    assert before <= stamp <= after, (before, stamp, after)

@@ -157,8 +157,14 @@ def test_relax_usdc_output_equals_usda_output_in_pxr(cli, shot, out_dir):
     la = Sdf.Layer.OpenAsAnonymous(str(a))
     for out in (c, d):
         lc = Sdf.Layer.OpenAsAnonymous(str(out))
-        assert assert_layers_equal(la, lc) > 10
-        assert lc.customLayerData == la.customLayerData
+        assert assert_layers_equal(la, lc, ignore=("customLayerData",)) > 10
+        # The same metadata but the run's provenance (the command line names the output; the time of the run).
+        def settled(data):
+            data = dict(data)
+            data["patchRelax"] = {k: v for k, v in data["patchRelax"].items() if k not in ("commandLine", "time")}
+            return data
+
+        assert settled(lc.customLayerData) == settled(la.customLayerData)
     # Smaller than the text layer.
     assert c.stat().st_size < a.stat().st_size
 

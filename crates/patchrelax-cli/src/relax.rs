@@ -188,6 +188,7 @@ impl RelaxArgs {
             preview: self.preview.clone(),
             report: self.report.clone(),
             keep_going: self.keep_going,
+            command_line: std::env::args().collect(),
         })
     }
 }

@@ -48,6 +48,9 @@ pub struct Job {
     /// Relax the meshes that can be and report the others ([`Report::failed`]) instead of stopping at the first
     /// failure; still an error when none can be relaxed.
     pub keep_going: bool,
+    /// The command that made the job, as the caller gives it (recorded in the output's `customLayerData`; empty:
+    /// not recorded).
+    pub command_line: Vec<String>,
 }
 
 /// Progress notifications (called from worker threads).
@@ -121,7 +124,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     let t = Instant::now();
     progress(Progress::Write { path: &job.output });
     let meta = input.layer_metadata()?;
-    let custom = custom_layer_data(&input, &prims);
+    let custom = custom_layer_data(&input, &prims, job)?;
     let data = write::build(&meta, outputs, custom)?;
     let mut staged: Vec<Staged> = vec![write::stage_layer(&data, &job.output)?];
     drop(data);
@@ -561,8 +564,11 @@ fn authored_normals(input: &Input, prim: &usd::Prim, topo: &read::Topology) -> R
     Ok(out)
 }
 
-/// `customLayerData = { patchRelax = { version, input, prims = { "/path" = { settings…, rest } } } }`.
-fn custom_layer_data(input: &Input, prims: &[PrimReport]) -> Value {
+/// The output's `customLayerData`: the input root layer's own entries, and
+/// `patchRelax = { tool, version, input, inputLayer, commandLine, frames, time, prims = { "/path" = { settings…,
+/// rest } } }` — the provenance of the run (the input layer as given, the command line, the frame range, the UTC
+/// time) and each mesh's settings.
+fn custom_layer_data(input: &Input, prims: &[PrimReport], job: &Job) -> Result<Value> {
     let per_prim = prims.iter().map(|p| {
         let mut settings = serde_json::to_value(&p.settings).unwrap_or_default();
         if let Some(obj) = settings.as_object_mut() {
@@ -570,17 +576,79 @@ fn custom_layer_data(input: &Input, prims: &[PrimReport]) -> Value {
         }
         (p.path.clone(), write::from_json(&settings).unwrap_or_else(|| write::dictionary([])))
     });
-    write::dictionary([(
-        "patchRelax".to_owned(),
-        write::dictionary([
-            ("tool".to_owned(), Value::String("patchrelax".into())),
-            ("version".to_owned(), Value::String(env!("CARGO_PKG_VERSION").into())),
-            ("input".to_owned(), Value::String(input_name(&input.path))),
-            ("prims".to_owned(), write::dictionary(per_prim)),
-        ]),
-    )])
+    let frames = match job.frames {
+        Some((a, b)) => format!("{a}:{b}"),
+        None => "all".to_owned(),
+    };
+    let mut ours = vec![
+        ("tool".to_owned(), Value::String("patchrelax".into())),
+        ("version".to_owned(), Value::String(env!("CARGO_PKG_VERSION").into())),
+        ("input".to_owned(), Value::String(input_name(&input.path))),
+        ("inputLayer".to_owned(), Value::String(job.input.display().to_string())),
+        ("frames".to_owned(), Value::String(frames)),
+        ("time".to_owned(), Value::String(utc_now())),
+        ("prims".to_owned(), write::dictionary(per_prim)),
+    ];
+    if !job.command_line.is_empty() {
+        ours.push(("commandLine".to_owned(), Value::String(shell_words(&job.command_line))));
+    }
+    let mut all = match input.custom_layer_data()? {
+        Some(Value::Dictionary(d)) => d,
+        _ => Default::default(),
+    };
+    all.insert("patchRelax".to_owned(), write::dictionary(ours));
+    Ok(Value::Dictionary(all))
+}
+
+/// Words joined with spaces, each quoted when it needs to be for a POSIX shell.
+fn shell_words(words: &[String]) -> String {
+    let quote = |w: &String| {
+        let plain = !w.is_empty() && w.chars().all(|c| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c));
+        if plain { w.clone() } else { format!("'{}'", w.replace('\'', "'\\''")) }
+    };
+    words.iter().map(quote).collect::<Vec<_>>().join(" ")
+}
+
+/// The current UTC time as ISO 8601 (`2026-12-15T14:30:00Z`), from the system clock (days to a civil date by
+/// Hinnant's algorithm; no time-zone data needed).
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    iso8601(secs)
+}
+
+fn iso8601(secs: i64) -> String {
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
 fn input_name(p: &Path) -> String {
     p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_times_are_iso_8601() {
+        assert_eq!(iso8601(0), "1970-01-01T00:00:00Z");
+        assert_eq!(iso8601(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(iso8601(1_797_345_000), "2026-12-15T14:30:00Z");
+        assert_eq!(iso8601(-86_400), "1969-12-31T00:00:00Z");
+    }
+
+    #[test]
+    fn command_lines_are_quoted_for_a_shell() {
+        let words = ["patchrelax", "relax", "my shot.usda", "-o", "it's.usdc", "--frames", "1:5"].map(String::from);
+        assert_eq!(shell_words(&words), "patchrelax relax 'my shot.usda' -o 'it'\\''s.usdc' --frames 1:5");
+    }
 }

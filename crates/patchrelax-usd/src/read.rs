@@ -225,6 +225,14 @@ impl Input {
         }
     }
 
+    /// The root layer's `customLayerData` (a dictionary), if it has one.
+    pub fn custom_layer_data(&self) -> Result<Option<Value>> {
+        self.stage.stage_metadata("customLayerData").map_err(|e| Error::Open {
+            file: self.file.clone(),
+            reason: format!("cannot read layer metadata customLayerData: {}", chain(&e)),
+        })
+    }
+
     /// Layer metadata to carry over to the output and preview layers.
     pub fn layer_metadata(&self) -> Result<LayerMetadata> {
         let get = |name: &str| -> Result<Option<Value>> {
