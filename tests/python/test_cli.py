@@ -636,3 +636,39 @@ def test_custom_layer_data_records_provenance_and_keeps_the_inputs_entries(cli, 
     assert "relax" in ours["commandLine"] and str(out) in ours["commandLine"] and "--frames 12:14" in ours["commandLine"]
     stamp = datetime.datetime.strptime(ours["time"], "%Y-%m-%dT%H:%M:%SZ").replace(tzinfo=datetime.timezone.utc)
     assert before <= stamp <= after, (before, stamp, after)
+
+
+@pytest.mark.parametrize("how", ["flag", "schema"])
+@pytest.mark.parametrize("element", ["face", "point"])
+def test_pin_subset_keeps_its_vertices_still(cli, tmp_path, out_dir, how, element):
+    src = settings_scene(tmp_path, iterations=3, **({"pinSubset": "pins"} if how == "schema" else {}))
+    s = Usd.Stage.Open(str(src))
+    mesh = UsdGeom.Mesh(s.GetPrimAtPath("/Root/grid"))
+    chosen = [0, 5, 10] if element == "face" else [3, 7, 12, 24]
+    UsdGeom.Subset.CreateGeomSubset(mesh, "pins", element, chosen)
+    s.Save()
+    if element == "face":
+        counts = mesh.GetFaceVertexCountsAttr().Get()
+        indices = list(mesh.GetFaceVertexIndicesAttr().Get())
+        starts = np.concatenate([[0], np.cumsum(counts)])
+        pinned = {v for f in chosen for v in indices[starts[f]:starts[f + 1]]}
+    else:
+        pinned = set(chosen)
+    mask = [0.0 if v in pinned else 1.0 for v in range(25)]
+    flags = ["--pin-subset", "pins"] if how == "flag" else []
+    got, want = relaxed_and_expected(cli, src, out_dir / "o.usda", *flags, mask=mask)
+    pose = as_np(s.GetPrimAtPath("/Root/grid").GetAttribute("points").Get(1))
+    for t in want:
+        assert_points_equal(got[t], want[t])
+    moved = np.abs(got[1.0] - pose).max(axis=1) > 0
+    assert not moved[sorted(pinned)].any() and moved.sum() > 5, moved
+
+
+def test_pin_subset_that_does_not_exist_is_refused(cli, tmp_path, out_dir):
+    src = settings_scene(tmp_path, iterations=3)
+    out = out_dir / "o.usda"
+    assert_fails(cli.run("relax", src, "-o", out, "--pin-subset", "nope"), out, "/Root/grid/nope", "GeomSubset")
+    s = Usd.Stage.Open(str(src))
+    s.DefinePrim("/Root/grid/notSubset", "Xform")
+    s.Save()
+    assert_fails(cli.run("relax", src, "-o", out, "--pin-subset", "notSubset"), out, "notSubset", "Xform")

@@ -20,6 +20,7 @@ FALLBACKS = {
     "restTime": None,  # no fallback: the earliest sample
     "restAttr": "primvars:rest",
     "maskPrimvar": "",
+    "pinSubset": "",
 }
 
 

@@ -76,6 +76,10 @@ pub struct RelaxArgs {
     /// Per-vertex float primvar in [0, 1] scaling each vertex's motion (read at each frame when time-sampled).
     #[arg(long, value_name = "NAME")]
     pub mask_primvar: Option<String>,
+    /// Pin the vertices of the mesh's GeomSubset NAME (a face subset pins its faces' vertices; a point subset its
+    /// points); overrides patchRelax:pinSubset.
+    #[arg(long, value_name = "NAME")]
+    pub pin_subset: Option<String>,
     /// Blend of each frame's result with its input, in [0, 1]: output = input + E x (relaxed - input) (0: the
     /// input, 1: fully relaxed). Overrides patchRelax:envelope, which may be time-sampled; other schema settings
     /// are uniform.
@@ -179,6 +183,7 @@ impl RelaxArgs {
                 pin_boundary: self.pin_boundary.then_some(true),
                 rotation_mode: self.rotation_mode,
                 mask_primvar: self.mask_primvar.clone(),
+                pin_subset: self.pin_subset.clone(),
                 envelope: self.envelope,
                 tolerance: self.tolerance,
                 rest,

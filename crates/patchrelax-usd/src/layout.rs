@@ -315,3 +315,56 @@ pub fn read_mask(
     }
     Ok(values)
 }
+
+/// The vertices of the `GeomSubset` child `name` of `mesh` (`patchRelax:pinSubset`): a `point` subset's indices, or
+/// every vertex of a `face` subset's faces. A missing child, another prim type, another element type, or indices out
+/// of range are errors naming the subset.
+pub fn subset_vertices(
+    input: &Input,
+    mesh: &usd::Prim,
+    topo: &Topology,
+    name: &str,
+    point_count: usize,
+) -> Result<Vec<usize>> {
+    let mesh_path = mesh.path().as_str();
+    let path = format!("{mesh_path}/{name}");
+    let bad = |reason: String| Error::prim(&input.file, &path, format!("pin subset: {reason}"));
+    let subset = input.prim(&path).map_err(|_| bad(format!("no GeomSubset named \"{name}\" under the mesh")))?;
+    let type_name = input.type_name(&subset)?;
+    if type_name != "GeomSubset" {
+        let shown = if type_name.is_empty() { "an untyped prim".to_owned() } else { format!("a {type_name}") };
+        return Err(bad(format!("is {shown}, not a GeomSubset")));
+    }
+    let element = match default_or_earliest(&subset.attribute("elementType"))
+        .map_err(|e| input.attr_err(&path, "elementType", &e))?
+    {
+        Some(v) => v.as_str().map(str::to_owned).unwrap_or_default(),
+        None => "face".to_owned(),
+    };
+    let indices =
+        match default_or_earliest(&subset.attribute("indices")).map_err(|e| input.attr_err(&path, "indices", &e))? {
+            Some(v) => int_array(&v).ok_or_else(|| bad("indices are not an int[]".to_owned()))?,
+            None => Vec::new(),
+        };
+    let in_range = |i: i32, n: usize, what: &str| -> Result<usize> {
+        usize::try_from(i)
+            .ok()
+            .filter(|&i| i < n)
+            .ok_or_else(|| bad(format!("index {i} is not one of the mesh's {n} {what}")))
+    };
+    match element.as_str() {
+        "point" => indices.iter().map(|&i| in_range(i, point_count, "points")).collect(),
+        "face" => {
+            let faces: Vec<Option<&[i32]>> = patchrelax::polygon::polygons(&topo.counts, &topo.indices).collect();
+            let mut out = Vec::new();
+            for &f in &indices {
+                let f = in_range(f, faces.len(), "faces")?;
+                for &v in faces[f].unwrap_or(&[]) {
+                    out.push(in_range(v, point_count, "points")?);
+                }
+            }
+            Ok(out)
+        }
+        other => Err(bad(format!("elementType \"{other}\" cannot be pinned (use a face or point subset)"))),
+    }
+}

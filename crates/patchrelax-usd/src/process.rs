@@ -367,6 +367,15 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides) -> Res
             _ => core.mask = Some(layout::read_mask(input, &prim, &name, point_count, None)?),
         }
     }
+    if !settings.pin_subset.is_empty() {
+        // Pinned vertices get mask 0 in the static mask and in every frame's mask.
+        let pinned = layout::subset_vertices(input, &prim, &topo, &settings.pin_subset, point_count)?;
+        let pin = |mask: &mut Vec<f64>| pinned.iter().for_each(|&v| mask[v] = 0.0);
+        if frame_masks.is_empty() {
+            pin(core.mask.get_or_insert_with(|| vec![1.0; point_count]));
+        }
+        frame_masks.iter_mut().flatten().for_each(pin);
+    }
     let envelopes = schema::envelopes(input, &prim, &settings, overrides.envelope.is_some(), times.as_deref())?;
     let normals = authored_normals(input, &prim, &topo)?;
     let rest_settings = settings.rest();

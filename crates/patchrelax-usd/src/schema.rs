@@ -21,6 +21,7 @@
 //! | `patchRelax:restTime` | double | none (the earliest sample of `points`) |
 //! | `patchRelax:restAttr` | token | `primvars:rest` |
 //! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
+//! | `patchRelax:pinSubset` | token | `""` (no pinned subset) |
 //! | `patchRelax:tolerance` | double | 0 (off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 
@@ -82,6 +83,9 @@ pub struct PrimSettings {
     pub rest_attr: String,
     /// Empty: no mask.
     pub mask_primvar: String,
+    /// `patchRelax:pinSubset` / `--pin-subset`: name of a `GeomSubset` child of the mesh whose vertices (a `point`
+    /// subset) or whose faces' vertices (a `face` subset) never move; empty: none.
+    pub pin_subset: String,
     /// `patchRelax:envelope` at its default (else earliest sample), or `--envelope`: output = input + envelope ·
     /// (relaxed − input). A time-sampled envelope is read per frame (see the report's frames).
     pub envelope: f64,
@@ -108,6 +112,7 @@ impl Default for PrimSettings {
             rest_time: None,
             rest_attr: "primvars:rest".to_owned(),
             mask_primvar: String::new(),
+            pin_subset: String::new(),
             envelope: 1.0,
             tolerance: 0.0,
             literal: false,
@@ -138,6 +143,7 @@ pub struct Overrides {
     pub pin_boundary: Option<bool>,
     pub rotation_mode: Option<RotationMode>,
     pub mask_primvar: Option<String>,
+    pub pin_subset: Option<String>,
     /// `--envelope E`: one envelope for every frame (the authored one, even time-sampled, is not read).
     pub envelope: Option<f64>,
     pub tolerance: Option<f64>,
@@ -215,6 +221,11 @@ impl PrimSettings {
         {
             s.mask_primvar = v;
         }
+        if o.pin_subset.is_none()
+            && let Some(v) = reader.token("pinSubset")?
+        {
+            s.pin_subset = v;
+        }
         if o.envelope.is_none()
             && let Some(v) = reader.double("envelope")?
         {
@@ -267,6 +278,9 @@ impl PrimSettings {
         }
         if let Some(v) = &o.mask_primvar {
             self.mask_primvar = v.clone();
+        }
+        if let Some(v) = &o.pin_subset {
+            self.pin_subset = v.clone();
         }
         if let Some(v) = o.envelope {
             self.envelope = v;
