@@ -3,7 +3,7 @@
 //!
 //! openusd 0.6.0's `CrateWriter` produces crate files that openusd reads back but Pixar's USD does not read
 //! correctly (both found against pxr 26.11, both fixed in openusd 0.8.0, which needs Rust 1.96; see
-//! `../shared/USD-NOTES.md`). **Remove this file when the crate can be upgraded.**
+//! the project notes `USD-NOTES.md` in the shared folder). **Remove this file when the crate can be upgraded.**
 //!
 //! - **Defect (a): vector fields written as arrays.** `sdf::Value` has one variant for token lists and one for
 //!   string lists, and the writer's field loop does not know the field's name, so the spec-children and ordering
