@@ -37,7 +37,6 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
     let mut stats = Stats::start(stencils, rest);
-    let mask = s.mask.as_deref();
     let input_normals = match (s.surface_blend > 0.0, s.surface_mode) {
         (true, SurfaceMode::Tangent) => input_normals(stencils, x),
         _ => Vec::new(),
@@ -72,28 +71,16 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
                 let mut skipped = 0u64;
                 for (k, yi) in out.iter_mut().enumerate() {
                     let i = c * CHUNK + k;
-                    let xi = current[i];
-                    let m = mask.map_or(1.0, |m| m[i]);
-                    if m == 0.0 || (s.pin_boundary && stencils.is_boundary(i)) {
-                        *yi = xi;
-                        continue;
-                    }
-                    let target = if from_state {
-                        update_from_state(stencils, rest, &pass, &bases, i, s)
-                    } else {
-                        update(stencils, rest, &pass, i, s, star)
-                    };
-                    match target {
-                        Some(target) => {
-                            let step = m * (target - xi);
-                            *yi = xi + step;
-                            max_step = max_step.max(step.length());
+                    let step = jacobi_step(stencils, s, current, i, || {
+                        if from_state {
+                            update_from_state(stencils, rest, &pass, &bases, i, s)
+                        } else {
+                            update(stencils, rest, &pass, i, s, star)
                         }
-                        None => {
-                            *yi = xi;
-                            skipped += 1;
-                        }
-                    }
+                    });
+                    *yi = step.y;
+                    max_step = max_step.max(step.length2.sqrt());
+                    skipped += u64::from(step.skipped);
                 }
                 (max_step, skipped)
             })
@@ -104,6 +91,39 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
         }
     }
     stats.finish()
+}
+
+/// One vertex's Jacobi step (§8, A22): a masked-out (`m_i = 0`) or pinned boundary vertex stays; otherwise
+/// `y_i = x_i + m_i (x_new − x_i)` with `x_new` from `target`, or the vertex stays and counts as skipped when it has
+/// no target this iteration (A29).
+pub(crate) struct JacobiStep {
+    pub y: DVec3,
+    /// `‖y_i − x_i‖²`.
+    pub length2: f64,
+    pub skipped: bool,
+}
+
+#[inline]
+pub(crate) fn jacobi_step(
+    stencils: &Stencils,
+    s: &Settings,
+    x: &[DVec3],
+    i: usize,
+    target: impl FnOnce() -> Option<DVec3>,
+) -> JacobiStep {
+    let xi = x[i];
+    let stay = |skipped| JacobiStep { y: xi, length2: 0.0, skipped };
+    let m = s.mask.as_deref().map_or(1.0, |m| m[i]);
+    if m == 0.0 || (s.pin_boundary && stencils.is_boundary(i)) {
+        return stay(false);
+    }
+    match target() {
+        Some(target) => {
+            let step = m * (target - xi);
+            JacobiStep { y: xi + step, length2: step.length_squared(), skipped: false }
+        }
+        None => stay(true),
+    }
 }
 
 /// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps

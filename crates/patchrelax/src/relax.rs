@@ -226,30 +226,17 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                 let mut skipped = 0u64;
                 for &i in exact.iter().chain(&tally.fallback) {
                     let i = i as usize;
-                    let xi = current[i];
-                    let m = mask.map_or(1.0, |m| m[i]);
-                    let yi = if m == 0.0 || (s.pin_boundary && stencils.is_boundary(i)) {
-                        xi
-                    } else {
-                        let target = if smoothed {
+                    let step = reference::jacobi_step(stencils, s, current, i, || {
+                        if smoothed {
                             update_from_block_state(stencils, rest, &pass, &state, i, s)
                         } else {
                             update(stencils, rest, &pass, i, s, star)
-                        };
-                        match target {
-                            Some(target) => {
-                                let step = m * (target - xi);
-                                tally.longest[0] = tally.longest[0].max(step.length_squared());
-                                xi + step
-                            }
-                            None => {
-                                skipped += 1;
-                                xi
-                            }
                         }
-                    };
+                    });
+                    tally.longest[0] = tally.longest[0].max(step.length2);
+                    skipped += u64::from(step.skipped);
                     // SAFETY: vertex `i` is in this task only.
-                    unsafe { out.y.write(i, yi) };
+                    unsafe { out.y.write(i, step.y) };
                 }
                 (tally.max_step2(), skipped)
             })
