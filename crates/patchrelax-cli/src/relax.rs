@@ -67,7 +67,7 @@ pub struct RelaxArgs {
     /// Surface blend in [0, 1]: 0 = 3D update, 1 = slide along the surface.
     #[arg(long, value_name = "B", allow_negative_numbers = true)]
     pub surface_blend: Option<f64>,
-    /// Step towards the target per iteration, in (0, 1].
+    /// Step towards the target per iteration, in (0, 0.9] (at 1 the Jacobi iteration diverges).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub step: Option<f64>,
     /// Keep boundary vertices in place.
@@ -203,6 +203,11 @@ pub fn run(args: RelaxArgs) -> CliResult {
     let job = args.job()?;
     let report = run_job(&job)?;
     println!("{}", summary(&report));
+    for prim in &report.prims {
+        if let Some(line) = diverged_warning(prim) {
+            eprintln!("{line}");
+        }
+    }
     if report.failed.is_empty() {
         return Ok(());
     }
@@ -213,6 +218,22 @@ pub fn run(args: RelaxArgs) -> CliResult {
         "{} of {} meshes not relaxed (listed above and in the report); the output holds the others",
         report.failed.len(),
         report.failed.len() + report.prims.len()
+    ))
+}
+
+/// The warning for a prim whose relaxation the divergence guard stopped at some frames (`Stats::diverged`).
+pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+    let diverged: Vec<_> = prim.stats.iter().filter(|f| f.stats.diverged).collect();
+    let first = diverged.first()?;
+    let time = first.time.map_or("the default time".to_string(), |t| format!("time {t}"));
+    Some(format!(
+        "patchrelax: warning: {}: the iteration diverged at {} of {} frames (first at {time}); those frames hold the \
+         last iterate before it grew ({} iterations, see the report); lower --surface-blend or --step, or try \
+         --rotation-mode fit",
+        prim.path,
+        diverged.len(),
+        prim.stats.len(),
+        first.stats.iterations
     ))
 }
 

@@ -29,7 +29,7 @@ fn refused(extra: &[&str], code: i32, names: &[&str]) {
 
 #[test]
 fn negative_values_reach_the_range_checks() {
-    refused(&["--step", "-0.5"], 1, &["step", "-0.5", "(0, 1]", "/Root/grid"]);
+    refused(&["--step", "-0.5"], 1, &["step", "-0.5", "(0, 0.9]", "/Root/grid"]);
     refused(&["--surface-blend", "-1"], 1, &["surfaceBlend", "[0, 1]"]);
     refused(&["--threads", "-1"], 2, &["--threads", "from 1 to"]);
     refused(&["--rest-time", "-inf"], 2, &["--rest-time", "finite"]);

@@ -34,6 +34,7 @@ mod ffi {
         converged: bool,
         frozen_vertices: usize,
         skipped_updates: u64,
+        diverged: bool,
     }
 
     extern "Rust" {
@@ -158,6 +159,7 @@ fn to_stats(s: Stats) -> ffi::FfiStats {
         converged: s.converged,
         frozen_vertices: s.frozen_vertices,
         skipped_updates: s.skipped_updates,
+        diverged: s.diverged,
     }
 }
 

@@ -290,7 +290,8 @@ impl Relaxer {
         Ok(d)
     }
 
-    /// Statistics of the last `relax` call: iterations, last_step, converged, frozen_vertices, skipped_updates.
+    /// Statistics of the last `relax` call: iterations, last_step, converged, frozen_vertices, skipped_updates,
+    /// diverged.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let stats = *lock(&self.stats);
@@ -300,6 +301,7 @@ impl Relaxer {
         d.set_item("converged", stats.converged)?;
         d.set_item("frozen_vertices", stats.frozen_vertices)?;
         d.set_item("skipped_updates", stats.skipped_updates)?;
+        d.set_item("diverged", stats.diverged)?;
         Ok(d)
     }
 }

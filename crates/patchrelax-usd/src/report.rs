@@ -66,7 +66,8 @@ pub struct FrameStats {
     /// The envelope applied (1: the relaxed points as they are).
     pub envelope: f64,
     /// The core's statistics: `iterations` run, `lastStep` (the longest step of the last iteration, in mean rest
-    /// edge lengths), `converged` (the tolerance was reached), `frozenVertices`, `skippedUpdates`.
+    /// edge lengths), `converged` (the tolerance was reached), `frozenVertices`, `skippedUpdates`, `diverged` (the
+    /// divergence guard stopped the run and returned its last iterate before the growth).
     #[serde(flatten)]
     pub stats: Stats,
 }

@@ -13,6 +13,7 @@ use crate::relax::Stats;
 use crate::rest::Rest;
 use crate::rest::face_normal_sum;
 use crate::settings::{Settings, SurfaceMode};
+use crate::stabilise::divergence::Guard;
 use crate::stabilise::smoothing::{NO_ROTATION, local_state, update_from_state};
 use crate::star::Star;
 use crate::stencil::Stencils;
@@ -34,11 +35,19 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
 
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    // The tangent surface mode maps the motion of the 3D iteration (`stabilise::tangent`).
+    if s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Tangent {
+        let input = x.clone();
+        let normals = input_normals(stencils, rest, x, s);
+        let stats = relax_points(stencils, rest, x, &Settings { surface_blend: 0.0, ..s.clone() });
+        crate::stabilise::tangent::project_motion(&input, &normals, x, s.surface_blend);
+        return stats;
+    }
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
     let mut stats = Stats::start(stencils, rest);
     let input_normals = match (s.surface_blend > 0.0, s.surface_mode) {
-        (true, SurfaceMode::Tangent) => input_normals(stencils, x),
+        (true, SurfaceMode::Tangent) => input_normals(stencils, rest, x, s),
         _ => Vec::new(),
     };
     // Rotation smoothing runs a first pass (each vertex's own rotation and Laplacian); the second pass then needs
@@ -49,6 +58,7 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     let mut rotations = vec![NO_ROTATION; len];
     // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
     let mut bases = vec![DVec3::ZERO; len];
+    let mut guard = Guard::default();
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -86,11 +96,11 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
-        if stats.record(max_step, unit, skipped, s.tolerance) {
+        if stats.end_iteration(&mut guard, rest, x, max_step, unit, skipped, s) {
             break;
         }
     }
-    stats.finish()
+    stats
 }
 
 /// One vertex's Jacobi step (§8, A22): a masked-out (`m_i = 0`) or pinned boundary vertex stays; otherwise
@@ -128,8 +138,8 @@ pub(crate) fn jacobi_step(
 
 /// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps
 /// each vertex in.
-pub(crate) fn input_normals(stencils: &Stencils, x: &[DVec3]) -> Vec<DVec3> {
-    (0..stencils.len())
+pub(crate) fn input_normals(stencils: &Stencils, rest: &Rest, x: &[DVec3], s: &Settings) -> Vec<DVec3> {
+    let mut normals: Vec<DVec3> = (0..stencils.len())
         .into_par_iter()
         .map_init(Star::default, |star, i| {
             if stencils.is_frozen(i) || !star.measure(stencils, x, i) {
@@ -138,5 +148,10 @@ pub(crate) fn input_normals(stencils: &Stencils, x: &[DVec3]) -> Vec<DVec3> {
             let wedge = wedge_normal(&star.spokes, &star.degenerate, stencils.is_boundary(i));
             star_normal(wedge, star.mean_length, || face_normal_sum(stencils, x, i)).unwrap_or(DVec3::ZERO)
         })
-        .collect()
+        .collect();
+    // Welded seam vertices move as one, so they share one plane: the normalised sum of their one-sided normals.
+    if s.weld_seams && !s.pin_boundary {
+        rest.seams.share_normals(&mut normals);
+    }
+    normals
 }

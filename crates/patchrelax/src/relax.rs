@@ -20,8 +20,9 @@ use crate::points::{Point, check_points, write_points};
 use crate::reference;
 use crate::rest::Rest;
 use crate::settings::{Settings, SurfaceMode};
+use crate::stabilise::divergence::{Guard, Verdict};
 use crate::stabilise::smoothing::{NO_ROTATION, local_state};
-use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, tangent_update};
+use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, project_motion, tangent_update};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use glam::{DMat3, DQuat, DVec3};
@@ -45,6 +46,9 @@ pub struct Stats {
     pub frozen_vertices: usize,
     /// Vertex-iterations skipped because the pose star had no frame (A29).
     pub skipped_updates: u64,
+    /// True when the divergence guard stopped the run (`Settings::divergence_guard`): the points are those after
+    /// `iterations` iterations, the last snapshot before the longest step started to grow.
+    pub diverged: bool,
 }
 
 impl Stats {
@@ -55,20 +59,40 @@ impl Stats {
     }
 
     /// Record one iteration (its longest step, in the rest's mean edge lengths `unit`, and its skipped vertices);
-    /// true when the stopping tolerance is reached.
+    /// true when the stopping tolerance is reached. Frozen vertices are not counted as skipped (they never move by
+    /// definition).
     pub(crate) fn record(&mut self, longest_step: f64, unit: f64, skipped: u64, tolerance: Option<f64>) -> bool {
         self.iterations += 1;
         self.last_step = longest_step / unit;
-        self.skipped_updates += skipped;
+        self.skipped_updates += skipped.saturating_sub(self.frozen_vertices as u64);
         self.converged = tolerance.is_some_and(|t| self.last_step <= t);
         self.converged
     }
 
-    /// Close the loop: frozen vertices are not counted as skipped (they never move by definition).
-    pub(crate) fn finish(mut self) -> Stats {
-        self.skipped_updates =
-            self.skipped_updates.saturating_sub(self.frozen_vertices as u64 * self.iterations as u64);
-        self
+    /// The end of one iteration of either loop, on the new points `x` weld the seams
+    /// (`Settings::weld_seams`), record the iteration, and let the divergence guard restore its snapshot. True when the loop stops.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn end_iteration(
+        &mut self,
+        guard: &mut Guard,
+        rest: &Rest,
+        x: &mut [DVec3],
+        longest_step: f64,
+        unit: f64,
+        skipped: u64,
+        s: &Settings,
+    ) -> bool {
+        if s.weld_seams && !s.pin_boundary {
+            rest.seams.weld(x, s.mask.as_deref());
+        }
+        let stop = self.record(longest_step, unit, skipped, s.tolerance);
+        if s.divergence_guard
+            && let Verdict::Restored { iteration, step } = guard.observe(self.iterations, self.last_step, x)
+        {
+            (self.iterations, self.last_step, self.converged, self.diverged) = (iteration, step, false, true);
+            return true;
+        }
+        stop
     }
 }
 
@@ -98,6 +122,14 @@ pub fn has_block_kernels(settings: &Settings) -> bool {
 
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    // The tangent surface mode maps the motion of the 3D iteration (`stabilise::tangent`).
+    if s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Tangent {
+        let input = x.clone();
+        let normals = reference::input_normals(stencils, rest, x, s);
+        let stats = relax_points(stencils, rest, x, &Settings { surface_blend: 0.0, ..s.clone() });
+        project_motion(&input, &normals, x, s.surface_blend);
+        return stats;
+    }
     match rest.plan.as_ref() {
         // The kernels index points by the plan's vertex ids without bounds checks: only with the topology the
         // plan was compiled for; and only on CPUs with fused multiply-add (elsewhere they would call a software fma).
@@ -174,13 +206,14 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
     let mut stats = Stats::start(stencils, rest);
     let mask = s.mask.as_deref();
-    let input_normals = if s.surface_blend > 0.0 { reference::input_normals(stencils, x) } else { Vec::new() };
+    let input_normals = if s.surface_blend > 0.0 { reference::input_normals(stencils, rest, x, s) } else { Vec::new() };
     let smoothed = s.rotation_smoothing && s.alpha != 0.0;
     let len = if smoothed { n } else { 0 };
     let mut rotations = vec![[0.0 as R; 4]; len];
     let mut laplacians = vec![[0.0 as R; 3]; len];
     let tasks = tasks(plan);
     let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
+    let mut guard = Guard::default();
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -242,11 +275,11 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
-        if stats.record(max_step2.sqrt(), unit, skipped, s.tolerance) {
+        if stats.end_iteration(&mut guard, rest, x, max_step2.sqrt(), unit, skipped, s) {
             break;
         }
     }
-    stats.finish()
+    stats
 }
 
 /// Second pass of a smoothed iteration for one vertex of the exact path, from the first pass's state: the

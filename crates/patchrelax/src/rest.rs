@@ -12,6 +12,7 @@ use crate::points::{Point, check_points};
 use crate::settings::{Anchor, BoundaryWeights, RestSettings, RotationMode};
 use crate::stabilise::anchor::most_tangential;
 use crate::stabilise::boundary::mirrored_weights;
+use crate::stabilise::seams::Seams;
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::weights::span_weights;
@@ -49,6 +50,8 @@ pub struct Rest {
     pub(crate) mean_edge_length: f64,
     /// The compiled plan of the block kernels (with the `fit` rest data for the `fit` rotation).
     pub(crate) plan: Option<Plan>,
+    /// Boundary vertices that coincide in the rest (`stabilise::seams`).
+    pub(crate) seams: Seams,
 }
 
 #[derive(Debug, Clone)]
@@ -125,6 +128,7 @@ impl Rest {
             fit: None,
             mean_edge_length,
             plan: None,
+            seams: Seams::find(stencils, &points, mean_edge_length),
         };
         for v in per_block.into_iter().flatten() {
             rest.anchor.push(v.anchor);
@@ -183,6 +187,12 @@ impl Rest {
     /// Mean rest edge length (the unit of the stopping tolerance and of reports).
     pub fn mean_edge_length(&self) -> f64 {
         self.mean_edge_length
+    }
+
+    /// The groups of boundary vertices that coincide in this rest (unwelded seams), which
+    /// `Settings::weld_seams` moves as one.
+    pub fn seams(&self) -> &Seams {
+        &self.seams
     }
 
     /// Rotation mode this rest was built for.

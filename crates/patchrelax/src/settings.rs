@@ -129,7 +129,7 @@ pub struct Settings {
     pub alpha: f64,
     /// Surface blend `β ∈ [0, 1]`: 0 = pure 3D update, 1 = pure surface-constrained update (default 0).
     pub surface_blend: f64,
-    /// Step `τ` (default ½, the talk's value).
+    /// Step `τ ∈ (0, 0.9]` (default ½, the talk's value; see [`MAX_STEP`]).
     pub step: f64,
     /// Keep boundary vertices where they are (default false).
     pub pin_boundary: bool,
@@ -143,7 +143,19 @@ pub struct Settings {
     pub tolerance: Option<f64>,
     /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
     pub mask: Option<Vec<f64>>,
+    /// Boundary vertices that coincide in the rest (unwelded patch seams) move as one (default on; literal: off;
+    /// `stabilise::seams`). No effect with `pin_boundary`.
+    pub weld_seams: bool,
+    /// Stop a diverging run and return its last good iterate (default on; literal: off; `stabilise::divergence`):
+    /// [`crate::Stats::diverged`] tells when it happened.
+    pub divergence_guard: bool,
 }
+
+/// Largest accepted step `τ`. At τ = 1 the Jacobi step replaces each vertex by its target, which leaves the
+/// highest-frequency mode of the weighted Laplacian (the checkerboard of a quad mesh, Jacobi eigenvalue −1) undamped;
+/// the rotation and weight asymmetries then tip it over: measured from σ = 0.05 noise, every §13 mesh ends 17–59 mean
+/// edges away after 1000 iterations at τ = 1 and within 0.13 at τ = 0.9.
+pub const MAX_STEP: f64 = 0.9;
 
 impl Default for Settings {
     fn default() -> Self {
@@ -157,6 +169,8 @@ impl Default for Settings {
             rotation_smoothing: true,
             tolerance: None,
             mask: None,
+            weld_seams: true,
+            divergence_guard: true,
         }
     }
 }
@@ -165,7 +179,13 @@ impl Settings {
     /// The per-run part of the method exactly as ALGORITHM.md §3–§8 states it (reference behaviour, not
     /// stabilised); use it with a rest built with [`RestSettings::literal`].
     pub fn literal() -> Self {
-        Settings { surface_mode: SurfaceMode::Lift, rotation_smoothing: false, ..Settings::default() }
+        Settings {
+            surface_mode: SurfaceMode::Lift,
+            rotation_smoothing: false,
+            weld_seams: false,
+            divergence_guard: false,
+            ..Settings::default()
+        }
     }
 
     /// Check ranges; `point_count` validates the mask length.
@@ -186,8 +206,8 @@ impl Settings {
                 reason: "must lie in [0, 1]",
             });
         }
-        if self.step <= 0.0 || self.step > 1.0 {
-            return Err(Error::BadSetting { name: "step", value: self.step, reason: "must lie in (0, 1]" });
+        if self.step <= 0.0 || self.step > MAX_STEP {
+            return Err(Error::BadSetting { name: "step", value: self.step, reason: "must lie in (0, 0.9]" });
         }
         if let Some(t) = self.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0)) {
             return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });

@@ -19,11 +19,16 @@ struct Case {
 }
 
 fn case(name: &str) -> Case {
+    noisy_case(name, 0.05)
+}
+
+/// Mesh `name` with Gaussian noise of `sigma` mean edges (seed 7).
+fn noisy_case(name: &str, sigma: f64) -> Case {
     let mesh = read_usda(name);
     let stencils = Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.points.len()).unwrap();
     let unit = mean_edge(&stencils, &mesh.points);
     let mut rng = Rng::new(7);
-    let noisy = mesh.points.iter().map(|p| *p + 0.05 * unit * rng.gaussian3()).collect();
+    let noisy = mesh.points.iter().map(|p| *p + sigma * unit * rng.gaussian3()).collect();
     Case { stencils, rest: mesh.points, noisy, unit }
 }
 
@@ -62,18 +67,48 @@ struct Row {
     rms_end: f64,
 }
 
-fn progress_table(base: &Config) -> Vec<Row> {
+/// The §13 meshes (the teapot: triangles with unwelded patch seams).
+const MESHES: [&str; 4] = ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"];
+
+/// The §13 meshes and, with its boundary free, the teapot (two thirds of its vertices are on patch boundaries: pinned,
+/// they keep their noise and the rest is out of reach).
+fn with_teapot(base: &Config, sigma: f64, k: u32, rotations: &[RotationMode]) -> Vec<Row> {
+    let betas = [0.0, 0.8, 1.0];
+    let mut rows = table_with(base, &MESHES, sigma, k, &betas, rotations, &[false, true]);
+    rows.extend(table_with(base, &["teapot_npm.usda"], sigma, k, &betas, rotations, &[false]));
+    rows
+}
+
+/// One table: every mesh × rotation × boundary × β, from noise `sigma`, `k` iterations of `base`.
+fn table_of(base: &Config, meshes: &[&str], sigma: f64, k: u32, betas: &[f64]) -> Vec<Row> {
+    table_with(base, meshes, sigma, k, betas, &[RotationMode::Frames, RotationMode::Fit], &[false, true])
+}
+
+/// [`table_of`] for the given rotations and boundary handling only.
+fn table_with(
+    base: &Config,
+    meshes: &[&str],
+    sigma: f64,
+    k: u32,
+    betas: &[f64],
+    rotations: &[RotationMode],
+    pins: &[bool],
+) -> Vec<Row> {
     let mut rows = Vec::new();
-    for name in ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"] {
-        let c = case(name);
-        for rotation_mode in [RotationMode::Frames, RotationMode::Fit] {
-            for pin_boundary in [false, true] {
-                for surface_blend in [0.0, 0.8, 1.0] {
-                    let run_settings = Settings { iterations: K, pin_boundary, surface_blend, ..base.run.clone() };
+    for name in meshes {
+        let c = noisy_case(name, sigma);
+        for &rotation_mode in rotations {
+            for &pin_boundary in pins {
+                for &surface_blend in betas {
+                    let run_settings = Settings { iterations: k, pin_boundary, surface_blend, ..base.run.clone() };
                     let s = base.rotation(rotation_mode).with(run_settings);
                     let x = relaxed(&c, &s);
                     rows.push(Row {
-                        label: format!("{name} {rotation_mode:?} pinned={pin_boundary} beta={surface_blend}"),
+                        label: format!(
+                            "{name} sigma={sigma} K={k} step={} {rotation_mode:?} pinned={pin_boundary} \
+                             beta={surface_blend}",
+                            base.run.step
+                        ),
                         beta: surface_blend,
                         start: error(&c, &c.noisy),
                         end: error(&c, &x),
@@ -87,23 +122,33 @@ fn progress_table(base: &Config) -> Vec<Row> {
     rows
 }
 
+fn progress_table(base: &Config) -> Vec<Row> {
+    table_of(base, &MESHES, 0.05, K, &[0.0, 0.8, 1.0])
+}
+
 fn table(base: &Config) -> Vec<(String, f64, f64)> {
-    let mut rows = Vec::new();
-    for name in ["suzanne_cc0.usda", "suzanne_cc1.usda", "osd_catmark_pawn.usda", "bunny_npm.usda"] {
-        let c = case(name);
-        let start = error(&c, &c.noisy);
-        for rotation_mode in [RotationMode::Frames, RotationMode::Fit] {
-            for pin_boundary in [false, true] {
-                for surface_blend in [0.0, 0.8, 1.0] {
-                    let run_settings = Settings { iterations: K, pin_boundary, surface_blend, ..base.run.clone() };
-                    let s = base.rotation(rotation_mode).with(run_settings);
-                    let label = format!("{name} {rotation_mode:?} pinned={pin_boundary} beta={surface_blend}");
-                    rows.push((label, start, run(&c, &s)));
-                }
-            }
-        }
-    }
-    rows
+    progress_table(base).into_iter().map(|r| (r.label, r.start, r.end)).collect()
+}
+
+/// Rows whose free RMS error does not at least halve. The surface mode keeps a share β of each vertex's motion
+/// along its input normal out (`stabilise::tangent`), so of isotropic noise about β√⅓ stays: the bound is
+/// `max(½, 0.8 β)` (⅘ at β = 1).
+fn without_progress(rows: &[Row]) -> Vec<String> {
+    let bound = |beta: f64| f64::max(0.5, 0.8 * beta);
+    rows.iter()
+        .filter(|r| r.rms_end.is_nan() || r.rms_end > bound(r.beta) * r.rms_start)
+        .map(|r| {
+            format!(
+                "{}: rms {:.4} -> {:.4} (bound {}), max {:.3} -> {:.3}",
+                r.label,
+                r.rms_start,
+                r.rms_end,
+                bound(r.beta),
+                r.start,
+                r.end
+            )
+        })
+        .collect()
 }
 
 #[test]
@@ -114,17 +159,42 @@ fn defaults_never_end_above_the_starting_error_on_the_stability_table() {
 }
 
 /// Real progress, not just "not worse" (which a relaxer that does nothing passes): on every row the RMS distance
-/// of the movable vertices to the rest at least halves. Pure surface mode (β = 1) slides along the noisy surface
-/// and cannot remove the noise normal to it (about √⅓ of the RMS), so there the bound is ⅘.
+/// of the movable vertices to the rest at least halves (⅘ at β = 1).
 #[test]
 fn defaults_make_real_progress_on_every_row_of_the_stability_table() {
-    let rows = progress_table(&Config::default());
-    let bound = |beta: f64| if beta < 1.0 { 0.5 } else { 0.8 };
-    let bad: Vec<String> = rows
-        .iter()
-        .filter(|r| r.rms_end > bound(r.beta) * r.rms_start)
-        .map(|r| format!("{}: rms {:.4} -> {:.4} (bound {})", r.label, r.rms_start, r.rms_end, bound(r.beta)))
-        .collect();
+    let bad = without_progress(&progress_table(&Config::default()));
+    assert!(bad.is_empty(), "rows without enough progress:\n{}", bad.join("\n"));
+}
+
+/// Issue rows: K = 1000 with the teapot's unwelded seams, and the pawn's free base at β 0.7–0.9 (which grew
+/// without the divergence guard: 0.94 mean edges at β 0.8).
+#[test]
+fn defaults_make_real_progress_at_k_1000_with_seams_and_the_pawn_rows() {
+    let mut rows = with_teapot(&Config::default(), 0.05, 1000, &[RotationMode::Frames, RotationMode::Fit]);
+    rows.extend(table_of(&Config::default(), &["osd_catmark_pawn.usda"], 0.05, 1000, &[0.7, 0.9]));
+    let bad = without_progress(&rows);
+    assert!(bad.is_empty(), "rows without enough progress:\n{}", bad.join("\n"));
+    let pawn = rows.iter().find(|r| r.label.contains("pawn") && r.label.ends_with("Frames pinned=false beta=0.8"));
+    assert!(pawn.unwrap().end < pawn.unwrap().start, "the pawn's free base at beta 0.8 must not grow");
+}
+
+/// The largest accepted step, τ = 0.9, makes the same progress at K = 1000 (τ = 1 is refused: it diverges).
+#[test]
+fn the_largest_step_is_stable_at_k_1000() {
+    let base = Config::default().with(Settings { step: patchrelax::settings::MAX_STEP, ..Settings::default() });
+    let bad = without_progress(&with_teapot(&base, 0.05, 1000, &[RotationMode::Frames, RotationMode::Fit]));
+    assert!(bad.is_empty(), "rows without enough progress:\n{}", bad.join("\n"));
+}
+
+/// Strong noise, σ = 0.5 mean edges (folded stars everywhere), K = 1000, both rotation modes on the §13 meshes and
+/// `fit` on the free teapot. Known miss: `frames` on the free teapot does not converge from this noise (its handle, a
+/// separate piece, keeps moving with a longest step of 0.1 mean edges and ends 4 mean edges away); `fit` ends at 0.4.
+#[test]
+fn defaults_make_real_progress_from_strong_noise_at_k_1000() {
+    let base = Config::default();
+    let mut rows = table_of(&base, &MESHES, 0.5, 1000, &[0.0, 0.8, 1.0]);
+    rows.extend(table_with(&base, &["teapot_npm.usda"], 0.5, 1000, &[0.0, 0.8, 1.0], &[RotationMode::Fit], &[false]));
+    let bad = without_progress(&rows);
     assert!(bad.is_empty(), "rows without enough progress:\n{}", bad.join("\n"));
 }
 
@@ -142,4 +212,24 @@ fn closed_meshes_restore_well_below_the_noise_in_3d_mode() {
         let end = run(&c, &Config::default().with(Settings { iterations: K, ..Settings::default() }));
         assert!(end < 0.25 * error(&c, &c.noisy), "{name}: {end}");
     }
+}
+
+/// The teapot's unwelded patch seams: welded (the default), every seam stays closed and the free teapot converges
+/// near its rest; unwelded, its patches drift apart (the issue's row: corners 1.1 mean edges away from σ = 0.05).
+#[test]
+fn welded_seams_stay_closed_and_stop_the_patches_drifting_apart() {
+    let c = noisy_case("teapot_npm.usda", 0.05);
+    let welded = Config::default().with(Settings { iterations: 1000, ..Settings::default() });
+    let unwelded = Config::default().with(Settings { iterations: 1000, weld_seams: false, ..Settings::default() });
+    let rest = Rest::new(&c.stencils, &c.rest, &welded.rest).unwrap();
+    assert!(rest.seams().len() > 100, "the teapot's seams were not found: {}", rest.seams().len());
+    let x = relaxed(&c, &welded);
+    for g in 0..rest.seams().len() {
+        let group = rest.seams().group(g);
+        assert!(group.iter().all(|&i| x[i as usize] == x[group[0] as usize]), "seam group {group:?} opened");
+    }
+    let bare = unwelded.with(Settings { divergence_guard: false, ..unwelded.run.clone() });
+    let (on, off, off_bare) = (error(&c, &x), run(&c, &unwelded), run(&c, &bare));
+    // Unwelded, the divergence guard stops the drift early (0.17); without it the corners end 1.1 away.
+    assert!(on < 0.1 && off > 3.0 * on && off_bare > 10.0 * on, "welded {on}, unwelded {off}, unguarded {off_bare}");
 }

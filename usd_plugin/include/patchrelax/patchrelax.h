@@ -52,6 +52,8 @@ struct Stats {
     bool converged = false;           ///< The tolerance stopped the loop.
     std::size_t frozen_vertices = 0;  ///< Vertices that never move.
     std::uint64_t skipped_updates = 0;
+    /// True when the divergence guard stopped the run (the points are its last iterate before the growth).
+    bool diverged = false;
 };
 
 /// Topology + rest pose, precomputed once; relax() any number of poses (frames) of the same mesh. The rest
@@ -137,6 +139,7 @@ private:
         s.converged = f.converged;
         s.frozen_vertices = f.frozen_vertices;
         s.skipped_updates = f.skipped_updates;
+        s.diverged = f.diverged;
         return s;
     }
 
