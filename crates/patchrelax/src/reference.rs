@@ -59,6 +59,7 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
     let mut bases = vec![DVec3::ZERO; len];
     let mut guard = Guard::default();
+    let welding = crate::relax::welds(rest, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -89,14 +90,16 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
                         }
                     });
                     *yi = step.y;
-                    max_step = max_step.max(step.length2.sqrt());
+                    if !(welding && rest.seams.is_member(i)) {
+                        max_step = max_step.max(step.length2.sqrt());
+                    }
                     skipped += u64::from(step.skipped);
                 }
                 (max_step, skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
-        if stats.end_iteration(&mut guard, rest, x, max_step, unit, skipped, s) {
+        if stats.end_iteration(&mut guard, rest, &y, x, max_step, unit, skipped, s) {
             break;
         }
     }

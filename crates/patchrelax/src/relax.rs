@@ -76,14 +76,16 @@ impl Stats {
         &mut self,
         guard: &mut Guard,
         rest: &Rest,
+        before: &[DVec3],
         x: &mut [DVec3],
-        longest_step: f64,
+        mut longest_step: f64,
         unit: f64,
         skipped: u64,
         s: &Settings,
     ) -> bool {
-        if s.weld_seams && !s.pin_boundary {
+        if welds(rest, s) {
             rest.seams.weld(x, s.mask.as_deref());
+            longest_step = longest_step.max(rest.seams.longest_motion(before, x));
         }
         let stop = self.record(longest_step, unit, skipped, s.tolerance);
         if s.divergence_guard
@@ -94,6 +96,12 @@ impl Stats {
         }
         stop
     }
+}
+
+/// True when this run welds seams (`Settings::weld_seams`, a rest with seams, boundaries not pinned).
+#[inline]
+pub(crate) fn welds(rest: &Rest, s: &Settings) -> bool {
+    s.weld_seams && !s.pin_boundary && !rest.seams.is_empty()
 }
 
 /// Relax `points` in place against `rest` (§8). Points may be `[R; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; positions
@@ -214,6 +222,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let tasks = tasks(plan);
     let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
     let mut guard = Guard::default();
+    let welding = welds(rest, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -266,7 +275,9 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                             update(stencils, rest, &pass, i, s, star)
                         }
                     });
-                    tally.longest[0] = tally.longest[0].max(step.length2);
+                    if !(welding && rest.seams.is_member(i)) {
+                        tally.longest[0] = tally.longest[0].max(step.length2);
+                    }
                     skipped += u64::from(step.skipped);
                     // SAFETY: vertex `i` is in this task only.
                     unsafe { out.y.write(i, step.y) };
@@ -275,7 +286,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
         std::mem::swap(x, &mut y);
-        if stats.end_iteration(&mut guard, rest, x, max_step2.sqrt(), unit, skipped, s) {
+        if stats.end_iteration(&mut guard, rest, &y, x, max_step2.sqrt(), unit, skipped, s) {
             break;
         }
     }

@@ -186,14 +186,13 @@ fn the_largest_step_is_stable_at_k_1000() {
     assert!(bad.is_empty(), "rows without enough progress:\n{}", bad.join("\n"));
 }
 
-/// Strong noise, σ = 0.5 mean edges (folded stars everywhere), K = 1000, both rotation modes on the §13 meshes and
-/// `fit` on the free teapot. Known miss: `frames` on the free teapot does not converge from this noise (its handle, a
-/// separate piece, keeps moving with a longest step of 0.1 mean edges and ends 4 mean edges away); `fit` ends at 0.4.
+/// Strong noise, σ = 0.5 mean edges (folded stars everywhere), K = 1000, on the §13 meshes and the free teapot. In
+/// `frames` mode the free teapot does not converge from this noise (its handle, a separate piece, keeps creeping and
+/// ended 4 mean edges away): the divergence guard stops it once its motion has grown 8× and returns an iterate of
+/// 0.17 RMS, so that row also needs the guard.
 #[test]
 fn defaults_make_real_progress_from_strong_noise_at_k_1000() {
-    let base = Config::default();
-    let mut rows = table_of(&base, &MESHES, 0.5, 1000, &[0.0, 0.8, 1.0]);
-    rows.extend(table_with(&base, &["teapot_npm.usda"], 0.5, 1000, &[0.0, 0.8, 1.0], &[RotationMode::Fit], &[false]));
+    let rows = with_teapot(&Config::default(), 0.5, 1000, &[RotationMode::Frames, RotationMode::Fit]);
     let bad = without_progress(&rows);
     assert!(bad.is_empty(), "rows without enough progress:\n{}", bad.join("\n"));
 }

@@ -20,6 +20,8 @@ pub struct Seams {
     members: Vec<u32>,
     /// Start of each group in `members`, plus the end.
     starts: Vec<u32>,
+    /// Per vertex: true for a member of a group (empty when there are no groups).
+    member: Vec<bool>,
 }
 
 impl Seams {
@@ -78,7 +80,23 @@ impl Seams {
             seams.members.extend(g);
         }
         seams.starts.push(seams.members.len() as u32);
+        seams.member = vec![false; stencils.len()];
+        for &i in &seams.members {
+            seams.member[i as usize] = true;
+        }
         seams
+    }
+
+    /// True when vertex `i` belongs to a group. A welded vertex's own step is not its motion (the weld averages the
+    /// members' steps, which may cancel), so the loops measure it after the weld ([`Seams::longest_motion`]).
+    #[inline]
+    pub fn is_member(&self, i: usize) -> bool {
+        self.member.get(i).copied().unwrap_or(false)
+    }
+
+    /// The longest motion `‖after − before‖` of a group member.
+    pub fn longest_motion(&self, before: &[DVec3], after: &[DVec3]) -> f64 {
+        self.members.iter().map(|&i| (after[i as usize] - before[i as usize]).length()).fold(0.0, f64::max)
     }
 
     /// Number of groups.
