@@ -5,7 +5,7 @@
 
 use crate::CliResult;
 use clap::{Args, ValueEnum};
-use patchrelax_scenes::compare::{COTANGENT, DELTA_MUSH, INPUT, LAPLACIAN, METHOD, MethodResult, TAUBIN};
+use patchrelax_scenes::compare::{BASELINES, INPUT, METHOD, MethodResult};
 use patchrelax_scenes::{ComparisonTable, Scenario, Size, all_scenarios, compare, write_panel};
 use patchrelax_usd::atomic::{Destinations, Staged};
 use std::path::PathBuf;
@@ -106,9 +106,6 @@ pub fn run(args: CompareArgs) -> CliResult {
     Ok(())
 }
 
-/// The baselines, as row labels.
-const BASELINES: [&str; 4] = [LAPLACIAN, COTANGENT, TAUBIN, DELTA_MUSH];
-
 /// The successful baseline row minimising `key` (first in `BASELINES` order on ties).
 fn best_baseline(table: &ComparisonTable, key: impl Fn(&MethodResult) -> f64) -> Option<&MethodResult> {
     BASELINES.iter().filter_map(|m| table.row(m)).filter(|r| r.error.is_none()).fold(
@@ -159,7 +156,7 @@ pub fn headline(tables: &[ComparisonTable]) -> String {
         s.trim_end().to_owned() + "\n"
     };
     let mut s = String::from(
-        "patchrelax vs the best baseline (laplacian, cotangent, taubin, delta mush) on the small scenarios; edge \
+        "patchrelax vs the best baseline (laplacian, cotangent, taubin, delta mush, corrective smooth lw) on the small scenarios; edge \
          error (mean |l/l_ref - 1|) and inverted faces; `patchrelax compare` prints the full tables\n",
     );
     s.push_str(&line(&head.map(String::from)));

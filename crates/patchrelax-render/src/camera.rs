@@ -1,5 +1,6 @@
 //! Orthographic camera: view directions, automatic framing of a bounding box (or of
-//! several meshes, so comparison panels share one camera) and world-to-pixel projection.
+//! several meshes, so comparison panels share one camera), focus on a ball (a region of
+//! interest such as an elbow), zoom, and world-to-pixel projection.
 //!
 //! The projection is orthographic (no perspective distortion), which keeps panels of
 //! differently deformed meshes directly comparable. The default view is a 3/4 view
@@ -92,6 +93,28 @@ impl Camera {
             [1.0, 1.0]
         };
         Camera { center, right, up, forward, half_extent }
+    }
+
+    /// Frames the ball of `radius` around `center` seen from `view`: everything inside the
+    /// ball is in the frame, and the ball spans the smaller image side (less the usual
+    /// margin). Whatever lies outside is cut off at the image border. A non-finite
+    /// centre or a radius that is not finite and positive falls back like [`Camera::frame`].
+    pub fn focus(center: [f64; 3], radius: f64, view: ViewDir, up_axis: UpAxis) -> Camera {
+        if !(crate::vecmath::is_finite(center) && radius.is_finite() && radius > 0.0) {
+            return Camera::frame([f64::NAN; 3], [f64::NAN; 3], view, up_axis);
+        }
+        let (right, up, forward) = basis(view, up_axis);
+        Camera { center, right, up, forward, half_extent: [radius, radius] }
+    }
+
+    /// This camera with the framed region `zoom` times smaller around the same centre
+    /// (`zoom > 1` magnifies). A zoom that is not finite and positive leaves it unchanged.
+    pub fn zoomed(self, zoom: f64) -> Camera {
+        if !(zoom.is_finite() && zoom > 0.0) {
+            return self;
+        }
+        let half_extent = self.half_extent.map(|h| h / zoom);
+        if half_extent.iter().all(|h| h.is_finite() && *h > 0.0) { Camera { half_extent, ..self } } else { self }
     }
 
     /// Frames the finite points of all `meshes` together (3/4 view, Y up), so that

@@ -47,3 +47,17 @@ pub(crate) fn resolve_range(values: Option<&[f64]>, range: Option<(f64, f64)>) -
 pub(crate) fn to_unit(value: f64, (lo, hi): (f64, f64)) -> f64 {
     (-1.0 + 2.0 * (value - lo) / (hi - lo)).clamp(-1.0, 1.0)
 }
+
+/// A colour range symmetric around 0 shared by several value sets: `(-r, r)` with `r` the
+/// `quantile` (in `0..=1`) of `|value|` over every finite value of every set, clamped to
+/// `min_half..=max_half` (`min_half` when there is no finite value). Used so that
+/// side-by-side tiles map equal values to equal colours without one outlier washing the
+/// rest out.
+pub fn shared_range(sets: &[&[f64]], quantile: f64, min_half: f64, max_half: f64) -> (f64, f64) {
+    let mut m: Vec<f64> = sets.iter().flat_map(|s| s.iter()).filter(|v| v.is_finite()).map(|v| v.abs()).collect();
+    m.sort_by(f64::total_cmp);
+    let q = if quantile.is_finite() { quantile.clamp(0.0, 1.0) } else { 1.0 };
+    let at = ((m.len() as f64 * q) as usize).min(m.len().saturating_sub(1));
+    let r = m.get(at).copied().unwrap_or(min_half).max(min_half).min(max_half.max(min_half));
+    (-r, r)
+}

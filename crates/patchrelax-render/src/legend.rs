@@ -8,8 +8,13 @@ use crate::image::{Image, contrast_ink};
 /// Strip height in font-scale units: padding, title, gap, bar, ticks, labels, padding.
 const STRIP_UNITS: u32 = 4 + 7 + 3 + 8 + 4 + 7 + 4;
 
-fn font_scale(width: u32, height: u32) -> u32 {
+pub(crate) fn font_scale(width: u32, height: u32) -> u32 {
     (width.min(height) / 300).clamp(1, 3)
+}
+
+/// Height of a legend strip drawn at font scale `scale`.
+pub(crate) fn strip_height_at(scale: u32) -> u32 {
+    STRIP_UNITS * scale.max(1)
 }
 
 /// Height of the legend strip for a `width`×`height` image, or 0 when the image is
@@ -31,7 +36,12 @@ pub(crate) fn format_tick(value: f64, step: f64) -> String {
 /// Draws the legend into the strip starting at row `top`: `title`, a bar spanning
 /// `range` (lo at the left, hi at the right) and tick labels.
 pub(crate) fn draw(image: &mut Image, top: u32, title: &str, range: (f64, f64), background: [u8; 3]) {
-    let s = font_scale(image.width, image.height);
+    draw_at(image, top, title, range, background, font_scale(image.width, image.height));
+}
+
+/// [`draw`] at an explicit font scale (a strip below several tiles).
+pub(crate) fn draw_at(image: &mut Image, top: u32, title: &str, range: (f64, f64), background: [u8; 3], scale: u32) {
+    let s = scale.max(1);
     let ink = contrast_ink(background);
     let (w, si) = (image.width, i64::from(s));
     let bar_w = (w / 5 * 3).min(w.saturating_sub(8 * s)).max(1);

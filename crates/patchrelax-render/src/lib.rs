@@ -1,6 +1,8 @@
 //! `patchrelax-render`: a pure-Rust, deterministic software rasteriser that draws a
 //! polygon mesh, Lambert-shaded with its wireframe, optionally coloured per face
-//! through a diverging colour map with a legend, and writes it to PNG.
+//! through a diverging colour map with a legend, and writes it to PNG. Several meshes can
+//! be drawn side by side through one camera and one colour range ([`side_by_side`]), and
+//! the camera can frame everything, or focus on a region ([`Camera::focus`], [`Camera::zoomed`]).
 //!
 //! Everything is plain data in, plain data out: no global state, no threads, no
 //! clock, no randomness, so identical inputs give identical bytes.
@@ -33,10 +35,11 @@ mod png_out;
 mod raster;
 mod render;
 mod shade;
+mod side_by_side;
 mod vecmath;
 
 pub use camera::{Camera, UpAxis, ViewDir};
-pub use colormap::colormap_diverging;
+pub use colormap::{colormap_diverging, shared_range};
 pub use font::{draw_text, text_width};
 pub use image::Image;
 pub use mesh::{MeshError, MeshRef};
@@ -44,3 +47,4 @@ pub use metrics::{MAX_LOG2_RATIO, edge_length_log_ratio};
 pub use panel::panel;
 pub use png_out::{encode_png, write_png};
 pub use render::{MAX_DIMENSION, RenderOptions, Shading, render};
+pub use side_by_side::{Tile, layout_size, side_by_side, tiles_range};

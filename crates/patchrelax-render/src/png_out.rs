@@ -21,6 +21,8 @@ pub fn encode_png(image: &Image) -> Vec<u8> {
     let mut encoder = png::Encoder::new(&mut out, width, height);
     encoder.set_color(png::ColorType::Rgba);
     encoder.set_depth(png::BitDepth::Eight);
+    // Renders are flat colour fields with thin lines: the strongest deflate keeps docs panels small.
+    encoder.set_compression(png::Compression::High);
     let written =
         encoder.write_header().and_then(|mut writer| writer.write_image_data(&data).and_then(|()| writer.finish()));
     match written {

@@ -1,12 +1,12 @@
-//! Run the method and the §11 baselines on one scenario with matched iteration counts and measure each output:
+//! Run the method, the §11 baselines and Blender's length-weighted Corrective Smooth on one scenario with matched iteration counts and measure each output:
 //! edge-length error, inversions, volume change, span variation, distance to the ground truth, displacement and
 //! wall time. The result is plain serialisable data (`ComparisonTable`); its text form lives in `table.rs`.
 
 use crate::scenario::Scenario;
 use glam::DVec3;
 use patchrelax::baselines::{
-    CotangentParams, DeltaMush, DeltaMushParams, SmoothParams, TaubinParams, smooth_cotangent, smooth_taubin,
-    smooth_uniform,
+    CorrectiveSmooth, CorrectiveSmoothParams, CotangentParams, DeltaMush, DeltaMushParams, SmoothParams, SmoothType,
+    TaubinParams, smooth_cotangent, smooth_taubin, smooth_uniform,
 };
 use patchrelax::metrics::{edge_length_error, inverted_faces, relative_volume_change, span_variation};
 use patchrelax::{Rest, Settings, Stencils, relax};
@@ -21,6 +21,10 @@ pub const LAPLACIAN: &str = "laplacian";
 pub const COTANGENT: &str = "cotangent";
 pub const TAUBIN: &str = "taubin";
 pub const DELTA_MUSH: &str = "delta mush";
+/// Blender's Corrective Smooth in its length-weighted smooth type (`baselines::corrective_smooth`).
+pub const CORRECTIVE_SMOOTH: &str = "corrective smooth lw";
+/// Every baseline row, in table order.
+pub const BASELINES: [&str; 5] = [LAPLACIAN, COTANGENT, TAUBIN, DELTA_MUSH, CORRECTIVE_SMOOTH];
 
 /// The measurements of one method's output. Lengths are relative (edge error) or in mean rest edge lengths
 /// (distances).
@@ -124,6 +128,16 @@ pub fn compare(scenario: &Scenario) -> ComparisonTable {
     let mush = DeltaMushParams { smoothing_iterations: k, lambda: 0.5, pin_boundary: pin, scale: 1.0 };
     let (out, ms) = timed(&|| DeltaMush::bind(&stencils, &scenario.rest, &mush)?.deform(&stencils, &scenario.pose));
     outputs.push((DELTA_MUSH.to_string(), out, ms));
+    let cs = CorrectiveSmoothParams {
+        iterations: k,
+        lambda: 0.5,
+        smooth_type: SmoothType::LengthWeighted,
+        pin_boundary: pin,
+        scale: 1.0,
+    };
+    let (out, ms) =
+        timed(&|| CorrectiveSmooth::bind(&stencils, &scenario.rest, &cs)?.deform(&stencils, &scenario.pose));
+    outputs.push((CORRECTIVE_SMOOTH.to_string(), out, ms));
 
     let unit = crate::mesh::mean_edge_length(
         &crate::mesh::Topology { counts: scenario.counts.clone(), indices: scenario.indices.clone() },

@@ -6,6 +6,7 @@
 //! | [`cotangent`] | explicit normalised cotangent smoothing `x_i ← x_i + λ Σ c_ij (x_j − x_i) / Σ c_ij` |
 //! | [`taubin`] | Taubin λ\|μ smoothing (alternating shrink and inflate steps of `L_u`) |
 //! | [`delta_mush`] | Delta Mush (Mancewicz et al. 2014): smooth, then add back the rest detail in local frames |
+//! | [`corrective_smooth`] | Blender's Corrective Smooth (simple or length-weighted smoothing, angle-weighted corner frames) |
 //!
 //! All of them run like the method's loop (§8): f64 inside, Jacobi iterations (read `x`, write `y`, swap), parallel
 //! over vertices with rayon. Frozen vertices (§2 step 3) never move; with `pin_boundary` neither do boundary vertices.
@@ -25,6 +26,7 @@
 //! assert_eq!(points[4], [1.0, 1.0, 0.5]);
 //! ```
 
+pub mod corrective_smooth;
 pub mod cotangent;
 pub mod delta_mush;
 pub mod laplacian;
@@ -33,6 +35,7 @@ pub mod taubin;
 #[cfg(test)]
 pub(crate) mod fixtures;
 
+pub use corrective_smooth::{CorrectiveSmooth, CorrectiveSmoothParams, SmoothType};
 pub use cotangent::{CotangentParams, smooth_cotangent};
 pub use delta_mush::{DeltaMush, DeltaMushParams};
 pub use laplacian::smooth_uniform;
