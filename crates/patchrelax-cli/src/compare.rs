@@ -1,13 +1,16 @@
 //! `patchrelax compare`: the talk's four claims (Figs. 1–4) as reproducible comparisons. Generates each scenario
 //! of `patchrelax-scenes`, runs the method and the baselines (uniform Laplacian, cotangent, Taubin, Delta Mush)
 //! with matched iteration counts, prints one table per scenario, and optionally writes all tables as JSON and one
-//! side-by-side panel PNG per scenario (input | Laplacian | Delta Mush | patchrelax).
+//! side-by-side panel PNG per scenario (input | Laplacian | Delta Mush | Corrective Smooth | patchrelax, overview and
+//! close-up rows); `--doc DIR` writes `DIR/comparison.md` and its panels `DIR/img/*.png` (`scripts/gen-comparison`).
 
 use crate::CliResult;
 use clap::{Args, ValueEnum};
+use patchrelax_render::encode_png_indexed;
 use patchrelax_scenes::compare::{BASELINES, INPUT, METHOD, MethodResult};
+use patchrelax_scenes::doc::comparison_page;
 use patchrelax_scenes::{ComparisonTable, Scenario, Size, all_scenarios, compare, write_panel};
-use patchrelax_usd::atomic::{Destinations, Staged};
+use patchrelax_usd::atomic::{Destinations, Staged, commit_all};
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\
@@ -15,19 +18,23 @@ Examples:
   patchrelax compare
   patchrelax compare --size large --json compare.json --png panels/
   patchrelax compare --scenario clumping --scenario volume
+  patchrelax compare --doc docs        # docs/comparison.md and docs/img/*.png (what scripts/gen-comparison runs)
 
 Scenarios: edge_flows (Fig. 1, modeling mode), clumping (Fig. 2), articulation (Fig. 3), volume (Fig. 4).
 Edge error and distances are measured against the scenario's ground truth when it has one, else its rest.
-Each panel PNG is named after its scenario (DIR/clumping.png, ...); faces are coloured by the log2 ratio of
-their edge lengths to the rest.";
+Each panel PNG is named after its scenario (DIR/clumping.png, ...): input | laplacian | delta mush | corrective
+smooth lw | patchrelax, a row framing every mesh and a close-up row of the scenario's region of interest (the
+elbow, the worst clump, the dense border); faces are coloured by the log2 ratio of their edge lengths to the rest.
+`corrective smooth lw` is Blender's Corrective Smooth with the length-weighted smooth type. --doc uses the large
+scenarios unless --size says otherwise; every sentence of the page is computed from the measured tables.";
 
-/// Compare patchrelax with Laplacian, cotangent, Taubin and Delta Mush smoothing on the talk's scenarios.
+/// Compare patchrelax with Laplacian, cotangent, Taubin, Delta Mush and Corrective Smooth on the talk's scenarios.
 #[derive(Args, Debug)]
 #[command(after_help = EXAMPLES)]
 pub struct CompareArgs {
-    /// Mesh size: small (a few hundred points) or large (a few thousand).
-    #[arg(long, value_enum, default_value_t = SizeArg::Small)]
-    pub size: SizeArg,
+    /// Mesh size: small (a few hundred points) or large (a few thousand); default small, large with --doc.
+    #[arg(long, value_enum)]
+    pub size: Option<SizeArg>,
     /// Run only this scenario (repeatable); default: all four.
     #[arg(long = "scenario", value_name = "NAME")]
     pub scenarios: Vec<String>,
@@ -37,6 +44,10 @@ pub struct CompareArgs {
     /// Write one panel PNG per scenario into this folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub png: Option<PathBuf>,
+    /// Write the comparison page DIR/comparison.md and its panels DIR/img/<scenario>.png (folders created if
+    /// missing; existing files replaced).
+    #[arg(long, value_name = "DIR")]
+    pub doc: Option<PathBuf>,
 }
 
 /// `--size`.
@@ -66,9 +77,21 @@ pub fn select(size: Size, names: &[String]) -> CliResult<Vec<Scenario>> {
 }
 
 pub fn run(args: CompareArgs) -> CliResult {
-    let size = Size::from(args.size);
+    let size_arg = args.size.unwrap_or(if args.doc.is_some() { SizeArg::Large } else { SizeArg::Small });
+    let size = Size::from(size_arg);
     let scenarios = select(size, &args.scenarios)?;
     let mut dests = Destinations::new(&[]);
+    if let Some(doc) = &args.doc {
+        if doc.is_file() {
+            return Err(format!("{}: --doc wants a folder, and this is a file", doc.display()));
+        }
+        let img = doc.join("img");
+        std::fs::create_dir_all(&img).map_err(|e| format!("{}: cannot create folder: {e}", img.display()))?;
+        dests.add(&doc.join("comparison.md"), "comparison page", &["md"]).map_err(|e| e.to_string())?;
+        for s in &scenarios {
+            dests.add(&img.join(format!("{}.png", s.name)), "panel", &["png"]).map_err(|e| e.to_string())?;
+        }
+    }
     if let Some(json) = &args.json {
         dests.add(json, "JSON tables", &["json"]).map_err(|e| e.to_string())?;
     }
@@ -93,7 +116,7 @@ pub fn run(args: CompareArgs) -> CliResult {
         tables.push(table);
     }
     if let Some(json) = &args.json {
-        let size_name = match args.size {
+        let size_name = match size_arg {
             SizeArg::Small => "small",
             SizeArg::Large => "large",
         };
@@ -102,6 +125,18 @@ pub fn run(args: CompareArgs) -> CliResult {
         bytes.push(b'\n');
         Staged::write(json, |w| w.write_all(&bytes)).and_then(Staged::commit).map_err(|e| e.to_string())?;
         println!("tables -> {}", json.display());
+    }
+    if let Some(doc) = &args.doc {
+        let page = comparison_page(&scenarios, &tables);
+        let mut staged = Vec::with_capacity(page.panels.len() + 1);
+        for (file, image) in &page.panels {
+            let bytes = encode_png_indexed(image);
+            staged.push(Staged::write(&doc.join(file), |w| w.write_all(&bytes)).map_err(|e| e.to_string())?);
+        }
+        let md = doc.join("comparison.md");
+        staged.push(Staged::write(&md, |w| w.write_all(page.markdown.as_bytes())).map_err(|e| e.to_string())?);
+        commit_all(staged).map_err(|e| e.to_string())?;
+        println!("comparison page -> {} ({} panels in {})", md.display(), page.panels.len(), doc.join("img").display());
     }
     Ok(())
 }

@@ -8,15 +8,21 @@ use patchrelax_usd::openusd::sdf::Value;
 
 const SCENARIOS: [&str; 4] = ["edge_flows", "clumping", "articulation", "volume"];
 
-/// Decode a PNG: (width, height, RGBA bytes).
+/// Decode a PNG (RGBA, or a palette PNG expanded): (width, height, RGBA bytes).
 fn decode(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().expect("PNG header");
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::EXPAND);
+    let mut reader = decoder.read_info().expect("PNG header");
     let mut buf = vec![0; reader.output_buffer_size().expect("buffer size")];
     let info = reader.next_frame(&mut buf).expect("PNG data");
-    assert_eq!(info.color_type, png::ColorType::Rgba);
     buf.truncate(info.buffer_size());
-    (info.width, info.height, buf)
+    let rgba = match info.color_type {
+        png::ColorType::Rgba => buf,
+        png::ColorType::Rgb => buf.chunks(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect(),
+        other => panic!("{}: unexpected colour type {other:?}", path.display()),
+    };
+    (info.width, info.height, rgba)
 }
 
 fn pixel(rgba: &[u8], width: u32, x: u32, y: u32) -> [u8; 3] {
@@ -40,7 +46,7 @@ fn compare_writes_json_with_every_scenario_and_method_row() {
         assert_eq!(table["scenario"], name);
         let rows = table["rows"].as_array().expect("rows");
         let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
-        for m in ["input", "patchrelax", "laplacian", "cotangent", "taubin", "delta mush"] {
+        for m in ["input", "patchrelax", "laplacian", "cotangent", "taubin", "delta mush", "corrective smooth lw"] {
             assert!(methods.contains(&m), "{name}: no {m} row in {methods:?}");
         }
         let method = rows.iter().find(|r| r["method"] == "patchrelax").unwrap();
@@ -76,6 +82,26 @@ fn compare_writes_one_panel_per_scenario() {
         let (w, h, _) = decode(&panels.join(name));
         assert_eq!((w, h), (PANEL_WIDTH, PANEL_HEIGHT), "{name}");
     }
+}
+
+#[test]
+fn compare_doc_writes_the_page_and_one_panel_per_scenario() {
+    let dir = TempDir::new("compare-doc");
+    let doc = dir.path("docs");
+    let stdout = ok(&["compare", "--size", "small", "--scenario", "articulation", "--doc", doc.to_str().unwrap()]);
+    assert!(stdout.contains("comparison page ->"), "{stdout}");
+    let md = std::fs::read_to_string(doc.join("comparison.md")).unwrap();
+    assert!(md.contains("scripts/gen-comparison") && md.contains("![articulation panel](img/articulation.png)"));
+    assert!(md.contains("corrective smooth lw") && md.contains("elbow"), "{md}");
+    let (w, h, _) = decode(&doc.join("img/articulation.png"));
+    assert_eq!((w, h), (PANEL_WIDTH, PANEL_HEIGHT));
+    let names: Vec<_> = std::fs::read_dir(doc.join("img")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("articulation.png")], "no temporary files");
+    // A file where the folder should be is refused before any work.
+    let file = dir.path("file.md");
+    std::fs::write(&file, "x").unwrap();
+    let out = run(&["compare", "--doc", file.to_str().unwrap()]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--doc wants a folder"));
 }
 
 /// A Z-up scene: the test grid standing upright in the x–z plane (facing the default 3/4 view), rest at the

@@ -1,4 +1,5 @@
-//! Side-by-side comparison panels: tiles laid out in a grid, each with a caption above.
+//! Side-by-side comparison panels: tiles laid out in a grid, each with a caption above;
+//! and panels stacked into one image.
 
 use crate::font::{draw_text, fit_text, text_height, text_width};
 use crate::image::{Image, contrast_ink};
@@ -41,6 +42,20 @@ pub fn panel(tiles: &[(String, Image)], columns: usize) -> Image {
         let tx = i64::from(x) + (i64::from(col_w[c]) - i64::from(text_width(&text, scale))) / 2;
         draw_text(&mut out, tx, i64::from(y) + i64::from(pad), &text, scale, ink);
         out.blit(tile, x, y.saturating_add(caption_h));
+    }
+    out
+}
+
+/// Stacks `images` top to bottom, left-aligned, on `background`: as wide as the widest and
+/// as tall as all together (an overview row above its close-up row).
+pub fn stack(images: &[Image], background: [u8; 3]) -> Image {
+    let width = images.iter().map(|i| i.width).max().unwrap_or(0);
+    let height = images.iter().fold(0u32, |s, i| s.saturating_add(i.height));
+    let mut out = Image::new(width, height, background);
+    let mut y = 0u32;
+    for image in images {
+        out.blit(image, 0, y);
+        y = y.saturating_add(image.height);
     }
     out
 }

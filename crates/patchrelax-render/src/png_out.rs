@@ -36,6 +36,12 @@ pub fn encode_png(image: &Image) -> Vec<u8> {
 /// folder, which is flushed to disk and then renamed over `path`, so readers never see
 /// a half-written PNG. The temporary file is removed if anything fails.
 pub fn write_png(path: &Path, image: &Image) -> io::Result<()> {
+    write_bytes(path, &encode_png(image))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, flushed and then
+/// renamed; the temporary file is removed if anything fails.
+pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let name =
         path.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "PNG path has no file name"))?;
     let dir = match path.parent() {
@@ -44,10 +50,9 @@ pub fn write_png(path: &Path, image: &Image) -> io::Result<()> {
     };
     let thread: String = format!("{:?}", std::thread::current().id()).chars().filter(char::is_ascii_digit).collect();
     let tmp = dir.join(format!(".{}.{}-{}.tmp", name.to_string_lossy(), std::process::id(), thread));
-    let bytes = encode_png(image);
     let result = (|| {
         let mut file = fs::File::create(&tmp)?;
-        file.write_all(&bytes)?;
+        file.write_all(bytes)?;
         file.sync_all()?;
         drop(file);
         fs::rename(&tmp, path)

@@ -12,7 +12,9 @@
 //! | [`volume`](mod@volume) | Fig. 4: a clumped sphere, surface blend 0.8 vs 0 |
 //! | [`compare`](mod@compare) | run every method, measure, [`ComparisonTable`] |
 //! | [`table`] | aligned text and the computed verdict line |
-//! | [`panel`] | input / Laplacian / Delta Mush / patchrelax panels and PNG output |
+//! | [`doc`] | `docs/comparison.md` with computed reading guides, and its panels |
+//! | [`focus`](mod@focus) | each scenario's region of interest (elbow, worst clump, dense border) |
+//! | [`panel`] | overview and close-up rows of input / Laplacian / Delta Mush / Corrective Smooth / patchrelax, PNG output |
 //! | [`mesh`], [`rng`] | quad-mesh builders, SplitMix64 |
 //!
 //! ```
@@ -25,7 +27,9 @@
 pub mod articulation;
 pub mod clumping;
 pub mod compare;
+pub mod doc;
 pub mod edge_flows;
+pub mod focus;
 pub mod mesh;
 pub mod panel;
 pub mod rng;
@@ -37,6 +41,7 @@ pub use articulation::articulation;
 pub use clumping::clumping;
 pub use compare::{ComparisonTable, MethodResult, compare};
 pub use edge_flows::edge_flows;
+pub use focus::{Focus, focus};
 pub use panel::{comparison_panel, write_panel, write_panels};
 pub use scenario::{DEFAULT_SEED, Scenario, Size};
 pub use volume::volume;

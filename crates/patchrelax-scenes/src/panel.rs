@@ -1,27 +1,42 @@
-//! Side-by-side panels of one scenario — input | Laplacian | Delta Mush | patchrelax — rendered with one shared
-//! camera, faces coloured by the log2 ratio of their edge lengths to the rest (shared colour range and legend),
-//! each tile captioned with its edge error and inversions; and atomic PNG output of every scenario's panel.
+//! Side-by-side panels of one scenario — input | Laplacian | Delta Mush | Corrective Smooth (length-weighted) |
+//! patchrelax — drawn with `patchrelax-render`'s side-by-side layout: an overview row through one camera that frames
+//! every tile's mesh, and a close-up row through one camera focused on the scenario's region of interest (the elbow,
+//! the worst clump, the dense border; [`crate::focus`]). Faces are coloured by the log2 ratio of their edge lengths
+//! to the rest with one colour range for all ten tiles and one legend; overview captions give each method's edge
+//! error and inversions. Atomic PNG output of every scenario's panel.
 
-use crate::compare::{ComparisonTable, DELTA_MUSH, INPUT, LAPLACIAN, METHOD, MethodResult, compare};
+use crate::compare::{CORRECTIVE_SMOOTH, ComparisonTable, DELTA_MUSH, INPUT, LAPLACIAN, METHOD, MethodResult, compare};
+use crate::focus::focus;
 use crate::scenario::{Scenario, Size};
-use patchrelax_render::{Camera, Image, MeshRef, RenderOptions, edge_length_log_ratio, panel, render, write_png};
+use patchrelax_render::{
+    Camera, Image, MeshRef, RenderOptions, Tile, edge_length_log_ratio, layout_size, shared_range, side_by_side, stack,
+    write_png_indexed,
+};
 use std::io;
 use std::path::{Path, PathBuf};
 
-/// Panel size in pixels.
-pub const PANEL_WIDTH: u32 = 1200;
-pub const PANEL_HEIGHT: u32 = 320;
-/// The tiles of a panel, left to right.
-pub const TILES: [&str; 4] = [INPUT, LAPLACIAN, DELTA_MUSH, METHOD];
+/// The tiles of a panel row, left to right.
+pub const TILES: [&str; 5] = [INPUT, LAPLACIAN, DELTA_MUSH, CORRECTIVE_SMOOTH, METHOD];
+/// Size of one tile in pixels.
+pub const TILE_WIDTH: u32 = 260;
+pub const TILE_HEIGHT: u32 = 195;
+/// Panel size in pixels: five tiles wide; an overview and a close-up row, each under a 13-pixel caption band, and
+/// one 37-pixel legend strip (the render crate's layout at this tile size; a test holds them equal).
+pub const PANEL_WIDTH: u32 = 5 * TILE_WIDTH;
+pub const PANEL_HEIGHT: u32 = 2 * (TILE_HEIGHT + 13) + 37;
 /// Colour range bounds (log2 ratio): the range is the 95th percentile of |ratio| over the tiles, clamped to these.
 const RANGE_MIN: f64 = 0.15;
 const RANGE_MAX: f64 = 1.5;
 const BACKGROUND: [u8; 3] = [245, 245, 245];
 
-fn caption(scenario: &Scenario, row: &MethodResult) -> String {
-    let label = if row.method == INPUT { format!("{} input", scenario.name) } else { row.method.clone() };
-    let volume = row.volume_change.map_or(String::new(), |v| format!("  vol {:+.1}%", 100.0 * v));
-    format!("{label}: err {:.3}  inv {}{volume}", row.edge_error, row.inverted_faces)
+/// A row label short enough for a 260-pixel caption.
+fn short(method: &str) -> &str {
+    if method == CORRECTIVE_SMOOTH { "corr. smooth lw" } else { method }
+}
+
+fn caption(row: &MethodResult) -> String {
+    let volume = row.volume_change.map_or(String::new(), |v| format!(" vol {:+.1}%", 100.0 * v));
+    format!("{}: err {:.3} inv {}{volume}", short(&row.method), row.edge_error, row.inverted_faces)
 }
 
 /// The panel of `scenario` from its comparison `results` (rows missing from `results` are left out).
@@ -33,41 +48,48 @@ pub fn comparison_panel(scenario: &Scenario, results: &ComparisonTable) -> Image
         .iter()
         .map(|p| MeshRef { points: p, face_vertex_counts: &scenario.counts, face_vertex_indices: &scenario.indices })
         .collect();
-    let camera = Camera::frame_meshes_with(&meshes, scenario.view, scenario.up_axis);
     let scalars: Vec<Vec<f64>> = meshes.iter().map(|m| edge_length_log_ratio(m, &rest)).collect();
-    let mut magnitudes: Vec<f64> = scalars.iter().flatten().filter(|v| v.is_finite()).map(|v| v.abs()).collect();
-    magnitudes.sort_by(f64::total_cmp);
-    let p95 = magnitudes.get(magnitudes.len() * 95 / 100).copied().unwrap_or(RANGE_MIN);
-    let range = p95.clamp(RANGE_MIN, RANGE_MAX);
-    let tile_w = PANEL_WIDTH / TILES.len() as u32;
-    let caption_h = panel(&[(String::new(), Image::new(tile_w, 1, BACKGROUND))], 1).height - 1;
-    let tile_h = PANEL_HEIGHT - caption_h;
-    let tiles: Vec<(String, Image)> = rows
-        .iter()
-        .zip(&meshes)
-        .zip(&scalars)
-        .map(|((row, mesh), scalar)| {
-            let options = RenderOptions {
-                width: tile_w,
-                height: tile_h,
-                background: BACKGROUND,
-                face_scalar: Some(scalar),
-                scalar_range: Some((-range, range)),
-                legend: Some("log2 edge length / rest".to_string()),
-                supersample: 2,
-                ..RenderOptions::default()
-            };
-            (caption(scenario, row), render(mesh, &camera, &options))
-        })
+    let sets: Vec<&[f64]> = scalars.iter().map(Vec::as_slice).collect();
+    let range = shared_range(&sets, 0.95, RANGE_MIN, RANGE_MAX);
+    let options = RenderOptions {
+        width: TILE_WIDTH,
+        height: TILE_HEIGHT,
+        background: BACKGROUND,
+        scalar_range: Some(range),
+        legend: Some("log2 edge length / rest".to_string()),
+        supersample: 2,
+        ..RenderOptions::default()
+    };
+    let captions: Vec<String> = rows.iter().map(|r| caption(r)).collect();
+    let tiles: Vec<Tile> = (0..rows.len())
+        .map(|i| Tile { label: &captions[i], mesh: meshes[i], face_scalar: Some(&scalars[i]) })
         .collect();
-    panel(&tiles, 0)
+    let overview = Camera::frame_meshes_with(&meshes, scenario.view, scenario.up_axis);
+    let Some(region) = focus(scenario) else {
+        return side_by_side(&tiles, &overview, 0, &options);
+    };
+    let top = side_by_side(&tiles, &overview, 0, &RenderOptions { legend: None, ..options.clone() });
+    let close_captions: Vec<String> = rows.iter().map(|r| format!("{}: {}", region.name, short(&r.method))).collect();
+    let close_tiles: Vec<Tile> =
+        tiles.iter().zip(&close_captions).map(|(t, label)| Tile { label: label.as_str(), ..*t }).collect();
+    let close = Camera::focus(region.center, region.radius, region.view, scenario.up_axis);
+    let bottom = side_by_side(&close_tiles, &close, 0, &options);
+    stack(&[top, bottom], BACKGROUND)
 }
 
-/// Write the panel of `scenario` to `dir/<name>.png` (atomically) and return the path.
+/// The panel size [`comparison_panel`] draws for `tiles` tiles per row, with or without the close-up row.
+pub fn panel_size(tiles: usize, close_up: bool) -> (u32, u32) {
+    let (w, row) = layout_size(tiles, 0, TILE_WIDTH, TILE_HEIGHT, false);
+    let (_, last) = layout_size(tiles, 0, TILE_WIDTH, TILE_HEIGHT, true);
+    if close_up { (w, row + last) } else { (w, last) }
+}
+
+/// Write the panel of `scenario` to `dir/<name>.png` (atomically; a palette PNG of at most 256 colours, which keeps
+/// the docs' panels small) and return the path.
 pub fn write_panel(dir: &Path, scenario: &Scenario, results: &ComparisonTable) -> io::Result<PathBuf> {
     std::fs::create_dir_all(dir)?;
     let path = dir.join(format!("{}.png", scenario.name));
-    write_png(&path, &comparison_panel(scenario, results))?;
+    write_png_indexed(&path, &comparison_panel(scenario, results))?;
     Ok(path)
 }
 

@@ -2,10 +2,10 @@
 //! measured (asserted with margin, small sizes), and panels are the promised size and not blank.
 
 use patchrelax_scenes::compare::{DELTA_MUSH, INPUT, LAPLACIAN, METHOD};
-use patchrelax_scenes::panel::{PANEL_HEIGHT, PANEL_WIDTH};
+use patchrelax_scenes::panel::{PANEL_HEIGHT, PANEL_WIDTH, TILE_HEIGHT, TILES, panel_size};
 use patchrelax_scenes::{
     ComparisonTable, DEFAULT_SEED, Scenario, Size, all_scenarios, articulation, clumping, compare, comparison_panel,
-    edge_flows, volume,
+    edge_flows, focus, volume,
 };
 
 type Generator = fn(Size, u64) -> Scenario;
@@ -105,4 +105,33 @@ fn panel_has_the_expected_size_and_is_not_blank() {
     colours.sort();
     colours.dedup();
     assert!(colours.len() > 50, "{} colours", colours.len());
+}
+
+#[test]
+fn panel_constants_are_the_render_layout_of_two_rows_of_five_tiles() {
+    assert_eq!(TILES.len(), 5);
+    assert_eq!(panel_size(TILES.len(), true), (PANEL_WIDTH, PANEL_HEIGHT));
+    assert_eq!(panel_size(TILES.len(), false), (PANEL_WIDTH, TILE_HEIGHT + 13 + 37));
+}
+
+#[test]
+fn every_scenario_has_a_close_up_region_on_its_mesh_where_the_input_is_distorted() {
+    for scenario in all_scenarios(Size::Large) {
+        let f = focus(&scenario).unwrap_or_else(|| panic!("{} has no close-up", scenario.name));
+        let c = glam::DVec3::from_array(f.center);
+        let inside = scenario.pose.iter().filter(|p| (**p - c).length() <= f.radius).count();
+        // A region of interest, not the whole mesh: some vertices, but well under all of them.
+        assert!(inside >= 8 && inside < scenario.pose.len() / 2, "{}: {inside} vertices in the ball", scenario.name);
+    }
+    // The clumps are found in the data: the worst clump of the cloth is a compressed region of the input.
+    let scenario = clumping(Size::Large, DEFAULT_SEED);
+    let f = focus(&scenario).unwrap();
+    let c = glam::DVec3::from_array(f.center);
+    let near: Vec<usize> =
+        (0..scenario.pose.len()).filter(|&v| (scenario.pose[v] - c).length() < 0.3 * f.radius).collect();
+    let spread = |pts: &[glam::DVec3]| {
+        let m = near.iter().map(|&v| pts[v]).sum::<glam::DVec3>() / near.len() as f64;
+        near.iter().map(|&v| (pts[v] - m).length()).sum::<f64>() / near.len() as f64
+    };
+    assert!(near.len() >= 3 && spread(&scenario.pose) < 0.5 * spread(&scenario.rest), "the input is clumped there");
 }
