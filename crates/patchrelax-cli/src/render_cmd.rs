@@ -133,7 +133,7 @@ pub fn parse_focus(s: &str) -> Result<Focus, String> {
     if s.starts_with('/') {
         return Ok(Focus::Prim(s.to_owned()));
     }
-    let numbers: Vec<f64> = s.split(',').map(|c| crate::parse_finite(c)).collect::<Result<_, _>>().map_err(|_| {
+    let numbers: Vec<f64> = s.split(',').map(crate::parse_finite).collect::<Result<_, _>>().map_err(|_| {
         format!("must be an absolute prim path (/World/elbow) or a point X,Y,Z of finite numbers, got {s:?}")
     })?;
     match numbers[..] {

@@ -35,7 +35,7 @@ fn few_colours_round_trip_exactly() {
 #[test]
 fn a_render_with_many_colours_stays_close_and_gets_smaller() {
     // A bumpy, colour-mapped grid: thousands of distinct shaded colours.
-    let n = 24;
+    let n: usize = 24;
     let points: Vec<[f64; 3]> = (0..n * n)
         .map(|v| {
             let (x, y) = ((v % n) as f64 / 4.0, (v / n) as f64 / 4.0);

@@ -24,7 +24,7 @@ fn row<'a>(t: &'a ComparisonTable, m: &str) -> Option<&'a MethodResult> {
 }
 
 /// The successful non-input row that minimises `key` (first in table order on ties).
-fn best<'a>(t: &'a ComparisonTable, key: impl Fn(&MethodResult) -> Option<f64>) -> Option<&'a MethodResult> {
+fn best(t: &ComparisonTable, key: impl Fn(&MethodResult) -> Option<f64>) -> Option<&MethodResult> {
     t.rows.iter().filter(|r| r.method != INPUT && r.error.is_none()).fold(None, |b: Option<&MethodResult>, r| {
         match (b.and_then(&key), key(r)) {
             (_, None) => b,
