@@ -34,8 +34,8 @@ Without --time the mesh is drawn at its earliest time sample (its default value 
 stages those must agree, else give --time. A relaxed layer written by `relax -o` holds only overrides: give the
 --preview stage (or any stage that composes it) to draw the relaxed mesh. The colour range is symmetric around 0
 (blue: shorter edges than the rest, red: longer); --range R fixes it to -R..R (values beyond saturate), else it
-covers 95% of the faces of every tile together. --width/--height are the size of each tile; captions above and the
-legend below are added. --focus PRIM frames the ball around PRIM's bounds (its points at the time, read from the
+covers 95% of the faces of every tile together. With several stages or a --label, --width/--height are the size of
+each tile, and the captions above and one legend below are added; a single unlabelled stage is exactly W x H. --focus PRIM frames the ball around PRIM's bounds (its points at the time, read from the
 first stage; --radius overrides the ball's radius); --focus X,Y,Z needs --radius. --zoom Z > 1 magnifies either
 framing.";
 
