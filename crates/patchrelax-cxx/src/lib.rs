@@ -6,6 +6,8 @@
 //! (`patchrelax::Relaxer`) is the header `usd_plugin/include/patchrelax/patchrelax.h`, which wraps the generated
 //! bridge header that `build.rs` copies to `<target>/<profile>/cxxbridge/`.
 
+pub mod recipe;
+
 use patchrelax::{Error, Rest, RestSettings, RotationMode, Settings, Stats, Stencils, relax};
 
 #[cxx::bridge(namespace = "patchrelax::ffi")]

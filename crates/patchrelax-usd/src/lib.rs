@@ -13,7 +13,8 @@
 //! | [`write`] | the output layer |
 //! | [`crate_repair`] | `.usdc` output: openusd's crate writer plus the repair of its two defects, verified |
 //! | [`preview`] | the preview root layer sublayering output over input |
-//! | [`process`] | the relax job tying it together, frames in parallel |
+//! | [`process`] | the relax job tying it together, frames in parallel; also in memory |
+//! | [`recipe`] | a relax job as a JSON file (`NAME.patchrelax`) that USD's file-format plugin opens |
 //! | [`report`] | the job report (`--report`) |
 //! | [`scene`] | authoring small input scenes (demo, bench, tests) |
 //! | [`info`] | a summary of a stage's meshes and settings (`patchrelax info`) |
@@ -30,6 +31,7 @@ pub mod layout;
 pub mod preview;
 pub mod process;
 pub mod read;
+pub mod recipe;
 pub mod report;
 pub mod scene;
 pub mod schema;
@@ -39,6 +41,6 @@ pub mod write;
 pub use openusd;
 
 pub use error::{Error, Result};
-pub use process::{Job, Progress, run};
+pub use process::{Job, Progress, relax_in_memory, run};
 pub use report::Report;
 pub use schema::{Layout, Overrides, PrimSettings, RestOverride};

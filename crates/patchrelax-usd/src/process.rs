@@ -14,11 +14,11 @@ use crate::atomic::{self, Staged};
 use crate::derived::{self, Interpolation, SmoothingGroups};
 use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
-use crate::read::{self, Input};
+use crate::read::{self, Input, LayerMetadata};
 use crate::report::{FrameStats, PrimFailure, PrimReport, PrimTimings, Report, Timings, Totals};
 use crate::schema::{self, Overrides, PrimSettings, RestOverride};
 use crate::write::{self, NormalsOutput, PrimOutput};
-use openusd::sdf::Value;
+use openusd::sdf::{self, Value};
 use openusd::usd;
 use patchrelax::{Stats, Stencils};
 use rayon::prelude::*;
@@ -72,14 +72,61 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
 
 fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     let start = Instant::now();
-    let mut timings = Timings::default();
     let dests = check_destinations(job)?;
+    let Built { data, meta, mut report } = build_layer(job, Some(&dests), progress, start)?;
 
+    // Writing = building the layer (timed in build_layer) + staging + committing the files.
+    let (t, built_write) = (Instant::now(), report.timings.write);
+    let mut staged: Vec<Staged> = vec![write::stage_layer(&data, &job.output)?];
+    drop(data);
+    if let Some(preview) = &job.preview {
+        staged.push(crate::preview::stage_preview(&meta, preview, &job.output, &job.input)?);
+    }
+    report.timings.write = built_write + t.elapsed().as_secs_f64();
+    report.timings.total = start.elapsed().as_secs_f64();
+    if let Some(path) = &job.report {
+        staged.push(report.stage(path)?);
+    }
+    atomic::commit_all(staged)?;
+    report.timings.write = built_write + t.elapsed().as_secs_f64();
+    report.timings.total = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// The relaxed layer of a job, built in memory: the same layer [`run`] writes (`job.output`, `job.preview` and
+/// `job.report` are not written, nor checked), for hosts that take it without a file — the USD file-format plugin
+/// (`usd_plugin/`, through `patchrelax-cxx`) and [`crate::recipe`].
+pub fn relax_in_memory(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<(sdf::Data, Report)> {
+    crate::guard::contain(&job.input.display().to_string(), || {
+        let start = Instant::now();
+        let built = build_layer(job, None, progress, start)?;
+        Ok((built.data, built.report))
+    })
+}
+
+/// What [`build_layer`] makes: the output layer, the input's layer metadata (for the preview) and the report.
+struct Built {
+    data: sdf::Data,
+    meta: LayerMetadata,
+    report: Report,
+}
+
+/// Open the input, relax the selected meshes and build the output layer: the one code path of [`run`] and
+/// [`relax_in_memory`]. `dests` (when writing files) are checked against every layer the stage composes.
+fn build_layer(
+    job: &Job,
+    dests: Option<&atomic::Destinations>,
+    progress: &(dyn Fn(Progress) + Sync),
+    start: Instant,
+) -> Result<Built> {
+    let mut timings = Timings::default();
     let input = read::open(&job.input)?;
     let targets = select_prims(&input, &job.prims, job.keep_going)?;
     let rests = rests_per_prim(job, &targets)?;
     input.check_composition()?;
-    dests.check_layers(&input.layer_files())?;
+    if let Some(dests) = dests {
+        dests.check_layers(&input.layer_files())?;
+    }
     timings.open = start.elapsed().as_secs_f64();
 
     let mut outputs = Vec::with_capacity(targets.len());
@@ -126,11 +173,6 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     let meta = input.layer_metadata()?;
     let custom = custom_layer_data(&input, &prims, job)?;
     let data = write::build(&meta, outputs, custom)?;
-    let mut staged: Vec<Staged> = vec![write::stage_layer(&data, &job.output)?];
-    drop(data);
-    if let Some(preview) = &job.preview {
-        staged.push(crate::preview::stage_preview(&meta, preview, &job.output, &job.input)?);
-    }
     timings.write = t.elapsed().as_secs_f64();
 
     let totals = Totals {
@@ -152,13 +194,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
         timings,
     };
     report.timings.total = start.elapsed().as_secs_f64();
-    if let Some(path) = &job.report {
-        staged.push(report.stage(path)?);
-    }
-    atomic::commit_all(staged)?;
-    report.timings.write += t.elapsed().as_secs_f64() - report.timings.write;
-    report.timings.total = start.elapsed().as_secs_f64();
-    Ok(report)
+    Ok(Built { data, meta, report })
 }
 
 /// Destinations: formats, folders, no two the same, none an input (see [`atomic::Destinations`]).

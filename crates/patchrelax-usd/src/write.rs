@@ -201,6 +201,12 @@ pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
     }
 }
 
+/// A layer as usda text, in memory: the bytes [`stage_layer`] writes to a `.usda` destination.
+pub fn to_usda(data: &sdf::Data) -> Result<String> {
+    openusd::usda::TextWriter::write_to_string(data)
+        .map_err(|e| Error::Usage(format!("internal error writing the layer as usda: {}", chain(&e))))
+}
+
 /// `TextWriter::write` wants a sized `Write`.
 struct IoAdapter<'a>(&'a mut dyn std::io::Write);
 

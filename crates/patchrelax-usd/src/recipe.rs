@@ -1,0 +1,354 @@
+//! Recipes: a relax job as a small JSON file (`NAME.patchrelax`), so that USD itself can run it — the file-format
+//! plugin in `usd_plugin/` opens a recipe as the layer [`crate::run`] would write for it (relaxed overs, in memory),
+//! and `patchrelax relax --live` writes one instead of a baked layer.
+//!
+//! ```json
+//! {
+//!   "patchrelax": 1,
+//!   "input": "shot.usda",
+//!   "prims": ["/World/body"],
+//!   "restPrims": ["/World/Rest"],
+//!   "frames": [1001, 1010],
+//!   "settings": { "iterations": 40, "alpha": 0.5, "surfaceBlend": 0.8, "restTime": 1001 }
+//! }
+//! ```
+//!
+//! Only `input` is required (a path relative to the recipe's folder, or absolute): with nothing else the meshes
+//! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
+//! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
+//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, and at most one
+//! rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
+//! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
+
+use crate::error::{Error, Result};
+use crate::process::{Job, relax_in_memory};
+use crate::schema::{Overrides, RestOverride};
+use patchrelax::{Named, RotationMode};
+use serde_json::{Map, Value as J, json};
+use std::path::{Path, PathBuf};
+
+/// The file extension USD knows recipes by (the plugin's `plugInfo.json`).
+pub const EXTENSION: &str = "patchrelax";
+
+/// The recipe format version written and accepted (`"patchrelax": 1`).
+pub const VERSION: i64 = 1;
+
+/// A recipe file read into the job it describes; relative inputs resolve against the recipe's folder.
+pub fn read(recipe: &Path) -> Result<Job> {
+    let text = std::fs::read_to_string(recipe).map_err(|e| bad(recipe, format!("cannot read the recipe: {e}")))?;
+    parse(recipe, &text)
+}
+
+/// A recipe's text (read from `recipe`) into its job.
+pub fn parse(recipe: &Path, text: &str) -> Result<Job> {
+    let root: J = serde_json::from_str(text).map_err(|e| bad(recipe, format!("not a JSON recipe: {e}")))?;
+    let J::Object(root) = root else { return Err(bad(recipe, "not a JSON object")) };
+    let fields = Fields { recipe, prefix: "", map: &root };
+    fields.only(&["patchrelax", "input", "prims", "restPrims", "frames", "settings"])?;
+    match root.get("patchrelax") {
+        Some(v) if v.as_i64() == Some(VERSION) => {}
+        Some(v) => {
+            return Err(bad(recipe, format!("\"patchrelax\" is {v}; this version reads recipe version {VERSION}")));
+        }
+        None => return Err(bad(recipe, format!("missing \"patchrelax\": {VERSION} (the recipe format version)"))),
+    }
+    let input = fields.string("input")?.ok_or_else(|| bad(recipe, "missing \"input\" (the stage to relax)"))?;
+    if input.is_empty() {
+        return Err(bad(recipe, "\"input\" is empty"));
+    }
+    let input = Path::new(&input);
+    let input = if input.is_absolute() { input.to_path_buf() } else { folder(recipe).join(input) };
+    let frames = match root.get("frames") {
+        None => None,
+        Some(J::Array(a)) if a.len() == 2 && a.iter().all(|x| x.as_f64().is_some_and(f64::is_finite)) => {
+            let (s, e) = (a[0].as_f64().unwrap_or_default(), a[1].as_f64().unwrap_or_default());
+            if s > e {
+                return Err(bad(recipe, format!("\"frames\" [{s}, {e}]: START must not exceed END")));
+            }
+            Some((s, e))
+        }
+        Some(v) => return Err(bad(recipe, format!("\"frames\" must be [START, END] (finite numbers), got {v}"))),
+    };
+    let overrides = match root.get("settings") {
+        None => Overrides::default(),
+        Some(J::Object(map)) => overrides(&Fields { recipe, prefix: "settings.", map })?,
+        Some(v) => return Err(bad(recipe, format!("\"settings\" must be an object, got {v}"))),
+    };
+    Ok(Job {
+        input,
+        output: recipe.to_path_buf(),
+        prims: fields.strings("prims")?,
+        rest_prims: fields.strings("restPrims")?,
+        overrides,
+        frames,
+        ..Job::default()
+    })
+}
+
+/// Run a recipe in memory: the layer `patchrelax relax` writes for its job, as usda text.
+pub fn relax(recipe: &Path) -> Result<String> {
+    let job = read(recipe)?;
+    let (data, _report) = relax_in_memory(&job, &|_| {})?;
+    crate::write::to_usda(&data)
+}
+
+/// The recipe text of `job` (`patchrelax relax --live`), written to `recipe`: the input relative to the recipe's
+/// folder when it can be, the overrides that are set, nothing else (output, preview and report are not part of it).
+pub fn text(job: &Job, recipe: &Path) -> Result<String> {
+    let base = crate::atomic::absolute(&folder(recipe));
+    let abs = crate::atomic::absolute(&job.input);
+    let input = crate::preview::relative(&base, &abs).unwrap_or(abs);
+    let input = input.to_str().ok_or_else(|| Error::output(recipe, "the input path is not valid UTF-8"))?;
+    let mut root = Map::new();
+    root.insert("patchrelax".into(), json!(VERSION));
+    root.insert("input".into(), json!(input.replace('\\', "/")));
+    if !job.prims.is_empty() {
+        root.insert("prims".into(), json!(job.prims));
+    }
+    if !job.rest_prims.is_empty() {
+        root.insert("restPrims".into(), json!(job.rest_prims));
+    }
+    if let Some((s, e)) = job.frames {
+        root.insert("frames".into(), json!([s, e]));
+    }
+    let o = &job.overrides;
+    let mut s = Map::new();
+    let mut put = |k: &str, v: Option<J>| {
+        if let Some(v) = v {
+            s.insert(k.into(), v);
+        }
+    };
+    put("iterations", o.iterations.map(|v| json!(v)));
+    put("alpha", o.alpha.map(|v| json!(v)));
+    put("surfaceBlend", o.surface_blend.map(|v| json!(v)));
+    put("step", o.step.map(|v| json!(v)));
+    put("pinBoundary", o.pin_boundary.map(|v| json!(v)));
+    put("rotationMode", o.rotation_mode.map(|m| json!(m.name())));
+    put("maskPrimvar", o.mask_primvar.as_ref().map(|v| json!(v)));
+    put("pinSubset", o.pin_subset.as_ref().map(|v| json!(v)));
+    put("envelope", o.envelope.map(|v| json!(v)));
+    put("tolerance", o.tolerance.map(|v| json!(v)));
+    put("literal", o.literal.map(|v| json!(v)));
+    match &o.rest {
+        Some(RestOverride::Prim(p)) => put("restPrim", Some(json!(p))),
+        Some(RestOverride::Time(t)) => put("restTime", Some(json!(t))),
+        Some(RestOverride::Attr(a)) => put("restAttr", Some(json!(a))),
+        Some(RestOverride::Current) => put("restCurrent", Some(json!(true))),
+        None => {}
+    }
+    if !s.is_empty() {
+        root.insert("settings".into(), J::Object(s));
+    }
+    let mut out = serde_json::to_string_pretty(&J::Object(root))
+        .map_err(|e| Error::output(recipe, format!("cannot write the recipe: {e}")))?;
+    out.push('\n');
+    Ok(out)
+}
+
+/// The command-line overrides a recipe's `settings` object names.
+fn overrides(f: &Fields) -> Result<Overrides> {
+    f.only(&[
+        "iterations",
+        "alpha",
+        "surfaceBlend",
+        "step",
+        "pinBoundary",
+        "rotationMode",
+        "maskPrimvar",
+        "pinSubset",
+        "envelope",
+        "tolerance",
+        "literal",
+        "restPrim",
+        "restTime",
+        "restAttr",
+        "restCurrent",
+    ])?;
+    let iterations =
+        match f.map.get("iterations") {
+            None => None,
+            Some(v) => Some(v.as_u64().and_then(|n| u32::try_from(n).ok()).ok_or_else(|| {
+                f.bad("iterations", format!("must be a whole number from 0 to {}, got {v}", u32::MAX))
+            })?),
+        };
+    let rotation_mode = match f.string("rotationMode")? {
+        None => None,
+        Some(name) => Some(RotationMode::parse(&name).ok_or_else(|| {
+            f.bad("rotationMode", format!("unknown rotation mode \"{name}\" (allowed: {})", RotationMode::choices()))
+        })?),
+    };
+    let mut rests = Vec::new();
+    if let Some(p) = f.string("restPrim")? {
+        rests.push(RestOverride::Prim(p));
+    }
+    if let Some(t) = f.number("restTime")? {
+        rests.push(RestOverride::Time(t));
+    }
+    if let Some(a) = f.string("restAttr")? {
+        rests.push(RestOverride::Attr(a));
+    }
+    match f.bool("restCurrent")? {
+        Some(true) => rests.push(RestOverride::Current),
+        Some(false) | None => {}
+    }
+    if rests.len() > 1 {
+        return Err(bad(
+            f.recipe,
+            "settings: give at most one rest source of restPrim, restTime, restAttr and restCurrent",
+        ));
+    }
+    Ok(Overrides {
+        iterations,
+        alpha: f.number("alpha")?,
+        surface_blend: f.number("surfaceBlend")?,
+        step: f.number("step")?,
+        pin_boundary: f.bool("pinBoundary")?,
+        rotation_mode,
+        mask_primvar: f.string("maskPrimvar")?,
+        pin_subset: f.string("pinSubset")?,
+        envelope: match f.number("envelope")? {
+            Some(e) => Some(crate::schema::check_envelope(e).map(|()| e).map_err(|r| f.bad("envelope", r))?),
+            None => None,
+        },
+        tolerance: f.number("tolerance")?,
+        rest: rests.pop(),
+        literal: f.bool("literal")?,
+    })
+}
+
+/// One JSON object of a recipe, for typed look-ups whose errors name the recipe and the key.
+struct Fields<'a> {
+    recipe: &'a Path,
+    prefix: &'static str,
+    map: &'a Map<String, J>,
+}
+
+impl Fields<'_> {
+    fn bad(&self, key: &str, reason: impl std::fmt::Display) -> Error {
+        bad(self.recipe, format!("\"{}{key}\" {reason}", self.prefix))
+    }
+
+    fn only(&self, keys: &[&str]) -> Result<()> {
+        match self.map.keys().find(|k| !keys.contains(&k.as_str())) {
+            Some(k) => Err(self.bad(k, format!("is not a recipe key (known: {})", keys.join(", ")))),
+            None => Ok(()),
+        }
+    }
+
+    fn string(&self, key: &str) -> Result<Option<String>> {
+        match self.map.get(key) {
+            None => Ok(None),
+            Some(J::String(s)) => Ok(Some(s.clone())),
+            Some(v) => Err(self.bad(key, format!("must be a string, got {v}"))),
+        }
+    }
+
+    fn number(&self, key: &str) -> Result<Option<f64>> {
+        match self.map.get(key) {
+            None => Ok(None),
+            Some(v) => v.as_f64().map(Some).ok_or_else(|| self.bad(key, format!("must be a number, got {v}"))),
+        }
+    }
+
+    fn bool(&self, key: &str) -> Result<Option<bool>> {
+        match self.map.get(key) {
+            None => Ok(None),
+            Some(v) => v.as_bool().map(Some).ok_or_else(|| self.bad(key, format!("must be true or false, got {v}"))),
+        }
+    }
+
+    fn strings(&self, key: &str) -> Result<Vec<String>> {
+        match self.map.get(key) {
+            None => Ok(Vec::new()),
+            Some(J::Array(a)) => a
+                .iter()
+                .map(|x| x.as_str().map(str::to_owned))
+                .collect::<Option<Vec<_>>>()
+                .ok_or_else(|| self.bad(key, "must be a list of prim paths (strings)")),
+            Some(v) => Err(self.bad(key, format!("must be a list of prim paths, got {v}"))),
+        }
+    }
+}
+
+fn bad(recipe: &Path, reason: impl Into<String>) -> Error {
+    Error::Open { file: recipe.display().to_string(), reason: reason.into() }
+}
+
+fn folder(recipe: &Path) -> PathBuf {
+    match recipe.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_str(text: &str) -> Result<Job> {
+        parse(Path::new("shots/r.patchrelax"), text)
+    }
+
+    #[test]
+    fn a_bare_recipe_is_the_schema_driven_job() {
+        let job = parse_str(r#"{"patchrelax": 1, "input": "shot.usda"}"#).unwrap();
+        assert_eq!(job.input, Path::new("shots/shot.usda"));
+        assert!(job.prims.is_empty() && job.rest_prims.is_empty() && job.frames.is_none());
+        assert_eq!(job.overrides, Overrides::default());
+        let abs = parse_str(r#"{"patchrelax": 1, "input": "/abs/shot.usda"}"#).unwrap();
+        assert_eq!(abs.input, Path::new("/abs/shot.usda"));
+    }
+
+    #[test]
+    fn settings_become_overrides_and_round_trip() {
+        let text = r#"{"patchrelax": 1, "input": "../in/shot.usdc", "prims": ["/A", "/B"],
+            "restPrims": ["/RA", "/RB"], "frames": [1001, 1010.5],
+            "settings": {"iterations": 40, "alpha": 0.5, "surfaceBlend": 0.8, "step": 0.25, "pinBoundary": true,
+                         "rotationMode": "fit", "maskPrimvar": "primvars:m", "pinSubset": "lips", "envelope": 0.5,
+                         "tolerance": 1e-4, "literal": false, "restTime": 1001}}"#;
+        let job = parse_str(text).unwrap();
+        let o = &job.overrides;
+        assert_eq!((o.iterations, o.alpha, o.surface_blend, o.step), (Some(40), Some(0.5), Some(0.8), Some(0.25)));
+        assert_eq!((o.pin_boundary, o.rotation_mode, o.literal), (Some(true), Some(RotationMode::Fit), Some(false)));
+        assert_eq!(
+            (o.envelope, o.tolerance, o.rest.clone()),
+            (Some(0.5), Some(1e-4), Some(RestOverride::Time(1001.0)))
+        );
+        assert_eq!((job.prims.len(), job.rest_prims.len(), job.frames), (2, 2, Some((1001.0, 1010.5))));
+        let again = parse(Path::new("shots/r.patchrelax"), &text_of(&job)).unwrap();
+        assert_eq!(
+            (again.input, again.overrides, again.prims, again.frames),
+            (job.input, job.overrides, job.prims, job.frames)
+        );
+    }
+
+    fn text_of(job: &Job) -> String {
+        text(job, Path::new("shots/r.patchrelax")).unwrap()
+    }
+
+    #[test]
+    fn bad_recipes_name_the_recipe_and_the_key() {
+        let cases = [
+            ("{", "not a JSON recipe"),
+            ("[]", "not a JSON object"),
+            (r#"{"input": "a.usda"}"#, "missing \"patchrelax\""),
+            (r#"{"patchrelax": 2, "input": "a.usda"}"#, "recipe version 1"),
+            (r#"{"patchrelax": 1}"#, "missing \"input\""),
+            (r#"{"patchrelax": 1, "input": "a.usda", "inptu": 1}"#, "\"inptu\" is not a recipe key"),
+            (
+                r#"{"patchrelax": 1, "input": "a.usda", "settings": {"alpha": "x"}}"#,
+                "\"settings.alpha\" must be a number",
+            ),
+            (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"iterations": -1}}"#, "\"settings.iterations\""),
+            (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"rotationMode": "x"}}"#, "unknown rotation mode"),
+            (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"envelope": 2}}"#, "\"settings.envelope\""),
+            (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"restTime": 1, "restAttr": "r"}}"#, "at most one"),
+            (r#"{"patchrelax": 1, "input": "a.usda", "frames": [3, 1]}"#, "START must not exceed END"),
+            (r#"{"patchrelax": 1, "input": "a.usda", "prims": "/A"}"#, "\"prims\" must be a list"),
+        ];
+        for (text, want) in cases {
+            let msg = parse_str(text).unwrap_err().to_string();
+            assert!(msg.starts_with("shots/r.patchrelax: ") && msg.contains(want), "{text}: {msg}");
+        }
+    }
+}
