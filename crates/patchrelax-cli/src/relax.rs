@@ -19,6 +19,8 @@ Examples:
   patchrelax relax shot.usda -o out.usda --prim /World/A --prim /World/B --rest-prim /World/RestA --rest-prim /World/RestB
   # frames 1001..1010 only, with a JSON report, on 4 threads
   patchrelax relax anim.usdc -o fix.usda --frames 1001:1010 --report fix.json --threads 4
+  # live: a recipe USD runs when it opens the preview (needs the file-format plugin, usd_plugin/README.md)
+  patchrelax relax shot.usda -o shot.patchrelax --live --preview live.usda
 
 The output is a new layer of `over`s holding points and extent at every time sample of the input (a
 default when it has none); authored normals are recomputed to match their interpolation (vertex/varying:
@@ -28,7 +30,10 @@ over the input, or use --preview. Command-line settings override the PatchRelaxA
 the schema fallbacks. With --frames, samples outside the range are copied unchanged (a stronger layer's samples
 hide all weaker ones). The output format follows the -o extension: .usdc (recommended: ~5x smaller than
 .usda and fast to open) or .usd are binary crate files, checked to read back exactly before they are written;
-.usda is text; .usdz is refused. The --preview layer is always .usda.";
+.usda is text; .usdz is refused. The --preview layer is always .usda. With --live, -o names a .patchrelax
+recipe (JSON: the input, prims and settings of this command) instead of a baked layer: USD with patchrelax's
+file-format plugin relaxes the points when it opens the recipe, so edits to the input show up on the next open.
+The job is run once first, so a recipe that would fail is refused and nothing is written.";
 
 /// Relax meshes and write the relaxed points as a new layer.
 #[derive(Args, Debug)]
@@ -37,9 +42,13 @@ hide all weaker ones). The output format follows the -o extension: .usdc (recomm
 pub struct RelaxArgs {
     /// Input stage (.usda, .usdc, .usd, .usdz).
     pub input: PathBuf,
-    /// Output layer: .usdc or .usd (binary crate), .usda (text); .usdz is refused.
+    /// Output layer: .usdc or .usd (binary crate), .usda (text); .usdz is refused. With --live: a .patchrelax recipe.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Write -o as a recipe (.patchrelax) that USD's patchrelax file-format plugin runs when a stage opens it,
+    /// instead of baking the relaxed points; --preview then sublayers the recipe over the input.
+    #[arg(long)]
+    pub live: bool,
     /// Mesh to relax (repeatable); default: every Mesh applying PatchRelaxAPI.
     #[arg(long = "prim", value_name = "PATH")]
     pub prims: Vec<String>,
@@ -201,7 +210,7 @@ impl RelaxArgs {
 pub fn run(args: RelaxArgs) -> CliResult {
     init_threads(args.threads)?;
     let job = args.job()?;
-    let report = run_job(&job)?;
+    let report = if args.live { run_live(&job)? } else { run_job(&job)? };
     println!("{}", summary(&report));
     if report.failed.is_empty() {
         return Ok(());
@@ -220,6 +229,14 @@ pub fn run(args: RelaxArgs) -> CliResult {
 pub fn run_job(job: &Job) -> CliResult<Report> {
     let progress = Progress::stderr();
     let result = patchrelax_usd::run(job, &|p| progress.update(p));
+    progress.finish();
+    result.map_err(|e| with_hint(e.to_string()))
+}
+
+/// Write the job as a recipe (`--live`), after running it once, with a progress line on a terminal.
+fn run_live(job: &Job) -> CliResult<Report> {
+    let progress = Progress::stderr();
+    let result = patchrelax_usd::recipe::write_live(job, &|p| progress.update(p));
     progress.finish();
     result.map_err(|e| with_hint(e.to_string()))
 }

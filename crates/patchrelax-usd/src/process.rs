@@ -73,7 +73,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
 fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     let start = Instant::now();
     let dests = check_destinations(job)?;
-    let Built { data, meta, mut report } = build_layer(job, Some(&dests), progress, start)?;
+    let InMemory { data, meta, mut report } = build_layer(job, Some(&dests), progress, start)?;
 
     // Writing = building the layer (timed in build_layer) + staging + committing the files.
     let (t, built_write) = (Instant::now(), report.timings.write);
@@ -96,19 +96,25 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
 /// The relaxed layer of a job, built in memory: the same layer [`run`] writes (`job.output`, `job.preview` and
 /// `job.report` are not written, nor checked), for hosts that take it without a file — the USD file-format plugin
 /// (`usd_plugin/`, through `patchrelax-cxx`) and [`crate::recipe`].
-pub fn relax_in_memory(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<(sdf::Data, Report)> {
-    crate::guard::contain(&job.input.display().to_string(), || {
-        let start = Instant::now();
-        let built = build_layer(job, None, progress, start)?;
-        Ok((built.data, built.report))
-    })
+pub fn relax_in_memory(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<InMemory> {
+    crate::guard::contain(&job.input.display().to_string(), || build_layer(job, None, progress, Instant::now()))
 }
 
-/// What [`build_layer`] makes: the output layer, the input's layer metadata (for the preview) and the report.
-struct Built {
-    data: sdf::Data,
-    meta: LayerMetadata,
-    report: Report,
+/// [`relax_in_memory`] for a command that writes `dests` (each checked against every layer the stage composes).
+pub(crate) fn relax_for(
+    job: &Job,
+    dests: &atomic::Destinations,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<InMemory> {
+    crate::guard::contain(&job.input.display().to_string(), || build_layer(job, Some(dests), progress, Instant::now()))
+}
+
+/// A job's result in memory: the output layer, the input's layer metadata (for a preview) and the report.
+#[derive(Debug)]
+pub struct InMemory {
+    pub data: sdf::Data,
+    pub meta: LayerMetadata,
+    pub report: Report,
 }
 
 /// Open the input, relax the selected meshes and build the output layer: the one code path of [`run`] and
@@ -118,7 +124,7 @@ fn build_layer(
     dests: Option<&atomic::Destinations>,
     progress: &(dyn Fn(Progress) + Sync),
     start: Instant,
-) -> Result<Built> {
+) -> Result<InMemory> {
     let mut timings = Timings::default();
     let input = read::open(&job.input)?;
     let targets = select_prims(&input, &job.prims, job.keep_going)?;
@@ -194,7 +200,7 @@ fn build_layer(
         timings,
     };
     report.timings.total = start.elapsed().as_secs_f64();
-    Ok(Built { data, meta, report })
+    Ok(InMemory { data, meta, report })
 }
 
 /// Destinations: formats, folders, no two the same, none an input (see [`atomic::Destinations`]).

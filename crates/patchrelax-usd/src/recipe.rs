@@ -9,6 +9,7 @@
 //!   "prims": ["/World/body"],
 //!   "restPrims": ["/World/Rest"],
 //!   "frames": [1001, 1010],
+//!   "keepGoing": false,
 //!   "settings": { "iterations": 40, "alpha": 0.5, "surfaceBlend": 0.8, "restTime": 1001 }
 //! }
 //! ```
@@ -20,8 +21,10 @@
 //! rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
 //! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
 
+use crate::atomic::{self, Destinations, Staged};
 use crate::error::{Error, Result};
-use crate::process::{Job, relax_in_memory};
+use crate::process::{Job, Progress, relax_for, relax_in_memory};
+use crate::report::Report;
 use crate::schema::{Overrides, RestOverride};
 use patchrelax::{Named, RotationMode};
 use serde_json::{Map, Value as J, json};
@@ -44,7 +47,7 @@ pub fn parse(recipe: &Path, text: &str) -> Result<Job> {
     let root: J = serde_json::from_str(text).map_err(|e| bad(recipe, format!("not a JSON recipe: {e}")))?;
     let J::Object(root) = root else { return Err(bad(recipe, "not a JSON object")) };
     let fields = Fields { recipe, prefix: "", map: &root };
-    fields.only(&["patchrelax", "input", "prims", "restPrims", "frames", "settings"])?;
+    fields.only(&["patchrelax", "input", "prims", "restPrims", "frames", "keepGoing", "settings"])?;
     match root.get("patchrelax") {
         Some(v) if v.as_i64() == Some(VERSION) => {}
         Some(v) => {
@@ -81,6 +84,7 @@ pub fn parse(recipe: &Path, text: &str) -> Result<Job> {
         rest_prims: fields.strings("restPrims")?,
         overrides,
         frames,
+        keep_going: fields.bool("keepGoing")?.unwrap_or(false),
         ..Job::default()
     })
 }
@@ -88,8 +92,33 @@ pub fn parse(recipe: &Path, text: &str) -> Result<Job> {
 /// Run a recipe in memory: the layer `patchrelax relax` writes for its job, as usda text.
 pub fn relax(recipe: &Path) -> Result<String> {
     let job = read(recipe)?;
-    let (data, _report) = relax_in_memory(&job, &|_| {})?;
-    crate::write::to_usda(&data)
+    crate::write::to_usda(&relax_in_memory(&job, &|_| {})?.data)
+}
+
+/// `patchrelax relax --live`: write `job` as a recipe to `job.output` (a `.patchrelax` file) instead of a baked
+/// layer, with `job.preview` (if any) sublayering the recipe over the input, so a USD host with the plugin
+/// composes relaxed points when it opens the preview. The job is run once in memory first, so a recipe that would
+/// fail is refused here, with the same one-line error, and nothing is written; `job.report` reports that run.
+pub fn write_live(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
+    let mut dests = Destinations::new(&[&job.input]);
+    dests.add(&job.output, "recipe", &[EXTENSION])?;
+    if let Some(p) = &job.preview {
+        dests.add(p, "preview", &["usda"])?;
+    }
+    if let Some(p) = &job.report {
+        dests.add(p, "report", &["json"])?;
+    }
+    let text = text(job, &job.output)?;
+    let relaxed = relax_for(job, &dests, progress)?;
+    let mut staged = vec![Staged::write(&job.output, |w| w.write_all(text.as_bytes()))?];
+    if let Some(preview) = &job.preview {
+        staged.push(crate::preview::stage_preview(&relaxed.meta, preview, &job.output, &job.input)?);
+    }
+    if let Some(path) = &job.report {
+        staged.push(relaxed.report.stage(path)?);
+    }
+    atomic::commit_all(staged)?;
+    Ok(relaxed.report)
 }
 
 /// The recipe text of `job` (`patchrelax relax --live`), written to `recipe`: the input relative to the recipe's
@@ -110,6 +139,9 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     }
     if let Some((s, e)) = job.frames {
         root.insert("frames".into(), json!([s, e]));
+    }
+    if job.keep_going {
+        root.insert("keepGoing".into(), json!(true));
     }
     let o = &job.overrides;
     let mut s = Map::new();
