@@ -41,6 +41,6 @@ pub mod write;
 pub use openusd;
 
 pub use error::{Error, Result};
-pub use process::{Job, InMemory, Progress, relax_in_memory, run};
+pub use process::{InMemory, Job, Progress, relax_in_memory, run};
 pub use report::Report;
 pub use schema::{Layout, Overrides, PrimSettings, RestOverride};

@@ -124,8 +124,11 @@ pub fn write_live(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Rep
 /// The recipe text of `job` (`patchrelax relax --live`), written to `recipe`: the input relative to the recipe's
 /// folder when it can be, the overrides that are set, nothing else (output, preview and report are not part of it).
 pub fn text(job: &Job, recipe: &Path) -> Result<String> {
-    let base = crate::atomic::absolute(&folder(recipe));
-    let abs = crate::atomic::absolute(&job.input);
+    let absolute = |p: &Path| {
+        let p = crate::atomic::absolute(p);
+        std::path::absolute(&p).unwrap_or(p)
+    };
+    let (base, abs) = (absolute(&folder(recipe)), absolute(&job.input));
     let input = crate::preview::relative(&base, &abs).unwrap_or(abs);
     let input = input.to_str().ok_or_else(|| Error::output(recipe, "the input path is not valid UTF-8"))?;
     let mut root = Map::new();
