@@ -120,6 +120,16 @@ def test_exports_as_usda(shot, tmp_path):
     assert_layers_equal(Sdf.Layer.FindOrOpen(str(out)), layer)
 
 
+def test_a_forced_reload_reruns_the_recipe(shot):
+    r = recipe(shot, "reload", input="demo.usda")
+    layer = open_recipe(r)
+    before = layer.QueryTimeSample("/Demo/Tube.points", 3)
+    recipe(shot, "reload", input="demo.usda", settings={"alpha": 0.2})
+    assert layer.Reload(force=True)
+    assert layer.QueryTimeSample("/Demo/Tube.points", 3) != before
+    assert layer.customLayerData["patchRelax"]["prims"]["/Demo/Tube"]["alpha"] == 0.2
+
+
 def test_pcp_composes_a_reference_to_a_recipe(shot):
     r = recipe(shot, "ref", input="demo.usda")
     cli("relax", "demo.usda", "-o", "cli-ref.usda", cwd=shot)

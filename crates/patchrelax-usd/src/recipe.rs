@@ -222,9 +222,8 @@ fn overrides(f: &Fields) -> Result<Overrides> {
     if let Some(a) = f.string("restAttr")? {
         rests.push(RestOverride::Attr(a));
     }
-    match f.bool("restCurrent")? {
-        Some(true) => rests.push(RestOverride::Current),
-        Some(false) | None => {}
+    if f.bool("restCurrent")? == Some(true) {
+        rests.push(RestOverride::Current);
     }
     if rests.len() > 1 {
         return Err(bad(
