@@ -211,7 +211,11 @@ pub fn run(args: RelaxArgs) -> CliResult {
     init_threads(args.threads)?;
     let job = args.job()?;
     let report = if args.live { run_live(&job)? } else { run_job(&job)? };
-    println!("{}", summary(&report));
+    if args.live {
+        println!("{} (a recipe: USD with the patchrelax plugin relaxes on open)", summary(&report));
+    } else {
+        println!("{}", summary(&report));
+    }
     if report.failed.is_empty() {
         return Ok(());
     }
