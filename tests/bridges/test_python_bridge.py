@@ -63,7 +63,7 @@ def test_errors_are_value_errors_with_core_message(mesh):
     relaxer = patchrelax.Relaxer(counts, indices, rest)
     with pytest.raises(ValueError, match=r"^pose has 2 points but the topology has 49$"):
         relaxer.relax(pose[:2])
-    with pytest.raises(ValueError, match=r"^setting step = 0 is invalid: must lie in \(0, 1\]$"):
+    with pytest.raises(ValueError, match=r"^setting step = 0 is invalid: must lie in \(0, 0\.9\]$"):
         relaxer.relax(pose, step=0.0)
     with pytest.raises(ValueError, match=r"^mask has 2 points but the topology has 49$"):
         relaxer.relax(pose, mask=[1.0, 1.0])

@@ -229,7 +229,7 @@ int main(int argc, char** argv) {
     patchrelax::Settings bad_step;
     bad_step.step = 0.0;
     std::vector<float> pose = mesh.pose;
-    check(error_of([&] { relaxer.relax(pose, bad_step); }) == "setting step = 0 is invalid: must lie in (0, 1]",
+    check(error_of([&] { relaxer.relax(pose, bad_step); }) == "setting step = 0 is invalid: must lie in (0, 0.9]",
           "bad step throws the core's message");
     check(pose == mesh.pose, "a refused relax leaves the points untouched");
     patchrelax::Settings short_mask;

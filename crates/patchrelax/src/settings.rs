@@ -248,6 +248,16 @@ mod tests {
     }
 
     #[test]
+    fn the_step_range_ends_at_the_largest_stable_step() {
+        let with_step = |step| Settings { step, ..Settings::default() }.validate(0);
+        assert!(with_step(MAX_STEP).is_ok() && with_step(0.01).is_ok());
+        for bad in [1.0, 0.9000001, 0.0, -0.5] {
+            let message = with_step(bad).unwrap_err().to_string();
+            assert!(message.contains("(0, 0.9]"), "{bad}: {message}");
+        }
+    }
+
+    #[test]
     fn literal_rest_settings_are_the_talks() {
         let r = RestSettings::literal();
         assert_eq!(
