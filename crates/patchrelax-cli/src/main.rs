@@ -2,13 +2,15 @@
 //!
 //! Subcommands: `relax` (stage in, new layer out), `info` (what a stage holds), `core` (the relaxation without
 //! USD, JSON in and out), `demo` (a self-contained example scene), `bench` (an end-to-end timing run), `compare`
-//! (the method against the smoothing baselines on the talk's scenarios) and `render` (a mesh of a stage to PNG).
+//! (the method against the smoothing baselines on the talk's scenarios), `render` (a mesh of a stage to PNG) and
+//! `farm` (a chunked shot as array jobs on Slurm or local workers, and their assembly).
 //! Errors print one line on stderr and exit with status 1; usage errors exit with status 2.
 
 mod bench;
 mod compare;
 mod core_cmd;
 mod demo;
+mod farm;
 mod info;
 mod progress;
 mod relax;
@@ -32,6 +34,9 @@ struct Cli {
 const EXAMPLES: &str = "\
 Examples:
   patchrelax relax shot.usda -o shot.relaxed.usda --preview shot.preview.usda
+  patchrelax relax shot.usdc -o shot.relaxed.usda --chunk-frames 24
+  patchrelax farm plan shot.usdc -o shot.relaxed.usda --chunk-frames 24 --engine slurm
+  patchrelax farm assemble shot.relaxed.usda
   patchrelax info shot.usda
   patchrelax core case.json -o result.json
   patchrelax demo demo-out/
@@ -48,6 +53,8 @@ enum Command {
     Bench(bench::BenchArgs),
     Compare(compare::CompareArgs),
     Render(Box<render_cmd::RenderArgs>),
+    #[command(subcommand)]
+    Farm(farm::FarmCommand),
 }
 
 /// An error at the command's edge: one line for the user.
@@ -83,6 +90,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Render(args) => render_cmd::run(*args),
+        Command::Farm(cmd) => farm::run(cmd),
     })
     .unwrap_or_else(|e| Err(format!("internal error: {e}")));
     match result {

@@ -19,6 +19,9 @@ Examples:
   patchrelax relax shot.usda -o out.usda --prim /World/A --prim /World/B --rest-prim /World/RestA --rest-prim /World/RestB
   # frames 1001..1010 only, with a JSON report, on 4 threads
   patchrelax relax anim.usdc -o fix.usda --frames 1001:1010 --report fix.json --threads 4
+  # a long shot in value clips of 24 frames (shot.relaxed.clips/shot.relaxed.1001-1024.usdc, ...): memory stays
+  # that of one chunk; shot.relaxed.usda is the small top layer naming them
+  patchrelax relax shot.usdc -o shot.relaxed.usda --chunk-frames 24
 
 The output is a new layer of `over`s holding points and extent at every time sample of the input (a
 default when it has none); authored normals are recomputed to match their interpolation (vertex/varying:
@@ -28,7 +31,14 @@ over the input, or use --preview. Command-line settings override the PatchRelaxA
 the schema fallbacks. With --frames, samples outside the range are copied unchanged (a stronger layer's samples
 hide all weaker ones). The output format follows the -o extension: .usdc (recommended: ~5x smaller than
 .usda and fast to open) or .usd are binary crate files, checked to read back exactly before they are written;
-.usda is text; .usdz is refused. The --preview layer is always .usda.";
+.usda is text; .usdz is refused. The --preview layer is always .usda.
+
+With --chunk-frames N the output is chunked: every N stage time samples are relaxed, written and dropped in
+turn, each chunk into a value clip (.usdc, plus the next chunk's first sample so USD interpolates across the
+seam), and -o names the .usda top layer whose clips metadata composes them (paths relative to it; USD and
+usdview read it natively; the composed values equal a single run's at every time). An existing clip folder is
+refused unless --force, which replaces it only once the new one is complete. To run the chunks on a render farm,
+see `patchrelax farm plan --help`.";
 
 /// Relax meshes and write the relaxed points as a new layer.
 #[derive(Args, Debug)]
@@ -114,6 +124,25 @@ pub struct RelaxArgs {
     /// Worker threads, 1 to 4 x the available cores (default: one per core).
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_threads)]
     pub threads: Option<usize>,
+    /// Chunked output: relax and write N stage time samples at a time, each chunk into a value clip in
+    /// OUTPUT-STEM.clips/ next to the output, which must be a .usda top layer (memory stays that of one chunk).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = parse_chunk)]
+    pub chunk_frames: Option<usize>,
+    /// Write only one value clip: the samples in --frames plus each mesh's first sample after it (a farm task's
+    /// unit of work; `patchrelax farm assemble` writes the top layer).
+    #[arg(long, requires = "frames")]
+    pub clip: bool,
+    /// Replace an existing clip folder of a chunked output (only once the new one is complete).
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `--chunk-frames`: a whole number of samples, at least 1.
+fn parse_chunk(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n) if n >= 1 => Ok(n as usize),
+        _ => Err(format!("must be a whole number of time samples, at least 1, got {s:?}")),
+    }
 }
 
 /// `--rotation-mode`: the core's names (one table for schema, CLI, C++ and Python).
@@ -194,7 +223,63 @@ impl RelaxArgs {
             report: self.report.clone(),
             keep_going: self.keep_going,
             command_line: std::env::args().collect(),
+            chunk_frames: self.chunk_frames,
+            clip: self.clip,
+            force: self.force,
         })
+    }
+
+    /// The settings flags of these arguments (prims, rest, method settings, threads) as command-line words, for
+    /// the tasks of a farm plan: everything but the input, output, frames, chunking and side files.
+    pub fn setting_flags(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        let mut flag = |name: &str, value: Option<String>| {
+            out.push(format!("--{name}"));
+            out.extend(value);
+        };
+        for p in &self.prims {
+            flag("prim", Some(p.clone()));
+        }
+        for p in &self.rest_prim {
+            flag("rest-prim", Some(p.clone()));
+        }
+        let numbers = [
+            ("rest-time", self.rest_time),
+            ("alpha", self.alpha),
+            ("surface-blend", self.surface_blend),
+            ("step", self.step),
+            ("envelope", self.envelope),
+            ("tolerance", self.tolerance),
+        ];
+        for (name, v) in numbers {
+            if let Some(v) = v {
+                flag(name, Some(format!("{v:?}")));
+            }
+        }
+        let texts =
+            [("rest-attr", &self.rest_attr), ("mask-primvar", &self.mask_primvar), ("pin-subset", &self.pin_subset)];
+        for (name, v) in texts {
+            if let Some(v) = v {
+                flag(name, Some(v.clone()));
+            }
+        }
+        if let Some(n) = self.iterations {
+            flag("iterations", Some(n.to_string()));
+        }
+        if let Some(m) = self.rotation_mode {
+            flag("rotation-mode", Some(m.name().to_owned()));
+        }
+        if let Some(n) = self.threads {
+            flag("threads", Some(n.to_string()));
+        }
+        for (name, on) in
+            [("rest-current", self.rest_current), ("pin-boundary", self.pin_boundary), ("literal", self.literal)]
+        {
+            if on {
+                flag(name, None);
+            }
+        }
+        out
     }
 }
 

@@ -28,7 +28,7 @@ fn forget(tmp: &Path) {
 /// writer thread still running blocks before it can create, rename or register another file.
 pub fn remove_temporaries() -> usize {
     let mut guard = live();
-    let n = guard.iter().filter(|p| std::fs::remove_file(p).is_ok()).count();
+    let n = guard.iter().filter(|p| std::fs::remove_file(p).is_ok() || std::fs::remove_dir_all(p).is_ok()).count();
     guard.clear();
     std::mem::forget(guard);
     n
@@ -74,6 +74,69 @@ impl Drop for Staged {
     fn drop(&mut self) {
         if !self.committed {
             let _ = std::fs::remove_file(&self.tmp);
+            forget(&self.tmp);
+        }
+    }
+}
+
+/// A folder written as a whole (the value clips of a chunked output): filled under a hidden temporary sibling,
+/// then renamed to its destination; an existing destination is replaced only when asked ([`StagedFolder::commit`]),
+/// and even then atomically (the old folder is renamed away first and removed after the new one is in place).
+/// Removed when dropped uncommitted, and by [`remove_temporaries`] on a signal.
+#[derive(Debug)]
+pub struct StagedFolder {
+    tmp: PathBuf,
+    dest: PathBuf,
+    committed: bool,
+}
+
+impl StagedFolder {
+    /// Create the hidden temporary folder next to `dest`.
+    pub fn create(dest: &Path) -> Result<StagedFolder> {
+        let tmp = temp_path(dest)?;
+        {
+            let mut live = live();
+            std::fs::create_dir(&tmp).map_err(|e| Error::output(dest, format!("cannot create the folder: {e}")))?;
+            live.push(tmp.clone());
+        }
+        Ok(StagedFolder { tmp, dest: dest.to_owned(), committed: false })
+    }
+
+    /// Where to write the folder's files now.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Rename the temporary folder to its destination, replacing an existing one when `replace` (checked before
+    /// any work by the caller; refused here too).
+    pub fn commit(mut self, replace: bool) -> Result<()> {
+        let mut live = live();
+        let fail = |e: std::io::Error| Error::output(&self.dest, format!("cannot write: {e}"));
+        let old = if self.dest.exists() {
+            if !replace {
+                return Err(Error::output(&self.dest, "exists (from another run); give --force to replace it"));
+            }
+            let old = temp_path(&self.dest)?;
+            std::fs::rename(&self.dest, &old).map_err(fail)?;
+            Some(old)
+        } else {
+            None
+        };
+        std::fs::rename(&self.tmp, &self.dest).map_err(fail)?;
+        live.retain(|p| *p != self.tmp);
+        self.committed = true;
+        drop(live);
+        if let Some(old) = old {
+            let _ = std::fs::remove_dir_all(old);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedFolder {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.tmp);
             forget(&self.tmp);
         }
     }

@@ -12,6 +12,7 @@
 //! | [`derived`] | `extent` and normals recomputed from the relaxed points |
 //! | [`write`] | the output layer |
 //! | [`crate_repair`] | `.usdc` output: openusd's crate writer plus the repair of its two defects, verified |
+//! | [`clips`] | chunked output as value clips: the chunk plan, the clip layers' times, the top layer (assemble) |
 //! | [`preview`] | the preview root layer sublayering output over input |
 //! | [`process`] | the relax job tying it together, frames in parallel |
 //! | [`report`] | the job report (`--report`) |
@@ -21,6 +22,7 @@
 //! | [`error`] | errors naming file, prim, attribute, time |
 
 pub mod atomic;
+pub mod clips;
 pub mod crate_repair;
 pub mod derived;
 pub mod error;

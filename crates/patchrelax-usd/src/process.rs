@@ -11,6 +11,7 @@
 //! whose `points` have no samples (only a default) is relaxed whatever the range.
 
 use crate::atomic::{self, Staged};
+use crate::clips;
 use crate::derived::{self, Interpolation, SmoothingGroups};
 use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
@@ -51,6 +52,14 @@ pub struct Job {
     /// The command that made the job, as the caller gives it (recorded in the output's `customLayerData`; empty:
     /// not recorded).
     pub command_line: Vec<String>,
+    /// Chunked output ([`crate::clips`]): this many stage time samples per value clip, written into the clip
+    /// folder next to `output` (which is then the `.usda` top layer naming the clips).
+    pub chunk_frames: Option<usize>,
+    /// Write one value clip: only the samples in `frames`, plus each mesh's first sample after the range (the unit
+    /// of work of a farm task; `farm assemble` writes the top layer).
+    pub clip: bool,
+    /// Replace an existing clip folder (from another run) of a chunked output.
+    pub force: bool,
 }
 
 /// Progress notifications (called from worker threads).
@@ -82,15 +91,136 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     dests.check_layers(&input.layer_files())?;
     timings.open = start.elapsed().as_secs_f64();
 
+    let meta = input.layer_metadata()?;
+    let mut staged: Vec<Staged> = Vec::new();
+    let mut folder = None;
+    let mut write_time = 0.0;
+    let (prims, failed) = if let Some(n) = job.chunk_frames {
+        let plan = plan(&input, &targets, job, n)?;
+        check_clip_folder(&plan.folder(), job.force, &input.layer_files())?;
+        let dir = atomic::StagedFolder::create(&plan.folder())?;
+        let mut merged: Vec<PrimReport> = Vec::new();
+        for chunk in &plan.chunks {
+            let windows: Vec<Option<Vec<f64>>> = plan
+                .prims
+                .iter()
+                .map(|p| Some(clips::clip_times(&p.times, chunk.first, chunk.last)).filter(|w| !w.is_empty()))
+                .collect();
+            let (outputs, reports, _) =
+                relax_targets(&input, &targets, &rests, job, Some(&windows), &mut timings, progress)?;
+            let t = Instant::now();
+            let dest = dir.path().join(&chunk.file);
+            progress(Progress::Write { path: &dest });
+            let custom = custom_layer_data(&input, &reports, job, &format!("{}:{}", chunk.first, chunk.last))?;
+            let data = write::build(&meta, outputs, custom)?;
+            write::stage_layer(&data, &dest)?.commit()?;
+            drop(data);
+            merge_reports(&mut merged, reports);
+            write_time += t.elapsed().as_secs_f64();
+        }
+        let t = Instant::now();
+        progress(Progress::Write { path: &job.output });
+        let custom = custom_layer_data(&input, &merged, job, &frames_label(job))?;
+        let mut layers = clips::assemble(&plan, dir.path(), Some(custom))?.into_iter();
+        layers.next().map(Staged::commit).transpose()?; // the manifest, inside the staged folder
+        staged.extend(layers);
+        folder = Some(dir);
+        write_time += t.elapsed().as_secs_f64();
+        (merged, Vec::new())
+    } else {
+        let windows = match (job.clip, job.frames) {
+            (false, _) => None,
+            (true, None) => return Err(Error::Usage("a value clip (--clip) needs --frames START:END".into())),
+            (true, Some((a, b))) => {
+                let mut windows = Vec::new();
+                for path in &targets {
+                    let times = input.sample_times(&input.mesh(path)?, "points")?;
+                    windows.push(Some(clips::clip_times(&times, a, b)).filter(|w| !w.is_empty()));
+                }
+                if windows.iter().all(Option::is_none) {
+                    return Err(Error::Usage(format!(
+                        "{}: no points samples of {} in --frames {a}:{b}",
+                        input.file,
+                        targets.join(", ")
+                    )));
+                }
+                Some(windows)
+            }
+        };
+        let (outputs, prims, failed) =
+            relax_targets(&input, &targets, &rests, job, windows.as_deref(), &mut timings, progress)?;
+        let t = Instant::now();
+        progress(Progress::Write { path: &job.output });
+        let custom = custom_layer_data(&input, &prims, job, &frames_label(job))?;
+        let data = write::build(&meta, outputs, custom)?;
+        staged.push(write::stage_layer(&data, &job.output)?);
+        drop(data);
+        write_time += t.elapsed().as_secs_f64();
+        (prims, failed)
+    };
+    let t = Instant::now();
+    if let Some(preview) = &job.preview {
+        staged.push(crate::preview::stage_preview(&meta, preview, &job.output, &job.input)?);
+    }
+    timings.write = write_time + t.elapsed().as_secs_f64();
+
+    let totals = Totals {
+        prims: prims.len(),
+        frames: prims.iter().map(|p| p.frames.len()).sum(),
+        vertices: prims.iter().map(|p| p.points).sum(),
+        vertex_frames: prims.iter().map(|p| p.points * p.frames.len()).sum(),
+    };
+    let mut report = Report {
+        tool: "patchrelax",
+        version: env!("CARGO_PKG_VERSION"),
+        input: job.input.display().to_string(),
+        output: job.output.display().to_string(),
+        preview: job.preview.as_ref().map(|p| p.display().to_string()),
+        frame_range: job.frames.map(|(a, b)| [a, b]),
+        prims,
+        failed,
+        totals,
+        timings,
+    };
+    report.timings.total = start.elapsed().as_secs_f64();
+    if let Some(path) = &job.report {
+        staged.push(report.stage(path)?);
+    }
+    if let Some(dir) = folder {
+        dir.commit(job.force)?;
+    }
+    atomic::commit_all(staged)?;
+    report.timings.write += t.elapsed().as_secs_f64() - (report.timings.write - write_time);
+    report.timings.total = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Relax every target (with `windows`: only the given sample times of each, skipping those with `None`), in
+/// order; with `keep_going` a mesh that cannot be relaxed is listed instead of stopping the run.
+#[allow(clippy::type_complexity)]
+fn relax_targets(
+    input: &Input,
+    targets: &[String],
+    rests: &[Option<String>],
+    job: &Job,
+    windows: Option<&[Option<Vec<f64>>]>,
+    timings: &mut Timings,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Vec<PrimOutput>, Vec<PrimReport>, Vec<PrimFailure>)> {
     let mut outputs = Vec::with_capacity(targets.len());
     let mut prims = Vec::with_capacity(targets.len());
     let mut failed = Vec::new();
     for (index, path) in targets.iter().enumerate() {
+        let window = match windows.map(|w| w[index].as_deref()) {
+            Some(None) => continue,
+            Some(Some(w)) => Some(w),
+            None => None,
+        };
         let overrides = match &rests[index] {
             Some(rest) => Overrides { rest: Some(RestOverride::Prim(rest.clone())), ..job.overrides.clone() },
             None => job.overrides.clone(),
         };
-        let result = relax_prim(&input, path, job, &overrides, &|p| match p {
+        let result = relax_prim(input, path, job, &overrides, window, &|p| match p {
             Progress::Prim { frames, .. } => progress(Progress::Prim { index, count: targets.len(), path, frames }),
             other => progress(other),
         });
@@ -120,50 +250,104 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
             first.error
         )));
     }
+    Ok((outputs, prims, failed))
+}
 
-    let t = Instant::now();
-    progress(Progress::Write { path: &job.output });
-    let meta = input.layer_metadata()?;
-    let custom = custom_layer_data(&input, &prims, job)?;
-    let data = write::build(&meta, outputs, custom)?;
-    let mut staged: Vec<Staged> = vec![write::stage_layer(&data, &job.output)?];
-    drop(data);
-    if let Some(preview) = &job.preview {
-        staged.push(crate::preview::stage_preview(&meta, preview, &job.output, &job.input)?);
+/// The chunk plan of a chunked run: every target's `points` sample times cut into chunks of `n`.
+fn plan(input: &Input, targets: &[String], job: &Job, n: usize) -> Result<clips::ClipPlan> {
+    let mut prims = Vec::with_capacity(targets.len());
+    for path in targets {
+        let times = input.sample_times(&input.mesh(path)?, "points")?;
+        prims.push(clips::PlanPrim { path: path.clone(), times });
     }
-    timings.write = t.elapsed().as_secs_f64();
+    let mut plan = clips::ClipPlan::new(&job.input, &job.output, n, prims)?;
+    plan.command_line = job.command_line.clone();
+    Ok(plan)
+}
 
-    let totals = Totals {
-        prims: prims.len(),
-        frames: prims.iter().map(|p| p.frames.len()).sum(),
-        vertices: prims.iter().map(|p| p.points).sum(),
-        vertex_frames: prims.iter().map(|p| p.points * p.frames.len()).sum(),
-    };
-    let mut report = Report {
-        tool: "patchrelax",
-        version: env!("CARGO_PKG_VERSION"),
-        input: job.input.display().to_string(),
-        output: job.output.display().to_string(),
-        preview: job.preview.as_ref().map(|p| p.display().to_string()),
-        frame_range: job.frames.map(|(a, b)| [a, b]),
-        prims,
-        failed,
-        totals,
-        timings,
-    };
-    report.timings.total = start.elapsed().as_secs_f64();
-    if let Some(path) = &job.report {
-        staged.push(report.stage(path)?);
+/// Plan the chunks of `job` (its `chunk_frames`) without relaxing anything: for `patchrelax farm plan`.
+pub fn plan_chunks(job: &Job) -> Result<clips::ClipPlan> {
+    crate::guard::contain(&job.input.display().to_string(), || {
+        let n = job.chunk_frames.unwrap_or(0);
+        clips::check_request(&job.output, n)?;
+        let dests = check_destinations(job)?;
+        let input = read::open(&job.input)?;
+        let targets = select_prims(&input, &job.prims, false)?;
+        rests_per_prim(job, &targets)?;
+        input.check_composition()?;
+        dests.check_layers(&input.layer_files())?;
+        let plan = plan(&input, &targets, job, n)?;
+        check_clip_folder(&plan.folder(), job.force, &input.layer_files())?;
+        Ok(plan)
+    })
+}
+
+/// A chunked output's clip folder may exist only with `force`, and may never hold a layer of the input.
+pub fn check_clip_folder(folder: &Path, force: bool, layers: &[PathBuf]) -> Result<()> {
+    if folder.exists() {
+        if !folder.is_dir() {
+            return Err(Error::output(folder, "exists and is not a folder; the clip folder of the output goes here"));
+        }
+        if !force {
+            return Err(Error::output(
+                folder,
+                "the clip folder exists (from another run); give --force to replace it, or choose another output",
+            ));
+        }
+        let dir = atomic::absolute(folder);
+        if let Some(l) = layers.iter().find(|l| atomic::absolute(l).starts_with(&dir)) {
+            return Err(Error::output(
+                folder,
+                format!("holds {}, a layer of the input stage: it cannot be replaced", l.display()),
+            ));
+        }
     }
-    atomic::commit_all(staged)?;
-    report.timings.write += t.elapsed().as_secs_f64() - report.timings.write;
-    report.timings.total = start.elapsed().as_secs_f64();
-    Ok(report)
+    Ok(())
+}
+
+/// Add one chunk's prim reports to the whole run's: frames after those already reported (a clip's extra sample
+/// is the next chunk's first), timings summed.
+fn merge_reports(merged: &mut Vec<PrimReport>, reports: Vec<PrimReport>) {
+    for rep in reports {
+        let Some(m) = merged.iter_mut().find(|m| m.path == rep.path) else {
+            merged.push(rep);
+            continue;
+        };
+        let last = m.frames.last().copied().flatten().unwrap_or(f64::NEG_INFINITY);
+        for (f, s) in rep.frames.into_iter().zip(rep.stats) {
+            if f.is_some_and(|t| t > last) {
+                m.frames.push(f);
+                m.stats.push(s);
+            }
+        }
+        m.timings.read += rep.timings.read;
+        m.timings.setup += rep.timings.setup;
+        m.timings.relax += rep.timings.relax;
+        m.timings.derived += rep.timings.derived;
+    }
+}
+
+fn frames_label(job: &Job) -> String {
+    match (job.frames, job.chunk_frames) {
+        (Some((a, b)), _) => format!("{a}:{b}"),
+        (None, Some(n)) => format!("all (value clips of {n} samples)"),
+        (None, None) => "all".to_owned(),
+    }
 }
 
 /// Destinations: formats, folders, no two the same, none an input (see [`atomic::Destinations`]).
 fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
     write::check_format(&job.output)?;
+    if let Some(n) = job.chunk_frames {
+        clips::check_request(&job.output, n)?;
+        if job.frames.is_some() || job.clip || job.keep_going {
+            return Err(Error::Usage(
+                "--chunk-frames covers every sample in value clips: it cannot be combined with --frames, --clip \
+                 or --keep-going"
+                    .into(),
+            ));
+        }
+    }
     let mut dests = atomic::Destinations::new(&[&job.input]);
     dests.add(&job.output, "output", &write::LAYER_EXTENSIONS)?;
     if let Some(p) = &job.preview {
@@ -248,11 +432,12 @@ fn relax_prim(
     path: &str,
     job: &Job,
     overrides: &Overrides,
+    window: Option<&[f64]>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(PrimOutput, PrimReport)> {
     let mut timings = PrimTimings::default();
     let t = Instant::now();
-    let mut mesh = read_mesh(input, path, job, overrides)?;
+    let mut mesh = read_mesh(input, path, job, overrides, window)?;
     timings.read = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -337,7 +522,8 @@ impl MeshInput {
 }
 
 /// Read a mesh's settings (schema, then overrides), topology, posed points, rest, mask and authored normals.
-fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides) -> Result<MeshInput> {
+/// With `window`, only those sample times are read and relaxed (a value clip's).
+fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides, window: Option<&[f64]>) -> Result<MeshInput> {
     let file = input.file.as_str();
     let prim = input.mesh(path)?;
     let mut settings = PrimSettings::read_except(input, &prim, overrides)?;
@@ -345,8 +531,14 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides) -> Res
     settings.check(file, path)?;
     let topo = input.topology(&prim)?;
     let all_times = input.sample_times(&prim, "points")?;
-    let times = (!all_times.is_empty()).then_some(all_times);
-    let selected = select_frames(file, path, times.as_deref(), job.frames)?;
+    let (times, selected) = match window {
+        Some(w) => (Some(w.to_vec()), vec![true; w.len()]),
+        None => {
+            let times = (!all_times.is_empty()).then_some(all_times);
+            let selected = select_frames(file, path, times.as_deref(), job.frames)?;
+            (times, selected)
+        }
+    };
     let poses = input.read_vec3(&prim, "points", times.as_deref())?;
     let point_count = poses[0].len();
     let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
@@ -577,7 +769,7 @@ fn authored_normals(input: &Input, prim: &usd::Prim, topo: &read::Topology) -> R
 /// `patchRelax = { tool, version, input, inputLayer, commandLine, frames, time, prims = { "/path" = { settings…,
 /// rest } } }` — the provenance of the run (the input layer as given, the command line, the frame range, the UTC
 /// time) and each mesh's settings.
-fn custom_layer_data(input: &Input, prims: &[PrimReport], job: &Job) -> Result<Value> {
+fn custom_layer_data(input: &Input, prims: &[PrimReport], job: &Job, frames: &str) -> Result<Value> {
     let per_prim = prims.iter().map(|p| {
         let mut settings = serde_json::to_value(&p.settings).unwrap_or_default();
         if let Some(obj) = settings.as_object_mut() {
@@ -585,10 +777,7 @@ fn custom_layer_data(input: &Input, prims: &[PrimReport], job: &Job) -> Result<V
         }
         (p.path.clone(), write::from_json(&settings).unwrap_or_else(|| write::dictionary([])))
     });
-    let frames = match job.frames {
-        Some((a, b)) => format!("{a}:{b}"),
-        None => "all".to_owned(),
-    };
+    let frames = frames.to_owned();
     let mut ours = vec![
         ("tool".to_owned(), Value::String("patchrelax".into())),
         ("version".to_owned(), Value::String(env!("CARGO_PKG_VERSION").into())),
@@ -610,7 +799,7 @@ fn custom_layer_data(input: &Input, prims: &[PrimReport], job: &Job) -> Result<V
 }
 
 /// Words joined with spaces, each quoted when it needs to be for a POSIX shell.
-fn shell_words(words: &[String]) -> String {
+pub fn shell_words(words: &[String]) -> String {
     let quote = |w: &String| {
         let plain = !w.is_empty() && w.chars().all(|c| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c));
         if plain { w.clone() } else { format!("'{}'", w.replace('\'', "'\\''")) }

@@ -1,0 +1,265 @@
+//! `patchrelax farm`: a chunked shot ([`patchrelax_usd::clips`]) as a farm job. `plan` writes a job folder of
+//! plain files (one shell script per chunk, each a `patchrelax relax … --frames A:B --clip` into its value clip,
+//! a Slurm array script and a dependent assemble script) and, with `--engine local`, runs it here on a number of
+//! workers; `assemble` checks every clip and writes the top layer.
+
+use crate::CliResult;
+use crate::relax::RelaxArgs;
+use clap::{Args, Subcommand, ValueEnum};
+use patchrelax_usd::atomic::{Staged, StagedFolder};
+use patchrelax_usd::clips::{self, ClipPlan};
+use patchrelax_usd::process::shell_words;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+const PLAN_EXAMPLES: &str = "\
+Examples:
+  # a Slurm array job, one task per 24 frames, then the assemble step once every task succeeded
+  patchrelax farm plan shot.usdc -o shot.relaxed.usda --chunk-frames 24 --engine slurm
+  sh shot.relaxed.farm/submit-slurm.sh
+  # no farm: the same tasks on this machine, 2 at a time, then assembled
+  patchrelax farm plan shot.usdc -o shot.relaxed.usda --chunk-frames 24 --engine local --workers 2
+  # a failed task is rerun alone, then the top layer is written
+  sh shot.relaxed.farm/tasks/0003.sh && patchrelax farm assemble shot.relaxed.usda
+
+The job folder (OUTPUT-STEM.farm/ next to the output) holds plan.json (prims, sample times, chunks), tasks/NNNN.sh
+(one `patchrelax relax INPUT -o CLIP --frames A:B --clip ...` per chunk, with the same settings flags),
+assemble.sh, slurm-array.sbatch (#SBATCH --array=0-N), slurm-assemble.sbatch and submit-slurm.sh (sbatch the
+array, then the assemble job with --dependency=afterok). Logs go to logs/. Paths are absolute, so the files run
+from any folder of a shared file system; edit the #SBATCH lines for your partition and limits. The clip folder
+(OUTPUT-STEM.clips/) is created empty; an existing job or clip folder is refused unless --force.";
+
+const ASSEMBLE_EXAMPLES: &str = "\
+Examples:
+  patchrelax farm assemble shot.relaxed.usda
+
+Reads OUTPUT-STEM.farm/plan.json, checks that every chunk's clip exists, opens and has every expected time sample
+of every mesh, then writes the .usda top layer (clips metadata, attribute declarations, layer metadata and
+provenance) and the clips' manifest. A missing or bad chunk is named with its frames and nothing is written.";
+
+#[derive(Subcommand, Debug)]
+pub enum FarmCommand {
+    /// Write a job folder running a chunked relax as one task per chunk (Slurm array job, or local workers).
+    Plan(Box<PlanArgs>),
+    /// Check every value clip of a plan and write the top layer.
+    Assemble(AssembleArgs),
+}
+
+/// Where the tasks run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Engine {
+    /// Write a Slurm array job (submit it with the folder's submit-slurm.sh).
+    Slurm,
+    /// Run the tasks on this machine with --workers processes, then assemble.
+    Local,
+}
+
+#[derive(Args, Debug)]
+#[command(after_help = PLAN_EXAMPLES)]
+pub struct PlanArgs {
+    #[command(flatten)]
+    pub relax: RelaxArgs,
+    /// Where the tasks run: slurm (write the array job) or local (run it here now).
+    #[arg(long, value_enum)]
+    pub engine: Engine,
+    /// Tasks run at once with --engine local (default: one per core).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_threads)]
+    pub workers: Option<usize>,
+}
+
+#[derive(Args, Debug)]
+#[command(after_help = ASSEMBLE_EXAMPLES)]
+pub struct AssembleArgs {
+    /// The top layer the plan was made for (.usda); its plan is OUTPUT-STEM.farm/plan.json next to it.
+    pub output: PathBuf,
+}
+
+pub fn run(cmd: FarmCommand) -> CliResult {
+    match cmd {
+        FarmCommand::Plan(args) => plan(*args),
+        FarmCommand::Assemble(args) => assemble(&args.output),
+    }
+}
+
+/// The job folder of a top layer: `DIR/STEM.farm`.
+fn job_folder(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    patchrelax_usd::atomic::folder(output).join(format!("{stem}.farm"))
+}
+
+fn absolute(p: &Path) -> PathBuf {
+    patchrelax_usd::atomic::absolute(p)
+}
+
+fn plan(args: PlanArgs) -> CliResult {
+    let r = &args.relax;
+    if r.chunk_frames.is_none() {
+        return Err("farm plan needs --chunk-frames N (stage time samples per task)".into());
+    }
+    for (given, flag) in [
+        (r.frames.is_some(), "--frames"),
+        (r.clip, "--clip"),
+        (r.preview.is_some(), "--preview"),
+        (r.report.is_some(), "--report"),
+        (r.keep_going, "--keep-going"),
+    ] {
+        if given {
+            return Err(format!("farm plan: {flag} is not supported (each task relaxes its chunk's frames)"));
+        }
+    }
+    if args.workers.is_some() && args.engine != Engine::Local {
+        return Err("--workers is for --engine local".into());
+    }
+    let mut job = r.job()?;
+    job.input = absolute(&job.input);
+    job.output = absolute(&job.output);
+    let mut plan = patchrelax_usd::process::plan_chunks(&job).map_err(|e| e.to_string())?;
+    plan.command_line = std::env::args().collect();
+    let jobs = job_folder(&job.output);
+    if jobs.exists() && !r.force {
+        return Err(format!(
+            "{}: the job folder exists (from another run); give --force to replace it",
+            jobs.display()
+        ));
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find the patchrelax executable: {e}"))?;
+    let exe = exe.display().to_string();
+
+    let staged_jobs = StagedFolder::create(&jobs).map_err(|e| e.to_string())?;
+    let staged_clips = StagedFolder::create(&plan.folder()).map_err(|e| e.to_string())?;
+    let tmp = staged_jobs.path().to_owned();
+    let mkdir = |p: PathBuf| std::fs::create_dir(&p).map_err(|e| format!("{}: cannot create: {e}", p.display()));
+    mkdir(tmp.join("tasks"))?;
+    mkdir(tmp.join("logs"))?;
+    let write = |name: &str, text: String| -> CliResult {
+        Staged::write(&tmp.join(name), |w| w.write_all(text.as_bytes()))
+            .and_then(Staged::commit)
+            .map_err(|e| e.to_string())
+    };
+    let flags = r.setting_flags();
+    let folder = plan.folder();
+    for (k, chunk) in plan.chunks.iter().enumerate() {
+        let mut words = vec![exe.clone(), "relax".into(), job.input.display().to_string(), "-o".into()];
+        words.push(folder.join(&chunk.file).display().to_string());
+        words.extend(["--frames".into(), format!("{:?}:{:?}", chunk.first, chunk.last), "--clip".into()]);
+        words.extend(flags.iter().cloned());
+        let text = format!(
+            "#!/bin/sh\n# patchrelax farm task {k} of {}: chunk frames {}:{} (plus the next sample) -> {}\nexec {}\n",
+            plan.chunks.len(),
+            chunk.first,
+            chunk.last,
+            chunk.file,
+            shell_words(&words)
+        );
+        write(&format!("tasks/{k:04}.sh"), text)?;
+    }
+    let q = |p: &Path| shell_words(&[p.display().to_string()]);
+    let assemble_cmd = shell_words(&[exe.clone(), "farm".into(), "assemble".into(), job.output.display().to_string()]);
+    write(
+        "assemble.sh",
+        format!("#!/bin/sh\n# patchrelax farm: check every clip and write the top layer\nexec {assemble_cmd}\n"),
+    )?;
+    let name = format!("patchrelax-{}", job.output.file_stem().unwrap_or_default().to_string_lossy());
+    let n = plan.chunks.len();
+    write(
+        "slurm-array.sbatch",
+        format!(
+            "#!/bin/sh\n#SBATCH --job-name={name}\n#SBATCH --array=0-{last}\n#SBATCH --ntasks=1\n\
+             #SBATCH --output={logs}/task-%a.log\n# one task per chunk of {frames} samples: tasks/NNNN.sh\n\
+             exec sh {tasks}/\"$(printf %04d \"$SLURM_ARRAY_TASK_ID\")\".sh\n",
+            last = n - 1,
+            logs = jobs.join("logs").display(),
+            frames = plan.chunk_frames,
+            tasks = q(&jobs.join("tasks")),
+        ),
+    )?;
+    write(
+        "slurm-assemble.sbatch",
+        format!(
+            "#!/bin/sh\n#SBATCH --job-name={name}-assemble\n#SBATCH --ntasks=1\n#SBATCH --output={}/assemble.log\n\
+             exec sh {}\n",
+            jobs.join("logs").display(),
+            q(&jobs.join("assemble.sh"))
+        ),
+    )?;
+    write(
+        "submit-slurm.sh",
+        format!(
+            "#!/bin/sh\n# Submit the array job ({n} tasks), then the assemble job once all of them succeeded.\n\
+             set -e\narray=$(sbatch --parsable {})\narray=${{array%%;*}}\n\
+             final=$(sbatch --parsable --dependency=afterok:\"$array\" {})\nfinal=${{final%%;*}}\n\
+             echo \"$array $final\"\n",
+            q(&jobs.join("slurm-array.sbatch")),
+            q(&jobs.join("slurm-assemble.sbatch"))
+        ),
+    )?;
+    let staged_plan = clips::stage_plan(&plan, &tmp.join("plan.json")).map_err(|e| e.to_string())?;
+    staged_plan.commit().map_err(|e| e.to_string())?;
+    staged_clips.commit(r.force).map_err(|e| e.to_string())?;
+    staged_jobs.commit(r.force).map_err(|e| e.to_string())?;
+    println!("planned {n} tasks of {} samples -> {}", plan.chunk_frames, jobs.display());
+    if args.engine == Engine::Slurm {
+        println!("submit: sh {}", q(&jobs.join("submit-slurm.sh")));
+        return Ok(());
+    }
+    let workers = args.workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    run_local(&jobs, &plan, workers)?;
+    assemble(&job.output)
+}
+
+/// Run the tasks of a job folder on this machine, `workers` at a time; the first failure names its chunk and log.
+fn run_local(jobs: &Path, plan: &ClipPlan, workers: usize) -> CliResult {
+    let mut pending: Vec<usize> = (0..plan.chunks.len()).rev().collect();
+    let mut running: Vec<(usize, Child)> = Vec::new();
+    let mut failed: Option<String> = None;
+    loop {
+        while failed.is_none() && running.len() < workers.max(1) {
+            let Some(k) = pending.pop() else { break };
+            let log = jobs.join("logs").join(format!("task-{k}.log"));
+            let out = std::fs::File::create(&log).map_err(|e| format!("{}: cannot create: {e}", log.display()))?;
+            let err = out.try_clone().map_err(|e| format!("{}: {e}", log.display()))?;
+            let child = Command::new("sh")
+                .arg(jobs.join("tasks").join(format!("{k:04}.sh")))
+                .stdin(Stdio::null())
+                .stdout(out)
+                .stderr(err)
+                .spawn()
+                .map_err(|e| format!("cannot start task {k}: {e}"))?;
+            running.push((k, child));
+        }
+        if running.is_empty() {
+            break;
+        }
+        let (k, mut child) = running.remove(0);
+        let status = child.wait().map_err(|e| format!("task {k}: {e}"))?;
+        if !status.success() && failed.is_none() {
+            let chunk = &plan.chunks[k];
+            let log = jobs.join("logs").join(format!("task-{k}.log"));
+            let last = std::fs::read_to_string(&log).unwrap_or_default().lines().last().unwrap_or_default().to_owned();
+            failed = Some(format!(
+                "task {k} (frames {}:{}) failed ({status}): {last} (log {}; rerun it with sh {})",
+                chunk.first,
+                chunk.last,
+                log.display(),
+                jobs.join("tasks").join(format!("{k:04}.sh")).display()
+            ));
+        }
+    }
+    failed.map_or(Ok(()), Err)
+}
+
+fn assemble(output: &Path) -> CliResult {
+    let plan_path = job_folder(output).join("plan.json");
+    let plan = clips::read_plan(&plan_path).map_err(|e| e.to_string())?;
+    if absolute(&plan.output) != absolute(output) {
+        return Err(format!(
+            "{}: the plan is for {}, not {}",
+            plan_path.display(),
+            plan.output.display(),
+            output.display()
+        ));
+    }
+    clips::assemble_plan(&plan).map_err(|e| e.to_string())?;
+    println!("assembled {} clips -> {}", plan.chunks.len(), output.display());
+    Ok(())
+}
