@@ -55,6 +55,10 @@ pub struct BenchArgs {
     /// Keep the generated files in this folder instead of a temporary one.
     #[arg(long, value_name = "DIR")]
     pub keep: Option<PathBuf>,
+    /// Chunked output instead (`relax --chunk-frames N`: value clips and a .usda top layer), to measure the peak
+    /// memory of a long shot; skips the .usda comparison and the core throughput table.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub chunk_frames: Option<usize>,
     /// Also time Blender's Corrective Smooth with this Python, which must import bpy (see below).
     #[arg(long, value_name = "PYTHON")]
     pub peer_blender: Option<PathBuf>,
@@ -149,6 +153,39 @@ fn bench(args: &BenchArgs, dir: &Path, peer: Option<&Peer>) -> CliResult {
     let generate_peak = peak_memory();
     let reset = reset_peak_memory();
 
+    if let Some(chunk) = args.chunk_frames {
+        let job = Job {
+            input: input.clone(),
+            output: dir.join("bench.relaxed.usda"),
+            chunk_frames: Some(chunk),
+            ..Job::default()
+        };
+        let report = run_job(&job)?;
+        let peak = peak_memory();
+        let tm = &report.timings;
+        println!(
+            "bench: torus {n} points, {} frames in value clips of {chunk}, {} iterations, {} threads: {:.2} s \
+             (open {:.2}, read {:.2}, relax {:.2}, derived {:.2}, write {:.2}; {:.2} frames/s end to end)",
+            report.totals.frames,
+            args.iterations,
+            rayon::current_num_threads(),
+            tm.total,
+            tm.open,
+            tm.read,
+            tm.relax,
+            tm.derived,
+            tm.write,
+            report.totals.frames as f64 / tm.total.max(1e-9)
+        );
+        println!(
+            "input {} ({}); peak memory (VmHWM) during the job {}{}",
+            input.display(),
+            mib(std::fs::metadata(&input).map(|m| m.len()).unwrap_or(0)),
+            peak.map(mib).unwrap_or_else(|| "?".into()),
+            if reset { "" } else { " (including scene generation)" }
+        );
+        return Ok(());
+    }
     let job = Job { input: input.clone(), output: dir.join("bench.relaxed.usdc"), ..Job::default() };
     let report = run_job(&job)?;
     let peak = peak_memory();

@@ -144,7 +144,7 @@ fn plan(args: PlanArgs) -> CliResult {
         words.extend(["--frames".into(), format!("{:?}:{:?}", chunk.first, chunk.last), "--clip".into()]);
         words.extend(flags.iter().cloned());
         let text = format!(
-            "#!/bin/sh\n# patchrelax farm task {k} of {}: chunk frames {}:{} (plus the next sample) -> {}\nexec {}\n",
+            "#!/bin/sh\n# patchrelax farm task {k} of {}: chunk frames {}:{} -> {}\nexec {}\n",
             plan.chunks.len(),
             chunk.first,
             chunk.last,

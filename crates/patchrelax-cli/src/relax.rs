@@ -34,8 +34,7 @@ hide all weaker ones). The output format follows the -o extension: .usdc (recomm
 .usda is text; .usdz is refused. The --preview layer is always .usda.
 
 With --chunk-frames N the output is chunked: every N stage time samples are relaxed, written and dropped in
-turn, each chunk into a value clip (.usdc, plus the next chunk's first sample so USD interpolates across the
-seam), and -o names the .usda top layer whose clips metadata composes them (paths relative to it; USD and
+turn, each chunk into a value clip (.usdc; USD interpolates across the seams), and -o names the .usda top layer whose clips metadata composes them (paths relative to it; USD and
 usdview read it natively; the composed values equal a single run's at every time). An existing clip folder is
 refused unless --force, which replaces it only once the new one is complete. To run the chunks on a render farm,
 see `patchrelax farm plan --help`.";
@@ -128,8 +127,8 @@ pub struct RelaxArgs {
     /// OUTPUT-STEM.clips/ next to the output, which must be a .usda top layer (memory stays that of one chunk).
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = parse_chunk)]
     pub chunk_frames: Option<usize>,
-    /// Write only one value clip: the samples in --frames plus each mesh's first sample after it (a farm task's
-    /// unit of work; `patchrelax farm assemble` writes the top layer).
+    /// Write only one value clip: the samples in --frames (a farm task's unit of work; `patchrelax farm assemble`
+    /// writes the top layer).
     #[arg(long, requires = "frames")]
     pub clip: bool,
     /// Replace an existing clip folder of a chunked output (only once the new one is complete).

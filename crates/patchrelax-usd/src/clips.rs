@@ -3,9 +3,10 @@
 //! composes them back into one animation.
 //!
 //! Frames relax independently (each from its own input pose), so a clip holds exactly the samples a single run
-//! would write. To make the composed value equal the single run's at *every* stage time, also between samples,
-//! each clip carries one sample more than its chunk: each mesh's first sample after the chunk (the one USD
-//! interpolates towards). The top layer's `clips` metadata on each relaxed prim gives
+//! would write for its chunk, and the composed value equals the single run's at *every* stage time: between two
+//! samples in different clips USD interpolates across the seam (a clip set's bracketing samples are taken over
+//! all its clips; `tests/python/test_clips.py` checks this bit for bit, between samples too). The top layer's
+//! `clips` metadata on each relaxed prim gives
 //!
 //! - `assetPaths`: the clips holding that prim, relative to the top layer (`./STEM.clips/STEM.FIRST-LAST.usdc`),
 //! - `active`: `(t, i)` with t the prim's first sample in clip i, so a clip is active from its own first sample to
@@ -121,15 +122,9 @@ impl ClipPlan {
     }
 }
 
-/// The samples of `times` a clip of the closed range `first..=last` holds: those in the range plus the first one
-/// after it (USD interpolates towards it up to the next clip); empty when none lies in the range.
+/// The samples of `times` a clip of the closed range `first..=last` holds (empty when none lies in it).
 pub fn clip_times(times: &[f64], first: f64, last: f64) -> Vec<f64> {
-    let inside: Vec<f64> = times.iter().copied().filter(|t| (first..=last).contains(t)).collect();
-    if inside.is_empty() {
-        return inside;
-    }
-    let next = times.iter().copied().find(|&t| t > last);
-    inside.into_iter().chain(next).collect()
+    times.iter().copied().filter(|t| (first..=last).contains(t)).collect()
 }
 
 /// An attribute of a relaxed prim as the clips hold it.
@@ -336,9 +331,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn clips_hold_their_range_and_the_next_sample() {
+    fn clips_hold_their_range() {
         let ts = [1.0, 2.0, 3.0, 4.0, 5.0];
-        assert_eq!(clip_times(&ts, 1.0, 2.0), vec![1.0, 2.0, 3.0]);
+        assert_eq!(clip_times(&ts, 1.0, 2.0), vec![1.0, 2.0]);
         assert_eq!(clip_times(&ts, 5.0, 5.0), vec![5.0]);
         assert_eq!(clip_times(&ts, 2.5, 2.7), Vec::<f64>::new());
     }

@@ -55,8 +55,8 @@ pub struct Job {
     /// Chunked output ([`crate::clips`]): this many stage time samples per value clip, written into the clip
     /// folder next to `output` (which is then the `.usda` top layer naming the clips).
     pub chunk_frames: Option<usize>,
-    /// Write one value clip: only the samples in `frames`, plus each mesh's first sample after the range (the unit
-    /// of work of a farm task; `farm assemble` writes the top layer).
+    /// Write one value clip: only the samples in `frames` (the unit of work of a farm task; `farm assemble` writes
+    /// the top layer).
     pub clip: bool,
     /// Replace an existing clip folder (from another run) of a chunked output.
     pub force: bool,
@@ -305,21 +305,15 @@ pub fn check_clip_folder(folder: &Path, force: bool, layers: &[PathBuf]) -> Resu
     Ok(())
 }
 
-/// Add one chunk's prim reports to the whole run's: frames after those already reported (a clip's extra sample
-/// is the next chunk's first), timings summed.
+/// Add one chunk's prim reports to the whole run's: frames appended, timings summed.
 fn merge_reports(merged: &mut Vec<PrimReport>, reports: Vec<PrimReport>) {
     for rep in reports {
         let Some(m) = merged.iter_mut().find(|m| m.path == rep.path) else {
             merged.push(rep);
             continue;
         };
-        let last = m.frames.last().copied().flatten().unwrap_or(f64::NEG_INFINITY);
-        for (f, s) in rep.frames.into_iter().zip(rep.stats) {
-            if f.is_some_and(|t| t > last) {
-                m.frames.push(f);
-                m.stats.push(s);
-            }
-        }
+        m.frames.extend(rep.frames);
+        m.stats.extend(rep.stats);
         m.timings.read += rep.timings.read;
         m.timings.setup += rep.timings.setup;
         m.timings.relax += rep.timings.relax;
