@@ -229,16 +229,18 @@ def peak_kib(cmd):
 
 
 def test_peak_memory_does_not_grow_with_the_shot(cli, tmp_path):
-    """Coarse: 4x the frames in chunks of 8 costs at most the bigger input's extra bytes (openusd holds the whole
-    input layer) and 25% more, where a single run's output grows with every frame."""
+    """Coarse: what a chunked job needs on top of opening its input (`patchrelax info`: openusd holds the whole
+    input layer and decodes a whole timeSamples map, which grows with the shot whatever we do) stays that of an
+    8-frame job for 8x the frames in chunks of 8 (25% + 4 MiB slack); the same shot in one piece breaks that
+    bound, so the test can fail."""
     from conftest import grid_topology
 
-    n = 70  # 4900 vertices
+    n = 200  # 40000 vertices
     counts, indices = grid_topology(n)
     rest = np.stack(np.meshgrid(np.arange(n), np.arange(n), indexing="xy"), -1).reshape(-1, 2).astype(np.float32)
     rest = np.concatenate([rest, np.zeros((n * n, 1), np.float32)], 1)
     paths = {}
-    for frames in (8, 32):
+    for frames in (8, 64):
         s = Usd.Stage.CreateNew(str(tmp_path / f"in{frames}.usdc"))
         m = define_mesh(s, "/m", topology=(counts, indices))
         rng = np.random.default_rng(frames)
@@ -248,12 +250,16 @@ def test_peak_memory_does_not_grow_with_the_shot(cli, tmp_path):
         apply_patchrelax(m.GetPrim(), iterations=1, layout="restAttr", restAttr="restPoints")
         s.Save()
         paths[frames] = tmp_path / f"in{frames}.usdc"
-    base = peak_kib([cli.binary, "relax", paths[8], "-o", tmp_path / "a.usda", "--threads", 1])
-    long = peak_kib([cli.binary, "relax", paths[32], "-o", tmp_path / "b.usda", "--chunk-frames", 8, "--threads", 1])
-    whole = peak_kib([cli.binary, "relax", paths[32], "-o", tmp_path / "c.usda", "--threads", 1])
-    extra_input = (paths[32].stat().st_size - paths[8].stat().st_size) / 1024
-    assert long <= 1.25 * base + extra_input, (base, long, extra_input)
-    assert whole > long, (whole, long)
+    b = cli.binary
+    open8 = peak_kib([b, "info", paths[8]])
+    job8 = peak_kib([b, "relax", paths[8], "-o", tmp_path / "a.usdc", "--threads", 1])
+    open64 = peak_kib([b, "info", paths[64]])
+    chunked = peak_kib([b, "relax", paths[64], "-o", tmp_path / "b.usda", "--chunk-frames", 8, "--threads", 1])
+    whole = peak_kib([b, "relax", paths[64], "-o", tmp_path / "c.usdc", "--threads", 1])
+    bound = 1.25 * (job8 - open8) + 4096
+    print(f"peak KiB: open8 {open8} job8 {job8} open64 {open64} chunked {chunked} whole {whole} bound {bound:.0f}")
+    assert chunked - open64 <= bound, (open8, job8, open64, chunked)
+    assert whole - open64 > bound, (open8, job8, open64, whole)
 
 
 @pytest.mark.skipif(os.environ.get("PATCHRELAX_SLURM") != "1",

@@ -98,6 +98,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     let (prims, failed) = if let Some(n) = job.chunk_frames {
         let plan = plan(&input, &targets, job, n)?;
         check_clip_folder(&plan.folder(), job.force, &input.layer_files())?;
+        input.keep_queries();
         let dir = atomic::StagedFolder::create(&plan.folder())?;
         let mut merged: Vec<PrimReport> = Vec::new();
         for chunk in &plan.chunks {
@@ -524,10 +525,10 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides, window
     settings.apply(overrides);
     settings.check(file, path)?;
     let topo = input.topology(&prim)?;
-    let all_times = input.sample_times(&prim, "points")?;
     let (times, selected) = match window {
         Some(w) => (Some(w.to_vec()), vec![true; w.len()]),
         None => {
+            let all_times = input.sample_times(&prim, "points")?;
             let times = (!all_times.is_empty()).then_some(all_times);
             let selected = select_frames(file, path, times.as_deref(), job.frames)?;
             (times, selected)

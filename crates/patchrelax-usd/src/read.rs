@@ -19,6 +19,8 @@ pub struct Input {
     pub path: PathBuf,
     /// The path as shown in messages.
     pub file: String,
+    /// With [`Input::keep_queries`]: the `points` queries of the meshes read so far, kept across chunks.
+    queries: std::cell::RefCell<Option<std::collections::HashMap<String, usd::AttributeQuery>>>,
 }
 
 /// Open `path` as a USD stage. Fails with a one-line reason when the file is missing, unreadable or not a layer
@@ -44,10 +46,17 @@ pub fn open(path: &Path) -> Result<Input> {
             .open(name)
             .map_err(|e| fail(format!("not a readable USD layer: {}", chain(&e))))
     })?;
-    Ok(Input { stage, path: path.to_owned(), file })
+    Ok(Input { stage, path: path.to_owned(), file, queries: Default::default() })
 }
 
 impl Input {
+    /// Keep each mesh's `points` query (openusd decodes an attribute's whole `timeSamples` map into its query on
+    /// the first timed read) for the next reads, instead of decoding the map again for every chunk of a chunked
+    /// run. Costs one decoded map per mesh for as long as the input is open.
+    pub fn keep_queries(&self) {
+        self.queries.borrow_mut().get_or_insert_with(Default::default);
+    }
+
     /// Fail when composition reported errors (missing or unreadable sublayers, references, payloads). openusd
     /// reports some of them lazily, so call this after the prims of interest have been read.
     pub fn check_composition(&self) -> Result<()> {
@@ -206,7 +215,16 @@ impl Input {
     /// default time when `times` is `None`.
     pub fn read_vec3(&self, prim: &usd::Prim, attr: &str, times: Option<&[f64]>) -> Result<Vec<Vec<[f32; 3]>>> {
         let path = prim.path().as_str();
-        let query = prim.attribute(attr).query();
+        let key = format!("{path}.{attr}");
+        let mut kept = self.queries.borrow_mut();
+        let fresh;
+        let query: &usd::AttributeQuery = match kept.as_mut() {
+            Some(map) => map.entry(key).or_insert_with(|| prim.attribute(attr).query()),
+            None => {
+                fresh = prim.attribute(attr).query();
+                &fresh
+            }
+        };
         let one = |time: Option<f64>| -> Result<Vec<[f32; 3]>> {
             let value = query
                 .get_at::<Value>(time.map(usd::TimeCode::new))
