@@ -287,3 +287,37 @@ def test_slurm_array_job_equals_local_and_single_runs(cli, anim, tmp_path):
     assert len(list(logs.glob("task-*.log"))) == 4
     assert_same(anim, single, top)
     assert_same(anim, local, top)
+
+
+@pytest.mark.skipif(not os.environ.get("PATCHRELAX_OPENCUE_PYTHON"),
+                    reason="no Python with opencue-pyoutline: scripts/test-farm makes one and runs this test")
+def test_opencue_job_file_runs_every_chunk_then_assembles(cli, anim, tmp_path):
+    """The pyoutline job serialised without a Cuebot: a relax layer of one frame per chunk (range, chunk 1, the
+    task command with #IFRAME#) and an assemble layer depending on it. Its commands, dispatched here frame by frame
+    as Cuebot would, give the single run's result."""
+    import xml.etree.ElementTree as ET
+
+    single = tmp_path / "single.usda"
+    cli.ok("relax", anim, "-o", single)
+    top = tmp_path / "cue.usda"
+    cli.ok("farm", "plan", anim, "-o", top, "--chunk-frames", 6, "--engine", "opencue")
+    env = dict(os.environ, OUTLINE_OUTLINE_SESSION_DIR=str(tmp_path / "sessions"))
+    r = subprocess.run([os.environ["PATCHRELAX_OPENCUE_PYTHON"], str(tmp_path / "cue.farm" / "opencue-job.py"),
+                        "--serialize"], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    spec = ET.fromstring(r.stdout[r.stdout.index("<spec>"):])
+    layers = {layer.get("name"): layer for layer in spec.iter("layer")}
+    assert list(layers) == ["relax", "assemble"]
+    relax = layers["relax"]
+    assert relax.findtext("range") == "0-2" and relax.findtext("chunk") == "1"
+    assert "#IFRAME#" in relax.findtext("cmd")
+    depend = spec.find("depends/depend")
+    assert depend.get("type") == "LAYER_ON_LAYER"
+    assert (depend.findtext("deplayer"), depend.findtext("onlayer")) == ("assemble", "relax")
+    first, last = map(int, relax.findtext("range").split("-"))
+    for frame in range(first, last + 1):
+        subprocess.run(relax.findtext("cmd").replace("#IFRAME#", str(frame)).split(), check=True,
+                       capture_output=True)
+    assert not top.exists()
+    subprocess.run(layers["assemble"].findtext("cmd").split(), check=True, capture_output=True)
+    assert_same(anim, single, top)

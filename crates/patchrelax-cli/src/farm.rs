@@ -17,6 +17,9 @@ Examples:
   # a Slurm array job, one task per 24 frames, then the assemble step once every task succeeded
   patchrelax farm plan shot.usdc -o shot.relaxed.usda --chunk-frames 24 --engine slurm
   sh shot.relaxed.farm/submit-slurm.sh
+  # OpenCue: a pyoutline job script (one frame per chunk, then an assemble layer)
+  patchrelax farm plan shot.usdc -o shot.relaxed.usda --chunk-frames 24 --engine opencue
+  python3 shot.relaxed.farm/opencue-job.py
   # no farm: the same tasks on this machine, 2 at a time, then assembled
   patchrelax farm plan shot.usdc -o shot.relaxed.usda --chunk-frames 24 --engine local --workers 2
   # a failed task is rerun alone, then the top layer is written
@@ -24,7 +27,7 @@ Examples:
 
 The job folder (OUTPUT-STEM.farm/ next to the output) holds plan.json (prims, sample times, chunks), tasks/NNNN.sh
 (one `patchrelax relax INPUT -o CLIP --frames A:B --clip ...` per chunk, with the same settings flags),
-assemble.sh, slurm-array.sbatch (#SBATCH --array=0-N), slurm-assemble.sbatch and submit-slurm.sh (sbatch the
+run-task.sh K, assemble.sh, opencue-job.py (pyoutline), slurm-array.sbatch (#SBATCH --array=0-N), slurm-assemble.sbatch and submit-slurm.sh (sbatch the
 array, then the assemble job with --dependency=afterok). Logs go to logs/. Paths are absolute, so the files run
 from any folder of a shared file system; edit the #SBATCH lines for your partition and limits. The clip folder
 (OUTPUT-STEM.clips/) is created empty; an existing job or clip folder is refused unless --force.";
@@ -52,6 +55,9 @@ pub enum Engine {
     Slurm,
     /// Run the tasks on this machine with --workers processes, then assemble.
     Local,
+    /// Write an OpenCue job script (opencue-job.py, pyoutline): a layer of one frame per chunk and a dependent
+    /// assemble layer; `python opencue-job.py` launches it, `--serialize` prints the job XML.
+    Opencue,
 }
 
 #[derive(Args, Debug)]
@@ -160,6 +166,14 @@ fn plan(args: PlanArgs) -> CliResult {
         format!("#!/bin/sh\n# patchrelax farm: check every clip and write the top layer\nexec {assemble_cmd}\n"),
     )?;
     let name = format!("patchrelax-{}", job.output.file_stem().unwrap_or_default().to_string_lossy());
+    write(
+        "run-task.sh",
+        format!(
+            "#!/bin/sh\n# Run task K of this job (0-based): sh run-task.sh K\nexec sh {}/\"$(printf %04d \"$1\")\".sh\n",
+            q(&jobs.join("tasks"))
+        ),
+    )?;
+    write("opencue-job.py", opencue_script(&name, plan.chunks.len(), &jobs))?;
     let n = plan.chunks.len();
     write(
         "slurm-array.sbatch",
@@ -198,13 +212,66 @@ fn plan(args: PlanArgs) -> CliResult {
     staged_clips.commit(r.force).map_err(|e| e.to_string())?;
     staged_jobs.commit(r.force).map_err(|e| e.to_string())?;
     println!("planned {n} tasks of {} samples -> {}", plan.chunk_frames, jobs.display());
-    if args.engine == Engine::Slurm {
-        println!("submit: sh {}", q(&jobs.join("submit-slurm.sh")));
-        return Ok(());
+    match args.engine {
+        Engine::Slurm => {
+            println!("submit: sh {}", q(&jobs.join("submit-slurm.sh")));
+            return Ok(());
+        }
+        Engine::Opencue => {
+            println!("submit: python3 {} (needs opencue-pyoutline and a Cuebot)", q(&jobs.join("opencue-job.py")));
+            return Ok(());
+        }
+        Engine::Local => {}
     }
     let workers = args.workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     run_local(&jobs, &plan, workers)?;
     assemble(&job.output)
+}
+
+/// The OpenCue job as a pyoutline script: layer `relax` runs frame K = task K (`range 0-N`, `chunk 1`, the command
+/// `sh run-task.sh #IFRAME#`, the token Cuebot fills in at dispatch), layer `assemble` depends on all of it.
+fn opencue_script(name: &str, tasks: usize, jobs: &Path) -> String {
+    let py = |p: &Path| format!("{:?}", p.display().to_string());
+    format!(
+        r##"#!/usr/bin/env python3
+"""OpenCue job for this patchrelax farm plan (pyoutline, from PyPI opencue-pyoutline + opencue-pycue).
+
+    python3 opencue-job.py              # launch on the Cuebot of your OpenCue configuration
+    python3 opencue-job.py --serialize  # print the job XML only (no server needed)
+
+Show, shot and user come from $SHOW, $SHOT and $USER. Cue joins a layer's command words with spaces, so the job
+folder's path must not contain spaces.
+"""
+import os
+import sys
+import tempfile
+
+os.environ.setdefault("OUTLINE_OUTLINE_SESSION_DIR", tempfile.mkdtemp(prefix="patchrelax-outline-"))
+import outline  # noqa: E402
+import outline.cuerun  # noqa: E402
+from outline.modules.shell import Shell  # noqa: E402
+
+RUN_TASK = {run_task}
+ASSEMBLE = {assemble}
+TASKS = {tasks}
+
+ol = outline.Outline({name:?}, show=os.environ.get("SHOW", "patchrelax"), shot=os.environ.get("SHOT", "shot"),
+                     user=os.environ.get("USER", "patchrelax"))
+relax = Shell("relax", command=["sh", RUN_TASK, "#IFRAME#"], range="0-%d" % (TASKS - 1), chunk=1)
+ol.add_layer(relax)
+assemble = Shell("assemble", command=["sh", ASSEMBLE], range="0-0", chunk=1)
+assemble.depend_all(relax)
+ol.add_layer(assemble)
+launcher = outline.cuerun.OutlineLauncher(ol, nomail=True)
+if "--serialize" in sys.argv[1:]:
+    print(launcher.serialize(use_pycuerun=False))
+else:
+    for job in launcher.launch(use_pycuerun=False):
+        print(job.name())
+"##,
+        run_task = py(&jobs.join("run-task.sh")),
+        assemble = py(&jobs.join("assemble.sh")),
+    )
 }
 
 /// Run the tasks of a job folder on this machine, `workers` at a time; the first failure names its chunk and log.
