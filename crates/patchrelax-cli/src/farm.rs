@@ -27,8 +27,9 @@ Examples:
 
 The job folder (OUTPUT-STEM.farm/ next to the output) holds plan.json (prims, sample times, chunks), tasks/NNNN.sh
 (one `patchrelax relax INPUT -o CLIP --frames A:B --clip ...` per chunk, with the same settings flags),
-run-task.sh K, assemble.sh, opencue-job.py (pyoutline), slurm-array.sbatch (#SBATCH --array=0-N), slurm-assemble.sbatch and submit-slurm.sh (sbatch the
-array, then the assemble job with --dependency=afterok). Logs go to logs/. Paths are absolute, so the files run
+run-task.sh K, assemble.sh, opencue-job.py (pyoutline), slurm-array.sbatch (#SBATCH --array=0-N),
+slurm-assemble.sbatch and submit-slurm.sh (sbatch the array, then the assemble job with --dependency=afterok).
+Logs go to logs/. Paths are absolute, so the files run
 from any folder of a shared file system; edit the #SBATCH lines for your partition and limits. The clip folder
 (OUTPUT-STEM.clips/) is created empty; an existing job or clip folder is refused unless --force.";
 
@@ -42,7 +43,8 @@ provenance) and the clips' manifest. A missing or bad chunk is named with its fr
 
 #[derive(Subcommand, Debug)]
 pub enum FarmCommand {
-    /// Write a job folder running a chunked relax as one task per chunk (Slurm array job, or local workers).
+    /// Write a job folder running a chunked relax as one task per chunk (Slurm array job, OpenCue job, or local
+    /// workers).
     Plan(Box<PlanArgs>),
     /// Check every value clip of a plan and write the top layer.
     Assemble(AssembleArgs),
@@ -65,7 +67,7 @@ pub enum Engine {
 pub struct PlanArgs {
     #[command(flatten)]
     pub relax: RelaxArgs,
-    /// Where the tasks run: slurm (write the array job) or local (run it here now).
+    /// Where the tasks run: slurm (write the array job), opencue (write a pyoutline job) or local (run it here now).
     #[arg(long, value_enum)]
     pub engine: Engine,
     /// Tasks run at once with --engine local (default: one per core).

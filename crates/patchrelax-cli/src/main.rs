@@ -53,6 +53,7 @@ enum Command {
     Bench(bench::BenchArgs),
     Compare(compare::CompareArgs),
     Render(Box<render_cmd::RenderArgs>),
+    /// A chunked shot on a render farm: plan the tasks (Slurm, OpenCue, local workers), assemble the clips.
     #[command(subcommand)]
     Farm(farm::FarmCommand),
 }

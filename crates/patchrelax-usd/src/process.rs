@@ -9,6 +9,10 @@
 //! With `--frames START:END` only samples in that closed range are relaxed; the other samples are copied
 //! unchanged into the output layer, because a stronger layer with samples hides every weaker sample. A mesh
 //! whose `points` have no samples (only a default) is relaxed whatever the range.
+//!
+//! Chunked runs ([`Job::chunk_frames`], see [`crate::clips`]) cut the samples into chunks and run the same steps
+//! per chunk on that chunk's samples only (read, relax, derive, write its value clip, drop), then write the top
+//! layer; [`Job::clip`] writes a single chunk's clip (a farm task).
 
 use crate::atomic::{self, Staged};
 use crate::clips;
