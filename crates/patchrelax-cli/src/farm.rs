@@ -181,7 +181,9 @@ fn plan(args: PlanArgs) -> CliResult {
         "slurm-array.sbatch",
         format!(
             "#!/bin/sh\n#SBATCH --job-name={name}\n#SBATCH --array=0-{last}\n#SBATCH --ntasks=1\n\
-             #SBATCH --output={logs}/task-%a.log\n# one task per chunk of {frames} samples: tasks/NNNN.sh\n\
+             #SBATCH --cpus-per-task=1\n#SBATCH --output={logs}/task-%a.log\n\
+             # one task per chunk of {frames} samples: tasks/NNNN.sh; each relaxes on the CPUs Slurm gives it\n\
+             export RAYON_NUM_THREADS=\"${{SLURM_CPUS_PER_TASK:-1}}\"\n\
              exec sh {tasks}/\"$(printf %04d \"$SLURM_ARRAY_TASK_ID\")\".sh\n",
             last = n - 1,
             logs = jobs.join("logs").display(),
@@ -277,7 +279,10 @@ else:
 }
 
 /// Run the tasks of a job folder on this machine, `workers` at a time; the first failure names its chunk and log.
+/// Each task gets the cores divided by the workers (a task's own --threads still wins).
 fn run_local(jobs: &Path, plan: &ClipPlan, workers: usize) -> CliResult {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = (cores / workers.max(1)).max(1);
     let mut pending: Vec<usize> = (0..plan.chunks.len()).rev().collect();
     let mut running: Vec<(usize, Child)> = Vec::new();
     let mut failed: Option<String> = None;
@@ -289,6 +294,7 @@ fn run_local(jobs: &Path, plan: &ClipPlan, workers: usize) -> CliResult {
             let err = out.try_clone().map_err(|e| format!("{}: {e}", log.display()))?;
             let child = Command::new("sh")
                 .arg(jobs.join("tasks").join(format!("{k:04}.sh")))
+                .env("RAYON_NUM_THREADS", threads.to_string())
                 .stdin(Stdio::null())
                 .stdout(out)
                 .stderr(err)
