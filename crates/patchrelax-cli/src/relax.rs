@@ -3,7 +3,7 @@
 use crate::progress::Progress;
 use crate::{CliResult, init_threads};
 use clap::{ArgGroup, Args};
-use patchrelax::{Named, RotationMode};
+use patchrelax::{Acceleration, Named, RotationMode};
 use patchrelax_usd::{Job, Overrides, Report, RestOverride};
 use std::path::PathBuf;
 
@@ -94,6 +94,16 @@ pub struct RelaxArgs {
     /// rotation of the one-ring spokes).
     #[arg(long, value_name = "MODE", value_parser = rotation_mode())]
     pub rotation_mode: Option<RotationMode>,
+    /// Acceleration of the iterations: off (the default) or nesterov (momentum with restart: on clumped cloth the
+    /// 100-iteration result in 25 iterations). Converging faster also means drifting faster where more iterations
+    /// hurt (bent joints, surface blend): pair it with fewer --iterations or a --tolerance.
+    #[arg(long, value_name = "MODE", value_parser = acceleration())]
+    pub acceleration: Option<Acceleration>,
+    /// Fold-free steps: no face turns more than DEG degrees (in (0, 180]; 90 = not against it) from its orientation
+    /// in the input pose; a violating face's vertices take shorter steps. Off by default. 45 keeps a skinned elbow
+    /// from pleating; it also keeps the input's own folds, so leave it off for clumped cloth.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = crate::parse_finite)]
+    pub max_face_turn: Option<f64>,
     /// Run the method exactly as the talk describes it (first-spoke anchor, half-disk boundary weights, no rotation
     /// smoothing, lifted surface mode) instead of the stabilised defaults; for reference: it diverges on some meshes.
     #[arg(long)]
@@ -121,6 +131,13 @@ fn rotation_mode() -> impl clap::builder::TypedValueParser<Value = RotationMode>
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(RotationMode::NAMES.iter().map(|(name, _)| *name))
         .map(|name: String| RotationMode::parse(&name).expect("a possible value"))
+}
+
+/// `--acceleration`: the core's names.
+fn acceleration() -> impl clap::builder::TypedValueParser<Value = Acceleration> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Acceleration::NAMES.iter().map(|(name, _)| *name))
+        .map(|name: String| Acceleration::parse(&name).expect("a possible value"))
 }
 
 /// `--envelope`: a number in [0, 1] (the library's check, so the flag and the schema say the same).
@@ -188,6 +205,8 @@ impl RelaxArgs {
                 tolerance: self.tolerance,
                 rest,
                 literal: self.literal.then_some(true),
+                acceleration: self.acceleration,
+                max_face_turn: self.max_face_turn,
             },
             frames: self.frames,
             preview: self.preview.clone(),

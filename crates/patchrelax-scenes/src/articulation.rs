@@ -15,6 +15,11 @@ const HALF: f64 = 2.0;
 /// Mean radius.
 const RADIUS: f64 = 0.45;
 
+/// `Settings::max_face_turn` of the fold-free variant, in degrees.
+pub const MAX_FACE_TURN: f64 = 45.0;
+/// Row label of the fold-free variant.
+pub const FOLD_FREE: &str = "patchrelax max-face-turn 45";
+
 /// The articulation scenario at `size` (`seed` only perturbs the bulge phase, so every seed is a valid limb).
 pub fn articulation(size: Size, seed: u64) -> Scenario {
     let rings = size.pick(25, 49);
@@ -43,7 +48,11 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
     };
     let orientation: Vec<DVec3> = rest.iter().map(|&p| bend(p, right * smooth(p.x))).collect();
     let topology = grid_topology(segments, rings, true);
+    // Issue 12: fold-free steps (no face turns more than 45° from the input) keep the inverted faces at the input's
+    // count where the plain method pleats the inside of the elbow (docs size: 12 vs 52, measured).
+    // It does not close the outer tear (edge max 14.0 vs 1.15 without it), so it is a variant, not the main run.
     let settings = Settings { iterations, alpha: 1.0, ..Settings::default() };
+    let guarded = Settings { max_face_turn: Some(MAX_FACE_TURN), ..settings.clone() };
     Scenario {
         name: "articulation".into(),
         description: format!(
@@ -58,7 +67,7 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
         orientation_reference: Some(orientation),
         rest_settings: RestSettings::default(),
         settings,
-        variants: Vec::new(),
+        variants: vec![(FOLD_FREE.to_string(), guarded)],
         iterations,
         up_axis: UpAxis::Y,
         view: ViewDir::Orbit { azimuth_deg: 0.0, elevation_deg: 35.0 },

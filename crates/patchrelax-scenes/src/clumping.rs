@@ -7,13 +7,16 @@ use crate::mesh::grid_topology;
 use crate::rng::SplitMix64;
 use crate::scenario::{Scenario, Size};
 use glam::DVec3;
-use patchrelax::{RestSettings, RotationMode, Settings};
+use patchrelax::{Acceleration, RestSettings, RotationMode, Settings};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Grid side length.
 const WIDTH: f64 = 2.0;
 /// Amplitude of the density variation of the rest (0 = uniform grid; 0.08 → spans vary ±50 %).
 const DENSITY: f64 = 0.08;
+
+/// Row label of the variant with Nesterov acceleration and 30 iterations.
+pub const ACCELERATED_30: &str = "patchrelax nesterov 30it";
 
 /// The clumping scenario at `size`, attractors and jitter drawn from `seed`.
 pub fn clumping(size: Size, seed: u64) -> Scenario {
@@ -51,6 +54,12 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
     // Heavy clumping with folds: the best-fit rotation (no single spoke decides R) removes every fold; with the
     // default `frames` rotation 2 inversions of 79 remain at the docs size (measured).
     let settings = Settings { iterations, alpha: 1.0, ..Settings::default() };
+    // Issue 12: Nesterov momentum reaches the plain 100-iteration edge error in 25 iterations (docs size, measured).
+    let accelerated = Settings { acceleration: Acceleration::Nesterov, ..settings.clone() };
+    let variants = vec![
+        (ACCELERATED_30.to_string(), Settings { iterations: 30, ..accelerated.clone() }),
+        ("patchrelax nesterov".to_string(), accelerated),
+    ];
     Scenario {
         name: "clumping".into(),
         description: format!(
@@ -65,7 +74,7 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
         orientation_reference: None,
         rest_settings: RestSettings { rotation_mode: RotationMode::Fit, ..RestSettings::default() },
         settings,
-        variants: Vec::new(),
+        variants,
         iterations,
         up_axis: UpAxis::Z,
         view: ViewDir::Orbit { azimuth_deg: 0.0, elevation_deg: 70.0 },

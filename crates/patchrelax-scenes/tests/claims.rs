@@ -106,3 +106,33 @@ fn panel_has_the_expected_size_and_is_not_blank() {
     colours.dedup();
     assert!(colours.len() > 50, "{} colours", colours.len());
 }
+
+#[test]
+fn clumping_with_nesterov_beats_the_plain_run_in_half_the_iterations() {
+    use patchrelax_scenes::clumping::ACCELERATED_30;
+    for seed in 1..=3 {
+        let table = compare(&clumping(Size::Small, seed));
+        let (method, fast) = (row(&table, METHOD), row(&table, ACCELERATED_30));
+        // Measured (seed 2018): 0.030 after 30 accelerated iterations vs 0.059 after the plain 60.
+        assert!(fast.edge_error < 0.8 * method.edge_error, "{}", table.to_text());
+        assert!(fast.inverted_faces <= method.inverted_faces, "{}", table.to_text());
+    }
+}
+
+#[test]
+fn articulation_fold_free_keeps_the_inputs_inversions_and_the_best_edge_error() {
+    use patchrelax_scenes::articulation::FOLD_FREE;
+    for seed in [1, DEFAULT_SEED] {
+        let table = compare(&articulation(Size::Small, seed));
+        let (input, method, guarded) = (row(&table, INPUT), row(&table, METHOD), row(&table, FOLD_FREE));
+        assert!(guarded.inverted_faces <= input.inverted_faces, "{}", table.to_text());
+        assert!(guarded.inverted_faces < method.inverted_faces, "{}", table.to_text());
+        // At this size the guarded run ties Delta Mush on edge error (0.095 vs 0.097, seed 1); it beats the plain run.
+        assert!(guarded.edge_error < 0.9 * method.edge_error, "{}", table.to_text());
+    }
+    // Docs size (measured: 0.0963 and 12 inverted vs Delta Mush 0.1046 and 38, input 12, plain 52).
+    let table = compare(&articulation(Size::Large, DEFAULT_SEED));
+    let (input, guarded) = (row(&table, INPUT), row(&table, FOLD_FREE));
+    assert!(guarded.inverted_faces <= input.inverted_faces, "{}", table.to_text());
+    assert!(guarded.edge_error < 0.95 * row(&table, DELTA_MUSH).edge_error, "{}", table.to_text());
+}

@@ -95,6 +95,11 @@ pub struct PrimSettings {
     /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
     /// false: the stabilised production defaults.
     pub literal: bool,
+    // Faster convergence and fold-free steps (issue 12): command line only, no schema attribute yet.
+    /// `--acceleration`: the core's `Settings::acceleration` (default off).
+    pub acceleration: patchrelax::Acceleration,
+    /// `--max-face-turn DEG`: the core's `Settings::max_face_turn` (default none: off).
+    pub max_face_turn: Option<f64>,
 }
 
 impl Default for PrimSettings {
@@ -116,6 +121,8 @@ impl Default for PrimSettings {
             envelope: 1.0,
             tolerance: 0.0,
             literal: false,
+            acceleration: patchrelax::Acceleration::Off,
+            max_face_turn: None,
         }
     }
 }
@@ -149,6 +156,9 @@ pub struct Overrides {
     pub tolerance: Option<f64>,
     pub rest: Option<RestOverride>,
     pub literal: Option<bool>,
+    // Faster convergence and fold-free steps (issue 12).
+    pub acceleration: Option<patchrelax::Acceleration>,
+    pub max_face_turn: Option<f64>,
 }
 
 impl PrimSettings {
@@ -291,6 +301,12 @@ impl PrimSettings {
         if let Some(v) = o.literal {
             self.literal = v;
         }
+        if let Some(v) = o.acceleration {
+            self.acceleration = v;
+        }
+        if let Some(v) = o.max_face_turn {
+            self.max_face_turn = Some(v);
+        }
         match &o.rest {
             None => {}
             Some(RestOverride::Prim(p)) => {
@@ -336,6 +352,8 @@ impl PrimSettings {
             pin_boundary: self.pin_boundary,
             // 0 is the schema's "off"; negative values reach the core's range check.
             tolerance: (self.tolerance != 0.0).then_some(self.tolerance),
+            acceleration: self.acceleration,
+            max_face_turn: self.max_face_turn,
             ..if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() }
         }
     }

@@ -21,6 +21,8 @@
 //! | [`relax`](mod@relax) | §8 Jacobi loop (block kernels, exact path for the other vertices) |
 //! | [`reference`](mod@reference) | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
+//! | [`accelerate`] | beyond the talk (issue 12): Nesterov momentum with restart on the §8 fixed-point iteration |
+//! | [`fold`] | beyond the talk (issue 12): fold-free steps, no face turns against its input orientation |
 //! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!
 //! ```
@@ -38,10 +40,12 @@
 //! assert!((pose[4][0] - 2.0).abs() < 1e-6);
 //! ```
 
+pub mod accelerate;
 pub mod baselines;
 pub mod decal;
 pub mod displacement;
 pub mod error;
+pub mod fold;
 pub mod frame;
 mod kernel;
 pub mod metrics;
@@ -64,5 +68,5 @@ pub use kernel::simd_level;
 pub use points::Point;
 pub use relax::{Stats, has_block_kernels, relax};
 pub use rest::Rest;
-pub use settings::{Anchor, BoundaryWeights, Named, RestSettings, RotationMode, Settings, SurfaceMode};
+pub use settings::{Acceleration, Anchor, BoundaryWeights, Named, RestSettings, RotationMode, Settings, SurfaceMode};
 pub use stencil::Stencils;

@@ -5,6 +5,7 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
+use crate::accelerate::Advance;
 use crate::displacement::{Pass, update};
 use crate::error::Result;
 use crate::frame::{star_normal, wedge_normal};
@@ -49,6 +50,7 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     let mut rotations = vec![NO_ROTATION; len];
     // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
     let mut bases = vec![DVec3::ZERO; len];
+    let mut advance = Advance::new(stencils, x, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -85,11 +87,12 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
                 (max_step, skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
-        std::mem::swap(x, &mut y);
+        let max_step = advance.finish_iteration(stencils, x, &mut y, max_step * max_step).sqrt();
         if stats.record(max_step, unit, skipped, s.tolerance) {
             break;
         }
     }
+    advance.finish(x);
     stats.finish()
 }
 

@@ -9,6 +9,7 @@
 // Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
 #![allow(clippy::unnecessary_cast)]
 
+use crate::accelerate::Advance;
 use crate::displacement::{Pass, update};
 use crate::error::{Error, Result};
 use crate::kernel::{
@@ -181,6 +182,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let mut laplacians = vec![[0.0 as R; 3]; len];
     let tasks = tasks(plan);
     let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
+    let mut advance = Advance::new(stencils, x, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -241,11 +243,12 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                 (tally.max_step2(), skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
-        std::mem::swap(x, &mut y);
+        let max_step2 = advance.finish_iteration(stencils, x, &mut y, max_step2);
         if stats.record(max_step2.sqrt(), unit, skipped, s.tolerance) {
             break;
         }
     }
+    advance.finish(x);
     stats.finish()
 }
 

@@ -75,6 +75,17 @@ impl RestSettings {
     }
 }
 
+/// Acceleration of the Jacobi fixed-point iteration (issue 12, `accelerate`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Acceleration {
+    /// Plain Jacobi iterations (§8 as the talk describes it).
+    #[default]
+    Off,
+    /// Nesterov momentum with adaptive (gradient) restart.
+    Nesterov,
+}
+
 /// The names of a settings enum, one table serving every front end (schema reader, CLI, C++ and Python): the
 /// lower-case words used in USD attributes, JSON and keyword arguments.
 pub trait Named: Sized + Copy + 'static {
@@ -112,6 +123,10 @@ impl Named for SurfaceMode {
     const NAMES: &'static [(&'static str, Self)] = &[("tangent", SurfaceMode::Tangent), ("lift", SurfaceMode::Lift)];
 }
 
+impl Named for Acceleration {
+    const NAMES: &'static [(&'static str, Self)] = &[("off", Acceleration::Off), ("nesterov", Acceleration::Nesterov)];
+}
+
 impl Named for BoundaryWeights {
     const NAMES: &'static [(&'static str, Self)] =
         &[("mirrored", BoundaryWeights::Mirrored), ("halfdisk", BoundaryWeights::HalfDisk)];
@@ -143,6 +158,16 @@ pub struct Settings {
     pub tolerance: Option<f64>,
     /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
     pub mask: Option<Vec<f64>>,
+    // Faster convergence and fold-free steps (issue 12, beyond the talk): `accelerate.rs`, `fold.rs`.
+    /// Acceleration of the Jacobi iteration (default off): `Nesterov` extrapolates each iteration along the last
+    /// one's motion with a restart whenever a step turns against it (see `accelerate`).
+    pub acceleration: Acceleration,
+    /// Fold-free steps (default off): no face may turn more than this many degrees, in (0, 180], from its
+    /// orientation in the input pose (90: not against it); the steps of a violating face's vertices are halved, then
+    /// cancelled (see `fold`). It keeps the input's own folds too, so it suits poses whose folds the relaxation would
+    /// create (a bent joint), not poses with folds to remove (clumped cloth). 45 keeps the articulation scenario at
+    /// the input's inverted-face count.
+    pub max_face_turn: Option<f64>,
 }
 
 impl Default for Settings {
@@ -157,6 +182,8 @@ impl Default for Settings {
             rotation_smoothing: true,
             tolerance: None,
             mask: None,
+            acceleration: Acceleration::Off,
+            max_face_turn: None,
         }
     }
 }
@@ -192,6 +219,9 @@ impl Settings {
         if let Some(t) = self.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0)) {
             return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });
         }
+        if let Some(t) = self.max_face_turn.filter(|t| !(t.is_finite() && *t > 0.0 && *t <= 180.0)) {
+            return Err(Error::BadSetting { name: "maxFaceTurn", value: t, reason: "must lie in (0, 180] degrees" });
+        }
         if let Some(mask) = &self.mask {
             if mask.len() != point_count {
                 return Err(Error::PointCountMismatch { what: "mask", expected: point_count, got: mask.len() });
@@ -225,6 +255,7 @@ mod tests {
         names_round_trip::<Anchor>();
         names_round_trip::<SurfaceMode>();
         names_round_trip::<BoundaryWeights>();
+        names_round_trip::<Acceleration>();
     }
 
     #[test]

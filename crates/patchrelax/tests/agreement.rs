@@ -8,7 +8,7 @@ mod common;
 
 use common::{Config, Mesh, Rng, grid, mean_edge, read_usda, tri_lattice};
 use glam::DVec3;
-use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, SurfaceMode, reference, relax};
+use patchrelax::{Acceleration, Rest, RestSettings, RotationMode, Settings, Stencils, SurfaceMode, reference, relax};
 use proptest::prelude::*;
 
 /// Largest allowed deviation between the two paths, in mean edge lengths (the issue's bound).
@@ -56,6 +56,14 @@ fn modes() -> Vec<(&'static str, Config)> {
     out.push(("no smoothing", d.with(Settings { rotation_smoothing: false, iterations: 20, ..Settings::default() })));
     out.push(("lift", d.with(Settings { surface_mode: SurfaceMode::Lift, surface_blend: 0.5, ..Settings::default() })));
     out.push(("step", d.with(Settings { step: 0.8, ..Settings::default() })));
+    // Issue 12: the iteration end (fold guard, momentum) is shared by both loops.
+    let nesterov = Settings { acceleration: Acceleration::Nesterov, ..Settings::default() };
+    out.push(("nesterov", d.with(nesterov.clone())));
+    out.push(("fold-free", d.with(Settings { max_face_turn: Some(45.0), ..Settings::default() })));
+    out.push((
+        "nesterov fold-free",
+        d.rotation(RotationMode::Fit).with(Settings { max_face_turn: Some(30.0), ..nesterov }),
+    ));
     out
 }
 

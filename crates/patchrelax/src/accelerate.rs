@@ -1,0 +1,101 @@
+//! Faster convergence of the Jacobi loop (issue 12, beyond the talk; §8 is a fixed-point iteration
+//! `x_{k+1} = G(x_k)`): Nesterov momentum with adaptive restart, and the step that ends each iteration of the loop
+//! (the fold guard of [`crate::fold`], then the momentum).
+//!
+//! With momentum the loop evaluates `G` at an extrapolated point: `y_{k+1} = G(z_k)`,
+//! `z_{k+1} = y_{k+1} + β_k (y_{k+1} − y_k)` with `β_k = min(k / (k + 3), β_max)` (`k` counts iterations since the last
+//! restart). The momentum restarts (`k = 0`, no extrapolation this iteration) when the new step points against it,
+//! `Σ_i (y_{k+1} − z_k)·(y_{k+1} − y_k) < 0` (O'Donoghue & Candès 2015's gradient restart), so an overshoot is undone
+//! at once. The loop returns the last `y`, never an extrapolated point. Each step is per vertex (Jacobi-parallel);
+//! masked-out and pinned vertices keep `y_{k+1} = y_k` and are never extrapolated.
+
+use crate::fold::FoldGuard;
+use crate::settings::{Acceleration, Settings};
+use crate::stencil::Stencils;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Largest momentum coefficient `β_max` (the schedule `k / (k + 3)` reaches it after 27 iterations without restart).
+pub const MAX_MOMENTUM: f64 = 0.9;
+
+/// Points per rayon task.
+const CHUNK: usize = 4096;
+
+/// What ends each iteration of the loop: the fold guard and the momentum, as the settings ask.
+pub(crate) struct Advance {
+    guard: Option<FoldGuard>,
+    /// `y_k`, the previous output of `G` (momentum only).
+    previous: Option<Vec<DVec3>>,
+    /// Iterations since the last restart.
+    since_restart: u32,
+    /// Restarts so far.
+    pub restarts: u32,
+}
+
+impl Advance {
+    /// The iteration end for a loop starting at `input` with settings `s`.
+    pub fn new(stencils: &Stencils, input: &[DVec3], s: &Settings) -> Advance {
+        Advance {
+            guard: s.max_face_turn.map(|degrees| FoldGuard::new(stencils, input, degrees)),
+            previous: (s.acceleration == Acceleration::Nesterov).then(|| input.to_vec()),
+            since_restart: 0,
+            restarts: 0,
+        }
+    }
+
+    /// End an iteration: `x` holds the points `G` was evaluated at, `y` its output, `longest2` its longest step
+    /// squared. Afterwards `x` holds the next iteration's points; returns the longest step squared of the iteration
+    /// (after the fold guard).
+    pub fn finish_iteration(
+        &mut self,
+        stencils: &Stencils,
+        x: &mut Vec<DVec3>,
+        y: &mut Vec<DVec3>,
+        longest2: f64,
+    ) -> f64 {
+        let longest2 = match self.guard.as_mut() {
+            Some(guard) => guard.limit(stencils, x, y).unwrap_or(longest2),
+            None => longest2,
+        };
+        let Some(previous) = self.previous.as_mut() else {
+            std::mem::swap(x, y);
+            return longest2;
+        };
+        // Restart test: the step y − z against the momentum y − y_prev.
+        let agreement: f64 = y
+            .par_chunks(CHUNK)
+            .zip(x.par_chunks(CHUNK))
+            .zip(previous.par_chunks(CHUNK))
+            .map(|((y, z), p)| y.iter().zip(z).zip(p).map(|((y, z), p)| (*y - *z).dot(*y - *p)).sum::<f64>())
+            .sum();
+        let beta = if agreement < 0.0 {
+            self.since_restart = 0;
+            self.restarts += 1;
+            0.0
+        } else {
+            self.since_restart += 1;
+            (self.since_restart as f64 / (self.since_restart as f64 + 3.0)).min(MAX_MOMENTUM)
+        };
+        // z = y + β (y − y_prev); y_prev = y.
+        x.par_chunks_mut(CHUNK).zip(y.par_chunks(CHUNK)).zip(previous.par_chunks_mut(CHUNK)).for_each(|((z, y), p)| {
+            for ((z, y), p) in z.iter_mut().zip(y).zip(p.iter_mut()) {
+                *z = *y + beta * (*y - *p);
+                *p = *y;
+            }
+        });
+        // The extrapolation must not fold a face either (the next iteration's guard starts from fold-free points).
+        if beta > 0.0
+            && let Some(guard) = self.guard.as_mut()
+        {
+            guard.limit(stencils, previous, x);
+        }
+        longest2
+    }
+
+    /// Close the loop: `x` becomes the last output of `G` (not an extrapolated point).
+    pub fn finish(self, x: &mut Vec<DVec3>) {
+        if let Some(previous) = self.previous {
+            *x = previous;
+        }
+    }
+}

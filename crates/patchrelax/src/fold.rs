@@ -1,0 +1,141 @@
+//! Fold-free steps (issue 12, beyond the talk): a guard on each Jacobi iteration (§8) so that no face turns more
+//! than `θ_max` (`Settings::max_face_turn`) from the orientation it had in the input pose; at 90° no face turns
+//! against it.
+//!
+//! Every face whose input Newell normal `n⁰_f` is non-zero is *guarded*. After an iteration proposes new points `y`
+//! from the current points `x`, a guarded face is *folded* when `n_f(y) · n⁰_f ≤ cos θ_max ‖n_f(y)‖ ‖n⁰_f‖`. Every vertex of a folded face
+//! halves its step (`y_i ← x_i + ½ (y_i − x_i)`), up to [`HALVINGS`] times, then stays at `x_i`; the check repeats
+//! until no guarded face is folded. Because the current points are fold-free (the input is, by definition, and
+//! every accepted iteration is), a face whose vertices all stay is not folded, so the loop ends. Each round is
+//! Jacobi-parallel (faces, then vertices, each reading the previous round only), so the result does not depend on
+//! the thread count.
+//!
+//! The reference is the input, so a face already inverted in the input cannot be turned back (it is guarded in its
+//! inverted orientation): the guard fits poses whose folds the relaxation would create (articulation), not poses
+//! whose folds it should remove (clumping).
+
+use crate::polygon::newell_normal;
+use crate::stencil::Stencils;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Halvings of a vertex's step before it stays where it is.
+pub const HALVINGS: u32 = 4;
+
+/// Faces per rayon task of the face pass.
+const CHUNK: usize = 2048;
+
+/// The guard's reference orientations and per-face state.
+pub(crate) struct FoldGuard {
+    /// Per face: the unit reference normal (zero: unguarded).
+    reference: Vec<DVec3>,
+    /// `cos θ_max`.
+    cone: f64,
+    /// Per face: within the cone in the current points (then it must stay so).
+    guarded: Vec<bool>,
+    /// Per face: within the cone in the candidate of the current round.
+    within: Vec<bool>,
+    /// Per vertex: halvings applied in the current iteration.
+    halved: Vec<u8>,
+}
+
+fn face_normal(stencils: &Stencils, x: &[DVec3], f: usize) -> DVec3 {
+    newell_normal(stencils.face(f).iter().map(|&v| x[v as usize]))
+}
+
+impl FoldGuard {
+    /// The guard of a relaxation starting at `input` that lets no face turn more than `max_turn_degrees` from its
+    /// orientation in `input`.
+    pub fn new(stencils: &Stencils, input: &[DVec3], max_turn_degrees: f64) -> FoldGuard {
+        let faces = stencils.face_count();
+        let mut guard = FoldGuard {
+            reference: (0..faces)
+                .into_par_iter()
+                .map(|f| face_normal(stencils, input, f).normalize_or_zero())
+                .collect(),
+            cone: max_turn_degrees.to_radians().cos(),
+            guarded: vec![false; faces],
+            within: vec![false; faces],
+            halved: vec![0; stencils.len()],
+        };
+        guard.mark(stencils, input);
+        guard.guarded.copy_from_slice(&guard.within);
+        guard
+    }
+
+    /// Mark the faces of `y` within their cone; true when a guarded face is not.
+    fn mark(&mut self, stencils: &Stencils, y: &[DVec3]) -> bool {
+        let (reference, cone, guarded) = (&self.reference, self.cone, &self.guarded);
+        self.within
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, out)| {
+                let mut folded = false;
+                for (k, within) in out.iter_mut().enumerate() {
+                    let f = c * CHUNK + k;
+                    let (r, n) = (reference[f], face_normal(stencils, y, f));
+                    *within = r != DVec3::ZERO && n.dot(r) > cone * n.length();
+                    folded |= guarded[f] && !*within;
+                }
+                folded
+            })
+            .reduce(|| false, |a, b| a || b)
+    }
+
+    /// Limit the candidate `y` of an iteration from the points `x` (where every guarded face is within its cone) so
+    /// that every guarded face stays within it (see the module doc); faces that enter their cone are guarded from
+    /// then on. Returns the longest remaining step squared when a step was limited, `None` otherwise.
+    pub fn limit(&mut self, stencils: &Stencils, x: &[DVec3], y: &mut [DVec3]) -> Option<f64> {
+        let limited = self.mark(stencils, y);
+        if limited {
+            self.halved.fill(0);
+            loop {
+                let (guarded, within) = (&self.guarded, &self.within);
+                y.par_iter_mut().zip(self.halved.par_iter_mut()).enumerate().for_each(|(i, (yi, halved))| {
+                    if stencils.vertex_faces(i).iter().any(|&f| guarded[f as usize] && !within[f as usize]) {
+                        *halved += 1;
+                        *yi = if u32::from(*halved) > HALVINGS { x[i] } else { x[i] + 0.5 * (*yi - x[i]) };
+                    }
+                });
+                if !self.mark(stencils, y) {
+                    break;
+                }
+            }
+        }
+        self.guarded.par_iter_mut().zip(&self.within).for_each(|(g, w)| *g |= *w);
+        limited.then(|| y.par_iter().zip(x).map(|(a, b)| (*a - *b).length_squared()).reduce(|| 0.0, f64::max))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two quads sharing an edge; pushing the shared edge past the far side folds the first quad.
+    fn strip() -> (Stencils, Vec<DVec3>) {
+        let counts = [4, 4];
+        let indices = [0, 1, 4, 3, 1, 2, 5, 4];
+        let x: Vec<DVec3> = (0..6).map(|v| DVec3::new((v % 3) as f64, (v / 3) as f64, 0.0)).collect();
+        (Stencils::from_polygons(&counts, &indices, 6).unwrap(), x)
+    }
+
+    #[test]
+    fn a_folding_step_is_limited_and_a_harmless_one_is_not() {
+        let (stencils, x) = strip();
+        let mut guard = FoldGuard::new(&stencils, &x, 90.0);
+        // Harmless: everything shifts.
+        let mut y: Vec<DVec3> = x.iter().map(|p| *p + DVec3::new(0.3, 0.1, 0.0)).collect();
+        assert_eq!(guard.limit(&stencils, &x, &mut y), None);
+        // Folding: the shared edge (1, 4) moves to x = -1, past the first quad's far edge.
+        let mut y = x.clone();
+        y[1].x = -1.0;
+        y[4].x = -1.0;
+        let longest = guard.limit(&stencils, &x, &mut y).expect("limited");
+        for f in 0..stencils.face_count() {
+            assert!(face_normal(&stencils, &y, f).dot(face_normal(&stencils, &x, f)) > 0.0, "face {f} folded");
+        }
+        // Halved (not frozen): the edge still moved left, by 2 / 2^k for some k <= HALVINGS.
+        assert!(y[1].x < 1.0 && y[1].x > 0.0, "{}", y[1].x);
+        assert!(longest > 0.0 && longest <= 4.0);
+    }
+}
