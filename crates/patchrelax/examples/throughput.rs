@@ -1,6 +1,6 @@
 //! Quick throughput probe: vertex-iterations per second of the method and the uniform Laplacian on a noisy torus.
 //! `cargo run --release -p patchrelax --example throughput -- [threads]` (the criterion bench is the reference);
-//! `ONLY=3d` (or `3d-literal`, `3d-fit`, `surface0.8`) times one configuration, e.g. under `perf record`.
+//! `ONLY=3d` (or `3d-literal`, `3d-fit`, `surface0.8`, `3d-nesterov`, `3d-fold45`) times one configuration, e.g. under `perf record`.
 
 use glam::DVec3;
 use patchrelax::baselines::{SmoothParams, smooth_uniform};
@@ -54,6 +54,13 @@ fn main() {
             ("3d-literal", RestSettings::literal(), Settings { iterations: k, ..Settings::literal() }),
             ("3d-fit", fit, Settings { iterations: k, ..Settings::default() }),
             ("surface0.8", RestSettings::default(), Settings { iterations: k, surface_blend: 0.8, ..Settings::default() }),
+            // Issue 12: the per-iteration cost of the momentum pass and of the fold guard (same iteration count).
+            (
+                "3d-nesterov",
+                RestSettings::default(),
+                Settings { iterations: k, acceleration: patchrelax::Acceleration::Nesterov, ..Settings::default() },
+            ),
+            ("3d-fold45", RestSettings::default(), Settings { iterations: k, max_face_turn: Some(45.0), ..Settings::default() }),
         ] {
             if std::env::var("ONLY").is_ok_and(|only| only != name) {
                 continue;

@@ -33,6 +33,8 @@ pub(crate) struct FoldGuard {
     cone: f64,
     /// Per face: within the cone in the current points (then it must stay so).
     guarded: Vec<bool>,
+    /// Faces not guarded yet (the update of `guarded` is skipped at 0).
+    unguarded: usize,
     /// Per face: within the cone in the candidate of the current round.
     within: Vec<bool>,
     /// Per vertex: halvings applied in the current iteration.
@@ -55,31 +57,35 @@ impl FoldGuard {
                 .collect(),
             cone: max_turn_degrees.to_radians().cos(),
             guarded: vec![false; faces],
+            unguarded: faces,
             within: vec![false; faces],
             halved: vec![0; stencils.len()],
         };
         guard.mark(stencils, input);
         guard.guarded.copy_from_slice(&guard.within);
+        guard.unguarded = guard.guarded.iter().filter(|g| !**g).count();
         guard
     }
 
     /// Mark the faces of `y` within their cone; true when a guarded face is not.
     fn mark(&mut self, stencils: &Stencils, y: &[DVec3]) -> bool {
-        let (reference, cone, guarded) = (&self.reference, self.cone, &self.guarded);
-        self.within
+        let mut within = std::mem::take(&mut self.within);
+        let guard = &*self;
+        let folded = within
             .par_chunks_mut(CHUNK)
             .enumerate()
             .map(|(c, out)| {
                 let mut folded = false;
                 for (k, within) in out.iter_mut().enumerate() {
                     let f = c * CHUNK + k;
-                    let (r, n) = (reference[f], face_normal(stencils, y, f));
-                    *within = r != DVec3::ZERO && n.dot(r) > cone * n.length();
-                    folded |= guarded[f] && !*within;
+                    *within = guard.within_cone(stencils, y, f);
+                    folded |= guard.guarded[f] && !*within;
                 }
                 folded
             })
-            .reduce(|| false, |a, b| a || b)
+            .reduce(|| false, |a, b| a || b);
+        self.within = within;
+        folded
     }
 
     /// Limit the candidate `y` of an iteration from the points `x` (where every guarded face is within its cone) so
@@ -88,22 +94,51 @@ impl FoldGuard {
     pub fn limit(&mut self, stencils: &Stencils, x: &[DVec3], y: &mut [DVec3]) -> Option<f64> {
         let limited = self.mark(stencils, y);
         if limited {
+            // Later rounds touch only the folded faces' vertices and their faces (few), in ascending order.
             self.halved.fill(0);
-            loop {
-                let (guarded, within) = (&self.guarded, &self.within);
-                y.par_iter_mut().zip(self.halved.par_iter_mut()).enumerate().for_each(|(i, (yi, halved))| {
-                    if stencils.vertex_faces(i).iter().any(|&f| guarded[f as usize] && !within[f as usize]) {
-                        *halved += 1;
-                        *yi = if u32::from(*halved) > HALVINGS { x[i] } else { x[i] + 0.5 * (*yi - x[i]) };
+            let (guarded, within) = (&self.guarded, &self.within);
+            let mut folded: Vec<u32> =
+                (0..within.len()).into_par_iter().filter(|&f| guarded[f] && !within[f]).map(|f| f as u32).collect();
+            let (mut vertices, mut faces) = (Vec::new(), Vec::new());
+            while !folded.is_empty() {
+                vertices.clear();
+                vertices.extend(folded.iter().flat_map(|&f| stencils.face(f as usize).iter().copied()));
+                vertices.sort_unstable();
+                vertices.dedup();
+                for &v in &vertices {
+                    let (i, halved) = (v as usize, &mut self.halved[v as usize]);
+                    *halved += 1;
+                    y[i] = if u32::from(*halved) > HALVINGS { x[i] } else { x[i] + 0.5 * (y[i] - x[i]) };
+                }
+                faces.clear();
+                faces.extend(vertices.iter().flat_map(|&v| stencils.vertex_faces(v as usize).iter().copied()));
+                faces.sort_unstable();
+                faces.dedup();
+                folded.clear();
+                for &f in &faces {
+                    let within = self.within_cone(stencils, y, f as usize);
+                    self.within[f as usize] = within;
+                    if self.guarded[f as usize] && !within {
+                        folded.push(f);
                     }
-                });
-                if !self.mark(stencils, y) {
-                    break;
                 }
             }
         }
-        self.guarded.par_iter_mut().zip(&self.within).for_each(|(g, w)| *g |= *w);
+        if self.unguarded > 0 {
+            self.guarded.par_iter_mut().zip(&self.within).for_each(|(g, w)| *g |= *w);
+            self.unguarded = self.guarded.par_iter().filter(|g| !**g).count();
+        }
         limited.then(|| y.par_iter().zip(x).map(|(a, b)| (*a - *b).length_squared()).reduce(|| 0.0, f64::max))
+    }
+
+    /// Face `f` of `y` is within its cone.
+    #[inline]
+    fn within_cone(&self, stencils: &Stencils, y: &[DVec3], f: usize) -> bool {
+        // `n · r > cos θ ‖n‖` (`r` is a unit vector or zero) without a square root.
+        let (r, n) = (self.reference[f], face_normal(stencils, y, f));
+        let d = n.dot(r);
+        let bound = self.cone * self.cone * n.length_squared();
+        r != DVec3::ZERO && if self.cone >= 0.0 { d > 0.0 && d * d > bound } else { d >= 0.0 || d * d < bound }
     }
 }
 
