@@ -3,8 +3,12 @@
 //!
 //! The tables are measured on every run; the per-scenario prose quotes the measured values it relies on.
 
+use patchrelax::metrics::{edge_length_error, inverted_faces};
+use patchrelax::{Acceleration, Rest, Settings, relax};
+use patchrelax_scenes::articulation::FOLD_FREE;
+use patchrelax_scenes::clumping::ACCELERATED_30;
 use patchrelax_scenes::compare::{DELTA_MUSH, INPUT, LAPLACIAN, METHOD, TAUBIN};
-use patchrelax_scenes::{ComparisonTable, MethodResult, Size, all_scenarios, compare, write_panel};
+use patchrelax_scenes::{ComparisonTable, MethodResult, Scenario, Size, all_scenarios, compare, write_panel};
 use std::fmt::Write;
 
 fn row<'a>(t: &'a ComparisonTable, m: &str) -> &'a MethodResult {
@@ -39,7 +43,9 @@ fn guide(t: &ComparisonTable) -> String {
             "Look at the attractor clumps and the folded quads of the input ({} inverted): the Laplacian removes the \
              folds but shrinks the cloth (blue everywhere, edge error {:.3}); Delta Mush and patchrelax (fit rotation) both \
              bring the rest spacing back, with {} and {} inversions left at this size (edge error {:.3} and {:.3}; edge max {:.2} vs {:.2}; mean \
-             distance to the ground truth {:.2} vs {:.2} edge lengths). At the small test size 0–2 inversions remain, depending on the seed.",
+             distance to the ground truth {:.2} vs {:.2} edge lengths). At the small test size 0–2 inversions remain, depending on the seed. \
+             With Nesterov acceleration (`--acceleration nesterov`, off by default) 30 iterations end at edge error \
+             {:.3}, below the plain 100 iterations, and 100 accelerated iterations at {:.4} (see the convergence section).",
             input.inverted_faces,
             lap.edge_error,
             mush.inverted_faces,
@@ -50,6 +56,8 @@ fn guide(t: &ComparisonTable) -> String {
             method.edge_error_max,
             mush.truth_distance.unwrap_or(f64::NAN),
             method.truth_distance.unwrap_or(f64::NAN),
+            row(t, ACCELERATED_30).edge_error,
+            row(t, "patchrelax nesterov").edge_error,
         ),
         "articulation" => format!(
             "Look at the elbow: the hard weight step tears the outside (edge max {:.1}× the rest) and pushes the inside \
@@ -57,7 +65,12 @@ fn guide(t: &ComparisonTable) -> String {
              {:.2}) and keeps the bulges, the Laplacian shrinks the limb. But patchrelax ends with more inverted faces \
              ({}) than the input ({}), Delta Mush ({}) or the Laplacian ({}): restoring the rest lengths on the inside \
              of a 90° bend folds the skin into a pleat, which the smooth-bend orientation reference counts as \
-             inverted. That claim did not hold here.",
+             inverted. That claim did not hold here for the default settings. With fold-free steps \
+             (`--max-face-turn 45`: no face turns more than 45° from its input orientation; off by default) {} faces \
+             are inverted, the input's count, and the mean edge error {:.3} is still below Delta Mush's; but the edges \
+             the hard step stretches across the inside corner stay long (edge max {:.1} vs {:.2} without it): \
+             shortening them to their rest length needs the extra skin to fold, which the guard forbids. It is an \
+             option, not the default.",
             input.edge_error_max,
             method.edge_error,
             method.edge_error_max,
@@ -67,6 +80,10 @@ fn guide(t: &ComparisonTable) -> String {
             input.inverted_faces,
             mush.inverted_faces,
             lap.inverted_faces,
+            row(t, FOLD_FREE).inverted_faces,
+            row(t, FOLD_FREE).edge_error,
+            row(t, FOLD_FREE).edge_error_max,
+            method.edge_error_max,
         ),
         "volume" => format!(
             "Look at the silhouettes: uniform Laplacian smoothing shrinks the sphere ({}), span-aware smoothing in 3D \
@@ -117,6 +134,7 @@ fn main() {
             table.to_text()
         );
     }
+    md.push_str(&convergence_section());
     md.push_str(
         "## Left out / measured but not shown\n\n\
          * An annulus whose rings densify geometrically towards the hole was the first edge-flows input. Its grading \
@@ -125,4 +143,83 @@ fn main() {
          * The volume figure uses a generated cube-sphere; the bunny of tests/data/ (triangles) is not read.\n",
     );
     std::fs::write(docs.join("comparison.md"), md).expect("write comparison.md");
+}
+
+/// Edge error (mean, max) and inverted faces of the method on `scenario` with `settings` changed by `change`.
+fn measured(scenario: &Scenario, change: impl Fn(&mut Settings)) -> (f64, f64, usize) {
+    let stencils = scenario.stencils();
+    let rest = Rest::new(&stencils, &scenario.rest, &scenario.rest_settings).expect("rest");
+    let mut settings = scenario.settings.clone();
+    change(&mut settings);
+    let mut x = scenario.pose.clone();
+    relax(&stencils, &rest, &mut x, &settings).expect("relax");
+    let edge = edge_length_error(&stencils, &x, scenario.reference()).expect("edges");
+    (edge.mean, edge.max, inverted_faces(&stencils, &x, scenario.orientation()).expect("faces"))
+}
+
+/// The issue-12 section: edge error per iteration count with and without acceleration, and the fold guard's cone.
+fn convergence_section() -> String {
+    let ks = [10u32, 20, 25, 30, 40, 60, 100, 200];
+    let mut md = String::from(
+        "## Convergence and fold-free steps (issue 12)\n\n\
+         `Settings::acceleration` / `relax --acceleration nesterov` (default off) runs the Jacobi iteration with \
+         Nesterov momentum and a gradient restart; `Settings::max_face_turn` / `relax --max-face-turn DEG` (default \
+         off) lets no face turn more than DEG degrees from its input orientation. Edge error of the method (mean, \
+         against the scenario's reference) after K iterations, inverted faces after the slash:\n\n",
+    );
+    let header = |md: &mut String, first: &str| {
+        let _ = write!(md, "| {first} |");
+        for k in ks {
+            let _ = write!(md, " K = {k} |");
+        }
+        md.push_str("\n|---|");
+        md.push_str(&"---|".repeat(ks.len()));
+        md.push('\n');
+    };
+    for scenario in [
+        patchrelax_scenes::clumping(Size::Large, patchrelax_scenes::DEFAULT_SEED),
+        patchrelax_scenes::articulation(Size::Large, patchrelax_scenes::DEFAULT_SEED),
+    ] {
+        let _ = write!(md, "**{}** (the scenario's K is {}):\n\n", scenario.name, scenario.iterations);
+        header(&mut md, "settings");
+        let runs: Vec<(&str, Acceleration, Option<f64>)> = if scenario.name == "clumping" {
+            vec![("plain", Acceleration::Off, None), ("nesterov", Acceleration::Nesterov, None)]
+        } else {
+            vec![
+                ("plain", Acceleration::Off, None),
+                ("nesterov", Acceleration::Nesterov, None),
+                ("max face turn 90", Acceleration::Off, Some(90.0)),
+                ("max face turn 60", Acceleration::Off, Some(60.0)),
+                ("max face turn 45", Acceleration::Off, Some(45.0)),
+                ("nesterov, max face turn 45", Acceleration::Nesterov, Some(45.0)),
+            ]
+        };
+        for (label, acceleration, turn) in runs {
+            let _ = write!(md, "| {label} |");
+            for k in ks {
+                let (mean, _, inverted) = measured(&scenario, |s| {
+                    s.iterations = k;
+                    s.acceleration = acceleration;
+                    s.max_face_turn = turn;
+                });
+                let _ = write!(md, " {mean:.4} / {inverted} |");
+            }
+            md.push('\n');
+        }
+        md.push('\n');
+    }
+    md.push_str(
+        "Acceleration reaches the fixed point faster; where more iterations make the result worse (articulation: \
+         the elbow's compression spreads up the arm; the volume scenario's surface blend drifts) it gets there \
+         faster too, so it is off by default. With acceleration as the default, `tests/stability.rs` fails on five \
+         β = 0.8 rows of the §13 table (suzanne_cc0/cc1 and the pawn drift: RMS 0.086 → 0.20–6.3 mean edges at \
+         K = 400), so it is not a default. The fold guard keeps the input's own folds, so on clumped cloth it \
+         leaves inversions the plain method removes (35 of 79 at 90°), and on articulation the edges stretched across \
+         the inside corner stay long (edge max about 14 at every cone, 1.15 without it: restoring them needs a \
+         fold). An opt-in for poses whose folds the relaxation would create. Cost per iteration (torus, 100k \
+         points, 2 threads, `cargo run --release -p patchrelax --example throughput -- 2`): nesterov 0.8–0.9× the \
+         plain iteration's vertex-iterations per CPU second, the fold guard at 45° 0.5–0.6× (a face pass per \
+         iteration plus the limiting rounds; that noisy torus limits steps every iteration).\n\n",
+    );
+    md
 }

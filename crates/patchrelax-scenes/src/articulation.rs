@@ -50,7 +50,8 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
     let topology = grid_topology(segments, rings, true);
     // Issue 12: fold-free steps (no face turns more than 45° from the input) keep the inverted faces at the input's
     // count where the plain method pleats the inside of the elbow (docs size: 12 vs 52, measured).
-    // It does not close the outer tear (edge max 14.0 vs 1.15 without it), so it is a variant, not the main run.
+    // The edges the hard step stretches across the inside corner then stay long (edge max 14.0 vs 1.15 without it:
+    // shortening them needs the extra skin to fold), so it is a variant, not the main run.
     let settings = Settings { iterations, alpha: 1.0, ..Settings::default() };
     let guarded = Settings { max_face_turn: Some(MAX_FACE_TURN), ..settings.clone() };
     Scenario {
