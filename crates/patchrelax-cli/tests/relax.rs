@@ -262,3 +262,38 @@ fn version_names_the_version_and_the_commit_it_was_built_from() {
     );
     assert_eq!(ok(&["-V"]).trim(), concat!("patchrelax ", env!("CARGO_PKG_VERSION")));
 }
+
+#[test]
+fn acceleration_and_max_face_turn_reach_the_core_and_a_bad_turn_is_refused() {
+    let dir = TempDir::new("issue12");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let out = dir.path("out.usda");
+    let report = dir.path("report.json");
+    let flags = ["--iterations", "6", "--acceleration", "nesterov", "--max-face-turn", "60", "--report"];
+    let mut args = vec!["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend(flags);
+    args.push(report.to_str().unwrap());
+    ok(&args);
+    let rest = grid_rest(5);
+    let want = patchrelax::Settings {
+        acceleration: patchrelax::Acceleration::Nesterov,
+        max_face_turn: Some(60.0),
+        ..settings(6)
+    };
+    for (t, points) in samples(&out, "/Root/grid", "points") {
+        assert_eq!(points, core(&rest, &grid_pose(&rest, t as u32), &want), "time {t}");
+        assert_ne!(points, core(&rest, &grid_pose(&rest, t as u32), &settings(6)), "time {t}: flags ignored");
+    }
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let prim = &json["prims"][0];
+    assert_eq!(
+        (&prim["settings"]["acceleration"], &prim["settings"]["maxFaceTurn"]),
+        (&"nesterov".into(), &60.0.into())
+    );
+    let per_frame: Vec<&serde_json::Value> =
+        prim["stats"].as_array().unwrap().iter().map(|f| &f["iterations"]).collect();
+    assert!(per_frame.len() == 3 && per_frame.iter().all(|k| **k == 6), "iterations per frame: {per_frame:?}");
+    let bad = dir.path("bad.usda");
+    let out = run(&["relax", src.to_str().unwrap(), "-o", bad.to_str().unwrap(), "--max-face-turn", "0"]);
+    assert_fails(&out, &bad, &["maxFaceTurn"], &["in.usda", "out.usda", "report.json"]);
+}
