@@ -209,6 +209,39 @@ fn convergence_section() -> String {
         md.push('\n');
     }
     md.push_str(
+        "**Stopping by tolerance** (`--tolerance T`, cap 1000 iterations): iterations run / edge error at the stop \
+         (`*`: the cap was hit, the tolerance was never reached):\n\n\
+         | scenario | T | plain | nesterov |\n|---|---|---|---|\n",
+    );
+    for scenario in all_scenarios(Size::Large) {
+        for tolerance in [1e-2, 1e-3] {
+            let _ = write!(md, "| {} | {tolerance:e} |", scenario.name);
+            for acceleration in [Acceleration::Off, Acceleration::Nesterov] {
+                let stencils = scenario.stencils();
+                let rest = Rest::new(&stencils, &scenario.rest, &scenario.rest_settings).expect("rest");
+                let s = Settings {
+                    iterations: 1000,
+                    tolerance: Some(tolerance),
+                    acceleration,
+                    ..scenario.settings.clone()
+                };
+                let mut x = scenario.pose.clone();
+                let stats = relax(&stencils, &rest, &mut x, &s).expect("relax");
+                let edge = edge_length_error(&stencils, &x, scenario.reference()).expect("edges").mean;
+                let cap = if stats.converged { "" } else { "*" };
+                let _ = write!(md, " {}{cap} / {edge:.4} |", stats.iterations);
+            }
+            md.push('\n');
+        }
+    }
+    md.push_str(
+        "\nA tolerance-driven default (run until the step is small) is therefore not safe either: articulation \
+         and the volume scenario do not settle at 1e-3 (the loop drifts, and its edge error grows with the \
+         iterations), so the fixed `K = 20` \
+         stays the default and the report's per-frame `iterations`, `lastStep` and `converged` show what a \
+         tolerance did.\n\n",
+    );
+    md.push_str(
         "Acceleration reaches the fixed point faster; where more iterations make the result worse (articulation: \
          the elbow's compression spreads up the arm; the volume scenario's surface blend drifts) it gets there \
          faster too, so it is off by default. With acceleration as the default, `tests/stability.rs` fails on five \
