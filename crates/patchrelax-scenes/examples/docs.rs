@@ -244,9 +244,11 @@ fn convergence_section() -> String {
     md.push_str(
         "Acceleration reaches the fixed point faster; where more iterations make the result worse (articulation: \
          the elbow's compression spreads up the arm; the volume scenario's surface blend drifts) it gets there \
-         faster too, so it is off by default. With acceleration as the default, `tests/stability.rs` fails on five \
-         β = 0.8 rows of the §13 table (suzanne_cc0/cc1 and the pawn drift: RMS 0.086 → 0.20–6.3 mean edges at \
-         K = 400), so it is not a default. The fold guard keeps the input's own folds, so on clumped cloth it \
+         faster too, so it is off by default. With acceleration as the default, `tests/stability.rs` (K = 400) \
+         still fails on the pawn's β = 0.8 rows (with `frames` it ends above its starting max error; RMS 0.086 → \
+         0.078 and 0.066, short of the halving the test asks), so it is not a default; before the residual restart \
+         was added (restart also when the longest step grows) five β = 0.8 rows drifted, the pawn to 6.3 mean \
+         edges. The fold guard keeps the input's own folds, so on clumped cloth it \
          leaves inversions the plain method removes (35 of 79 at 90°), and on articulation the edges stretched across \
          the inside corner stay long (edge max about 14 at every cone, 1.15 without it: restoring them needs a \
          fold). An opt-in for poses whose folds the relaxation would create. Cost per iteration (torus, 100k \

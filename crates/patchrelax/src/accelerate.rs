@@ -6,7 +6,9 @@
 //! `z_{k+1} = y_{k+1} + β_k (y_{k+1} − y_k)` with `β_k = min(k / (k + 3), β_max)` (`k` counts iterations since the last
 //! restart). The momentum restarts (`k = 0`, no extrapolation this iteration) when the new step points against it,
 //! `Σ_i (y_{k+1} − z_k)·(y_{k+1} − y_k) < 0` (O'Donoghue & Candès 2015's gradient restart), so an overshoot is undone
-//! at once. The loop returns the last `y`, never an extrapolated point. Each step is per vertex (Jacobi-parallel);
+//! at once, and when the longest single-vertex step grew since the last iteration (a residual restart: on the §13
+//! table's β = 0.8 rows the gradient restart alone let the pawn drift to 6 mean edges; with it the worst row ends
+//! at its starting RMS error). The loop returns the last `y`, never an extrapolated point. Each step is per vertex (Jacobi-parallel);
 //! masked-out and pinned vertices keep `y_{k+1} = y_k` and are never extrapolated.
 
 use crate::fold::FoldGuard;
@@ -30,6 +32,8 @@ pub(crate) struct Advance {
     since_restart: u32,
     /// Restarts so far.
     pub restarts: u32,
+    /// Longest single-vertex step squared of the previous iteration.
+    last2: f64,
 }
 
 impl Advance {
@@ -40,6 +44,7 @@ impl Advance {
             previous: (s.acceleration == Acceleration::Nesterov).then(|| input.to_vec()),
             since_restart: 0,
             restarts: 0,
+            last2: f64::INFINITY,
         }
     }
 
@@ -68,7 +73,9 @@ impl Advance {
             .zip(previous.par_chunks(CHUNK))
             .map(|((y, z), p)| y.iter().zip(z).zip(p).map(|((y, z), p)| (*y - *z).dot(*y - *p)).sum::<f64>())
             .sum();
-        let beta = if agreement < 0.0 {
+        let grew = longest2 > self.last2;
+        self.last2 = longest2;
+        let beta = if agreement < 0.0 || grew {
             self.since_restart = 0;
             self.restarts += 1;
             0.0

@@ -82,7 +82,7 @@ pub enum Acceleration {
     /// Plain Jacobi iterations (§8 as the talk describes it).
     #[default]
     Off,
-    /// Nesterov momentum with adaptive (gradient) restart.
+    /// Nesterov momentum with gradient and residual restart.
     Nesterov,
 }
 
@@ -160,7 +160,9 @@ pub struct Settings {
     pub mask: Option<Vec<f64>>,
     // Faster convergence and fold-free steps (issue 12, beyond the talk): `accelerate.rs`, `fold.rs`.
     /// Acceleration of the Jacobi iteration (default off): `Nesterov` extrapolates each iteration along the last
-    /// one's motion with a restart whenever a step turns against it (see `accelerate`).
+    /// one's motion, restarting whenever a step turns against it or the longest step grows (see `accelerate`).
+    /// Off by default: where more iterations make the result worse (a bent joint, surface blend) it gets there
+    /// faster, and the §13 table's pawn at β = 0.8 does not settle with it.
     pub acceleration: Acceleration,
     /// Fold-free steps (default off): no face may turn more than this many degrees, in (0, 180], from its
     /// orientation in the input pose (90: not against it); the steps of a violating face's vertices are halved, then
