@@ -253,7 +253,7 @@ fn convergence_section() -> String {
          the inside corner stay long (edge max about 14 at every cone, 1.15 without it: restoring them needs a \
          fold). An opt-in for poses whose folds the relaxation would create. Cost per iteration (torus, 100k \
          points, 2 threads, `cargo run --release -p patchrelax --example throughput -- 2`): nesterov 0.8–0.9× the \
-         plain iteration's vertex-iterations per CPU second, the fold guard at 45° 0.5–0.6× (a face pass per \
+         plain iteration's vertex-iterations per CPU second, the fold guard at 45° 0.55–0.7× (a face pass per \
          iteration plus the limiting rounds; that noisy torus limits steps every iteration).\n\n",
     );
     md
