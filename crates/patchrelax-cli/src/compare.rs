@@ -8,7 +8,7 @@ use crate::CliResult;
 use clap::{Args, ValueEnum};
 use patchrelax_render::encode_png_indexed;
 use patchrelax_scenes::compare::{BASELINES, INPUT, METHOD, MethodResult};
-use patchrelax_scenes::doc::comparison_page;
+use patchrelax_scenes::doc::comparison_page_with;
 use patchrelax_scenes::{ComparisonTable, Scenario, Size, all_scenarios, compare, write_panel};
 use patchrelax_usd::atomic::{Destinations, Staged, commit_all};
 use std::path::PathBuf;
@@ -127,7 +127,12 @@ pub fn run(args: CompareArgs) -> CliResult {
         println!("tables -> {}", json.display());
     }
     if let Some(doc) = &args.doc {
-        let page = comparison_page(&scenarios, &tables);
+        // The convergence section (acceleration, fold guard, tolerance) is measured at the docs' (large) size only.
+        let extra = match size_arg {
+            SizeArg::Large => patchrelax_scenes::convergence_doc::convergence_section(),
+            SizeArg::Small => String::new(),
+        };
+        let page = comparison_page_with(&scenarios, &tables, &extra);
         let mut staged = Vec::with_capacity(page.panels.len() + 1);
         for (file, image) in &page.panels {
             let bytes = encode_png_indexed(image);

@@ -27,6 +27,7 @@
 pub mod articulation;
 pub mod clumping;
 pub mod compare;
+pub mod convergence_doc;
 pub mod doc;
 pub mod edge_flows;
 pub mod focus;

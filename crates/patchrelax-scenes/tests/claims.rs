@@ -135,3 +135,40 @@ fn every_scenario_has_a_close_up_region_on_its_mesh_where_the_input_is_distorted
     };
     assert!(near.len() >= 3 && spread(&scenario.pose) < 0.5 * spread(&scenario.rest), "the input is clumped there");
 }
+
+#[test]
+fn clumping_with_nesterov_beats_the_plain_run_in_a_third_to_a_half_of_the_iterations() {
+    use patchrelax_scenes::clumping::ACCELERATED_30;
+    for seed in 1..=3 {
+        let table = compare(&clumping(Size::Small, seed));
+        let (method, fast) = (row(&table, METHOD), row(&table, ACCELERATED_30));
+        // Measured: 30 accelerated iterations end 10-50 % below the plain 60, depending on the seed.
+        assert!(fast.edge_error < 0.95 * method.edge_error, "{}", table.to_text());
+        assert!(fast.inverted_faces <= method.inverted_faces, "{}", table.to_text());
+    }
+    // The target at docs size: the plain 100-iteration edge error within 30 iterations (measured 0.091 vs
+    // 0.108).
+    let table = compare(&clumping(Size::Large, DEFAULT_SEED));
+    let (method, fast) = (row(&table, METHOD), row(&table, ACCELERATED_30));
+    assert_eq!(table.iterations, 100);
+    assert!(fast.edge_error < 0.9 * method.edge_error, "{}", table.to_text());
+    assert_eq!(fast.inverted_faces, 0, "{}", table.to_text());
+}
+
+#[test]
+fn articulation_fold_free_keeps_the_inputs_inversions_and_the_best_edge_error() {
+    use patchrelax_scenes::articulation::FOLD_FREE;
+    for seed in [1, DEFAULT_SEED] {
+        let table = compare(&articulation(Size::Small, seed));
+        let (input, method, guarded) = (row(&table, INPUT), row(&table, METHOD), row(&table, FOLD_FREE));
+        assert!(guarded.inverted_faces <= input.inverted_faces, "{}", table.to_text());
+        assert!(guarded.inverted_faces < method.inverted_faces, "{}", table.to_text());
+        // At this size the guarded run ties Delta Mush on edge error (0.095 vs 0.097, seed 1); it beats the plain run.
+        assert!(guarded.edge_error < 0.9 * method.edge_error, "{}", table.to_text());
+    }
+    // Docs size (measured: 0.0963 and 12 inverted vs Delta Mush 0.1046 and 38, input 12, plain 52).
+    let table = compare(&articulation(Size::Large, DEFAULT_SEED));
+    let (input, guarded) = (row(&table, INPUT), row(&table, FOLD_FREE));
+    assert!(guarded.inverted_faces <= input.inverted_faces, "{}", table.to_text());
+    assert!(guarded.edge_error < 0.95 * row(&table, DELTA_MUSH).edge_error, "{}", table.to_text());
+}

@@ -17,7 +17,8 @@
 //! Only `input` is required (a path relative to the recipe's folder, or absolute): with nothing else the meshes
 //! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
 //! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
-//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, and at most one
+//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
+//! `maxFaceTurn`, and at most one
 //! rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
 //! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
 
@@ -26,7 +27,7 @@ use crate::error::{Error, Result};
 use crate::process::{Job, Progress, relax_for, relax_in_memory};
 use crate::report::Report;
 use crate::schema::{Overrides, RestOverride};
-use patchrelax::{Named, RotationMode};
+use patchrelax::{Acceleration, Named, RotationMode};
 use serde_json::{Map, Value as J, json};
 use std::path::{Path, PathBuf};
 
@@ -164,6 +165,8 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     put("envelope", o.envelope.map(|v| json!(v)));
     put("tolerance", o.tolerance.map(|v| json!(v)));
     put("literal", o.literal.map(|v| json!(v)));
+    put("acceleration", o.acceleration.map(|m| json!(m.name())));
+    put("maxFaceTurn", o.max_face_turn.map(|v| json!(v)));
     match &o.rest {
         Some(RestOverride::Prim(p)) => put("restPrim", Some(json!(p))),
         Some(RestOverride::Time(t)) => put("restTime", Some(json!(t))),
@@ -194,6 +197,8 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         "envelope",
         "tolerance",
         "literal",
+        "acceleration",
+        "maxFaceTurn",
         "restPrim",
         "restTime",
         "restAttr",
@@ -210,6 +215,12 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         None => None,
         Some(name) => Some(RotationMode::parse(&name).ok_or_else(|| {
             f.bad("rotationMode", format!("unknown rotation mode \"{name}\" (allowed: {})", RotationMode::choices()))
+        })?),
+    };
+    let acceleration = match f.string("acceleration")? {
+        None => None,
+        Some(name) => Some(Acceleration::parse(&name).ok_or_else(|| {
+            f.bad("acceleration", format!("unknown acceleration \"{name}\" (allowed: {})", Acceleration::choices()))
         })?),
     };
     let mut rests = Vec::new();
@@ -247,6 +258,8 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         tolerance: f.number("tolerance")?,
         rest: rests.pop(),
         literal: f.bool("literal")?,
+        acceleration,
+        max_face_turn: f.number("maxFaceTurn")?,
     })
 }
 

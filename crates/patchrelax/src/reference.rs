@@ -5,6 +5,7 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
+use crate::accelerate::Advance;
 use crate::displacement::{Pass, update};
 use crate::error::Result;
 use crate::frame::{star_normal, wedge_normal};
@@ -60,6 +61,7 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
     let mut bases = vec![DVec3::ZERO; len];
     let mut guard = Guard::default();
     let welding = crate::relax::welds(rest, s);
+    let mut advance = Advance::new(stencils, x, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -98,11 +100,13 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
                 (max_step, skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
-        std::mem::swap(x, &mut y);
-        if stats.end_iteration(&mut guard, rest, &y, x, max_step, unit, skipped, s) {
+        let max_step2 = crate::relax::weld_step(rest, s, welding, x, &mut y, max_step * max_step);
+        let max_step = advance.finish_iteration(stencils, x, &mut y, max_step2).sqrt();
+        if stats.end_iteration(&mut guard, advance.current(x), max_step, unit, skipped, s) {
             break;
         }
     }
+    advance.finish(x);
     stats
 }
 

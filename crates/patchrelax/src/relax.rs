@@ -9,6 +9,7 @@
 // Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
 #![allow(clippy::unnecessary_cast)]
 
+use crate::accelerate::Advance;
 use crate::displacement::{Pass, update};
 use crate::error::{Error, Result};
 use crate::kernel::{
@@ -69,24 +70,17 @@ impl Stats {
         self.converged
     }
 
-    /// The end of one iteration of either loop, on the new points `x` weld the seams
-    /// (`Settings::weld_seams`), record the iteration, and let the divergence guard restore its snapshot. True when the loop stops.
-    #[allow(clippy::too_many_arguments)]
+    /// The end of one iteration of either loop, on its result `x` (the real iterate, also with acceleration):
+    /// record it and let the divergence guard restore its snapshot into `x`. True when the loop stops.
     pub(crate) fn end_iteration(
         &mut self,
         guard: &mut Guard,
-        rest: &Rest,
-        before: &[DVec3],
         x: &mut [DVec3],
-        mut longest_step: f64,
+        longest_step: f64,
         unit: f64,
         skipped: u64,
         s: &Settings,
     ) -> bool {
-        if welds(rest, s) {
-            rest.seams.weld(x, s.mask.as_deref());
-            longest_step = longest_step.max(rest.seams.longest_motion(before, x));
-        }
         let stop = self.record(longest_step, unit, skipped, s.tolerance);
         if s.divergence_guard
             && let Verdict::Restored { iteration, step } = guard.observe(self.iterations, self.last_step, x)
@@ -96,6 +90,17 @@ impl Stats {
         }
         stop
     }
+}
+
+/// Weld the seams of an iteration's new points `y` (from `x`) when `welding`; the longest step² with the welded
+/// vertices' motion measured after the weld (the loops leave them out of `longest2`, since their members' own steps
+/// can cancel).
+pub(crate) fn weld_step(rest: &Rest, s: &Settings, welding: bool, x: &[DVec3], y: &mut [DVec3], longest2: f64) -> f64 {
+    if !welding {
+        return longest2;
+    }
+    rest.seams.weld(y, s.mask.as_deref());
+    longest2.max(rest.seams.longest_motion(x, y).powi(2))
 }
 
 /// True when this run welds seams (`Settings::weld_seams`, a rest with seams, boundaries not pinned).
@@ -223,6 +228,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
     let mut guard = Guard::default();
     let welding = welds(rest, s);
+    let mut advance = Advance::new(stencils, x, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
         if smoothed {
@@ -285,11 +291,13 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                 (tally.max_step2(), skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
-        std::mem::swap(x, &mut y);
-        if stats.end_iteration(&mut guard, rest, &y, x, max_step2.sqrt(), unit, skipped, s) {
+        let max_step2 = weld_step(rest, s, welding, x, &mut y, max_step2);
+        let max_step2 = advance.finish_iteration(stencils, x, &mut y, max_step2);
+        if stats.end_iteration(&mut guard, advance.current(x), max_step2.sqrt(), unit, skipped, s) {
             break;
         }
     }
+    advance.finish(x);
     stats
 }
 
