@@ -9,7 +9,7 @@ use patchrelax::baselines::{
     smooth_uniform,
 };
 use patchrelax::metrics::{edge_length_error, inverted_faces, relative_volume_change, span_variation};
-use patchrelax::{Rest, Settings, Stencils, relax};
+use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
 use std::time::Instant;
 
 /// Row label of the unrelaxed input.
@@ -100,7 +100,11 @@ pub fn compare(scenario: &Scenario) -> ComparisonTable {
     };
     let method_runs = std::iter::once((METHOD.to_string(), scenario.settings.clone())).chain(scenario.variants.clone());
     for (label, settings) in method_runs {
-        let (out, ms) = timed(&|| run_method(&stencils, scenario, &settings));
+        let (out, ms) = timed(&|| run_method(&stencils, scenario, &scenario.rest_settings, &settings));
+        outputs.push((label, out, ms));
+    }
+    for (label, rest, settings) in crate::shape::shape_runs(scenario) {
+        let (out, ms) = timed(&|| run_method(&stencils, scenario, &rest, &settings));
         outputs.push((label, out, ms));
     }
     let smooth = SmoothParams { iterations: k, lambda: 0.5, pin_boundary: pin };
@@ -147,8 +151,13 @@ pub fn compare(scenario: &Scenario) -> ComparisonTable {
     table
 }
 
-fn run_method(stencils: &Stencils, scenario: &Scenario, settings: &Settings) -> patchrelax::Result<Vec<DVec3>> {
-    let rest = Rest::new(stencils, &scenario.rest, &scenario.rest_settings)?;
+fn run_method(
+    stencils: &Stencils,
+    scenario: &Scenario,
+    rest: &RestSettings,
+    settings: &Settings,
+) -> patchrelax::Result<Vec<DVec3>> {
+    let rest = Rest::new(stencils, &scenario.rest, rest)?;
     let mut x = scenario.pose.clone();
     relax(stencils, &rest, &mut x, settings)?;
     Ok(x)

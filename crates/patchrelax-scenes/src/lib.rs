@@ -10,6 +10,7 @@
 //! | [`clumping`](mod@clumping) | Fig. 2: clumped, inverted cloth restored to its rest spacing |
 //! | [`articulation`](mod@articulation) | Fig. 3: a skinned elbow with a hard weight step |
 //! | [`volume`](mod@volume) | Fig. 4: a clumped sphere, surface blend 0.8 vs 0 |
+//! | [`shape`](mod@shape) | the shape-preserving modeling mode's rows (pass-band λ\|μ, layout prefilter) |
 //! | [`compare`](mod@compare) | run every method, measure, [`ComparisonTable`] |
 //! | [`table`] | aligned text and the computed verdict line |
 //! | [`panel`] | input / Laplacian / Delta Mush / patchrelax panels and PNG output |
@@ -30,6 +31,7 @@ pub mod mesh;
 pub mod panel;
 pub mod rng;
 pub mod scenario;
+pub mod shape;
 pub mod table;
 pub mod volume;
 

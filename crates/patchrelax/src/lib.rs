@@ -21,6 +21,7 @@
 //! | [`relax`](mod@relax) | §8 Jacobi loop (block kernels, exact path for the other vertices) |
 //! | [`reference`](mod@reference) | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
+//! | [`shape`] | shape-preserving modeling mode: span-aware λ\|μ smoothing (`pass_band`, issue 12) |
 //! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!
 //! ```
@@ -53,6 +54,7 @@ pub mod reference;
 pub mod relax;
 pub mod rest;
 pub mod settings;
+pub mod shape;
 pub mod stabilise;
 pub mod star;
 pub mod stencil;

@@ -34,6 +34,9 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
 
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    if s.pass_band > 0.0 {
+        return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);
+    }
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
     let mut stats = Stats::start(stencils, rest);

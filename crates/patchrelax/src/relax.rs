@@ -98,6 +98,9 @@ pub fn has_block_kernels(settings: &Settings) -> bool {
 
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+    if s.pass_band > 0.0 {
+        return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);
+    }
     match rest.plan.as_ref() {
         // The kernels index points by the plan's vertex ids without bounds checks: only with the topology the
         // plan was compiled for; and only on CPUs with fused multiply-add (elsewhere they would call a software fma).

@@ -40,6 +40,8 @@ pub struct Rest {
     pub(crate) offset2d: Vec<DVec2>,
     pub(crate) flags: Vec<u8>,
     pub(crate) boundary_rule: BoundaryWeights,
+    /// λ|μ pairs the rest points were filtered with before the precompute (issue 12, `shape.rs`).
+    pub(crate) layout_prefilter: u32,
     /// Literal half-disk weights of boundary stars whose transfer weights are mirrored (per vertex: start in
     /// `half_disk`, or `u32::MAX` when the star uses one set of weights).
     pub(crate) half_disk_start: Vec<u32>,
@@ -72,6 +74,7 @@ impl Rest {
     /// weights), which the rest then owns: every relaxation against it uses them.
     pub fn new<P: Point>(stencils: &Stencils, rest_points: &[P], settings: &RestSettings) -> Result<Self> {
         let points = check_points("rest", rest_points, stencils.len())?;
+        let points = crate::shape::prefiltered_layout(stencils, points, settings.layout_prefilter);
         Self::from_dvec3(stencils, points, settings)
     }
 
@@ -120,6 +123,7 @@ impl Rest {
             offset2d: Vec::with_capacity(n),
             flags: Vec::with_capacity(n),
             boundary_rule: settings.boundary_weights,
+            layout_prefilter: settings.layout_prefilter,
             half_disk_start: Vec::with_capacity(n),
             half_disk: Vec::new(),
             fit: None,
@@ -196,6 +200,7 @@ impl Rest {
             rotation_mode: self.rotation_mode,
             anchor: self.anchor_rule,
             boundary_weights: self.boundary_rule,
+            layout_prefilter: self.layout_prefilter,
         }
     }
 

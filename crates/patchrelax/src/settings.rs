@@ -66,6 +66,12 @@ pub struct RestSettings {
     pub anchor: Anchor,
     /// Boundary star weights (default mirrored; literal: half-disk).
     pub boundary_weights: BoundaryWeights,
+    // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
+    /// Layout prefilter (default 0 = off): the number of Taubin λ|μ pairs (uniform Laplacian, λ ½, μ −0.53,
+    /// boundary vertices kept) the rest points are filtered with before the weights, frames and offsets are
+    /// computed. In modeling mode the rest is the noisy input itself and span-aware weights would keep its jitter as
+    /// intended spacing; the filtered layout keeps the graded spacing and drops the jitter. About the iteration count.
+    pub layout_prefilter: u32,
 }
 
 impl RestSettings {
@@ -143,6 +149,11 @@ pub struct Settings {
     pub tolerance: Option<f64>,
     /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
     pub mask: Option<Vec<f64>>,
+    // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
+    /// Pass-band `k_PB ∈ [0, 1)` of span-aware λ|μ smoothing (default 0 = off): when > 0 each iteration is the
+    /// step with `τ` followed by the same step with the inflating `μ = 1 / (k_PB − 1/τ)`, which keeps the volume and
+    /// detail that plain smoothing (α = 0) melts away. 0.1 is Taubin's usual value.
+    pub pass_band: f64,
 }
 
 impl Default for Settings {
@@ -157,6 +168,7 @@ impl Default for Settings {
             rotation_smoothing: true,
             tolerance: None,
             mask: None,
+            pass_band: 0.0,
         }
     }
 }
@@ -176,6 +188,7 @@ impl Settings {
         finite("alpha", self.alpha)?;
         finite("surfaceBlend", self.surface_blend)?;
         finite("step", self.step)?;
+        finite("passBand", self.pass_band)?;
         if !(0.0..=1.0).contains(&self.alpha) {
             return Err(Error::BadSetting { name: "alpha", value: self.alpha, reason: "must lie in [0, 1]" });
         }
@@ -188,6 +201,9 @@ impl Settings {
         }
         if self.step <= 0.0 || self.step > 1.0 {
             return Err(Error::BadSetting { name: "step", value: self.step, reason: "must lie in (0, 1]" });
+        }
+        if !(0.0..1.0).contains(&self.pass_band) {
+            return Err(Error::BadSetting { name: "passBand", value: self.pass_band, reason: "must lie in [0, 1)" });
         }
         if let Some(t) = self.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0)) {
             return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });
