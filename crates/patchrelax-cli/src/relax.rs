@@ -98,6 +98,16 @@ pub struct RelaxArgs {
     /// smoothing, lifted surface mode) instead of the stabilised defaults; for reference: it diverges on some meshes.
     #[arg(long)]
     pub literal: bool,
+    /// Shape-preserving smoothing (for --alpha 0): each iteration adds an inflating step with Taubin's pass-band K
+    /// in [0, 1), which keeps volume and detail that plain smoothing melts (0.05 keeps a sphere's and a noisy
+    /// Suzanne's volume within 1 %); 0 (the default): off.
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    pub pass_band: Option<f64>,
+    /// Compute the span-aware weights on the rest after N Taubin smoothing pairs (boundary kept), so noise in a rest
+    /// that is the noisy input itself (--rest-current, modeling) is not kept as intended spacing; about
+    /// --iterations; 0 (the default): off.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
+    pub layout_prefilter: Option<u32>,
     /// Relax only the time samples in this closed range (others are copied unchanged).
     #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
     pub frames: Option<(f64, f64)>,
@@ -188,6 +198,8 @@ impl RelaxArgs {
                 tolerance: self.tolerance,
                 rest,
                 literal: self.literal.then_some(true),
+                pass_band: self.pass_band,
+                layout_prefilter: self.layout_prefilter,
             },
             frames: self.frames,
             preview: self.preview.clone(),

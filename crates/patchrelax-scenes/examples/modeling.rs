@@ -75,8 +75,13 @@ fn row(label: &str, sc: &Scenario, st: &Stencils, x: &[DVec3]) {
     let l = st.mean_edge_length(&sc.rest);
     let dist = x.iter().zip(gt).map(|(a, b)| (*a - *b).length()).sum::<f64>() / x.len() as f64 / l;
     let span = span_variation(st, x, gt).map(|s| s.mean).unwrap_or(f64::NAN);
-    let v = signed_volume(st, x).unwrap() / signed_volume(st, gt).unwrap() - 1.0;
-    println!("{:>10} {label:<28} dist {dist:.4}  span {span:.4}  vol {:+.2}%", sc.name, 100.0 * v);
+    let v0 = signed_volume(st, gt).unwrap();
+    let vol = if v0.abs() > 1e-12 {
+        format!("{:+.2}%", 100.0 * (signed_volume(st, x).unwrap() / v0 - 1.0))
+    } else {
+        "-".to_string()
+    };
+    println!("{:>10} {label:<28} dist {dist:.4}  span {span:.4}  vol {vol}", sc.name);
 }
 
 fn main() {

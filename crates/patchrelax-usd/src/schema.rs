@@ -95,6 +95,13 @@ pub struct PrimSettings {
     /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
     /// false: the stabilised production defaults.
     pub literal: bool,
+    // --- shape-preserving modeling mode (issue 12); command line only, no schema attribute yet ---
+    /// `--pass-band K`: span-aware λ|μ smoothing with Taubin's pass-band `k_PB` (`patchrelax::Settings::pass_band`);
+    /// 0: off.
+    pub pass_band: f64,
+    /// `--layout-prefilter N`: Taubin λ|μ pairs applied to the rest before its precompute
+    /// (`patchrelax::RestSettings::layout_prefilter`); 0: off.
+    pub layout_prefilter: u32,
 }
 
 impl Default for PrimSettings {
@@ -116,6 +123,8 @@ impl Default for PrimSettings {
             envelope: 1.0,
             tolerance: 0.0,
             literal: false,
+            pass_band: 0.0,
+            layout_prefilter: 0,
         }
     }
 }
@@ -149,6 +158,9 @@ pub struct Overrides {
     pub tolerance: Option<f64>,
     pub rest: Option<RestOverride>,
     pub literal: Option<bool>,
+    // --- shape-preserving modeling mode (issue 12) ---
+    pub pass_band: Option<f64>,
+    pub layout_prefilter: Option<u32>,
 }
 
 impl PrimSettings {
@@ -291,6 +303,12 @@ impl PrimSettings {
         if let Some(v) = o.literal {
             self.literal = v;
         }
+        if let Some(v) = o.pass_band {
+            self.pass_band = v;
+        }
+        if let Some(v) = o.layout_prefilter {
+            self.layout_prefilter = v;
+        }
         match &o.rest {
             None => {}
             Some(RestOverride::Prim(p)) => {
@@ -336,6 +354,7 @@ impl PrimSettings {
             pin_boundary: self.pin_boundary,
             // 0 is the schema's "off"; negative values reach the core's range check.
             tolerance: (self.tolerance != 0.0).then_some(self.tolerance),
+            pass_band: self.pass_band,
             ..if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() }
         }
     }
@@ -344,6 +363,7 @@ impl PrimSettings {
     pub fn rest(&self) -> patchrelax::RestSettings {
         patchrelax::RestSettings {
             rotation_mode: self.rotation_mode,
+            layout_prefilter: self.layout_prefilter,
             ..if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() }
         }
     }
