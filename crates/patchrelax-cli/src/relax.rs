@@ -3,7 +3,7 @@
 use crate::progress::Progress;
 use crate::{CliResult, init_threads};
 use clap::{ArgGroup, Args};
-use patchrelax::{Named, RotationMode};
+use patchrelax::{BoundaryWeights, Named, RotationMode};
 use patchrelax_usd::{Job, Overrides, Report, RestOverride};
 use std::path::PathBuf;
 
@@ -108,6 +108,11 @@ pub struct RelaxArgs {
     /// --iterations; 0 (the default): off.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
     pub layout_prefilter: Option<u32>,
+    /// Weights of boundary stars: curled (the default: weights of the chart mirrored across the boundary where the
+    /// boundary curls, which keeps curled rims from drifting; the half-disk's elsewhere, which converge faster),
+    /// mirrored (everywhere) or halfdisk (the talk's; also chosen by --literal).
+    #[arg(long, value_name = "RULE", value_parser = boundary_weights())]
+    pub boundary_weights: Option<BoundaryWeights>,
     /// Relax only the time samples in this closed range (others are copied unchanged).
     #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
     pub frames: Option<(f64, f64)>,
@@ -131,6 +136,13 @@ fn rotation_mode() -> impl clap::builder::TypedValueParser<Value = RotationMode>
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(RotationMode::NAMES.iter().map(|(name, _)| *name))
         .map(|name: String| RotationMode::parse(&name).expect("a possible value"))
+}
+
+/// `--boundary-weights`: the core's names.
+fn boundary_weights() -> impl clap::builder::TypedValueParser<Value = BoundaryWeights> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(BoundaryWeights::NAMES.iter().map(|(name, _)| *name))
+        .map(|name: String| BoundaryWeights::parse(&name).expect("a possible value"))
 }
 
 /// `--envelope`: a number in [0, 1] (the library's check, so the flag and the schema say the same).
@@ -200,6 +212,7 @@ impl RelaxArgs {
                 literal: self.literal.then_some(true),
                 pass_band: self.pass_band,
                 layout_prefilter: self.layout_prefilter,
+                boundary_weights: self.boundary_weights,
             },
             frames: self.frames,
             preview: self.preview.clone(),

@@ -202,7 +202,7 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 /// Relaxes poses of one mesh against its rest pose: `Relaxer(counts, indices, rest, **settings)`, then
 /// `relaxer.relax(points, **overrides)` per frame. Settings: iterations, alpha, surface_blend, step,
 /// pin_boundary, rotation_mode ('frames'|'fit'), anchor ('tangential'|'first'), surface_mode ('tangent'|'lift'),
-/// boundary_weights ('mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None).
+/// boundary_weights ('curled'|'mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None).
 ///
 /// One Relaxer may be used from several threads: calls run one at a time (each with the GIL released), so
 /// threads relaxing different frames with one relaxer get the same answers as one thread would.

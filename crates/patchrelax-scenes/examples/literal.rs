@@ -195,7 +195,7 @@ fn main() {
     }
     println!(
         "{:<58} {:>15} {:>15} {:>15} {:>15} {:>15} {:>15}",
-        "case (edge err / dist)", "defaults", "literal", "-anchor", "-boundary", "-rotsmooth", "-tangent"
+        "case (edge err / dist)", "defaults", "literal", "-anchor", "halfdisk", "-rotsmooth", "-tangent"
     );
     for c in &cases {
         let rs = c.rs;

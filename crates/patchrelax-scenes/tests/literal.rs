@@ -1,15 +1,15 @@
 //! Defaults against the literal method (issue 12, "no accuracy lost to stability"; measured by
-//! `examples/literal.rs`, `docs/comparison.md`): where the defaults trail the literal method it is convergence speed
-//! (mirrored boundary weights on the free cloth border), not the accuracy they converge to.
+//! `examples/literal.rs`, `docs/comparison.md`). Mirrored boundary weights everywhere made the free cloth border of
+//! `clumping` converge slower than the literal half-disk weights (K = 100: 0.108 vs 0.089); the default
+//! `BoundaryWeights::Curled` mirrors only curled boundary stars and matches the literal method there.
 
 use patchrelax::metrics::edge_length_error;
-use patchrelax::{Rest, RestSettings, Settings, SurfaceMode, relax};
+use patchrelax::{BoundaryWeights, Rest, RestSettings, Settings, SurfaceMode, relax};
 use patchrelax_scenes::{DEFAULT_SEED, Scenario, Size, clumping, volume};
 
 /// Mean edge error against the scenario's reference after `iterations`, with the scenario's settings (defaults) or
 /// their literal counterparts (same rotation mode, α, β, pins).
 fn edge_error(sc: &Scenario, iterations: u32, literal: bool) -> f64 {
-    let st = sc.stencils();
     let (rs, s) = if literal {
         (
             RestSettings { rotation_mode: sc.rest_settings.rotation_mode, ..RestSettings::literal() },
@@ -18,22 +18,29 @@ fn edge_error(sc: &Scenario, iterations: u32, literal: bool) -> f64 {
     } else {
         (sc.rest_settings, Settings { iterations, ..sc.settings.clone() })
     };
-    let rest = Rest::new(&st, &sc.rest, &rs).unwrap();
+    run(sc, &rs, &s)
+}
+
+fn run(sc: &Scenario, rs: &RestSettings, s: &Settings) -> f64 {
+    let st = sc.stencils();
+    let rest = Rest::new(&st, &sc.rest, rs).unwrap();
     let mut x = sc.pose.clone();
-    relax(&st, &rest, &mut x, &s).unwrap();
+    relax(&st, &rest, &mut x, s).unwrap();
     edge_length_error(&st, &x, sc.reference()).unwrap().mean
 }
 
 #[test]
-fn defaults_trail_the_literal_method_on_clumping_only_until_converged() {
+fn curled_boundary_weights_match_the_literal_method_on_clumping_where_mirrored_ones_trail() {
     let sc = clumping(Size::Large, DEFAULT_SEED);
-    let (d100, l100) = (edge_error(&sc, 100, false), edge_error(&sc, 100, true));
-    let (d400, l400) = (edge_error(&sc, 400, false), edge_error(&sc, 400, true));
-    eprintln!(
-        "clumping edge error: K 100 defaults {d100:.4} literal {l100:.4}; K 400 defaults {d400:.4} literal {l400:.4}"
-    );
-    assert!(d100 > 1.1 * l100, "the K = 100 gap closed ({d100} vs {l100}): update docs/comparison.md");
-    assert!(d400 < 0.95 * l400, "defaults at K = 400 {d400} vs literal {l400}");
+    assert_eq!(RestSettings::default().boundary_weights, BoundaryWeights::Curled);
+    let mirrored = RestSettings { boundary_weights: BoundaryWeights::Mirrored, ..sc.rest_settings };
+    for k in [100, 200] {
+        let (d, l) = (edge_error(&sc, k, false), edge_error(&sc, k, true));
+        let m = run(&sc, &mirrored, &Settings { iterations: k, ..sc.settings.clone() });
+        eprintln!("clumping K {k} edge error: defaults {d:.4}, literal {l:.4}, mirrored {m:.4}");
+        assert!(d <= 1.02 * l, "K {k}: defaults {d} vs literal {l}");
+        assert!(d < 0.9 * m, "K {k}: curled {d} vs mirrored {m}");
+    }
 }
 
 #[test]

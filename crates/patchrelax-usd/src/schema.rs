@@ -102,6 +102,9 @@ pub struct PrimSettings {
     /// `--layout-prefilter N`: Taubin λ|μ pairs applied to the rest before its precompute
     /// (`patchrelax::RestSettings::layout_prefilter`); 0: off.
     pub layout_prefilter: u32,
+    /// `--boundary-weights`: the boundary star weights (`patchrelax::RestSettings::boundary_weights`); `None`: the
+    /// default (curled; half-disk with `--literal`).
+    pub boundary_weights: Option<patchrelax::BoundaryWeights>,
 }
 
 impl Default for PrimSettings {
@@ -125,6 +128,7 @@ impl Default for PrimSettings {
             literal: false,
             pass_band: 0.0,
             layout_prefilter: 0,
+            boundary_weights: None,
         }
     }
 }
@@ -161,6 +165,7 @@ pub struct Overrides {
     // --- shape-preserving modeling mode (issue 12) ---
     pub pass_band: Option<f64>,
     pub layout_prefilter: Option<u32>,
+    pub boundary_weights: Option<patchrelax::BoundaryWeights>,
 }
 
 impl PrimSettings {
@@ -309,6 +314,9 @@ impl PrimSettings {
         if let Some(v) = o.layout_prefilter {
             self.layout_prefilter = v;
         }
+        if let Some(v) = o.boundary_weights {
+            self.boundary_weights = Some(v);
+        }
         match &o.rest {
             None => {}
             Some(RestOverride::Prim(p)) => {
@@ -361,10 +369,12 @@ impl PrimSettings {
 
     /// The core rest settings (what `patchrelax::Rest` is built with).
     pub fn rest(&self) -> patchrelax::RestSettings {
+        let base = if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() };
         patchrelax::RestSettings {
             rotation_mode: self.rotation_mode,
             layout_prefilter: self.layout_prefilter,
-            ..if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() }
+            boundary_weights: self.boundary_weights.unwrap_or(base.boundary_weights),
+            ..base
         }
     }
 }

@@ -11,7 +11,7 @@ use crate::plan::Plan;
 use crate::points::{Point, check_points};
 use crate::settings::{Anchor, BoundaryWeights, RestSettings, RotationMode};
 use crate::stabilise::anchor::most_tangential;
-use crate::stabilise::boundary::mirrored_weights;
+use crate::stabilise::boundary::{is_curled, mirrored_weights};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::weights::span_weights;
@@ -158,7 +158,7 @@ impl Rest {
     }
 
     /// Weights of the rest-layout transfer term `v − R v̂` of vertex `i`: equal to [`Rest::weights`] except on
-    /// boundary stars with [`BoundaryWeights::Mirrored`].
+    /// boundary stars with [`BoundaryWeights::Mirrored`] (and the curled ones with [`BoundaryWeights::Curled`]).
     pub fn transfer_weights<'a>(&'a self, stencils: &Stencils, i: usize) -> &'a [f64] {
         &self.weights[stencils.ring_offset(i)..stencils.ring_offset(i + 1)]
     }
@@ -258,9 +258,13 @@ fn vertex_rest(
         return frozen;
     }
     span_weights(&star.chart, &star.degenerate, star.mean_length, w);
-    let half_disk = (boundary && settings.boundary_weights == BoundaryWeights::Mirrored)
-        .then(|| mirrored_weights(&star.chart, &star.degenerate, star.mean_length, w))
-        .flatten();
+    let mirror = boundary
+        && match settings.boundary_weights {
+            BoundaryWeights::Mirrored => true,
+            BoundaryWeights::Curled => is_curled(&star.spokes, w, star.mean_length),
+            BoundaryWeights::HalfDisk => false,
+        };
+    let half_disk = mirror.then(|| mirrored_weights(&star.chart, &star.degenerate, star.mean_length, w)).flatten();
     let offset: DVec3 = star.spokes.iter().zip(w.iter()).map(|(e, w)| *e * *w).sum();
     let offset2d: DVec2 = star.chart.iter().zip(w.iter()).map(|(u, w)| *u * *w).sum();
     let offset2d_raw = offset2d;

@@ -48,10 +48,15 @@ pub enum BoundaryWeights {
     /// The rest-layout transfer of a boundary star uses weights computed on its half-disk chart mirrored across the
     /// boundary (folded back onto the real spokes), which couples boundary loops to the interior; the smoothing
     /// share `(1 − α)` keeps the literal half-disk weights, so boundaries still slide at α = 0.
-    #[default]
     Mirrored,
     /// The half-disk chart's own weights for everything (§4 literally; inward spokes get ~0 weight, A1).
     HalfDisk,
+    /// Mirrored weights only on *curled* boundary stars, whose half-disk rest offset `|v̂|` is more than
+    /// [`crate::stabilise::boundary::CURL`] of their mean spoke (the eye rims that drift, §13: ≈ 0.45); half-disk
+    /// weights elsewhere, e.g. on a flat border, where `v̂ ≈ 0` gives the drift nothing to act on and the half-disk
+    /// weights converge faster (issue 12: clumping K = 100 edge error 0.108 → 0.090, the literal method's).
+    #[default]
+    Curled,
 }
 
 /// What the rest precompute depends on: owned by [`crate::Rest`] (built with it, fixed for its lifetime), so a
@@ -64,7 +69,7 @@ pub struct RestSettings {
     pub rotation_mode: RotationMode,
     /// Anchor spoke rule (default tangential; literal: first).
     pub anchor: Anchor,
-    /// Boundary star weights (default mirrored; literal: half-disk).
+    /// Boundary star weights (default curled; literal: half-disk).
     pub boundary_weights: BoundaryWeights,
     // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
     /// Layout prefilter (default 0 = off): the number of Taubin λ|μ pairs (uniform Laplacian, λ ½, μ −0.53,
@@ -119,8 +124,11 @@ impl Named for SurfaceMode {
 }
 
 impl Named for BoundaryWeights {
-    const NAMES: &'static [(&'static str, Self)] =
-        &[("mirrored", BoundaryWeights::Mirrored), ("halfdisk", BoundaryWeights::HalfDisk)];
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("curled", BoundaryWeights::Curled),
+        ("mirrored", BoundaryWeights::Mirrored),
+        ("halfdisk", BoundaryWeights::HalfDisk),
+    ];
 }
 
 /// The per-run settings of one relaxation (everything the rest precompute does not depend on).

@@ -4,8 +4,26 @@
 //! chart mirrored across the boundary couple them to the interior. Used only for the rest-layout transfer term, so
 //! boundaries still slide at α = 0.
 
+//!
+//! `BoundaryWeights::Curled` (the default) mirrors only the stars that need it: the drift is the rest-offset
+//! forcing `α R v̂` acting on a weakly coupled loop, so a boundary star whose half-disk offset `v̂` is ~0 (a flat or
+//! straight border, where the 1D span weights reproduce the boundary spacing) gives it nothing to act on, and there
+//! the half-disk weights converge faster (issue 12; measured by `crates/patchrelax-scenes/examples/literal.rs`).
+
 use crate::weights::span_weights;
-use glam::DVec2;
+use glam::{DVec2, DVec3};
+
+/// `|v̂| / ℓ` of the half-disk weights above which `BoundaryWeights::Curled` mirrors a boundary star. Measured:
+/// suzanne's eye-rim stars ≈ 0.3–0.45, the clumping cloth's flat border ≈ 0; 0.05, 0.1 and 0.2 give the same §13
+/// table and clumping result, 0.1 is the middle.
+pub const CURL: f64 = 0.1;
+
+/// True when a boundary star with half-disk weights `w` on `spokes` (mean length `mean_length`) is curled: its rest
+/// offset `Σ w_k e_k` is longer than [`CURL`] × `mean_length`.
+pub(crate) fn is_curled(spokes: &[DVec3], w: &[f64], mean_length: f64) -> bool {
+    let offset: DVec3 = spokes.iter().zip(w).map(|(e, w)| *e * *w).sum();
+    offset.length() > CURL * mean_length
+}
 
 /// Transfer weights of a boundary star from its half-disk chart mirrored across the boundary (§13 fix).
 ///

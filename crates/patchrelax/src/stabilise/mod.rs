@@ -5,7 +5,7 @@
 //! | file | `Settings` field | §13 row it fixes |
 //! |---|---|---|
 //! | [`anchor`] | `anchor = Tangential` | `frames` at sharp features (suzanne_cc0 pinned) |
-//! | [`boundary`] | `boundary_weights = Mirrored` | free boundaries (eye-rim loops drifting as units) |
+//! | [`boundary`] | `boundary_weights = Curled` (mirrored on curled boundary stars) | free boundaries (eye-rim loops drifting as units) |
 //! | [`smoothing`] | `rotation_smoothing` | `frames` on coarse, noisy meshes (suzanne_cc0/cc1 free) |
 //! | [`tangent`] | `surface_mode = Tangent` | surface mode β = 0.8 and β = 1 on curved meshes |
 
