@@ -3,7 +3,7 @@
 use crate::progress::Progress;
 use crate::{CliResult, init_threads};
 use clap::{ArgGroup, Args};
-use patchrelax::{Acceleration, Named, RotationMode};
+use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
 use patchrelax_usd::{Job, Overrides, Report, RestOverride};
 use std::path::PathBuf;
 
@@ -126,6 +126,21 @@ pub struct RelaxArgs {
     /// smoothing, lifted surface mode) instead of the stabilised defaults; for reference: it diverges on some meshes.
     #[arg(long)]
     pub literal: bool,
+    /// Shape-preserving smoothing (for --alpha 0): each iteration adds an inflating step with Taubin's pass-band K
+    /// in [0, 1), which keeps volume and detail that plain smoothing melts (0.05 keeps a sphere's and a noisy
+    /// Suzanne's volume within 1 %); 0 (the default): off.
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    pub pass_band: Option<f64>,
+    /// Compute the span-aware weights on the rest after N Taubin smoothing pairs (boundary kept), so noise in a rest
+    /// that is the noisy input itself (--rest-current, modeling) is not kept as intended spacing; about
+    /// --iterations; 0 (the default): off.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
+    pub layout_prefilter: Option<u32>,
+    /// Weights of boundary stars: curled (the default: weights of the chart mirrored across the boundary where the
+    /// boundary curls, which keeps curled rims from drifting; the half-disk's elsewhere, which converge faster),
+    /// mirrored (everywhere) or halfdisk (the talk's; also chosen by --literal).
+    #[arg(long, value_name = "RULE", value_parser = boundary_weights())]
+    pub boundary_weights: Option<BoundaryWeights>,
     /// Relax only the time samples in this closed range (others are copied unchanged).
     #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
     pub frames: Option<(f64, f64)>,
@@ -175,6 +190,13 @@ fn acceleration() -> impl clap::builder::TypedValueParser<Value = Acceleration> 
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(Acceleration::NAMES.iter().map(|(name, _)| *name))
         .map(|name: String| Acceleration::parse(&name).expect("a possible value"))
+}
+
+/// `--boundary-weights`: the core's names.
+fn boundary_weights() -> impl clap::builder::TypedValueParser<Value = BoundaryWeights> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(BoundaryWeights::NAMES.iter().map(|(name, _)| *name))
+        .map(|name: String| BoundaryWeights::parse(&name).expect("a possible value"))
 }
 
 /// `--envelope`: a number in [0, 1] (the library's check, so the flag and the schema say the same).
@@ -244,6 +266,9 @@ impl RelaxArgs {
                 literal: self.literal.then_some(true),
                 acceleration: self.acceleration,
                 max_face_turn: self.max_face_turn,
+                pass_band: self.pass_band,
+                layout_prefilter: self.layout_prefilter,
+                boundary_weights: self.boundary_weights,
             },
             frames: self.frames,
             preview: self.preview.clone(),

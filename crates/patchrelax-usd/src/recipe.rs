@@ -18,7 +18,7 @@
 //! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
 //! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
 //! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
-//! `maxFaceTurn`, and at most one
+//! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, and at most one
 //! rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
 //! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
 
@@ -27,7 +27,7 @@ use crate::error::{Error, Result};
 use crate::process::{Job, Progress, relax_for, relax_in_memory};
 use crate::report::Report;
 use crate::schema::{Overrides, RestOverride};
-use patchrelax::{Acceleration, Named, RotationMode};
+use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
 use serde_json::{Map, Value as J, json};
 use std::path::{Path, PathBuf};
 
@@ -167,6 +167,9 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     put("literal", o.literal.map(|v| json!(v)));
     put("acceleration", o.acceleration.map(|m| json!(m.name())));
     put("maxFaceTurn", o.max_face_turn.map(|v| json!(v)));
+    put("passBand", o.pass_band.map(|v| json!(v)));
+    put("layoutPrefilter", o.layout_prefilter.map(|v| json!(v)));
+    put("boundaryWeights", o.boundary_weights.map(|m| json!(m.name())));
     match &o.rest {
         Some(RestOverride::Prim(p)) => put("restPrim", Some(json!(p))),
         Some(RestOverride::Time(t)) => put("restTime", Some(json!(t))),
@@ -199,6 +202,9 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         "literal",
         "acceleration",
         "maxFaceTurn",
+        "passBand",
+        "layoutPrefilter",
+        "boundaryWeights",
         "restPrim",
         "restTime",
         "restAttr",
@@ -221,6 +227,21 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         None => None,
         Some(name) => Some(Acceleration::parse(&name).ok_or_else(|| {
             f.bad("acceleration", format!("unknown acceleration \"{name}\" (allowed: {})", Acceleration::choices()))
+        })?),
+    };
+    let boundary_weights = match f.string("boundaryWeights")? {
+        None => None,
+        Some(name) => Some(BoundaryWeights::parse(&name).ok_or_else(|| {
+            f.bad(
+                "boundaryWeights",
+                format!("unknown boundary weights \"{name}\" (allowed: {})", BoundaryWeights::choices()),
+            )
+        })?),
+    };
+    let layout_prefilter = match f.map.get("layoutPrefilter") {
+        None => None,
+        Some(v) => Some(v.as_u64().and_then(|n| u32::try_from(n).ok()).ok_or_else(|| {
+            f.bad("layoutPrefilter", format!("must be a whole number from 0 to {}, got {v}", u32::MAX))
         })?),
     };
     let mut rests = Vec::new();
@@ -260,6 +281,9 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         literal: f.bool("literal")?,
         acceleration,
         max_face_turn: f.number("maxFaceTurn")?,
+        pass_band: f.number("passBand")?,
+        layout_prefilter,
+        boundary_weights,
     })
 }
 

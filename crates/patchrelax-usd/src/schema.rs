@@ -100,6 +100,16 @@ pub struct PrimSettings {
     pub acceleration: patchrelax::Acceleration,
     /// `--max-face-turn DEG`: the core's `Settings::max_face_turn` (default none: off).
     pub max_face_turn: Option<f64>,
+    // --- shape-preserving modeling mode (issue 12); command line only, no schema attribute yet ---
+    /// `--pass-band K`: span-aware λ|μ smoothing with Taubin's pass-band `k_PB` (`patchrelax::Settings::pass_band`);
+    /// 0: off.
+    pub pass_band: f64,
+    /// `--layout-prefilter N`: Taubin λ|μ pairs applied to the rest before its precompute
+    /// (`patchrelax::RestSettings::layout_prefilter`); 0: off.
+    pub layout_prefilter: u32,
+    /// `--boundary-weights`: the boundary star weights (`patchrelax::RestSettings::boundary_weights`); `None`: the
+    /// default (curled; half-disk with `--literal`).
+    pub boundary_weights: Option<patchrelax::BoundaryWeights>,
 }
 
 impl Default for PrimSettings {
@@ -123,6 +133,9 @@ impl Default for PrimSettings {
             literal: false,
             acceleration: patchrelax::Acceleration::Off,
             max_face_turn: None,
+            pass_band: 0.0,
+            layout_prefilter: 0,
+            boundary_weights: None,
         }
     }
 }
@@ -159,6 +172,10 @@ pub struct Overrides {
     // Faster convergence and fold-free steps (issue 12).
     pub acceleration: Option<patchrelax::Acceleration>,
     pub max_face_turn: Option<f64>,
+    // --- shape-preserving modeling mode (issue 12) ---
+    pub pass_band: Option<f64>,
+    pub layout_prefilter: Option<u32>,
+    pub boundary_weights: Option<patchrelax::BoundaryWeights>,
 }
 
 impl PrimSettings {
@@ -307,6 +324,15 @@ impl PrimSettings {
         if let Some(v) = o.max_face_turn {
             self.max_face_turn = Some(v);
         }
+        if let Some(v) = o.pass_band {
+            self.pass_band = v;
+        }
+        if let Some(v) = o.layout_prefilter {
+            self.layout_prefilter = v;
+        }
+        if let Some(v) = o.boundary_weights {
+            self.boundary_weights = Some(v);
+        }
         match &o.rest {
             None => {}
             Some(RestOverride::Prim(p)) => {
@@ -354,15 +380,19 @@ impl PrimSettings {
             tolerance: (self.tolerance != 0.0).then_some(self.tolerance),
             acceleration: self.acceleration,
             max_face_turn: self.max_face_turn,
+            pass_band: self.pass_band,
             ..if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() }
         }
     }
 
     /// The core rest settings (what `patchrelax::Rest` is built with).
     pub fn rest(&self) -> patchrelax::RestSettings {
+        let base = if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() };
         patchrelax::RestSettings {
             rotation_mode: self.rotation_mode,
-            ..if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() }
+            layout_prefilter: self.layout_prefilter,
+            boundary_weights: self.boundary_weights.unwrap_or(base.boundary_weights),
+            ..base
         }
     }
 }

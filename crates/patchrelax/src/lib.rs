@@ -23,6 +23,7 @@
 //! | [`settings`] | §1/§12 parameters |
 //! | [`accelerate`] | beyond the talk (issue 12): Nesterov momentum with restart on the §8 fixed-point iteration |
 //! | [`fold`] | beyond the talk (issue 12): fold-free steps, no face turns against its input orientation |
+//! | [`shape`] | shape-preserving modeling mode: span-aware λ\|μ smoothing (`pass_band`, issue 12) |
 //! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!
 //! ```
@@ -57,6 +58,7 @@ pub mod reference;
 pub mod relax;
 pub mod rest;
 pub mod settings;
+pub mod shape;
 pub mod stabilise;
 pub mod star;
 pub mod stencil;

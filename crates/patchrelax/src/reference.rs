@@ -44,6 +44,10 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
         crate::stabilise::tangent::project_motion(&input, &normals, x, s.surface_blend);
         return stats;
     }
+    // Shape-preserving modeling mode: λ|μ pairs of 3D iterations (`shape`).
+    if s.pass_band > 0.0 {
+        return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);
+    }
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
     let mut stats = Stats::start(stencils, rest);

@@ -63,9 +63,15 @@ impl Stats {
     /// true when the stopping tolerance is reached. Frozen vertices are not counted as skipped (they never move by
     /// definition).
     pub(crate) fn record(&mut self, longest_step: f64, unit: f64, skipped: u64, tolerance: Option<f64>) -> bool {
+        self.record_net(longest_step, unit, skipped.saturating_sub(self.frozen_vertices as u64), tolerance)
+    }
+
+    /// [`Stats::record`] with a skipped count that already leaves the frozen vertices out (a compound iteration
+    /// made of sub-runs, `shape`).
+    pub(crate) fn record_net(&mut self, longest_step: f64, unit: f64, skipped: u64, tolerance: Option<f64>) -> bool {
         self.iterations += 1;
         self.last_step = longest_step / unit;
-        self.skipped_updates += skipped.saturating_sub(self.frozen_vertices as u64);
+        self.skipped_updates += skipped;
         self.converged = tolerance.is_some_and(|t| self.last_step <= t);
         self.converged
     }
@@ -142,6 +148,10 @@ pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>,
         let stats = relax_points(stencils, rest, x, &Settings { surface_blend: 0.0, ..s.clone() });
         project_motion(&input, &normals, x, s.surface_blend);
         return stats;
+    }
+    // Shape-preserving modeling mode: λ|μ pairs of 3D iterations (`shape`).
+    if s.pass_band > 0.0 {
+        return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);
     }
     match rest.plan.as_ref() {
         // The kernels index points by the plan's vertex ids without bounds checks: only with the topology the

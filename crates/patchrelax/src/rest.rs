@@ -11,7 +11,7 @@ use crate::plan::Plan;
 use crate::points::{Point, check_points};
 use crate::settings::{Anchor, BoundaryWeights, RestSettings, RotationMode};
 use crate::stabilise::anchor::most_tangential;
-use crate::stabilise::boundary::mirrored_weights;
+use crate::stabilise::boundary::{is_curled, mirrored_weights};
 use crate::stabilise::seams::Seams;
 use crate::star::Star;
 use crate::stencil::Stencils;
@@ -41,6 +41,8 @@ pub struct Rest {
     pub(crate) offset2d: Vec<DVec2>,
     pub(crate) flags: Vec<u8>,
     pub(crate) boundary_rule: BoundaryWeights,
+    /// λ|μ pairs the rest points were filtered with before the precompute (issue 12, `shape.rs`).
+    pub(crate) layout_prefilter: u32,
     /// Literal half-disk weights of boundary stars whose transfer weights are mirrored (per vertex: start in
     /// `half_disk`, or `u32::MAX` when the star uses one set of weights).
     pub(crate) half_disk_start: Vec<u32>,
@@ -75,6 +77,7 @@ impl Rest {
     /// weights), which the rest then owns: every relaxation against it uses them.
     pub fn new<P: Point>(stencils: &Stencils, rest_points: &[P], settings: &RestSettings) -> Result<Self> {
         let points = check_points("rest", rest_points, stencils.len())?;
+        let points = crate::shape::prefiltered_layout(stencils, points, settings.layout_prefilter);
         Self::from_dvec3(stencils, points, settings)
     }
 
@@ -123,6 +126,7 @@ impl Rest {
             offset2d: Vec::with_capacity(n),
             flags: Vec::with_capacity(n),
             boundary_rule: settings.boundary_weights,
+            layout_prefilter: settings.layout_prefilter,
             half_disk_start: Vec::with_capacity(n),
             half_disk: Vec::new(),
             fit: None,
@@ -158,7 +162,7 @@ impl Rest {
     }
 
     /// Weights of the rest-layout transfer term `v − R v̂` of vertex `i`: equal to [`Rest::weights`] except on
-    /// boundary stars with [`BoundaryWeights::Mirrored`].
+    /// boundary stars with [`BoundaryWeights::Mirrored`] (and the curled ones with [`BoundaryWeights::Curled`]).
     pub fn transfer_weights<'a>(&'a self, stencils: &Stencils, i: usize) -> &'a [f64] {
         &self.weights[stencils.ring_offset(i)..stencils.ring_offset(i + 1)]
     }
@@ -206,6 +210,7 @@ impl Rest {
             rotation_mode: self.rotation_mode,
             anchor: self.anchor_rule,
             boundary_weights: self.boundary_rule,
+            layout_prefilter: self.layout_prefilter,
         }
     }
 
@@ -263,9 +268,13 @@ fn vertex_rest(
         return frozen;
     }
     span_weights(&star.chart, &star.degenerate, star.mean_length, w);
-    let half_disk = (boundary && settings.boundary_weights == BoundaryWeights::Mirrored)
-        .then(|| mirrored_weights(&star.chart, &star.degenerate, star.mean_length, w))
-        .flatten();
+    let mirror = boundary
+        && match settings.boundary_weights {
+            BoundaryWeights::Mirrored => true,
+            BoundaryWeights::Curled => is_curled(&star.spokes, w, star.mean_length),
+            BoundaryWeights::HalfDisk => false,
+        };
+    let half_disk = mirror.then(|| mirrored_weights(&star.chart, &star.degenerate, star.mean_length, w)).flatten();
     let offset: DVec3 = star.spokes.iter().zip(w.iter()).map(|(e, w)| *e * *w).sum();
     let offset2d: DVec2 = star.chart.iter().zip(w.iter()).map(|(u, w)| *u * *w).sum();
     let offset2d_raw = offset2d;

@@ -48,10 +48,15 @@ pub enum BoundaryWeights {
     /// The rest-layout transfer of a boundary star uses weights computed on its half-disk chart mirrored across the
     /// boundary (folded back onto the real spokes), which couples boundary loops to the interior; the smoothing
     /// share `(1 − α)` keeps the literal half-disk weights, so boundaries still slide at α = 0.
-    #[default]
     Mirrored,
     /// The half-disk chart's own weights for everything (§4 literally; inward spokes get ~0 weight, A1).
     HalfDisk,
+    /// Mirrored weights only on *curled* boundary stars, whose half-disk rest offset `|v̂|` is more than
+    /// [`crate::stabilise::boundary::CURL`] of their mean spoke (the eye rims that drift, §13: ≈ 0.45); half-disk
+    /// weights elsewhere, e.g. on a flat border, where `v̂ ≈ 0` gives the drift nothing to act on and the half-disk
+    /// weights converge faster (issue 12: clumping K = 100 edge error 0.108 → 0.090, the literal method's).
+    #[default]
+    Curled,
 }
 
 /// What the rest precompute depends on: owned by [`crate::Rest`] (built with it, fixed for its lifetime), so a
@@ -64,8 +69,14 @@ pub struct RestSettings {
     pub rotation_mode: RotationMode,
     /// Anchor spoke rule (default tangential; literal: first).
     pub anchor: Anchor,
-    /// Boundary star weights (default mirrored; literal: half-disk).
+    /// Boundary star weights (default curled; literal: half-disk).
     pub boundary_weights: BoundaryWeights,
+    // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
+    /// Layout prefilter (default 0 = off): the number of Taubin λ|μ pairs (uniform Laplacian, λ ½, μ −0.53,
+    /// boundary vertices kept) the rest points are filtered with before the weights, frames and offsets are
+    /// computed. In modeling mode the rest is the noisy input itself and span-aware weights would keep its jitter as
+    /// intended spacing; the filtered layout keeps the graded spacing and drops the jitter. About the iteration count.
+    pub layout_prefilter: u32,
 }
 
 impl RestSettings {
@@ -128,8 +139,11 @@ impl Named for Acceleration {
 }
 
 impl Named for BoundaryWeights {
-    const NAMES: &'static [(&'static str, Self)] =
-        &[("mirrored", BoundaryWeights::Mirrored), ("halfdisk", BoundaryWeights::HalfDisk)];
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("curled", BoundaryWeights::Curled),
+        ("mirrored", BoundaryWeights::Mirrored),
+        ("halfdisk", BoundaryWeights::HalfDisk),
+    ];
 }
 
 /// The per-run settings of one relaxation (everything the rest precompute does not depend on).
@@ -176,6 +190,11 @@ pub struct Settings {
     /// create (a bent joint), not poses with folds to remove (clumped cloth). 45 keeps the articulation scenario at
     /// the input's inverted-face count.
     pub max_face_turn: Option<f64>,
+    // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
+    /// Pass-band `k_PB ∈ [0, 1)` of span-aware λ|μ smoothing (default 0 = off): when > 0 each iteration is the
+    /// step with `τ` followed by the same step with the inflating `μ = 1 / (k_PB − 1/τ)`, which keeps the volume and
+    /// detail that plain smoothing (α = 0) melts away. 0.1 is Taubin's usual value.
+    pub pass_band: f64,
 }
 
 /// Largest accepted step `τ`. At τ = 1 the Jacobi step replaces each vertex by its target, which leaves the
@@ -200,6 +219,7 @@ impl Default for Settings {
             divergence_guard: true,
             acceleration: Acceleration::Off,
             max_face_turn: None,
+            pass_band: 0.0,
         }
     }
 }
@@ -225,6 +245,7 @@ impl Settings {
         finite("alpha", self.alpha)?;
         finite("surfaceBlend", self.surface_blend)?;
         finite("step", self.step)?;
+        finite("passBand", self.pass_band)?;
         if !(0.0..=1.0).contains(&self.alpha) {
             return Err(Error::BadSetting { name: "alpha", value: self.alpha, reason: "must lie in [0, 1]" });
         }
@@ -237,6 +258,9 @@ impl Settings {
         }
         if self.step <= 0.0 || self.step > MAX_STEP {
             return Err(Error::BadSetting { name: "step", value: self.step, reason: "must lie in (0, 0.9]" });
+        }
+        if !(0.0..1.0).contains(&self.pass_band) {
+            return Err(Error::BadSetting { name: "passBand", value: self.pass_band, reason: "must lie in [0, 1)" });
         }
         if let Some(t) = self.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0)) {
             return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });
