@@ -248,6 +248,8 @@ pub fn comparison_page_with(scenarios: &[Scenario], tables: &[ComparisonTable], 
     md.push_str(extra);
     md.push_str(
         "## Left out / measured but not shown\n\n\
+         * The shape-preserving modeling mode (`--pass-band`, `--layout-prefilter`) and the defaults-vs-literal \
+         comparison are measured notes with their commands in [modeling.md](modeling.md).\n\
          * An annulus whose rings densify geometrically towards the hole was the first edge-flows input. Its grading \
          is nearly conformal, which uniform Laplacian smoothing already preserves, while span-aware smoothing (α 0, \
          3D mode) contracted the circular loops towards the hole; the figure uses straight loops instead.\n\
