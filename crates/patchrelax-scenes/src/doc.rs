@@ -54,7 +54,8 @@ fn summary(r: Option<&MethodResult>) -> String {
 }
 
 /// One sentence naming the best row on a column and how patchrelax's main row compares: against the best other
-/// method when patchrelax leads, with "not met here" when another method is better by more than the 2 % tie margin.
+/// method when patchrelax leads (its main row or a variant row, an option named in the table), with "not met here"
+/// when another method is better by more than the 2 % tie margin.
 fn verdict(t: &ComparisonTable, what: &str, key: impl Fn(&MethodResult) -> Option<f64> + Copy) -> String {
     let (Some(b), Some(m)) = (best(t, key), row(t, METHOD)) else {
         return String::new();
@@ -67,6 +68,16 @@ fn verdict(t: &ComparisonTable, what: &str, key: impl Fn(&MethodResult) -> Optio
             Some((k, r)) => format!("Best {what}: patchrelax ({km:.3}; next {} {k:.3}). ", r.method),
             None => format!("Best {what}: patchrelax ({km:.3}). "),
         };
+    }
+    if ours(b) {
+        // A variant (an option of the method, named in the table) leads: met with that option, not by the defaults.
+        let other = t.rows.iter().filter(|r| !ours(r) && r.method != INPUT && r.error.is_none());
+        let next = other.filter_map(|r| key(r).map(|k| (k, r))).min_by(|a, b| a.0.total_cmp(&b.0));
+        let next = next.map_or(String::new(), |(k, r)| format!("; best other method {} {k:.3}", r.method));
+        return format!(
+            "Best {what}: {} ({kb:.3}{next}): met with that option; the default row gives {km:.3}. ",
+            b.method
+        );
     }
     if km <= kb * 1.02 {
         format!("Best {what}: {} ({kb:.3}), patchrelax {km:.3}: a tie (within 2 %). ", b.method)
