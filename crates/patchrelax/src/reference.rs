@@ -36,14 +36,16 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
 
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
-    // The tangent surface mode maps the motion of the 3D iteration (`stabilise::tangent`).
-    if s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Tangent {
-        let input = x.clone();
-        let normals = input_normals(stencils, rest, x, s);
-        let stats = relax_points(stencils, rest, x, &Settings { surface_blend: 0.0, ..s.clone() });
-        crate::stabilise::tangent::project_motion(&input, &normals, x, s.surface_blend);
-        return stats;
+    // Long runs of the tangent surface mode map the motion of the 3D iteration after the step-damped start
+    // (`stabilise::tangent`).
+    if crate::stabilise::tangent::uses_motion_map(s) {
+        return crate::stabilise::tangent::relax_tangent(stencils, rest, x, s, relax_dispatched, input_normals);
     }
+    relax_dispatched(stencils, rest, x, s)
+}
+
+/// [`relax_points`] without the tangent mode's motion map: λ|μ pairs or the loop.
+fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
     // Shape-preserving modeling mode: λ|μ pairs of 3D iterations (`shape`).
     if s.pass_band > 0.0 {
         return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);

@@ -23,7 +23,7 @@ use crate::rest::Rest;
 use crate::settings::{Settings, SurfaceMode};
 use crate::stabilise::divergence::{Guard, Verdict};
 use crate::stabilise::smoothing::{NO_ROTATION, local_state};
-use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, project_motion, tangent_update};
+use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, relax_tangent, tangent_update, uses_motion_map};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use glam::{DMat3, DQuat, DVec3};
@@ -74,6 +74,19 @@ impl Stats {
         self.skipped_updates += skipped;
         self.converged = tolerance.is_some_and(|t| self.last_step <= t);
         self.converged
+    }
+
+    /// These stats followed by `later`'s (a run continued by another): counts summed, the last step and the
+    /// stopping state from `later`.
+    pub(crate) fn then(self, later: Stats) -> Stats {
+        Stats {
+            iterations: self.iterations + later.iterations,
+            last_step: later.last_step,
+            converged: later.converged,
+            frozen_vertices: self.frozen_vertices,
+            skipped_updates: self.skipped_updates + later.skipped_updates,
+            diverged: self.diverged || later.diverged,
+        }
     }
 
     /// The end of one iteration of either loop, on its result `x` (the real iterate, also with acceleration):
@@ -141,14 +154,16 @@ pub fn has_block_kernels(settings: &Settings) -> bool {
 
 /// The loop on validated f64 points.
 pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
-    // The tangent surface mode maps the motion of the 3D iteration (`stabilise::tangent`).
-    if s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Tangent {
-        let input = x.clone();
-        let normals = reference::input_normals(stencils, rest, x, s);
-        let stats = relax_points(stencils, rest, x, &Settings { surface_blend: 0.0, ..s.clone() });
-        project_motion(&input, &normals, x, s.surface_blend);
-        return stats;
+    // Long runs of the tangent surface mode map the motion of the 3D iteration after the step-damped start
+    // (`stabilise::tangent`).
+    if uses_motion_map(s) {
+        return relax_tangent(stencils, rest, x, s, relax_dispatched, reference::input_normals);
     }
+    relax_dispatched(stencils, rest, x, s)
+}
+
+/// [`relax_points`] without the tangent mode's motion map: λ|μ pairs or the loop (kernels or reference).
+fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
     // Shape-preserving modeling mode: λ|μ pairs of 3D iterations (`shape`).
     if s.pass_band > 0.0 {
         return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);

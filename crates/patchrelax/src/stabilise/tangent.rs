@@ -1,18 +1,23 @@
 //! §13 fix for the surface-constrained mode (table rows β = 0.8 and β = 1, every mesh; the held-out human's hands):
 //! the tangent surface mode. The literal Lift (§7) is neutral along the normal, so on curved meshes the surface
-//! drifts with K; instead each vertex's total motion is kept in the tangent plane it had in the input pose, with a
-//! `(1 − β)` share of its motion along the normal: the 3D iteration runs, and its result `x̃` is mapped to
-//! `x₀ + (I − β n₀n₀ᵀ)(x̃ − x₀)`.
+//! drifts with K; instead the surface share moves each vertex within the tangent plane it had in the input pose and
+//! keeps a `(1 − β)` share of the 3D restoring force along the normal.
 //!
-//! Damping each *step* along the normal instead (`x ← x + τ (I − β n₀n₀ᵀ) d`, this mode until 0.x) has the same
-//! fixed point, but `d` is not a symmetric operator and the damping can push a soft mode out of the unit circle:
-//! on the pawn's open base (free boundary, β 0.7–0.9) an axial stretch grew by ≈ 0.5 % per iteration, from 1e-4
-//! noise as from 0.05, to 0.94 mean edges after 1000 iterations and 9 after 4000. Mapping the motion of a stable
-//! iteration is stable for every K and equal to the per-step damping after one iteration.
+//! Long runs (issue 10 item 6): this step-damped rule `x ← x + τ (I − β n₀n₀ᵀ) d` has the 3D mode's fixed point,
+//! but `d` is not a symmetric operator (per-star weights, mirrored boundaries, pose rotations) and the damping can
+//! push a soft mode out of the unit circle: on the pawn's open base (free boundary, β 0.7–0.9) an axial stretch grew
+//! by ≈ 0.5 % per iteration, from 1e-4 noise as from 0.05, to 0.94 mean edges at K = 1000 and 9 at 4000. Mapping the
+//! total motion of the 3D iteration instead, `x₀ + (I − β n₀n₀ᵀ)(x̃ − x₀)`, is stable for every K but loses the
+//! sliding along the input surface that surface mode is for (the volume scenario's edge error 0.076 → 0.207). So the
+//! first [`STEP_DAMPED_ITERATIONS`] iterations use the step-damped rule (where that growth stays below ≈ 2.7× of a
+//! mode that starts far below the noise) and any further iterations run the 3D iteration from there, mapped onto the
+//! input tangent planes.
 
 use crate::displacement::{Pass, blend};
+use crate::relax::Stats;
 use crate::rest::Rest;
-use crate::settings::Settings;
+use crate::settings::{Settings, SurfaceMode};
+use crate::stencil::Stencils;
 use glam::{DMat3, DVec3};
 
 /// Exponent `k` of the tangent surface mode's normal-offset share `1 − β^k`: the share of the rest offset's normal
@@ -44,6 +49,38 @@ pub(crate) fn tangent_update(
     let rv_s = rotated_frame.map_or(DVec3::ZERO, |m| m * DVec3::new(local.x, local.y, keep * local.z));
     let ds = base - s.alpha * rv_s;
     blend(xi, x3, xi + s.step * (ds - ds.dot(n0) * n0), beta)
+}
+
+/// Iterations of a tangent surface mode run that use the step-damped rule before the motion map takes over.
+pub const STEP_DAMPED_ITERATIONS: u32 = 200;
+
+/// True when a run continues past the step-damped start with the motion map.
+pub(crate) fn uses_motion_map(s: &Settings) -> bool {
+    s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Tangent && s.iterations > STEP_DAMPED_ITERATIONS
+}
+
+/// A long tangent surface mode run: [`STEP_DAMPED_ITERATIONS`] step-damped iterations of `inner` (the loop without
+/// this map), then the remaining ones as 3D iterations from there, whose motion is mapped by [`project_motion`] with
+/// the input's normals (`normals`, from the run's input).
+pub(crate) fn relax_tangent(
+    stencils: &Stencils,
+    rest: &Rest,
+    x: &mut Vec<DVec3>,
+    s: &Settings,
+    inner: fn(&Stencils, &Rest, &mut Vec<DVec3>, &Settings) -> Stats,
+    normals: fn(&Stencils, &Rest, &[DVec3], &Settings) -> Vec<DVec3>,
+) -> Stats {
+    let first = Settings { iterations: STEP_DAMPED_ITERATIONS, ..s.clone() };
+    let n0 = normals(stencils, rest, x, s);
+    let stats = inner(stencils, rest, x, &first);
+    if stats.converged || stats.diverged || stats.iterations < first.iterations {
+        return stats;
+    }
+    let base = x.clone();
+    let more = Settings { iterations: s.iterations - first.iterations, surface_blend: 0.0, ..s.clone() };
+    let later = inner(stencils, rest, x, &more);
+    project_motion(&base, &n0, x, s.surface_blend);
+    stats.then(later)
 }
 
 /// The tangent surface mode's map of a 3D result `x` (relaxed from `input`): each vertex keeps the tangential part
