@@ -74,9 +74,21 @@ SETTINGS = {
         "mask": [0.0 if v % 5 == 0 else 0.25 + 0.75 * (v % 3) / 2 for v in range(49)],
     },
     "smoothing": {"alpha": 0.0, "iterations": 30},
+    # Issue 12's options and issue 10's switches, reached by keyword and checked against the core.
+    "options": {"acceleration": "nesterov", "max_face_turn": 60.0, "iterations": 30, "weld_seams": False},
+    "shape": {"alpha": 0.0, "pass_band": 0.05, "layout_prefilter": 5, "iterations": 10, "divergence_guard": False},
 }
 
-CAMEL = {"surface_blend": "surfaceBlend", "pin_boundary": "pinBoundary", "rotation_mode": "rotationMode"}
+CAMEL = {
+    "surface_blend": "surfaceBlend",
+    "pin_boundary": "pinBoundary",
+    "rotation_mode": "rotationMode",
+    "max_face_turn": "maxFaceTurn",
+    "weld_seams": "weldSeams",
+    "pass_band": "passBand",
+    "layout_prefilter": "layoutPrefilter",
+    "divergence_guard": "divergenceGuard",
+}
 
 
 @pytest.fixture(scope="session", params=[name for name, _ in reference_commands()] or ["none"])

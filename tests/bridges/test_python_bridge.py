@@ -194,3 +194,18 @@ def test_ctrl_c_interrupts_a_long_relax():
     assert elapsed < 2.0, f"KeyboardInterrupt came after {elapsed:.1f} s of an ~4 s run"
     # The relaxer still works (the next call waits for the abandoned run to finish).
     assert relaxer.relax(pose, iterations=2).shape == pose.shape
+
+
+def test_new_options_are_keywords_with_the_core_names(mesh):
+    """Issue 10's and 12's settings reach the core by keyword, show in `settings`, and bad values are refused."""
+    counts, indices, rest, pose = mesh
+    relaxer = patchrelax.Relaxer(counts, indices, rest, acceleration="nesterov", max_face_turn=45.0, pass_band=0.0)
+    s = relaxer.settings
+    assert (s["acceleration"], s["max_face_turn"], s["weld_seams"], s["divergence_guard"]) == ("nesterov", 45.0, True, True)
+    assert "diverged" in (relaxer.relax(pose), relaxer.stats)[1]
+    plain = patchrelax.Relaxer(counts, indices, rest).relax(pose)
+    assert np.max(np.abs(relaxer.relax(pose) - plain)) > 1e-6  # the options change the result
+    with pytest.raises(ValueError, match="acceleration must be one of"):
+        patchrelax.Relaxer(counts, indices, rest, acceleration="fast")
+    with pytest.raises(ValueError, match="passBand"):
+        relaxer.relax(pose, pass_band=1.5)

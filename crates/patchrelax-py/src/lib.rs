@@ -69,6 +69,13 @@ fn apply_settings(r: &mut RestSettings, s: &mut Settings, kwargs: Option<&Bound<
             "anchor" => r.anchor = named(&key, &value)?,
             "surface_mode" => s.surface_mode = named(&key, &value)?,
             "boundary_weights" => r.boundary_weights = named(&key, &value)?,
+            "layout_prefilter" => r.layout_prefilter = value.extract()?,
+            "rotation_smoothing" => s.rotation_smoothing = value.extract()?,
+            "weld_seams" => s.weld_seams = value.extract()?,
+            "divergence_guard" => s.divergence_guard = value.extract()?,
+            "acceleration" => s.acceleration = named(&key, &value)?,
+            "max_face_turn" => s.max_face_turn = value.extract()?,
+            "pass_band" => s.pass_band = value.extract()?,
             other => return Err(PyTypeError::new_err(format!("unknown setting {other:?}"))),
         }
     }
@@ -202,7 +209,9 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 /// Relaxes poses of one mesh against its rest pose: `Relaxer(counts, indices, rest, **settings)`, then
 /// `relaxer.relax(points, **overrides)` per frame. Settings: iterations, alpha, surface_blend, step,
 /// pin_boundary, rotation_mode ('frames'|'fit'), anchor ('tangential'|'first'), surface_mode ('tangent'|'lift'),
-/// boundary_weights ('curled'|'mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None).
+/// boundary_weights ('curled'|'mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None),
+/// rotation_smoothing, weld_seams, divergence_guard (bools), acceleration ('off'|'nesterov'), max_face_turn
+/// (degrees or None), pass_band (float), layout_prefilter (int).
 ///
 /// One Relaxer may be used from several threads: calls run one at a time (each with the GIL released), so
 /// threads relaxing different frames with one relaxer get the same answers as one thread would.
@@ -287,6 +296,13 @@ impl Relaxer {
         d.set_item("boundary_weights", r.boundary_weights.name())?;
         d.set_item("tolerance", s.tolerance)?;
         d.set_item("mask", s.mask.clone())?;
+        d.set_item("layout_prefilter", r.layout_prefilter)?;
+        d.set_item("rotation_smoothing", s.rotation_smoothing)?;
+        d.set_item("weld_seams", s.weld_seams)?;
+        d.set_item("divergence_guard", s.divergence_guard)?;
+        d.set_item("acceleration", s.acceleration.name())?;
+        d.set_item("max_face_turn", s.max_face_turn)?;
+        d.set_item("pass_band", s.pass_band)?;
         Ok(d)
     }
 
