@@ -3,6 +3,10 @@
 //! reference for the defaults, the literal method and each single stabilisation switched off.
 //! `cargo run --release -p patchrelax-scenes --example literal`.
 
+/// The core's `tests/data/` reader (one usda mesh parser for tests and examples).
+#[path = "../../patchrelax/tests/common/mod.rs"]
+mod common;
+
 use glam::{DQuat, DVec3};
 use patchrelax::metrics::edge_length_error;
 use patchrelax::{Anchor, BoundaryWeights, Rest, RestSettings, Settings, Stencils, SurfaceMode, relax};
@@ -18,29 +22,6 @@ struct Case {
     truth: Vec<DVec3>,
     rs: RestSettings,
     s: Settings,
-}
-
-fn parse(text: &str) -> (Vec<i32>, Vec<i32>, Vec<DVec3>) {
-    let array = |key: &str| -> &str {
-        let start = text.find(key).unwrap();
-        let eq = start + text[start..].find('=').unwrap();
-        let open = eq + text[eq..].find('[').unwrap();
-        let close = open + text[open..].find(']').unwrap();
-        &text[open + 1..close]
-    };
-    let ints = |s: &str| -> Vec<i32> {
-        s.split(',').map(|t| t.trim()).filter(|t| !t.is_empty()).map(|t| t.parse().unwrap()).collect()
-    };
-    let f: Vec<f64> = array("point3f[] points")
-        .split([',', '(', ')'])
-        .filter(|t| !t.trim().is_empty())
-        .map(|t| t.trim().parse().unwrap())
-        .collect();
-    (
-        ints(array("int[] faceVertexCounts")),
-        ints(array("int[] faceVertexIndices")),
-        f.chunks(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect(),
-    )
 }
 
 fn twist(points: &[DVec3], degrees: f64) -> Vec<DVec3> {
@@ -153,13 +134,13 @@ fn main() {
         }
     }
     let meshes = [
-        ("suzanne_cc0", include_str!("../../../tests/data/suzanne_cc0.usda")),
-        ("suzanne_cc1", include_str!("../../../tests/data/suzanne_cc1.usda")),
-        ("pawn", include_str!("../../../tests/data/osd_catmark_pawn.usda")),
-        ("bunny", include_str!("../../../tests/data/bunny_npm.usda")),
+        ("suzanne_cc0", "suzanne_cc0.usda"),
+        ("suzanne_cc1", "suzanne_cc1.usda"),
+        ("pawn", "osd_catmark_pawn.usda"),
+        ("bunny", "bunny_npm.usda"),
     ];
-    for (name, text) in meshes {
-        let (counts, indices, rest) = parse(text);
+    for (name, file) in meshes {
+        let common::Mesh { counts, indices, points: rest } = common::read_usda(file);
         let st = Stencils::from_polygons(&counts, &indices, rest.len()).unwrap();
         let pose = noisy(&st, &rest, 0.05, 11);
         for (beta, pin) in [(0.0, false), (0.0, true), (0.8, true)] {

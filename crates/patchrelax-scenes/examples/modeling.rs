@@ -2,6 +2,10 @@
 //! `volume` and a noisy Suzanne (tests/data/suzanne_cc1.usda with normal + tangential noise, rest = the noisy mesh):
 //! `cargo run --release -p patchrelax-scenes --example modeling [PASS_BAND ...]`.
 
+/// The core's `tests/data/` reader (one usda mesh parser for tests and examples).
+#[path = "../../patchrelax/tests/common/mod.rs"]
+mod common;
+
 use glam::DVec3;
 use patchrelax::baselines::{TaubinParams, smooth_taubin};
 use patchrelax::metrics::{signed_volume, span_variation};
@@ -12,25 +16,7 @@ use patchrelax_scenes::{Scenario, Size, edge_flows, volume};
 /// Noisy Suzanne: level-1 Catmull-Clark Suzanne, Gaussian noise of 0.3 mean edge lengths along the vertex normal and
 /// 0.1 in the tangent plane; rest = pose = the noisy mesh; ground truth = the clean mesh.
 fn suzanne() -> Scenario {
-    let text = include_str!("../../../tests/data/suzanne_cc1.usda");
-    let array = |key: &str| -> &str {
-        let start = text.find(key).unwrap();
-        let eq = start + text[start..].find('=').unwrap();
-        let open = eq + text[eq..].find('[').unwrap();
-        let close = open + text[open..].find(']').unwrap();
-        &text[open + 1..close]
-    };
-    let ints = |s: &str| -> Vec<i32> {
-        s.split(',').map(|t| t.trim()).filter(|t| !t.is_empty()).map(|t| t.parse().unwrap()).collect()
-    };
-    let floats: Vec<f64> = array("point3f[] points")
-        .split([',', '(', ')'])
-        .filter(|t| !t.trim().is_empty())
-        .map(|t| t.trim().parse().unwrap())
-        .collect();
-    let counts = ints(array("int[] faceVertexCounts"));
-    let indices = ints(array("int[] faceVertexIndices"));
-    let clean: Vec<DVec3> = floats.chunks(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
+    let common::Mesh { counts, indices, points: clean } = common::read_usda("suzanne_cc1.usda");
     let mut normals = vec![DVec3::ZERO; clean.len()];
     let mut at = 0;
     for &c in &counts {
