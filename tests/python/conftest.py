@@ -37,6 +37,14 @@ SETTINGS = {
     "pinSubset": Sdf.ValueTypeNames.Token,
     "envelope": Sdf.ValueTypeNames.Double,
     "tolerance": Sdf.ValueTypeNames.Double,
+    "acceleration": Sdf.ValueTypeNames.Token,
+    "maxFaceTurn": Sdf.ValueTypeNames.Double,
+    "passBand": Sdf.ValueTypeNames.Double,
+    "layoutPrefilter": Sdf.ValueTypeNames.Int,
+    "boundaryWeights": Sdf.ValueTypeNames.Token,
+    "rotationSmoothing": Sdf.ValueTypeNames.Bool,
+    "weldSeams": Sdf.ValueTypeNames.Bool,
+    "divergenceGuard": Sdf.ValueTypeNames.Bool,
 }
 
 # Real third-party meshes shipped with the repository (credits and licences in tests/data/README.md).

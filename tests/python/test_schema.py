@@ -1,9 +1,11 @@
 """PatchRelaxAPI is a codeless schema that Pixar's USD registers from schemas/ (PXR_PLUGINPATH_NAME)."""
 
+import json
 from pathlib import Path
 
+import numpy as np
 import pytest
-from conftest import API, REPO, SETTINGS
+from conftest import API, REPO, SETTINGS, build_simple, grid_pose, grid_rest, grid_topology, vec3f
 from pxr import Plug, Sdf, Usd, UsdGeom
 
 SCHEMAS = REPO / "schemas"
@@ -21,6 +23,16 @@ FALLBACKS = {
     "restAttr": "primvars:rest",
     "maskPrimvar": "",
     "pinSubset": "",
+    "tolerance": 0.0,
+    # issue 12: the core's defaults
+    "acceleration": "off",
+    "maxFaceTurn": 0.0,  # off
+    "passBand": 0.0,  # off
+    "layoutPrefilter": 0,  # off
+    "boundaryWeights": "curled",
+    "rotationSmoothing": True,
+    "weldSeams": True,
+    "divergenceGuard": True,
 }
 
 
@@ -79,6 +91,10 @@ def test_allowed_tokens(stage):
         "frames", "fit"]
     assert list(prim.GetAttribute("patchRelax:layout").GetMetadata("allowedTokens")) == [
         "current", "restPrim", "restTime", "restAttr"]
+    assert list(prim.GetAttribute("patchRelax:acceleration").GetMetadata("allowedTokens")) == [
+        "off", "nesterov"]
+    assert list(prim.GetAttribute("patchRelax:boundaryWeights").GetMetadata("allowedTokens")) == [
+        "curled", "mirrored", "halfdisk"]
 
 
 def test_rest_prim_is_a_relationship(stage):
@@ -116,3 +132,112 @@ def test_generated_schema_matches_source():
             assert (prop.typeName, prop.variability) == (other.typeName, other.variability), name
             assert prop.default == other.default, name
             assert prop.GetInfo("allowedTokens") == other.GetInfo("allowedTokens"), name
+
+
+# ---------------------------------------------------------------- issue 12 options: the attribute = its flag
+
+# Schema attribute -> (authored value, the `relax` flags that say the same, the `core` settings that say the
+# same, whether the attribute changes this scene's result). The scene: a noisy, bent 5x5 grid restored to the
+# rest in primvars:rest (alpha 1), or smoothed in modeling mode (alpha 0, for the pass band and the prefilter).
+ISSUE12 = {
+    "acceleration": ("nesterov", ["--acceleration", "nesterov"], {"acceleration": "nesterov"}, True),
+    "maxFaceTurn": (45.0, ["--max-face-turn", "45"], {"maxFaceTurn": 45.0}, True),
+    "passBand": (0.1, ["--pass-band", "0.1"], {"passBand": 0.1}, True),
+    "layoutPrefilter": (3, ["--layout-prefilter", "3"], {"layoutPrefilter": 3}, True),
+    "boundaryWeights": ("mirrored", ["--boundary-weights", "mirrored"], {"boundaryWeights": "mirrored"}, True),
+    # No flag: the attribute is the only way from a stage (the core's JSON is the reference).
+    "rotationSmoothing": (False, [], {"rotationSmoothing": False}, True),
+    # No seams and no divergence on this grid: the result cannot show them, the report must.
+    "weldSeams": (False, [], {"weldSeams": False}, False),
+    "divergenceGuard": (False, [], {"divergenceGuard": False}, False),
+}
+MODELING = {"passBand", "layoutPrefilter"}
+
+
+def issue12_scene(path, modeling, **settings):
+    """A grid whose two frames are the rest bent and shaken hard (faces turn past 45 degrees), the rest in
+    primvars:rest; `modeling`: layout current and alpha 0 instead."""
+    rest = grid_rest()
+    rng = np.random.default_rng(7)
+    samples = {t: (grid_pose(rest, 3 * t) + rng.normal(scale=0.35, size=rest.shape)).astype(np.float32)
+               for t in (1, 2)}
+    layout = {"layout": "current", "alpha": 0.0} if modeling else {"layout": "restAttr"}
+    src = build_simple(path, samples=samples, iterations=12, **layout, **settings)
+    if not modeling:
+        stage = Usd.Stage.Open(str(src))
+        mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Root/grid"))
+        UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
+            "rest", Sdf.ValueTypeNames.Point3fArray, UsdGeom.Tokens.vertex).Set(vec3f(rest))
+        stage.Save()
+    return src, rest, samples
+
+
+def relaxed_samples(cli, src, out, *flags):
+    cli.ok("relax", src, "-o", out, "--report", out.with_suffix(".json"), *flags)
+    layer = Sdf.Layer.OpenAsAnonymous(str(out))
+    path = Sdf.Path("/Root/grid.points")
+    got = {t: np.asarray(layer.QueryTimeSample(path, t), dtype=np.float32)
+           for t in layer.ListTimeSamplesForPath(path)}
+    report = json.loads(out.with_suffix(".json").read_text())
+    return got, report["prims"][0]["settings"]
+
+
+@pytest.mark.parametrize("name", sorted(ISSUE12))
+def test_issue12_attribute_gives_the_points_of_its_flag(cli, tmp_path, name):
+    value, flags, core_settings, visible = ISSUE12[name]
+    modeling = name in MODELING
+    authored, rest, samples = issue12_scene(tmp_path / "authored.usda", modeling, **{name: value})
+    plain, _, _ = issue12_scene(tmp_path / "plain.usda", modeling)
+    out = tmp_path / "out"
+    out.mkdir()
+    from_schema, recorded = relaxed_samples(cli, authored, out / "schema.usda")
+    default, _ = relaxed_samples(cli, plain, out / "default.usda")
+    assert sorted(from_schema) == [1.0, 2.0]
+    assert recorded[name] == value, recorded  # the report records the authored value
+    if flags:
+        from_flag, _ = relaxed_samples(cli, plain, out / "flag.usda", *flags)
+        for t in from_schema:
+            np.testing.assert_array_equal(from_schema[t], from_flag[t])  # bit for bit
+    counts, indices = grid_topology()
+    for t, pose in samples.items():
+        want = cli.core(counts, indices, pose if modeling else rest, pose, iterations=12,
+                        alpha=0.0 if modeling else 1.0, **core_settings)
+        np.testing.assert_allclose(from_schema[t], want, rtol=1e-6, atol=1e-6 * float(np.abs(want).max()))
+        if visible:
+            assert np.abs(from_schema[t] - default[t]).max() > 1e-4, f"{name} changed nothing"
+
+
+@pytest.mark.parametrize("name, bad, words", [
+    ("acceleration", "chebyshev", ['unknown acceleration "chebyshev"', '"off", "nesterov"']),
+    ("boundaryWeights", "halfDisk", ['unknown boundary weights "halfDisk"', '"halfdisk"']),
+    ("maxFaceTurn", -45.0, ["-45 must lie in (0, 180] degrees"]),
+    ("passBand", 1.0, ["1 must lie in [0, 1)"]),
+    ("layoutPrefilter", -2, ["-2 is not a valid number of smoothing pairs"]),
+])
+def test_issue12_bad_attribute_is_refused_naming_prim_and_attribute(cli, tmp_path, name, bad, words):
+    src, _, _ = issue12_scene(tmp_path / "bad.usda", False, **{name: bad})
+    out = tmp_path / "out.usda"
+    r = cli.run("relax", src, "-o", out)
+    assert r.returncode != 0 and not out.exists()
+    line = r.stderr.strip()
+    assert "\n" not in line and f"/Root/grid.patchRelax:{name}: " in line, line
+    for w in words:
+        assert w in line, line
+    # The flag for the same setting wins: the bad authored value is not read.
+    flag = {"acceleration": ["--acceleration", "off"], "boundaryWeights": ["--boundary-weights", "curled"],
+            "maxFaceTurn": ["--max-face-turn", "90"], "passBand": ["--pass-band", "0"],
+            "layoutPrefilter": ["--layout-prefilter", "0"]}[name]
+    cli.ok("relax", src, "-o", out, *flag)
+
+
+def test_literal_flag_does_not_read_the_stabilisation_attributes(cli, tmp_path):
+    """--literal is the talk's method: authored boundaryWeights/rotationSmoothing/weldSeams/divergenceGuard are
+    not read (the literal values apply), the other issue 12 attributes are."""
+    stab = {"boundaryWeights": "mirrored", "rotationSmoothing": True, "weldSeams": True, "divergenceGuard": True}
+    src, rest, samples = issue12_scene(tmp_path / "a.usda", False, maxFaceTurn=60.0, **stab)
+    plain, _, _ = issue12_scene(tmp_path / "b.usda", False)
+    got, recorded = relaxed_samples(cli, src, tmp_path / "a_out.usda", "--literal")
+    want, _ = relaxed_samples(cli, plain, tmp_path / "b_out.usda", "--literal", "--max-face-turn", "60")
+    assert recorded["maxFaceTurn"] == 60.0 and recorded["boundaryWeights"] is None, recorded
+    for t in got:
+        np.testing.assert_array_equal(got[t], want[t])

@@ -24,12 +24,25 @@
 //! | `patchRelax:pinSubset` | token | `""` (no pinned subset) |
 //! | `patchRelax:tolerance` | double | 0 (off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
+//! | `patchRelax:acceleration` | token `off`/`nesterov` | `off` |
+//! | `patchRelax:maxFaceTurn` | double, degrees in (0, 180] | 0 (off: no fold-free limit) |
+//! | `patchRelax:passBand` | double in [0, 1) | 0 (off: plain smoothing) |
+//! | `patchRelax:layoutPrefilter` | int | 0 (off) |
+//! | `patchRelax:boundaryWeights` | token `curled`/`mirrored`/`halfdisk` | `curled` |
+//! | `patchRelax:rotationSmoothing` | bool | true |
+//! | `patchRelax:weldSeams` | bool | true |
+//! | `patchRelax:divergenceGuard` | bool | true |
+//!
+//! The last four are stabilisation fixes the talk does not have: with `--literal` (the talk's method) they are not
+//! read, and take the literal values (`halfdisk`, false, false, false) unless a command-line flag names them.
+//! The enum tokens are the core's names (`patchrelax::Named`), the ones the CLI, recipes, C++ and Python use; a
+//! value outside an attribute's range is refused naming the prim and the attribute, with the core's reason.
 
 use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
-use patchrelax::{Named, RotationMode};
+use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
 pub const IDENTITY_LAYOUT: &str = "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so \
@@ -95,21 +108,30 @@ pub struct PrimSettings {
     /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
     /// false: the stabilised production defaults.
     pub literal: bool,
-    // Faster convergence and fold-free steps (issue 12): command line only, no schema attribute yet.
-    /// `--acceleration`: the core's `Settings::acceleration` (default off).
-    pub acceleration: patchrelax::Acceleration,
-    /// `--max-face-turn DEG`: the core's `Settings::max_face_turn` (default none: off).
+    // Faster convergence and fold-free steps (issue 12).
+    /// `patchRelax:acceleration` / `--acceleration`: the core's `Settings::acceleration` (default off).
+    pub acceleration: Acceleration,
+    /// `patchRelax:maxFaceTurn` / `--max-face-turn DEG`: the core's `Settings::max_face_turn`; `None` (the
+    /// schema's 0): off.
     pub max_face_turn: Option<f64>,
-    // --- shape-preserving modeling mode (issue 12); command line only, no schema attribute yet ---
-    /// `--pass-band K`: span-aware λ|μ smoothing with Taubin's pass-band `k_PB` (`patchrelax::Settings::pass_band`);
-    /// 0: off.
+    // --- shape-preserving modeling mode (issue 12) ---
+    /// `patchRelax:passBand` / `--pass-band K`: span-aware λ|μ smoothing with Taubin's pass-band `k_PB`
+    /// (`patchrelax::Settings::pass_band`); 0: off.
     pub pass_band: f64,
-    /// `--layout-prefilter N`: Taubin λ|μ pairs applied to the rest before its precompute
-    /// (`patchrelax::RestSettings::layout_prefilter`); 0: off.
+    /// `patchRelax:layoutPrefilter` / `--layout-prefilter N`: Taubin λ|μ pairs applied to the rest before its
+    /// precompute (`patchrelax::RestSettings::layout_prefilter`); 0: off.
     pub layout_prefilter: u32,
-    /// `--boundary-weights`: the boundary star weights (`patchrelax::RestSettings::boundary_weights`); `None`: the
-    /// default (curled; half-disk with `--literal`).
-    pub boundary_weights: Option<patchrelax::BoundaryWeights>,
+    // --- stabilisation fixes beyond the talk: `None` is the mode's default (the stabilised one; the talk's with
+    // `--literal`, which does not read their attributes) ---
+    /// `patchRelax:boundaryWeights` / `--boundary-weights`: the boundary star weights
+    /// (`patchrelax::RestSettings::boundary_weights`); `None`: curled (half-disk with `--literal`).
+    pub boundary_weights: Option<BoundaryWeights>,
+    /// `patchRelax:rotationSmoothing` (`patchrelax::Settings::rotation_smoothing`); `None`: on (off with `--literal`).
+    pub rotation_smoothing: Option<bool>,
+    /// `patchRelax:weldSeams` (`patchrelax::Settings::weld_seams`); `None`: on (off with `--literal`).
+    pub weld_seams: Option<bool>,
+    /// `patchRelax:divergenceGuard` (`patchrelax::Settings::divergence_guard`); `None`: on (off with `--literal`).
+    pub divergence_guard: Option<bool>,
 }
 
 impl Default for PrimSettings {
@@ -131,11 +153,14 @@ impl Default for PrimSettings {
             envelope: 1.0,
             tolerance: 0.0,
             literal: false,
-            acceleration: patchrelax::Acceleration::Off,
+            acceleration: Acceleration::Off,
             max_face_turn: None,
             pass_band: 0.0,
             layout_prefilter: 0,
             boundary_weights: None,
+            rotation_smoothing: None,
+            weld_seams: None,
+            divergence_guard: None,
         }
     }
 }
@@ -170,12 +195,12 @@ pub struct Overrides {
     pub rest: Option<RestOverride>,
     pub literal: Option<bool>,
     // Faster convergence and fold-free steps (issue 12).
-    pub acceleration: Option<patchrelax::Acceleration>,
+    pub acceleration: Option<Acceleration>,
     pub max_face_turn: Option<f64>,
     // --- shape-preserving modeling mode (issue 12) ---
     pub pass_band: Option<f64>,
     pub layout_prefilter: Option<u32>,
-    pub boundary_weights: Option<patchrelax::BoundaryWeights>,
+    pub boundary_weights: Option<BoundaryWeights>,
 }
 
 impl PrimSettings {
@@ -193,7 +218,7 @@ impl PrimSettings {
         let o = overrides;
         let mut s = PrimSettings::default();
         if o.iterations.is_none()
-            && let Some(v) = reader.int("iterations")?
+            && let Some(v) = reader.int("iterations", "iteration count")?
         {
             s.iterations = v;
         }
@@ -220,12 +245,7 @@ impl PrimSettings {
         if o.rotation_mode.is_none()
             && let Some(v) = reader.token("rotationMode")?
         {
-            s.rotation_mode = parse_rotation_mode(&v).ok_or_else(|| {
-                reader.bad(
-                    "rotationMode",
-                    format!("unknown rotation mode \"{v}\" (allowed: {})", RotationMode::choices()),
-                )
-            })?;
+            s.rotation_mode = reader.named("rotationMode", "rotation mode", &v)?;
         }
         if o.rest.is_none()
             && let Some(v) = reader.token("layout")?
@@ -263,6 +283,7 @@ impl PrimSettings {
         {
             s.tolerance = v;
         }
+        s.read_issue12(&reader, o)?;
         if o.rest.is_some() {
             return Ok(s);
         }
@@ -281,6 +302,48 @@ impl PrimSettings {
             }
         }
         Ok(s)
+    }
+
+    /// The options of issue 12 (acceleration, fold-free steps, shape-preserving smoothing, the stabilisation
+    /// switches), each range-checked here with the core's rule so the error names the attribute.
+    fn read_issue12(&mut self, reader: &Reader, o: &Overrides) -> Result<()> {
+        if o.acceleration.is_none()
+            && let Some(v) = reader.token("acceleration")?
+        {
+            self.acceleration = reader.named("acceleration", "acceleration", &v)?;
+        }
+        if o.max_face_turn.is_none()
+            && let Some(v) = reader.double("maxFaceTurn")?
+        {
+            // 0 is the schema's "off"; anything else must be a turn the core accepts.
+            self.max_face_turn = (v != 0.0).then_some(v);
+            let s = patchrelax::Settings { max_face_turn: self.max_face_turn, ..patchrelax::Settings::default() };
+            reader.in_range("maxFaceTurn", &s)?;
+        }
+        if o.pass_band.is_none()
+            && let Some(v) = reader.double("passBand")?
+        {
+            self.pass_band = v;
+            reader.in_range("passBand", &patchrelax::Settings { pass_band: v, ..patchrelax::Settings::default() })?;
+        }
+        if o.layout_prefilter.is_none()
+            && let Some(v) = reader.int("layoutPrefilter", "number of smoothing pairs")?
+        {
+            self.layout_prefilter = v;
+        }
+        // The talk's method has none of the stabilisation fixes: --literal does not read their attributes.
+        if o.literal == Some(true) {
+            return Ok(());
+        }
+        if o.boundary_weights.is_none()
+            && let Some(v) = reader.token("boundaryWeights")?
+        {
+            self.boundary_weights = Some(reader.named("boundaryWeights", "boundary weights", &v)?);
+        }
+        self.rotation_smoothing = reader.bool("rotationSmoothing")?;
+        self.weld_seams = reader.bool("weldSeams")?;
+        self.divergence_guard = reader.bool("divergenceGuard")?;
+        Ok(())
     }
 
     /// Apply command-line overrides. A rest override also selects the matching layout.
@@ -370,6 +433,7 @@ impl PrimSettings {
 
     /// The core settings (without the mask, which the processor reads from the mesh).
     pub fn core(&self) -> patchrelax::Settings {
+        let base = if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() };
         patchrelax::Settings {
             iterations: self.iterations,
             alpha: self.alpha,
@@ -381,7 +445,10 @@ impl PrimSettings {
             acceleration: self.acceleration,
             max_face_turn: self.max_face_turn,
             pass_band: self.pass_band,
-            ..if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() }
+            rotation_smoothing: self.rotation_smoothing.unwrap_or(base.rotation_smoothing),
+            weld_seams: self.weld_seams.unwrap_or(base.weld_seams),
+            divergence_guard: self.divergence_guard.unwrap_or(base.divergence_guard),
+            ..base
         }
     }
 
@@ -469,7 +536,8 @@ impl Reader<'_> {
         Error::attribute(&self.input.file, self.path, &format!("patchRelax:{name}"), reason)
     }
 
-    fn int(&self, name: &str) -> Result<Option<u32>> {
+    /// A whole number from 0 to `u32::MAX`; `what` names it in the error (e.g. "iteration count").
+    fn int(&self, name: &str, what: &str) -> Result<Option<u32>> {
         let Some(v) = self.value(name)? else { return Ok(None) };
         let i: i64 = match v {
             Value::Int(i) => i as i64,
@@ -479,7 +547,7 @@ impl Reader<'_> {
             Value::Uchar(i) => i as i64,
             other => return Err(self.bad(name, format!("expected an int, found {}", type_of(&other)))),
         };
-        u32::try_from(i).map(Some).map_err(|_| self.bad(name, format!("{i} is not a valid iteration count")))
+        u32::try_from(i).map(Some).map_err(|_| self.bad(name, format!("{i} is not a valid {what}")))
     }
 
     fn double(&self, name: &str) -> Result<Option<f64>> {
@@ -510,6 +578,19 @@ impl Reader<'_> {
             Some(Value::Int(i)) if i == 0 || i == 1 => Ok(Some(i == 1)),
             Some(other) => Err(self.bad(name, format!("expected a bool, found {}", type_of(&other)))),
         }
+    }
+
+    /// The core's value named by token `v` (its `Named` table); `what` names the setting in the error.
+    fn named<T: Named>(&self, name: &str, what: &str, v: &str) -> Result<T> {
+        T::parse(v).ok_or_else(|| self.bad(name, format!("unknown {what} \"{v}\" (allowed: {})", T::choices())))
+    }
+
+    /// The core's range check of the one setting `s` holds away from its defaults, as an error naming the attribute.
+    fn in_range(&self, name: &str, s: &patchrelax::Settings) -> Result<()> {
+        s.validate(0).map_err(|e| match e {
+            patchrelax::Error::BadSetting { value, reason, .. } => self.bad(name, format!("{value} {reason}")),
+            other => self.bad(name, other.to_string()),
+        })
     }
 
     fn token(&self, name: &str) -> Result<Option<String>> {
@@ -543,6 +624,123 @@ mod tests {
         assert!(msg.contains("identity") && msg.contains("alpha below 1") && !msg.contains("--"), "{msg}");
         assert!(PrimSettings { alpha: 0.0, ..s.clone() }.check("f", "/m").is_ok());
         assert!(PrimSettings { iterations: 0, ..PrimSettings::default() }.check("f", "/m").is_err());
+    }
+
+    /// The settings `patchrelax relax` would read from a one-mesh stage authoring `attrs` (usda lines), with
+    /// `overrides`; the stage is written to a temporary folder and opened with openusd.
+    fn read_authored(tag: &str, attrs: &str, overrides: &Overrides) -> Result<PrimSettings> {
+        let dir = std::env::temp_dir().join(format!("patchrelax-schema-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("in.usda");
+        let text = format!("#usda 1.0\ndef Mesh \"m\" (prepend apiSchemas = [\"PatchRelaxAPI\"])\n{{\n{attrs}\n}}\n");
+        std::fs::write(&file, text).unwrap();
+        let input = crate::read::open(&file).unwrap();
+        let prim = input.prim("/m").unwrap();
+        let out = PrimSettings::read_except(&input, &prim, overrides).map(|mut s| {
+            s.apply(overrides);
+            s
+        });
+        std::fs::remove_dir_all(&dir).unwrap();
+        out
+    }
+
+    #[test]
+    fn issue12_attributes_are_read_and_reach_the_core() {
+        let attrs = r#"
+            uniform token patchRelax:acceleration = "nesterov"
+            uniform double patchRelax:maxFaceTurn = 45
+            uniform double patchRelax:passBand = 0.1
+            uniform int patchRelax:layoutPrefilter = 7
+            uniform token patchRelax:boundaryWeights = "mirrored"
+            uniform bool patchRelax:rotationSmoothing = 0
+            uniform bool patchRelax:weldSeams = 0
+            uniform bool patchRelax:divergenceGuard = 0"#;
+        let s = read_authored("all", attrs, &Overrides::default()).unwrap();
+        let (core, rest) = (s.core(), s.rest());
+        assert_eq!((core.acceleration, core.max_face_turn, core.pass_band), (Acceleration::Nesterov, Some(45.0), 0.1));
+        assert_eq!((rest.layout_prefilter, rest.boundary_weights), (7, BoundaryWeights::Mirrored));
+        assert!(!core.rotation_smoothing && !core.weld_seams && !core.divergence_guard);
+        // Everything else keeps the stabilised defaults.
+        let d = patchrelax::Settings::default();
+        assert_eq!((core.surface_mode, rest.anchor), (d.surface_mode, patchrelax::RestSettings::default().anchor));
+
+        // Unauthored: the schema fallbacks, which are the core's defaults.
+        let none = read_authored("none", "", &Overrides::default()).unwrap();
+        assert_eq!(none, PrimSettings::default());
+        assert_eq!((none.core(), none.rest()), (d, patchrelax::RestSettings::default()));
+        // maxFaceTurn 0 is off.
+        let off = read_authored("off", "uniform double patchRelax:maxFaceTurn = 0", &Overrides::default()).unwrap();
+        assert_eq!(off.core().max_face_turn, None);
+    }
+
+    #[test]
+    fn flags_override_the_issue12_attributes_and_literal_skips_the_stabilisers() {
+        let attrs = r#"
+            uniform token patchRelax:acceleration = "nesterov"
+            uniform double patchRelax:maxFaceTurn = -5
+            uniform double patchRelax:passBand = 3
+            uniform int patchRelax:layoutPrefilter = -1
+            uniform token patchRelax:boundaryWeights = "mirrored"
+            uniform bool patchRelax:weldSeams = 1"#;
+        let o = Overrides {
+            acceleration: Some(Acceleration::Off),
+            max_face_turn: Some(30.0),
+            pass_band: Some(0.05),
+            layout_prefilter: Some(2),
+            ..Overrides::default()
+        };
+        // A bad authored value under an override is not read, so not an error.
+        let s = read_authored("over", attrs, &o).unwrap();
+        assert_eq!(
+            (s.acceleration, s.max_face_turn, s.pass_band, s.layout_prefilter),
+            (Acceleration::Off, Some(30.0), 0.05, 2)
+        );
+        assert_eq!((s.boundary_weights, s.weld_seams), (Some(BoundaryWeights::Mirrored), Some(true)));
+        // --literal: the stabilisation attributes are not read; the talk's values apply, unless a flag names one.
+        let lit = Overrides { literal: Some(true), boundary_weights: Some(BoundaryWeights::Curled), ..o };
+        let s = read_authored("literal", attrs, &lit).unwrap();
+        assert_eq!((s.weld_seams, s.core().weld_seams, s.core().divergence_guard), (None, false, false));
+        assert_eq!(s.rest().boundary_weights, BoundaryWeights::Curled);
+        assert_eq!(s.rest().anchor, patchrelax::Anchor::First);
+    }
+
+    #[test]
+    fn bad_issue12_values_name_the_prim_and_the_attribute() {
+        let cases = [
+            (
+                r#"uniform token patchRelax:acceleration = "chebyshev""#,
+                "patchRelax:acceleration",
+                "unknown acceleration \"chebyshev\" (allowed: \"off\", \"nesterov\")",
+            ),
+            (
+                "uniform double patchRelax:maxFaceTurn = -45",
+                "patchRelax:maxFaceTurn",
+                "-45 must lie in (0, 180] degrees",
+            ),
+            (
+                "uniform double patchRelax:maxFaceTurn = 200",
+                "patchRelax:maxFaceTurn",
+                "200 must lie in (0, 180] degrees",
+            ),
+            ("uniform double patchRelax:passBand = 1", "patchRelax:passBand", "1 must lie in [0, 1)"),
+            ("uniform double patchRelax:passBand = -0.1", "patchRelax:passBand", "-0.1 must lie in [0, 1)"),
+            (
+                "uniform int patchRelax:layoutPrefilter = -3",
+                "patchRelax:layoutPrefilter",
+                "-3 is not a valid number of smoothing pairs",
+            ),
+            (
+                r#"uniform token patchRelax:boundaryWeights = "halfDisk""#,
+                "patchRelax:boundaryWeights",
+                "unknown boundary weights \"halfDisk\"",
+            ),
+            ("uniform int patchRelax:weldSeams = 2", "patchRelax:weldSeams", "expected a bool"),
+            (r#"uniform string patchRelax:divergenceGuard = "yes""#, "patchRelax:divergenceGuard", "expected a bool"),
+        ];
+        for (k, (attr_line, attr, want)) in cases.into_iter().enumerate() {
+            let msg = read_authored(&format!("bad{k}"), attr_line, &Overrides::default()).unwrap_err().to_string();
+            assert!(msg.contains(&format!("/m.{attr}: ")) && msg.contains(want), "{attr_line}: {msg}");
+        }
     }
 
     #[test]
