@@ -1,7 +1,9 @@
 //! relax_test.cpp — C++ test of the patchrelax bridge: relaxes small meshes through patchrelax::Relaxer (float
 //! and double buffers) and checks the points against the Rust core's answer to 1e-6, computed by a reference
 //! command with the `patchrelax core` JSON contract (crates/patchrelax-cxx/examples/reference.rs or the CLI).
-//! Also checks relaxer reuse across frames and that errors arrive as patchrelax::Error with the core's message.
+//! Also checks relaxer reuse across frames, that each setting beyond the talk (issue 12: acceleration, fold-free
+//! steps, pass band, layout prefilter, boundary weights, the stabilisation switches) reaches the core, and that
+//! errors arrive as patchrelax::Error with the core's message.
 //!
 //! Usage: relax_test [--perturb] WORKDIR REFERENCE_COMMAND...
 //!   --perturb  nudge one result coordinate by 1e-5 before comparing: the run must then FAIL (proves the check bites).
@@ -14,6 +16,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace {
@@ -90,6 +93,28 @@ std::string points(const std::vector<float>& xyz) {
     return s + "]";
 }
 
+const char* boolean(bool b) { return b ? "true" : "false"; }
+
+// The settings of issue 12 in the core's JSON names; a stabilisation switch left unset is the mode's default
+// (literal: off / half-disk), which the literal case below spells out.
+std::string issue12_json(const patchrelax::Settings& s) {
+    static const char* weights[] = {"curled", "mirrored", "halfdisk"};
+    std::string j = std::string(",\"acceleration\":\"") +
+                    (s.acceleration == patchrelax::Acceleration::Nesterov ? "nesterov" : "off") + "\"" +
+                    ",\"passBand\":" + num(s.pass_band, 17) + ",\"layoutPrefilter\":" +
+                    std::to_string(s.layout_prefilter);
+    if (s.max_face_turn != 0.0) j += ",\"maxFaceTurn\":" + num(s.max_face_turn, 17);
+    const bool lit = s.literal;
+    j += std::string(",\"boundaryWeights\":\"") +
+         weights[static_cast<int>(s.boundary_weights.value_or(lit ? patchrelax::BoundaryWeights::HalfDisk
+                                                                  : patchrelax::BoundaryWeights::Curled))] +
+         "\"";
+    j += std::string(",\"rotationSmoothing\":") + boolean(s.rotation_smoothing.value_or(!lit));
+    j += std::string(",\"weldSeams\":") + boolean(s.weld_seams.value_or(!lit));
+    j += std::string(",\"divergenceGuard\":") + boolean(s.divergence_guard.value_or(!lit));
+    return j;
+}
+
 std::string case_json(const Mesh& m, const patchrelax::Settings& s) {
     std::string mask = "null";
     if (!s.mask.empty()) {
@@ -103,10 +128,7 @@ std::string case_json(const Mesh& m, const patchrelax::Settings& s) {
            num(s.surface_blend, 17) + ",\"step\":" + num(s.step, 17) + ",\"pinBoundary\":" +
            (s.pin_boundary ? "true" : "false") + ",\"rotationMode\":\"" +
            (s.rotation_mode == patchrelax::RotationMode::Fit ? "fit" : "frames") + "\",\"mask\":" + mask +
-           (s.literal ? ",\"anchor\":\"first\",\"surfaceMode\":\"lift\",\"boundaryWeights\":\"halfdisk\","
-                        "\"rotationSmoothing\":false"
-                      : "") +
-           "}}";
+           (s.literal ? ",\"anchor\":\"first\",\"surfaceMode\":\"lift\"" : "") + issue12_json(s) + "}}";
 }
 
 // Every number in the output JSON {"points": [[x,y,z],...]}, in order.
@@ -182,10 +204,30 @@ int main(int argc, char** argv) {
     patchrelax::Settings literal;
     literal.literal = true;
     literal.surface_blend = 0.5;
-    // Frames → fit → frames → literal: the relaxer rebuilds its rest precompute whenever the settings it depends on
-    // change.
+    // Issue 12's options: faster convergence and fold-free steps on the pose, every stabilisation switch set
+    // against its default; shape-preserving smoothing (alpha 0) with a prefiltered layout; the literal method with
+    // one stabilisation fix named on top of it.
+    patchrelax::Settings fold_free;
+    fold_free.acceleration = patchrelax::Acceleration::Nesterov;
+    fold_free.max_face_turn = 45.0;
+    fold_free.boundary_weights = patchrelax::BoundaryWeights::Mirrored;
+    fold_free.rotation_smoothing = false;
+    fold_free.weld_seams = false;
+    fold_free.divergence_guard = false;
+    patchrelax::Settings shape;
+    shape.alpha = 0.0;
+    shape.pass_band = 0.1;
+    shape.layout_prefilter = 3;
+    patchrelax::Settings literal_curled = literal;
+    literal_curled.boundary_weights = patchrelax::BoundaryWeights::Curled;
+    literal_curled.rotation_smoothing = true;
+    // Frames → fit → frames → literal → …: the relaxer rebuilds its rest precompute whenever the settings it
+    // depends on change (rotation mode, literal, boundary weights, layout prefilter).
     const std::vector<std::pair<std::string, patchrelax::Settings>> cases = {
-        {"defaults", defaults}, {"fit+mask+pin", fit}, {"defaults again", defaults}, {"literal", literal}};
+        {"defaults", defaults},       {"fit+mask+pin", fit},         {"defaults again", defaults},
+        {"literal", literal},         {"nesterov+fold-free+switches", fold_free},
+        {"pass band+prefilter", shape}, {"literal+curled+rotation smoothing", literal_curled},
+        {"defaults after all", defaults}};
 
     for (size_t c = 0; c < cases.size(); ++c) {
         const auto& [name, settings] = cases[c];
@@ -218,6 +260,32 @@ int main(int argc, char** argv) {
         check(max_diff(raw, want) <= 1e-6 || perturb, name + ": pointer+count overload equals the core's");
     }
 
+    // Each issue 12 option on its own changes the result against its baseline, so none is dropped on its way to
+    // the core (the cases above check the combined settings against the reference). weld_seams and
+    // divergence_guard cannot show on this grid (no unwelded seams, no divergence): the Rust bridge test covers them.
+    patchrelax::Settings smoothing;
+    smoothing.alpha = 0.0;
+    std::vector<std::tuple<std::string, patchrelax::Settings, patchrelax::Settings>> singles;
+    auto single = [&](const std::string& what, const patchrelax::Settings& base, auto set) {
+        patchrelax::Settings s = base;
+        set(s);
+        singles.emplace_back(what, base, s);
+    };
+    single("acceleration", defaults, [](auto& s) { s.acceleration = patchrelax::Acceleration::Nesterov; });
+    single("max_face_turn", defaults, [](auto& s) { s.max_face_turn = 2.0; });
+    single("boundary_weights", defaults, [](auto& s) { s.boundary_weights = patchrelax::BoundaryWeights::HalfDisk; });
+    single("rotation_smoothing", defaults, [](auto& s) { s.rotation_smoothing = false; });
+    single("pass_band", smoothing, [](auto& s) { s.pass_band = 0.1; });
+    single("layout_prefilter", smoothing, [](auto& s) { s.layout_prefilter = 3; });
+    single("boundary_weights over literal", literal,
+           [](auto& s) { s.boundary_weights = patchrelax::BoundaryWeights::Mirrored; });
+    for (const auto& [what, base, set] : singles) {
+        std::vector<double> a(mesh.pose.begin(), mesh.pose.end()), b = a;
+        relaxer.relax(a, base);
+        relaxer.relax(b, set);
+        check(max_diff(a, b) > 1e-4, what + " reaches the core (changes the result by " + num(max_diff(a, b), 3) + ")");
+    }
+
     // Errors: the core's one-line reason as patchrelax::Error.
     std::vector<float> two(6, 0.0f);
     check(error_of([&] { relaxer.relax(two, defaults); }) ==
@@ -237,6 +305,15 @@ int main(int argc, char** argv) {
     check(error_of([&] { relaxer.relax(pose, short_mask); }) ==
               "mask has 2 points but the topology has " + std::to_string(n),
           "short mask throws the core's message");
+    patchrelax::Settings bad_turn;
+    bad_turn.max_face_turn = -10.0;
+    check(error_of([&] { relaxer.relax(pose, bad_turn); }) ==
+              "setting maxFaceTurn = -10 is invalid: must lie in (0, 180] degrees",
+          "negative max_face_turn throws the core's message");
+    patchrelax::Settings bad_band;
+    bad_band.pass_band = 1.0;
+    check(error_of([&] { relaxer.relax(pose, bad_band); }) == "setting passBand = 1 is invalid: must lie in [0, 1)",
+          "pass_band 1 throws the core's message");
     check(error_of([&] { patchrelax::Relaxer bad({4}, {0, 1, 2}, mesh.rest); }) ==
               "faceVertexCounts sum to 4 but faceVertexIndices has 3 entries",
           "bad topology throws the core's message from the constructor");

@@ -8,7 +8,9 @@
 
 pub mod recipe;
 
-use patchrelax::{Error, Rest, RestSettings, RotationMode, Settings, Stats, Stencils, relax};
+use patchrelax::{
+    Acceleration, BoundaryWeights, Error, Rest, RestSettings, RotationMode, Settings, Stats, Stencils, relax,
+};
 
 #[cxx::bridge(namespace = "patchrelax::ffi")]
 mod ffi {
@@ -26,6 +28,21 @@ mod ffi {
         /// The method exactly as the talk describes it (`patchrelax::Settings::literal()`) instead of the stabilised
         /// defaults.
         literal: bool,
+        // --- issue 12 (beyond the talk) ---
+        /// 0 = off, 1 = nesterov.
+        acceleration: u8,
+        /// Fold-free steps in degrees, (0, 180]; 0 = off.
+        max_face_turn: f64,
+        /// Pass-band of shape-preserving smoothing, [0, 1); 0 = off.
+        pass_band: f64,
+        /// Taubin pairs applied to the rest before its precompute; 0 = off.
+        layout_prefilter: u32,
+        /// 0 = curled, 1 = mirrored, 2 = halfdisk, 255 = the mode's default (curled; halfdisk with `literal`).
+        boundary_weights: u8,
+        /// 0 = off, 1 = on, 255 = the mode's default (on; off with `literal`); likewise the next two.
+        rotation_smoothing: u8,
+        weld_seams: u8,
+        divergence_guard: u8,
     }
 
     /// What one relaxation did (mirror of `patchrelax::Stats`).
@@ -126,6 +143,17 @@ impl RustRelaxer {
     }
 }
 
+/// The FFI value of a setting that is "the mode's default" when unset (`std::optional` in patchrelax.h).
+const MODE_DEFAULT: u8 = 255;
+
+/// A C++ enum or optional-enum code (`MODE_DEFAULT`: `None`) as the core's value; out of range is a setting error.
+fn code<T: Copy>(name: &'static str, code: u8, values: &[T], reason: &'static str) -> Result<Option<T>, Error> {
+    match code {
+        MODE_DEFAULT => Ok(None),
+        c => values.get(c as usize).copied().map(Some).ok_or(Error::BadSetting { name, value: c as f64, reason }),
+    }
+}
+
 /// The C++ settings as the core's rest settings and per-run settings.
 fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Settings), Error> {
     let rotation_mode = match s.rotation_mode {
@@ -139,8 +167,35 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
             });
         }
     };
-    let rest =
-        RestSettings { rotation_mode, ..if s.literal { RestSettings::literal() } else { RestSettings::default() } };
+    let acceleration = match s.acceleration {
+        0 => Acceleration::Off,
+        1 => Acceleration::Nesterov,
+        other => {
+            return Err(Error::BadSetting {
+                name: "acceleration",
+                value: other as f64,
+                reason: "must be 0 (off) or 1 (nesterov)",
+            });
+        }
+    };
+    let boundary_weights = code(
+        "boundaryWeights",
+        s.boundary_weights,
+        &[BoundaryWeights::Curled, BoundaryWeights::Mirrored, BoundaryWeights::HalfDisk],
+        "must be 0 (curled), 1 (mirrored), 2 (halfdisk) or unset",
+    )?;
+    let switch = |name, c| code(name, c, &[false, true], "must be false, true or unset");
+    let rotation_smoothing = switch("rotationSmoothing", s.rotation_smoothing)?;
+    let weld_seams = switch("weldSeams", s.weld_seams)?;
+    let divergence_guard = switch("divergenceGuard", s.divergence_guard)?;
+    let base_rest = if s.literal { RestSettings::literal() } else { RestSettings::default() };
+    let rest = RestSettings {
+        rotation_mode,
+        layout_prefilter: s.layout_prefilter,
+        boundary_weights: boundary_weights.unwrap_or(base_rest.boundary_weights),
+        ..base_rest
+    };
+    let base = if s.literal { Settings::literal() } else { Settings::default() };
     let run = Settings {
         iterations: s.iterations,
         alpha: s.alpha,
@@ -149,7 +204,14 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
         pin_boundary: s.pin_boundary,
         tolerance: (s.tolerance >= 0.0 || s.tolerance.is_nan()).then_some(s.tolerance),
         mask: (!mask.is_empty()).then(|| mask.to_vec()),
-        ..if s.literal { Settings::literal() } else { Settings::default() }
+        acceleration,
+        // 0 is "off"; anything else (negative, NaN) reaches the core's range check.
+        max_face_turn: (s.max_face_turn != 0.0).then_some(s.max_face_turn),
+        pass_band: s.pass_band,
+        rotation_smoothing: rotation_smoothing.unwrap_or(base.rotation_smoothing),
+        weld_seams: weld_seams.unwrap_or(base.weld_seams),
+        divergence_guard: divergence_guard.unwrap_or(base.divergence_guard),
+        ..base
     };
     Ok((rest, run))
 }
@@ -177,6 +239,7 @@ fn new_relaxer_f64(counts: &[i32], indices: &[i32], rest_xyz: &[f64]) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use patchrelax::Anchor;
 
     fn grid() -> (Vec<i32>, Vec<i32>, Vec<f32>) {
         let counts = vec![4; 4];
@@ -195,6 +258,14 @@ mod tests {
             rotation_mode,
             tolerance: -1.0,
             literal: false,
+            acceleration: 0,
+            max_face_turn: 0.0,
+            pass_band: 0.0,
+            layout_prefilter: 0,
+            boundary_weights: MODE_DEFAULT,
+            rotation_smoothing: MODE_DEFAULT,
+            weld_seams: MODE_DEFAULT,
+            divergence_guard: MODE_DEFAULT,
         }
     }
 
@@ -214,6 +285,37 @@ mod tests {
             relax(&st, &prepared, &mut core, &core_settings).unwrap();
             assert_eq!(ours, core.concat());
         }
+    }
+
+    #[test]
+    fn unset_options_are_the_modes_defaults_and_set_ones_reach_the_core() {
+        assert_eq!(to_settings(&settings(0), &[]).unwrap(), (RestSettings::default(), Settings::default()));
+        let literal = ffi::FfiSettings { literal: true, ..settings(0) };
+        assert_eq!(to_settings(&literal, &[]).unwrap(), (RestSettings::literal(), Settings::literal()));
+        let all = ffi::FfiSettings {
+            acceleration: 1,
+            max_face_turn: 45.0,
+            pass_band: 0.1,
+            layout_prefilter: 3,
+            boundary_weights: 1,
+            rotation_smoothing: 0,
+            weld_seams: 0,
+            divergence_guard: 1,
+            ..literal
+        };
+        let (r, s) = to_settings(&all, &[]).unwrap();
+        assert_eq!((r.layout_prefilter, r.boundary_weights, r.anchor), (3, BoundaryWeights::Mirrored, Anchor::First));
+        assert_eq!((s.acceleration, s.max_face_turn, s.pass_band), (Acceleration::Nesterov, Some(45.0), 0.1));
+        // Set switches win over the literal base; the others keep it.
+        assert_eq!((s.rotation_smoothing, s.weld_seams, s.divergence_guard), (false, false, true));
+        assert_eq!(s.surface_mode, Settings::literal().surface_mode);
+        for bad in
+            [ffi::FfiSettings { acceleration: 2, ..settings(0) }, ffi::FfiSettings { weld_seams: 2, ..settings(0) }]
+        {
+            assert!(to_settings(&bad, &[]).is_err());
+        }
+        let msg = to_settings(&ffi::FfiSettings { boundary_weights: 3, ..settings(0) }, &[]).unwrap_err().to_string();
+        assert!(msg.contains("boundaryWeights"), "{msg}");
     }
 
     #[test]

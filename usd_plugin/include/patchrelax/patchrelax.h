@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -32,17 +33,41 @@ enum class RotationMode : std::uint8_t {
     Fit = 1,     ///< Best-fit rotation of the pose spokes onto the rest spokes.
 };
 
-/// Settings of one relaxation; the defaults are the core's production defaults (Settings::default()).
+/// Acceleration of the Jacobi iterations (issue 12).
+enum class Acceleration : std::uint8_t {
+    Off = 0,       ///< Plain iterations (default).
+    Nesterov = 1,  ///< Momentum with restart: fewer iterations for the same result; drifts faster where more hurt.
+};
+
+/// Weights of boundary stars (ALGORITHM.md §4).
+enum class BoundaryWeights : std::uint8_t {
+    Curled = 0,    ///< Mirrored chart where the boundary curls, half-disk elsewhere (default).
+    Mirrored = 1,  ///< The half-disk chart mirrored across the boundary everywhere.
+    HalfDisk = 2,  ///< The talk's half-disk chart (literal).
+};
+
+/// Settings of one relaxation; the defaults are the core's production defaults (Settings::default()). The names
+/// are the core's (the CLI's flags, the recipe keys and the PatchRelaxAPI attributes in snake_case).
 struct Settings {
     std::uint32_t iterations = 20;  ///< Jacobi iterations K.
     double alpha = 1.0;             ///< 0 = span-aware smoothing, 1 = transfer the rest layout.
     double surface_blend = 0.0;     ///< β in [0, 1]: share of the surface-constrained update.
-    double step = 0.5;              ///< τ in (0, 1].
+    double step = 0.5;              ///< τ in (0, 0.9] (at 1 the iteration diverges).
     bool pin_boundary = false;      ///< Keep boundary vertices in place.
     RotationMode rotation_mode = RotationMode::Frames;
     double tolerance = -1.0;        ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
     std::vector<double> mask;       ///< Per-vertex step multiplier in [0, 1]; empty = no mask.
     bool literal = false;           ///< The talk's method exactly (no stability fixes); for reference only.
+    // --- beyond the talk (issue 12) ---
+    Acceleration acceleration = Acceleration::Off;
+    double max_face_turn = 0.0;     ///< Fold-free steps: no face turns more than this (degrees, (0, 180]); 0 = off.
+    double pass_band = 0.0;         ///< Shape-preserving smoothing (alpha 0): Taubin's pass-band in [0, 1); 0 = off.
+    std::uint32_t layout_prefilter = 0;  ///< Taubin pairs applied to the rest before its weights; 0 = off.
+    // Stabilisation fixes: unset = the mode's default (on / curled; off / half-disk with `literal`).
+    std::optional<BoundaryWeights> boundary_weights;
+    std::optional<bool> rotation_smoothing;  ///< Carry the rest offset with the neighbours' mean rotation.
+    std::optional<bool> weld_seams;          ///< Coincident rest boundary vertices (unwelded seams) move as one.
+    std::optional<bool> divergence_guard;    ///< Stop a diverging run at its last good iterate (Stats::diverged).
 };
 
 /// What one relaxation did.
@@ -57,7 +82,8 @@ struct Stats {
 };
 
 /// Topology + rest pose, precomputed once; relax() any number of poses (frames) of the same mesh. The rest
-/// precompute is rebuilt only when rotation_mode changes. Not thread-safe: one Relaxer per thread.
+/// precompute is rebuilt only when the settings it depends on change (rotation_mode, literal, boundary_weights,
+/// layout_prefilter). Not thread-safe: one Relaxer per thread.
 class Relaxer {
 public:
     Relaxer(const std::vector<int>& face_vertex_counts, const std::vector<int>& face_vertex_indices,
@@ -120,6 +146,11 @@ private:
     static rust::Slice<const double> mask(const Settings& s) {
         return rust::Slice<const double>(s.mask.data(), s.mask.size());
     }
+    /// The bridge's code for "unset: the mode's default" (MODE_DEFAULT in crates/patchrelax-cxx/src/lib.rs).
+    static constexpr std::uint8_t kModeDefault = 255;
+    static std::uint8_t optional_bool(const std::optional<bool>& b) {
+        return b ? static_cast<std::uint8_t>(*b) : kModeDefault;
+    }
     static ffi::FfiSettings ffi_settings(const Settings& s) {
         ffi::FfiSettings f;
         f.iterations = s.iterations;
@@ -130,6 +161,14 @@ private:
         f.rotation_mode = static_cast<std::uint8_t>(s.rotation_mode);
         f.tolerance = s.tolerance;
         f.literal = s.literal;
+        f.acceleration = static_cast<std::uint8_t>(s.acceleration);
+        f.max_face_turn = s.max_face_turn;
+        f.pass_band = s.pass_band;
+        f.layout_prefilter = s.layout_prefilter;
+        f.boundary_weights = s.boundary_weights ? static_cast<std::uint8_t>(*s.boundary_weights) : kModeDefault;
+        f.rotation_smoothing = optional_bool(s.rotation_smoothing);
+        f.weld_seams = optional_bool(s.weld_seams);
+        f.divergence_guard = optional_bool(s.divergence_guard);
         return f;
     }
     static Stats convert(const ffi::FfiStats& f) {
