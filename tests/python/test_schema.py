@@ -145,11 +145,10 @@ ISSUE12 = {
     "passBand": (0.1, ["--pass-band", "0.1"], {"passBand": 0.1}, True),
     "layoutPrefilter": (3, ["--layout-prefilter", "3"], {"layoutPrefilter": 3}, True),
     "boundaryWeights": ("mirrored", ["--boundary-weights", "mirrored"], {"boundaryWeights": "mirrored"}, True),
-    # No flag: the attribute is the only way from a stage (the core's JSON is the reference).
-    "rotationSmoothing": (False, [], {"rotationSmoothing": False}, True),
+    "rotationSmoothing": (False, ["--rotation-smoothing", "false"], {"rotationSmoothing": False}, True),
     # No seams and no divergence on this grid: the result cannot show them, the report must.
-    "weldSeams": (False, [], {"weldSeams": False}, False),
-    "divergenceGuard": (False, [], {"divergenceGuard": False}, False),
+    "weldSeams": (False, ["--weld-seams", "false"], {"weldSeams": False}, False),
+    "divergenceGuard": (False, ["--divergence-guard", "false"], {"divergenceGuard": False}, False),
 }
 MODELING = {"passBand", "layoutPrefilter"}
 
@@ -194,10 +193,10 @@ def test_issue12_attribute_gives_the_points_of_its_flag(cli, tmp_path, name):
     default, _ = relaxed_samples(cli, plain, out / "default.usda")
     assert sorted(from_schema) == [1.0, 2.0]
     assert recorded[name] == value, recorded  # the report records the authored value
-    if flags:
-        from_flag, _ = relaxed_samples(cli, plain, out / "flag.usda", *flags)
-        for t in from_schema:
-            np.testing.assert_array_equal(from_schema[t], from_flag[t])  # bit for bit
+    from_flag, flagged = relaxed_samples(cli, plain, out / "flag.usda", *flags)
+    assert flagged[name] == value, flagged
+    for t in from_schema:
+        np.testing.assert_array_equal(from_schema[t], from_flag[t])  # bit for bit
     counts, indices = grid_topology()
     for t, pose in samples.items():
         want = cli.core(counts, indices, pose if modeling else rest, pose, iterations=12,
@@ -241,3 +240,12 @@ def test_literal_flag_does_not_read_the_stabilisation_attributes(cli, tmp_path):
     assert recorded["maxFaceTurn"] == 60.0 and recorded["boundaryWeights"] is None, recorded
     for t in got:
         np.testing.assert_array_equal(got[t], want[t])
+    # A flag still names one fix on top of --literal, over the authored value.
+    src, _, _ = issue12_scene(tmp_path / "c.usda", False, rotationSmoothing=False)
+    got, recorded = relaxed_samples(cli, src, tmp_path / "c_out.usda", "--literal", "--rotation-smoothing", "true")
+    assert recorded["rotationSmoothing"] is True and recorded["literal"] is True, recorded
+    counts, indices = grid_topology()
+    for t, pose in samples.items():
+        want = cli.core(counts, indices, rest, pose, iterations=12, anchor="first", surfaceMode="lift",
+                        boundaryWeights="halfdisk", weldSeams=False, divergenceGuard=False, rotationSmoothing=True)
+        np.testing.assert_allclose(got[t], want, rtol=1e-6, atol=1e-6 * float(np.abs(want).max()))

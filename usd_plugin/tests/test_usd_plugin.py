@@ -2,13 +2,15 @@
 against the split 26.8 packages, its NEEDED entries rewritten to usd-core's libusd_ms by scripts/test-usd-plugin
 (a rehearsal of a real Usd host such as usdview, which would build the plugin against its own USD). A preview stage
 sublayering a recipe over the shot, with a layer offset, composes through UsdGeom.Mesh the points `patchrelax
-relax` writes, bit for bit, at every stage time; PatchRelaxAPI settings change the result as they change the CLI's;
+relax` writes, bit for bit, at every stage time; PatchRelaxAPI settings (the talk's and issue 12's) change the
+result as they change the CLI's;
 `relax --live` writes a recipe whose preview composes the baked result; bad recipes are composition errors naming
 the recipe and the reason, the stage composes without them, and the host keeps working.
 """
 
 import array
 
+import pytest
 from conftest import cli, recipe
 from pxr import Sdf, Usd, UsdGeom
 
@@ -69,24 +71,42 @@ def test_preview_stage_composes_the_cli_points_bit_for_bit(shot):
     assert mesh_values(shot_stage, times[:1]) != got and len(got) == len(times)
 
 
-def test_patchrelaxapi_settings_change_the_result_like_the_cli(shot):
-    stage = Usd.Stage.CreateNew(str(shot / "tuned.usda"))
-    stage.GetRootLayer().subLayerPaths.append("./demo.usda")
-    prim = stage.OverridePrim(MESH)
-    assert prim.HasAPI("PatchRelaxAPI"), "PatchRelaxAPI is not registered (schema plugInfo.json not installed?)"
-    for name, type_name, value in [
+TUNED = {
+    "talk": [
         ("patchRelax:alpha", Sdf.ValueTypeNames.Double, 0.3),
         ("patchRelax:iterations", Sdf.ValueTypeNames.Int, 6),
         ("patchRelax:surfaceBlend", Sdf.ValueTypeNames.Double, 0.7),
-    ]:
+    ],
+    # Beyond the talk (issue 12): the recipe runs the same schema reader, so the plugin honours them too.
+    "issue12": [
+        ("patchRelax:acceleration", Sdf.ValueTypeNames.Token, "nesterov"),
+        ("patchRelax:maxFaceTurn", Sdf.ValueTypeNames.Double, 45.0),
+        ("patchRelax:boundaryWeights", Sdf.ValueTypeNames.Token, "mirrored"),
+        ("patchRelax:rotationSmoothing", Sdf.ValueTypeNames.Bool, False),
+        ("patchRelax:layoutPrefilter", Sdf.ValueTypeNames.Int, 2),
+    ],
+}
+
+
+@pytest.mark.parametrize("which", sorted(TUNED))
+def test_patchrelaxapi_settings_change_the_result_like_the_cli(shot, which):
+    tuned_usda = f"tuned-{which}.usda"
+    stage = Usd.Stage.CreateNew(str(shot / tuned_usda))
+    stage.GetRootLayer().subLayerPaths.append("./demo.usda")
+    prim = stage.OverridePrim(MESH)
+    assert prim.HasAPI("PatchRelaxAPI"), "PatchRelaxAPI is not registered (schema plugInfo.json not installed?)"
+    for name, type_name, value in TUNED[which]:
         prim.CreateAttribute(name, type_name, False, Sdf.VariabilityUniform).Set(value)
     stage.GetRootLayer().Save()
-    cli("relax", "tuned.usda", "-o", "usd-tuned-cli.usdc", cwd=shot)
-    cli("relax", "demo.usda", "-o", "usd-default-cli.usdc", cwd=shot)
-    tuned = Usd.Stage.Open(preview(shot, "usd-tuned", recipe(shot, "tuned", input="tuned.usda"), under="tuned.usda"))
-    default = Usd.Stage.Open(preview(shot, "usd-default", recipe(shot, "default", input="demo.usda")))
-    tuned_cli = Usd.Stage.Open(preview(shot, "usd-tuned-baked", shot / "usd-tuned-cli.usdc", under="tuned.usda"))
-    default_cli = Usd.Stage.Open(preview(shot, "usd-default-baked", shot / "usd-default-cli.usdc"))
+    cli("relax", tuned_usda, "-o", f"usd-tuned-cli-{which}.usdc", cwd=shot)
+    cli("relax", "demo.usda", "-o", f"usd-default-cli-{which}.usdc", cwd=shot)
+    tuned_recipe = recipe(shot, f"tuned-{which}", input=tuned_usda)
+    tuned = Usd.Stage.Open(preview(shot, f"usd-tuned-{which}", tuned_recipe, under=tuned_usda))
+    default = Usd.Stage.Open(preview(shot, f"usd-default-{which}", recipe(shot, f"default-{which}", input="demo.usda")))
+    tuned_cli = Usd.Stage.Open(
+        preview(shot, f"usd-tuned-baked-{which}", shot / f"usd-tuned-cli-{which}.usdc", under=tuned_usda)
+    )
+    default_cli = Usd.Stage.Open(preview(shot, f"usd-default-baked-{which}", shot / f"usd-default-cli-{which}.usdc"))
     times = stage_times(tuned)
     assert mesh_values(tuned, times) == mesh_values(tuned_cli, times)
     assert mesh_values(default, times) == mesh_values(default_cli, times)

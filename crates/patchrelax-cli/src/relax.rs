@@ -141,6 +141,18 @@ pub struct RelaxArgs {
     /// mirrored (everywhere) or halfdisk (the talk's; also chosen by --literal).
     #[arg(long, value_name = "RULE", value_parser = boundary_weights())]
     pub boundary_weights: Option<BoundaryWeights>,
+    /// Rotation smoothing, true (the default) or false (the talk's, also chosen by --literal): each vertex carries its
+    /// rest offset with the mean of its neighbours' rotations. Overrides patchRelax:rotationSmoothing.
+    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
+    pub rotation_smoothing: Option<bool>,
+    /// Boundary vertices that coincide in the rest (unwelded patch seams) move as one: true (the default) or false
+    /// (also chosen by --literal). Overrides patchRelax:weldSeams.
+    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
+    pub weld_seams: Option<bool>,
+    /// Stop a run whose steps start to grow at its last good iterate: true (the default) or false (also chosen by
+    /// --literal). Overrides patchRelax:divergenceGuard.
+    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
+    pub divergence_guard: Option<bool>,
     /// Relax only the time samples in this closed range (others are copied unchanged).
     #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
     pub frames: Option<(f64, f64)>,
@@ -269,6 +281,9 @@ impl RelaxArgs {
                 pass_band: self.pass_band,
                 layout_prefilter: self.layout_prefilter,
                 boundary_weights: self.boundary_weights,
+                rotation_smoothing: self.rotation_smoothing,
+                weld_seams: self.weld_seams,
+                divergence_guard: self.divergence_guard,
             },
             frames: self.frames,
             preview: self.preview.clone(),
@@ -302,6 +317,8 @@ impl RelaxArgs {
             ("step", self.step),
             ("envelope", self.envelope),
             ("tolerance", self.tolerance),
+            ("max-face-turn", self.max_face_turn),
+            ("pass-band", self.pass_band),
         ];
         for (name, v) in numbers {
             if let Some(v) = v {
@@ -320,6 +337,25 @@ impl RelaxArgs {
         }
         if let Some(m) = self.rotation_mode {
             flag("rotation-mode", Some(m.name().to_owned()));
+        }
+        if let Some(m) = self.acceleration {
+            flag("acceleration", Some(m.name().to_owned()));
+        }
+        if let Some(m) = self.boundary_weights {
+            flag("boundary-weights", Some(m.name().to_owned()));
+        }
+        if let Some(n) = self.layout_prefilter {
+            flag("layout-prefilter", Some(n.to_string()));
+        }
+        let switches = [
+            ("rotation-smoothing", self.rotation_smoothing),
+            ("weld-seams", self.weld_seams),
+            ("divergence-guard", self.divergence_guard),
+        ];
+        for (name, v) in switches {
+            if let Some(v) = v {
+                flag(name, Some(v.to_string()));
+            }
         }
         if let Some(n) = self.threads {
             flag("threads", Some(n.to_string()));
@@ -421,4 +457,78 @@ pub fn summary(r: &Report) -> String {
         s.push_str(&format!(" (preview {p})"));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Parse {
+        #[command(flatten)]
+        relax: RelaxArgs,
+    }
+
+    fn parse(extra: &[&str]) -> RelaxArgs {
+        let args = ["patchrelax", "in.usda", "-o", "out.usda"].iter().chain(extra);
+        Parse::try_parse_from(args).unwrap().relax
+    }
+
+    #[test]
+    fn farm_tasks_get_every_setting_flag() {
+        let flags = [
+            "--prim",
+            "/A",
+            "--rest-time",
+            "3",
+            "--iterations",
+            "7",
+            "--alpha",
+            "0.5",
+            "--surface-blend",
+            "0.25",
+            "--step",
+            "0.4",
+            "--pin-boundary",
+            "--mask-primvar",
+            "m",
+            "--pin-subset",
+            "lips",
+            "--envelope",
+            "0.5",
+            "--tolerance",
+            "1e-4",
+            "--rotation-mode",
+            "fit",
+            "--acceleration",
+            "nesterov",
+            "--max-face-turn",
+            "45",
+            "--literal",
+            "--pass-band",
+            "0.05",
+            "--layout-prefilter",
+            "3",
+            "--boundary-weights",
+            "mirrored",
+            "--rotation-smoothing",
+            "true",
+            "--weld-seams",
+            "false",
+            "--divergence-guard",
+            "true",
+            "--threads",
+            "1",
+        ];
+        let given = parse(&flags);
+        let again = given.setting_flags();
+        let again: Vec<&str> = again.iter().map(String::as_str).collect();
+        let reparsed = parse(&again);
+        let (a, b) = (given.job().unwrap(), reparsed.job().unwrap());
+        assert_eq!((a.overrides, a.prims), (b.overrides, b.prims));
+        for f in flags.iter().filter(|f| f.starts_with("--")) {
+            assert!(again.contains(f), "{f} is not passed on: {again:?}");
+        }
+    }
 }

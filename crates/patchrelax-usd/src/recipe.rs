@@ -18,8 +18,8 @@
 //! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
 //! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
 //! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
-//! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, and at most one
-//! rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
+//! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, `rotationSmoothing`, `weldSeams`,
+//! `divergenceGuard`, and at most one rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
 //! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
 
 use crate::atomic::{self, Destinations, Staged};
@@ -170,6 +170,9 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     put("passBand", o.pass_band.map(|v| json!(v)));
     put("layoutPrefilter", o.layout_prefilter.map(|v| json!(v)));
     put("boundaryWeights", o.boundary_weights.map(|m| json!(m.name())));
+    put("rotationSmoothing", o.rotation_smoothing.map(|v| json!(v)));
+    put("weldSeams", o.weld_seams.map(|v| json!(v)));
+    put("divergenceGuard", o.divergence_guard.map(|v| json!(v)));
     match &o.rest {
         Some(RestOverride::Prim(p)) => put("restPrim", Some(json!(p))),
         Some(RestOverride::Time(t)) => put("restTime", Some(json!(t))),
@@ -205,6 +208,9 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         "passBand",
         "layoutPrefilter",
         "boundaryWeights",
+        "rotationSmoothing",
+        "weldSeams",
+        "divergenceGuard",
         "restPrim",
         "restTime",
         "restAttr",
@@ -284,6 +290,9 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         pass_band: f.number("passBand")?,
         layout_prefilter,
         boundary_weights,
+        rotation_smoothing: f.bool("rotationSmoothing")?,
+        weld_seams: f.bool("weldSeams")?,
+        divergence_guard: f.bool("divergenceGuard")?,
     })
 }
 
@@ -376,7 +385,9 @@ mod tests {
             "restPrims": ["/RA", "/RB"], "frames": [1001, 1010.5],
             "settings": {"iterations": 40, "alpha": 0.5, "surfaceBlend": 0.8, "step": 0.25, "pinBoundary": true,
                          "rotationMode": "fit", "maskPrimvar": "primvars:m", "pinSubset": "lips", "envelope": 0.5,
-                         "tolerance": 1e-4, "literal": false, "restTime": 1001}}"#;
+                         "tolerance": 1e-4, "literal": false, "restTime": 1001, "acceleration": "nesterov",
+                         "maxFaceTurn": 45, "passBand": 0.05, "layoutPrefilter": 3, "boundaryWeights": "mirrored",
+                         "rotationSmoothing": false, "weldSeams": true, "divergenceGuard": false}}"#;
         let job = parse_str(text).unwrap();
         let o = &job.overrides;
         assert_eq!((o.iterations, o.alpha, o.surface_blend, o.step), (Some(40), Some(0.5), Some(0.8), Some(0.25)));
@@ -385,6 +396,12 @@ mod tests {
             (o.envelope, o.tolerance, o.rest.clone()),
             (Some(0.5), Some(1e-4), Some(RestOverride::Time(1001.0)))
         );
+        assert_eq!(
+            (o.acceleration, o.max_face_turn, o.pass_band),
+            (Some(Acceleration::Nesterov), Some(45.0), Some(0.05))
+        );
+        assert_eq!((o.layout_prefilter, o.boundary_weights), (Some(3), Some(BoundaryWeights::Mirrored)));
+        assert_eq!((o.rotation_smoothing, o.weld_seams, o.divergence_guard), (Some(false), Some(true), Some(false)));
         assert_eq!((job.prims.len(), job.rest_prims.len(), job.frames), (2, 2, Some((1001.0, 1010.5))));
         let again = parse(Path::new("shots/r.patchrelax"), &text_of(&job)).unwrap();
         assert_eq!(
@@ -413,6 +430,11 @@ mod tests {
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"iterations": -1}}"#, "\"settings.iterations\""),
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"rotationMode": "x"}}"#, "unknown rotation mode"),
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"envelope": 2}}"#, "\"settings.envelope\""),
+            (
+                r#"{"patchrelax": 1, "input": "a.usda", "settings": {"weldSeams": 0}}"#,
+                "\"settings.weldSeams\" must be true",
+            ),
+            (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"acceleration": "x"}}"#, "unknown acceleration"),
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"restTime": 1, "restAttr": "r"}}"#, "at most one"),
             (r#"{"patchrelax": 1, "input": "a.usda", "frames": [3, 1]}"#, "START must not exceed END"),
             (r#"{"patchrelax": 1, "input": "a.usda", "prims": "/A"}"#, "\"prims\" must be a list"),

@@ -34,7 +34,8 @@
 //! | `patchRelax:divergenceGuard` | bool | true |
 //!
 //! The last four are stabilisation fixes the talk does not have: with `--literal` (the talk's method) they are not
-//! read, and take the literal values (`halfdisk`, false, false, false) unless a command-line flag names them.
+//! read, and take the literal values (`halfdisk`, false, false, false) unless a command-line flag
+//! (`--boundary-weights`, `--rotation-smoothing`, `--weld-seams`, `--divergence-guard`) names them.
 //! The enum tokens are the core's names (`patchrelax::Named`), the ones the CLI, recipes, C++ and Python use; a
 //! value outside an attribute's range is refused naming the prim and the attribute, with the core's reason.
 
@@ -201,6 +202,10 @@ pub struct Overrides {
     pub pass_band: Option<f64>,
     pub layout_prefilter: Option<u32>,
     pub boundary_weights: Option<BoundaryWeights>,
+    // --- stabilisation switches (each wins over --literal's value) ---
+    pub rotation_smoothing: Option<bool>,
+    pub weld_seams: Option<bool>,
+    pub divergence_guard: Option<bool>,
 }
 
 impl PrimSettings {
@@ -340,9 +345,15 @@ impl PrimSettings {
         {
             self.boundary_weights = Some(reader.named("boundaryWeights", "boundary weights", &v)?);
         }
-        self.rotation_smoothing = reader.bool("rotationSmoothing")?;
-        self.weld_seams = reader.bool("weldSeams")?;
-        self.divergence_guard = reader.bool("divergenceGuard")?;
+        if o.rotation_smoothing.is_none() {
+            self.rotation_smoothing = reader.bool("rotationSmoothing")?;
+        }
+        if o.weld_seams.is_none() {
+            self.weld_seams = reader.bool("weldSeams")?;
+        }
+        if o.divergence_guard.is_none() {
+            self.divergence_guard = reader.bool("divergenceGuard")?;
+        }
         Ok(())
     }
 
@@ -395,6 +406,15 @@ impl PrimSettings {
         }
         if let Some(v) = o.boundary_weights {
             self.boundary_weights = Some(v);
+        }
+        if let Some(v) = o.rotation_smoothing {
+            self.rotation_smoothing = Some(v);
+        }
+        if let Some(v) = o.weld_seams {
+            self.weld_seams = Some(v);
+        }
+        if let Some(v) = o.divergence_guard {
+            self.divergence_guard = Some(v);
         }
         match &o.rest {
             None => {}
