@@ -123,6 +123,21 @@ fn mesh_text(m: &MeshInfo) -> String {
                 num(p.envelope),
                 if p.tolerance == 0.0 { "off".to_owned() } else { num(p.tolerance) }
             ));
+            // Beyond the talk (issue 12): the effective values (the stabilisation switches' default is on).
+            let (core, rest) = (p.core(), p.rest());
+            let off_or = |v: f64| if v == 0.0 { "off".to_owned() } else { num(v) };
+            s.push_str(&format!(
+                "      acceleration {}, maxFaceTurn {}, passBand {}, layoutPrefilter {}, boundaryWeights {}, \
+                 rotationSmoothing {}, weldSeams {}, divergenceGuard {}\n",
+                patchrelax::Named::name(core.acceleration),
+                core.max_face_turn.map_or("off".to_owned(), num),
+                off_or(core.pass_band),
+                if rest.layout_prefilter == 0 { "off".to_owned() } else { rest.layout_prefilter.to_string() },
+                patchrelax::Named::name(rest.boundary_weights),
+                core.rotation_smoothing,
+                core.weld_seams,
+                core.divergence_guard
+            ));
         }
     }
     s
