@@ -114,12 +114,14 @@ pub struct RelaxArgs {
     pub rotation_mode: Option<RotationMode>,
     /// Acceleration of the iterations: off (the default) or nesterov (momentum with restart: on clumped cloth the
     /// 100-iteration result in 25 iterations). Converging faster also means drifting faster where more iterations
-    /// hurt (bent joints, surface blend): pair it with fewer --iterations or a --tolerance.
+    /// hurt (bent joints, surface blend): pair it with fewer --iterations or a --tolerance. Overrides
+    /// patchRelax:acceleration.
     #[arg(long, value_name = "MODE", value_parser = acceleration())]
     pub acceleration: Option<Acceleration>,
     /// Fold-free steps: no face turns more than DEG degrees (in (0, 180]; 90 = not against it) from its orientation
     /// in the input pose; a violating face's vertices take shorter steps. Off by default. 45 keeps a skinned elbow
-    /// from pleating; it also keeps the input's own folds, so leave it off for clumped cloth.
+    /// from pleating; it also keeps the input's own folds, so leave it off for clumped cloth. Overrides
+    /// patchRelax:maxFaceTurn (where 0 means off; the flag itself takes (0, 180]).
     #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = crate::parse_finite)]
     pub max_face_turn: Option<f64>,
     /// Run the method exactly as the talk describes it (first-spoke anchor, half-disk boundary weights, no rotation
@@ -128,17 +130,17 @@ pub struct RelaxArgs {
     pub literal: bool,
     /// Shape-preserving smoothing (for --alpha 0): each iteration adds an inflating step with Taubin's pass-band K
     /// in [0, 1), which keeps volume and detail that plain smoothing melts (0.05 keeps a sphere's and a noisy
-    /// Suzanne's volume within 1 %); 0 (the default): off.
+    /// Suzanne's volume within 1 %); 0 (the default): off. Overrides patchRelax:passBand.
     #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub pass_band: Option<f64>,
     /// Compute the span-aware weights on the rest after N Taubin smoothing pairs (boundary kept), so noise in a rest
     /// that is the noisy input itself (--rest-current, modeling) is not kept as intended spacing; about
-    /// --iterations; 0 (the default): off.
+    /// --iterations; 0 (the default): off. Overrides patchRelax:layoutPrefilter.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
     pub layout_prefilter: Option<u32>,
     /// Weights of boundary stars: curled (the default: weights of the chart mirrored across the boundary where the
     /// boundary curls, which keeps curled rims from drifting; the half-disk's elsewhere, which converge faster),
-    /// mirrored (everywhere) or halfdisk (the talk's; also chosen by --literal).
+    /// mirrored (everywhere) or halfdisk (the talk's; also chosen by --literal). Overrides patchRelax:boundaryWeights.
     #[arg(long, value_name = "RULE", value_parser = boundary_weights())]
     pub boundary_weights: Option<BoundaryWeights>,
     /// Rotation smoothing, true (the default) or false (the talk's, also chosen by --literal): each vertex carries its
