@@ -288,7 +288,7 @@ impl PrimSettings {
         {
             s.tolerance = v;
         }
-        s.read_issue12(&reader, o)?;
+        s.read_beyond_talk(&reader, o)?;
         if o.rest.is_some() {
             return Ok(s);
         }
@@ -311,7 +311,7 @@ impl PrimSettings {
 
     /// The options of issue 12 (acceleration, fold-free steps, shape-preserving smoothing, the stabilisation
     /// switches), each range-checked here with the core's rule so the error names the attribute.
-    fn read_issue12(&mut self, reader: &Reader, o: &Overrides) -> Result<()> {
+    fn read_beyond_talk(&mut self, reader: &Reader, o: &Overrides) -> Result<()> {
         if o.acceleration.is_none()
             && let Some(v) = reader.token("acceleration")?
         {
