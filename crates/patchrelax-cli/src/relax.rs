@@ -121,7 +121,7 @@ pub struct RelaxArgs {
     /// Fold-free steps: no face turns more than DEG degrees (in (0, 180]; 90 = not against it) from its orientation
     /// in the input pose; a violating face's vertices take shorter steps. Off by default. 45 keeps a skinned elbow
     /// from pleating; it also keeps the input's own folds, so leave it off for clumped cloth. Overrides
-    /// patchRelax:maxFaceTurn (where 0 means off; the flag itself takes (0, 180]).
+    /// patchRelax:maxFaceTurn; 0 means off, here as in the schema (e.g. to switch an authored limit off).
     #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = crate::parse_finite)]
     pub max_face_turn: Option<f64>,
     /// Run the method exactly as the talk describes it (first-spoke anchor, half-disk boundary weights, no rotation

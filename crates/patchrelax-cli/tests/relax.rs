@@ -297,6 +297,6 @@ fn acceleration_and_max_face_turn_reach_the_core_and_a_bad_turn_is_refused() {
         prim["stats"].as_array().unwrap().iter().map(|f| &f["iterations"]).collect();
     assert!(per_frame.len() == 3 && per_frame.iter().all(|k| **k == 6), "iterations per frame: {per_frame:?}");
     let bad = dir.path("bad.usda");
-    let out = run(&["relax", src.to_str().unwrap(), "-o", bad.to_str().unwrap(), "--max-face-turn", "0"]);
+    let out = run(&["relax", src.to_str().unwrap(), "-o", bad.to_str().unwrap(), "--max-face-turn", "-30"]);
     assert_fails(&out, &bad, &["maxFaceTurn"], &["in.usda", "out.usda", "report.json"]);
 }

@@ -396,7 +396,8 @@ impl PrimSettings {
             self.acceleration = v;
         }
         if let Some(v) = o.max_face_turn {
-            self.max_face_turn = Some(v);
+            // 0 is "off", as in the schema, so a flag or recipe can switch an authored limit off.
+            self.max_face_turn = (v != 0.0).then_some(v);
         }
         if let Some(v) = o.pass_band {
             self.pass_band = v;
@@ -691,6 +692,10 @@ mod tests {
         // maxFaceTurn 0 is off.
         let off = read_authored("off", "uniform double patchRelax:maxFaceTurn = 0", &Overrides::default()).unwrap();
         assert_eq!(off.core().max_face_turn, None);
+        // A flag of 0 switches an authored limit off.
+        let o = Overrides { max_face_turn: Some(0.0), ..Overrides::default() };
+        let flag_off = read_authored("flag", "uniform double patchRelax:maxFaceTurn = 45", &o).unwrap();
+        assert_eq!(flag_off.core().max_face_turn, None);
     }
 
     #[test]
