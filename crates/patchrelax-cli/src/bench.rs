@@ -287,10 +287,10 @@ fn throughput(args: &BenchArgs, mesh: &MeshData, dir: &Path, peer: Option<&Peer>
         let (mut wall, mut cpu, mut out) = (f64::INFINITY, f64::INFINITY, Vec::new());
         for _ in 0..REPEATS {
             let mut x = mesh.pose.to_vec();
-            let (t, c) = (Instant::now(), cpu_seconds());
+            let (t, c) = (Instant::now(), patchrelax::clock::cpu_seconds());
             patchrelax::relax(&stencils, &rest, &mut x, &settings).map_err(|e| e.to_string())?;
             wall = wall.min(t.elapsed().as_secs_f64());
-            cpu = cpu.min(cpu_seconds() - c);
+            cpu = cpu.min(patchrelax::clock::cpu_seconds() - c);
             out = x;
         }
         ours.push(Rate { name: format!("patchrelax {name}"), wall, cpu, distance: mean_distance(&out, mesh.pose) });
@@ -337,18 +337,6 @@ fn throughput(args: &BenchArgs, mesh: &MeshData, dir: &Path, peer: Option<&Peer>
 fn mean_distance(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
     let d = |p: &[f32; 3], q: &[f32; 3]| (0..3).map(|i| (p[i] as f64 - q[i] as f64).powi(2)).sum::<f64>().sqrt();
     a.iter().zip(b).map(|(p, q)| d(p, q)).sum::<f64>() / a.len().max(1) as f64
-}
-
-/// CPU time consumed so far by all threads of this process (NaN without `/proc`).
-fn cpu_seconds() -> f64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
-    let mut ns = 0u64;
-    for task in tasks.flatten() {
-        if let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) {
-            ns += stat.split_whitespace().next().and_then(|t| t.parse::<u64>().ok()).unwrap_or(0);
-        }
-    }
-    ns as f64 * 1e-9
 }
 
 /// The CPU's model name, the CPUs this process may use and the load average (other work on the machine skews the

@@ -142,11 +142,11 @@ impl Timings {
         let calls = calls.entry(key.to_string()).or_default();
         for _ in 0..iters {
             let data = input();
-            let cpu = cpu_seconds();
+            let cpu = patchrelax::clock::cpu_seconds();
             let start = Instant::now();
             black_box(run(data));
             let elapsed = start.elapsed();
-            calls.push((elapsed.as_secs_f64(), cpu_seconds() - cpu));
+            calls.push((elapsed.as_secs_f64(), patchrelax::clock::cpu_seconds() - cpu));
             total += elapsed;
         }
         total
@@ -166,18 +166,6 @@ impl Timings {
             cpu: median(calls.iter().map(|c| c.1).collect()),
         })
     }
-}
-
-/// CPU time consumed so far by all threads of this process (NaN without `/proc`).
-fn cpu_seconds() -> f64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
-    let mut ns = 0u64;
-    for task in tasks.flatten() {
-        if let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) {
-            ns += stat.split_whitespace().next().and_then(|t| t.parse::<u64>().ok()).unwrap_or(0);
-        }
-    }
-    ns as f64 * 1e-9
 }
 
 fn bench_setup(c: &mut Criterion, mesh: &Mesh, timings: &Timings) {

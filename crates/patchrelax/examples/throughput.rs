@@ -74,9 +74,9 @@ fn main() {
                 r.heap_bytes() as f64 / n
             );
             let mut x = pose.clone();
-            let (t, cpu) = (Instant::now(), cpu_seconds());
+            let (t, cpu) = (Instant::now(), patchrelax::clock::cpu_seconds());
             relax(&st, &r, &mut x, &s).unwrap();
-            let (dt, dcpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+            let (dt, dcpu) = (t.elapsed().as_secs_f64(), patchrelax::clock::cpu_seconds() - cpu);
             if std::env::var("REFERENCE").is_ok_and(|v| v == "0") {
                 println!(
                     "{name:<12} {:>7.1} M v-it/s wall, {:>7.1} M v-it/s per CPU second; setup {:.1} ms (stencils {:.1}) \
@@ -113,16 +113,4 @@ fn main() {
         smooth_uniform(&st, &mut x, &SmoothParams { iterations: k, ..SmoothParams::default() }).unwrap();
         println!("laplacian    {:>7.1} M v-it/s", n * k as f64 / t.elapsed().as_secs_f64() / 1e6);
     });
-}
-
-/// CPU time consumed so far by all threads of this process (NaN without `/proc`).
-fn cpu_seconds() -> f64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
-    let mut ns = 0u64;
-    for task in tasks.flatten() {
-        if let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) {
-            ns += stat.split_whitespace().next().and_then(|t| t.parse::<u64>().ok()).unwrap_or(0);
-        }
-    }
-    ns as f64 * 1e-9
 }

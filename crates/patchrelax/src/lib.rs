@@ -43,6 +43,7 @@
 
 pub mod accelerate;
 pub mod baselines;
+pub mod clock;
 pub mod decal;
 pub mod displacement;
 pub mod error;
