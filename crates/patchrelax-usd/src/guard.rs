@@ -11,9 +11,12 @@
 //! naming the byte offset. Panics the reader may still raise on inconsistent data (an index out of range) are
 //! caught by [`contain`] and reported the same way.
 
+use crate::samples::Hollowed;
 use openusd::ar::{self, Asset, Resolver};
+use std::borrow::Cow;
 use std::collections::HashSet;
 use std::io::{self, Cursor, Read};
+use std::os::unix::fs::FileExt;
 use std::panic::{self, AssertUnwindSafe};
 use std::sync::Mutex;
 
@@ -25,9 +28,38 @@ const ZIP_MAGIC: &[u8] = b"PK\x03\x04";
 pub const MAX_DEPTH: usize = 32;
 
 /// The default file system resolver, checking every asset it opens with [`check_asset`]. Non-regular files
-/// (FIFOs, devices, sockets) are refused: reading one can block forever.
+/// (FIFOs, devices, sockets) are refused: reading one can block forever. With [`GuardedResolver::hollowing`], a
+/// crate file on disk of at least the given size is checked with positioned reads ([`check_crate_file`]) and read
+/// hollow ([`read_hollow`]: without its `points` samples), recorded in the given [`Hollowed`] list.
 #[derive(Default)]
-pub struct GuardedResolver(ar::DefaultResolver);
+pub struct GuardedResolver(ar::DefaultResolver, Option<(u64, Hollowed)>);
+
+impl GuardedResolver {
+    /// A resolver that reads crate files of at least `above` bytes hollow, recording them in `hollowed`.
+    pub fn hollowing(above: u64, hollowed: Hollowed) -> Self {
+        GuardedResolver(ar::DefaultResolver::default(), Some((above, hollowed)))
+    }
+
+    /// A crate file on disk of at least the hollowing size, checked and read hollow; `None` for any other asset.
+    fn open_hollow(&self, name: &str, len: u64) -> io::Result<Option<Vec<u8>>> {
+        let Some((above, hollowed)) = &self.1 else { return Ok(None) };
+        if len < *above {
+            return Ok(None);
+        }
+        let file = std::fs::File::open(name)?;
+        let mut head = [0u8; 8];
+        if file.read_exact_at(&mut head, 0).is_err() || head != MAGIC {
+            return Ok(None);
+        }
+        let holes = check_crate_file(&file, len)
+            .map_err(|reason| io::Error::new(io::ErrorKind::InvalidData, format!("{name}: {reason}")))?;
+        let bytes = read_hollow(&file, len, &holes.ranges)?;
+        if !holes.specs.is_empty() {
+            hollowed.record(std::path::Path::new(name), holes.specs);
+        }
+        Ok(Some(bytes))
+    }
+}
 
 impl Resolver for GuardedResolver {
     fn create_identifier(&self, asset_path: &str, anchor: Option<&ar::ResolvedPath>) -> String {
@@ -45,6 +77,9 @@ impl Resolver for GuardedResolver {
             let meta = std::fs::metadata(&name)?;
             if !meta.is_file() {
                 return Err(io::Error::new(io::ErrorKind::InvalidInput, format!("{name}: {}", not_regular(&meta))));
+            }
+            if let Some(bytes) = self.open_hollow(&name, meta.len())? {
+                return Ok(Box::new(Checked(Cursor::new(bytes))));
             }
         }
         let bytes = self.0.open_asset(resolved)?.read_all()?;
@@ -149,19 +184,60 @@ fn check_zip(bytes: &[u8]) -> Result<(), String> {
 
 /// Check a crate file: every size it claims fits in the bytes it holds (see the module documentation).
 pub fn check_crate(bytes: &[u8]) -> Result<(), String> {
-    let mut c = Crate { b: bytes, ver: (0, 0, 0), memo: HashSet::new() };
-    c.structure()?;
-    // The structure is sound, so openusd can read it without a huge allocation; its fields' values are
-    // checked next. A structural inconsistency it reports itself is left to the real read.
-    let file = match caught(|| openusd::usdc::CrateFile::open(Cursor::new(bytes))) {
-        Ok(Ok(file)) => file,
-        Ok(Err(_)) => return Ok(()),
-        Err(e) => return Err(format!("the USD reader failed ({e})")),
+    let mut c = Crate::new(Source::Bytes(bytes));
+    c.walk(|| openusd::usdc::CrateFile::open(Cursor::new(bytes))).map(drop)
+}
+
+/// [`check_crate`] for a crate file on disk, read with positioned reads (its structural sections and the headers
+/// of its values, never the whole file), also finding what a hollow read of it may leave out.
+pub fn check_crate_file(file: &std::fs::File, len: u64) -> Result<Holes, String> {
+    let mut c = Crate::new(Source::File(file, len));
+    let Some((opened, hollowable)) = c.walk(|| openusd::usdc::CrateFile::open(io::BufReader::new(file)))? else {
+        return Ok(Holes::default());
     };
-    for field in &file.fields {
-        c.value(field.value_rep.0, 0)?;
+    drop(opened);
+    let mut holes = Holes::default();
+    for (rep, specs) in hollowable {
+        if let Some(ranges) = c.sample_payloads(rep)?
+            && ranges.iter().map(|(a, b)| b - a).sum::<u64>() >= MIN_HOLLOW
+        {
+            holes.ranges.extend(ranges);
+            holes.specs.extend(specs);
+        }
     }
-    Ok(())
+    holes.ranges.sort_unstable();
+    holes.ranges.dedup();
+    Ok(holes)
+}
+
+/// What a hollow read of a crate file leaves out: the byte ranges (payloads of `points` time samples, count
+/// header included, so they read as empty arrays) and the attribute specs whose `timeSamples` they belong to.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct Holes {
+    /// Sorted, disjoint `start..end` byte ranges.
+    pub ranges: Vec<(u64, u64)>,
+    /// Attribute spec paths (layer namespace) whose samples are left out.
+    pub specs: Vec<String>,
+}
+
+/// The smallest total payload of an attribute's samples worth leaving out of a hollow read.
+pub const MIN_HOLLOW: u64 = 64 << 10;
+
+/// Value types of 3-vector arrays (`Vec3d`, `Vec3f`, `Vec3h`): the `points` samples a hollow read leaves out.
+const VEC3_ARRAYS: [u64; 3] = [23, 24, 25];
+
+/// Read a crate file whole except `holes` (sorted, disjoint): the buffer is allocated zeroed (untouched pages
+/// are not resident) and every other byte is read into it.
+pub fn read_hollow(file: &std::fs::File, len: u64, holes: &[(u64, u64)]) -> io::Result<Vec<u8>> {
+    let mut buf = vec![0u8; len as usize];
+    let mut at = 0u64;
+    for &(a, b) in holes.iter().chain(std::iter::once(&(len, len))) {
+        if a > at {
+            file.read_exact_at(&mut buf[at as usize..a as usize], at)?;
+        }
+        at = at.max(b);
+    }
+    Ok(buf)
 }
 
 /// Run `f`, turning a panic into its message (`panic: MESSAGE, at FILE:LINE`, the location as recorded by
@@ -201,10 +277,21 @@ pub fn contain<T>(file: &str, f: impl FnOnce() -> crate::Result<T>) -> crate::Re
 }
 
 struct Crate<'a> {
-    b: &'a [u8],
+    b: Source<'a>,
     ver: (u8, u8, u8),
-    /// Value reps already checked.
-    memo: HashSet<u64>,
+    /// Value reps already checked, and whether in a hollowable field (see [`Crate::hollowing`]).
+    memo: HashSet<(u64, bool)>,
+    /// Walking the value of a field that may be hollowed.
+    hollowing: bool,
+    /// Payload offsets of 3-vector arrays some value outside the hollowable fields refers to.
+    pinned: HashSet<u64>,
+}
+
+/// The bytes a check reads: a buffer, or a file read at positions (never whole).
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    Bytes(&'a [u8]),
+    File(&'a std::fs::File, u64),
 }
 
 type R<T = ()> = Result<T, String>;
@@ -242,14 +329,87 @@ fn element(ty: u64) -> Option<(u64, Option<bool>)> {
     })
 }
 
-impl Crate<'_> {
-    fn len(&self) -> u64 {
-        self.b.len() as u64
+impl<'a> Crate<'a> {
+    fn new(b: Source<'a>) -> Self {
+        Crate { b, ver: (0, 0, 0), memo: HashSet::new(), hollowing: false, pinned: HashSet::new() }
     }
 
-    fn bytes(&self, pos: u64, n: u64) -> R<&[u8]> {
+    /// Check the structure, open the file with openusd's reader and check every field's value. Returns the opened
+    /// file and the value reps of its hollowable fields with their specs (`timeSamples` of attributes named
+    /// `points`, shared with no other attribute), or `None` when openusd refuses the file itself (left to the real
+    /// read to report).
+    #[allow(clippy::type_complexity)]
+    fn walk<Rd, E>(
+        &mut self,
+        open: impl FnOnce() -> Result<openusd::usdc::CrateFile<Rd>, E>,
+    ) -> R<Option<(openusd::usdc::CrateFile<Rd>, Vec<(u64, Vec<String>)>)>> {
+        self.structure()?;
+        // The structure is sound, so openusd can read it without a huge allocation; its fields' values are
+        // checked next. A structural inconsistency it reports itself is left to the real read.
+        let file = match caught(open) {
+            Ok(Ok(file)) => file,
+            Ok(Err(_)) => return Ok(None),
+            Err(e) => return Err(format!("the USD reader failed ({e})")),
+        };
+        let hollowable = hollowable_fields(&file);
+        for (i, field) in file.fields.iter().enumerate() {
+            self.hollowing = hollowable.iter().any(|(f, _)| *f == i);
+            self.value(field.value_rep.0, 0)?;
+        }
+        self.hollowing = false;
+        let reps = hollowable.into_iter().map(|(f, specs)| (file.fields[f].value_rep.0, specs)).collect();
+        Ok(Some((file, reps)))
+    }
+
+    /// The payload ranges of the samples of the time samples value `rep` (all 3-vector arrays), or `None` when
+    /// a sample is anything else or its payload is shared with a value outside the hollowable fields.
+    fn sample_payloads(&self, rep: u64) -> R<Option<Vec<(u64, u64)>>> {
+        if (rep >> 48) & 0xFF != 46 || rep & (1 << 62) != 0 {
+            return Ok(None);
+        }
+        let times_at = self.jump(rep & ((1 << 48) - 1))?;
+        let values_at = self.jump(times_at + 8)?;
+        let n = self.u64(values_at)?;
+        let mut out = Vec::new();
+        for i in 0..n {
+            let sample = self.u64(values_at + 8 + 8 * i)?;
+            let ty = (sample >> 48) & 0xFF;
+            let p = sample & ((1 << 48) - 1);
+            if sample >> 63 != 1 || sample & (1 << 62) != 0 || !VEC3_ARRAYS.contains(&ty) || self.pinned.contains(&p) {
+                return Ok(None);
+            }
+            if p == 0 {
+                continue;
+            }
+            let Some((size, _)) = element(ty) else { return Ok(None) };
+            let (pos, count) = match (self.at_least(5), self.at_least(7)) {
+                (_, true) => (p + 8, self.u64(p)?),
+                (true, false) => (p + 4, self.u32(p)?),
+                (false, false) => (p + 8, self.u32(p + 4)?),
+            };
+            self.claim(pos, count, size, "array")?;
+            out.push((p, pos + count * size));
+        }
+        Ok(Some(out))
+    }
+
+    fn len(&self) -> u64 {
+        match self.b {
+            Source::Bytes(b) => b.len() as u64,
+            Source::File(_, len) => len,
+        }
+    }
+
+    fn bytes(&self, pos: u64, n: u64) -> R<Cow<'a, [u8]>> {
         let end = pos.checked_add(n).filter(|&e| e <= self.len()).ok_or_else(|| format!("truncated at byte {pos}"))?;
-        Ok(&self.b[pos as usize..end as usize])
+        match self.b {
+            Source::Bytes(b) => Ok(Cow::Borrowed(&b[pos as usize..end as usize])),
+            Source::File(f, _) => {
+                let mut buf = vec![0u8; n as usize];
+                f.read_exact_at(&mut buf, pos).map_err(|e| format!("cannot read bytes {pos}..{end}: {e}"))?;
+                Ok(Cow::Owned(buf))
+            }
+        }
     }
 
     fn u8(&self, pos: u64) -> R<u8> {
@@ -257,11 +417,11 @@ impl Crate<'_> {
     }
 
     fn u32(&self, pos: u64) -> R<u64> {
-        Ok(u32::from_le_bytes(self.bytes(pos, 4)?.try_into().unwrap_or_default()) as u64)
+        Ok(u32::from_le_bytes(self.bytes(pos, 4)?[..].try_into().unwrap_or_default()) as u64)
     }
 
     fn u64(&self, pos: u64) -> R<u64> {
-        Ok(u64::from_le_bytes(self.bytes(pos, 8)?.try_into().unwrap_or_default()))
+        Ok(u64::from_le_bytes(self.bytes(pos, 8)?[..].try_into().unwrap_or_default()))
     }
 
     /// `count` elements of `size` bytes starting at `pos` must lie in the file.
@@ -312,10 +472,10 @@ impl Crate<'_> {
     }
 
     fn structure(&mut self) -> R {
-        let b = self.b;
-        if b.len() < 32 {
+        if self.len() < 32 {
             return Ok(()); // the reader refuses a truncated header itself
         }
+        let b = self.bytes(0, 32)?;
         self.ver = (b[8], b[9], b[10]);
         if self.ver.0 != 0 || self.ver.1 > 12 {
             return Ok(()); // refused by the reader's version check
@@ -395,7 +555,7 @@ impl Crate<'_> {
         if depth > MAX_DEPTH {
             return Err(format!("values nested deeper than {MAX_DEPTH} levels"));
         }
-        if self.memo.contains(&rep) {
+        if self.memo.contains(&(rep, self.hollowing)) {
             return Ok(());
         }
         let ty = (rep >> 48) & 0xFF;
@@ -405,7 +565,12 @@ impl Crate<'_> {
         // The reader takes the array branches before looking at the inlined bit, so an "inlined array" is read
         // at its payload offset like any other: mirror its order exactly.
         match ty {
-            t if array && element(t).is_some() => self.array(p, ty, compressed)?,
+            t if array && element(t).is_some() => {
+                if VEC3_ARRAYS.contains(&t) && !self.hollowing {
+                    self.pinned.insert(p);
+                }
+                self.array(p, ty, compressed)?
+            }
             10 | 12 | 57 if array => self.indexed(p, "string array")?,
             55 => self.list_op(p, ty, depth)?,
             _ if inlined => {}
@@ -421,7 +586,7 @@ impl Crate<'_> {
             }
             _ => {}
         }
-        self.memo.insert(rep);
+        self.memo.insert((rep, self.hollowing));
         Ok(())
     }
 
@@ -535,6 +700,32 @@ impl Crate<'_> {
         }
         Ok(())
     }
+}
+
+/// The fields a hollow read may leave the samples of: `timeSamples` fields of attribute specs named `points`
+/// that no other spec shares, with those specs' paths.
+fn hollowable_fields<Rd>(file: &openusd::usdc::CrateFile<Rd>) -> Vec<(usize, Vec<String>)> {
+    let mut users: std::collections::BTreeMap<usize, (Vec<String>, bool)> = Default::default();
+    for spec in &file.specs {
+        let Some(path) = file.paths.get(spec.path_index) else { continue };
+        let points = spec.spec_type == openusd::sdf::SpecType::Attribute
+            && path.is_property_path()
+            && path.as_str().ends_with(".points");
+        let mut i = spec.fieldset_index;
+        while let Some(Some(f)) = file.fieldsets.get(i) {
+            let named = file.fields.get(*f).and_then(|field| file.tokens.get(field.token_index));
+            if named.map(String::as_str) == Some("timeSamples") {
+                let entry = users.entry(*f).or_default();
+                if points {
+                    entry.0.push(path.as_str().to_owned());
+                } else {
+                    entry.1 = true;
+                }
+            }
+            i += 1;
+        }
+    }
+    users.into_iter().filter(|(_, (specs, other))| !specs.is_empty() && !other).map(|(f, (s, _))| (f, s)).collect()
 }
 
 /// The decompressed size of an LZ4 block, from its sequence headers (nothing is decompressed).

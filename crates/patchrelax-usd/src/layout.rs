@@ -134,12 +134,15 @@ fn read_points(input: &Input, prim: &usd::Prim, attr: &str, time: Option<f64>) -
     let a = prim.attribute(attr);
     let (value, when) = match time {
         Some(t) => {
-            (a.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, attr, &e))?, Time(Some(t)))
+            let value = a.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, attr, &e))?;
+            (input.unhollow(&a, Some(t), value)?, Time(Some(t)))
         }
         None => {
             let has_default = a.get::<Value>().map_err(|e| input.attr_err(path, attr, &e))?.is_some();
             let when = if has_default { Time(None) } else { Time(input.sample_times(prim, attr)?.first().copied()) };
-            (default_or_earliest(&a).map_err(|e| input.attr_err(path, attr, &e))?, when)
+            let value = default_or_earliest(&a).map_err(|e| input.attr_err(path, attr, &e))?;
+            let at = (!has_default).then_some(usd::TimeCode::EARLIEST.value());
+            (input.unhollow(&a, at, value)?, when)
         }
     };
     let value = value.filter(|v| !v.is_value_block()).ok_or_else(|| {

@@ -7,6 +7,7 @@
 //! | file | concept |
 //! |---|---|
 //! | [`read`] | opening the stage, finding meshes, topology, composed `points` per time sample |
+//! | [`samples`] | reading `points` one time sample at a time from large crate layers read hollow |
 //! | [`schema`] | `PatchRelaxAPI` settings with the schema's fallbacks, command-line overrides |
 //! | [`layout`] | the rest layout: rest prim, rest time, rest attribute, current frame; the mask primvar |
 //! | [`derived`] | `extent` and normals recomputed from the relaxed points |
@@ -35,6 +36,7 @@ pub mod process;
 pub mod read;
 pub mod recipe;
 pub mod report;
+pub mod samples;
 pub mod scene;
 pub mod schema;
 pub mod write;

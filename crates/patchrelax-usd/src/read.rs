@@ -5,8 +5,14 @@
 //! Sample times are **stage** times: openusd applies the layer offsets of sublayers and references, so a sample
 //! authored at 1 in an asset referenced with offset 10 and scale 2 is read, and later written, at 12. Samples are
 //! read through an [`usd::AttributeQuery`] (one value-source resolution per attribute, not one per time).
+//!
+//! Crate layers of at least [`HOLLOW_ABOVE`] bytes are read **hollow** (see [`crate::samples`]): openusd never
+//! holds their `points` samples, and each sample is read from the file when asked for, so the memory of a job
+//! does not grow with the length of the shot.
 
 use crate::error::{Error, Result, chain};
+use crate::guard::GuardedResolver;
+use crate::samples::{Hollowed, Router};
 use openusd::sdf::{self, Value};
 use openusd::usd;
 use std::path::{Path, PathBuf};
@@ -21,11 +27,24 @@ pub struct Input {
     pub file: String,
     /// With [`Input::keep_queries`]: the `points` queries of the meshes read so far, kept across chunks.
     queries: std::cell::RefCell<Option<std::collections::HashMap<String, usd::AttributeQuery>>>,
+    /// The crate layers read hollow, and the reader of their samples.
+    hollowed: Hollowed,
+    router: std::cell::RefCell<Router>,
+    /// The stage opened again without hollowing, for a value a hollowed layer cannot serve verifiably.
+    full: std::cell::OnceCell<usd::Stage>,
 }
+
+/// Crate layers at least this large are read hollow (their `points` samples read one at a time).
+pub const HOLLOW_ABOVE: u64 = 16 << 20;
 
 /// Open `path` as a USD stage. Fails with a one-line reason when the file is missing, unreadable or not a layer
 /// openusd can parse.
 pub fn open(path: &Path) -> Result<Input> {
+    open_with(path, Some(HOLLOW_ABOVE))
+}
+
+/// [`open`], reading crate layers of at least `hollow_above` bytes hollow (`None`: none).
+pub fn open_with(path: &Path, hollow_above: Option<u64>) -> Result<Input> {
     let file = path.display().to_string();
     let fail = |reason: String| Error::Open { file: file.clone(), reason };
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
@@ -40,13 +59,32 @@ pub fn open(path: &Path) -> Result<Input> {
         .map_err(|e| fail(format!("cannot read: {e}")))?;
     let name = path.to_str().ok_or_else(|| fail("path is not valid UTF-8".into()))?;
     // Every layer is checked by the guarded resolver before openusd decodes it; a panic is a one-line error.
-    let stage = crate::guard::contain(&file, || {
+    let hollowed = Hollowed::default();
+    let resolver = match hollow_above {
+        Some(above) => GuardedResolver::hollowing(above, hollowed.clone()),
+        None => GuardedResolver::default(),
+    };
+    let stage = open_stage(&file, name, resolver)?;
+    Ok(Input {
+        stage,
+        path: path.to_owned(),
+        file,
+        queries: Default::default(),
+        hollowed,
+        router: Default::default(),
+        full: Default::default(),
+    })
+}
+
+/// Open the stage with `resolver`; a panic is a one-line error.
+fn open_stage(file: &str, name: &str, resolver: GuardedResolver) -> Result<usd::Stage> {
+    let fail = |reason: String| Error::Open { file: file.to_owned(), reason };
+    crate::guard::contain(file, || {
         usd::Stage::builder()
-            .resolver(crate::guard::GuardedResolver::default())
+            .resolver(resolver)
             .open(name)
             .map_err(|e| fail(format!("not a readable USD layer: {}", chain(&e))))
-    })?;
-    Ok(Input { stage, path: path.to_owned(), file, queries: Default::default() })
+    })
 }
 
 impl Input {
@@ -226,10 +264,9 @@ impl Input {
             }
         };
         let one = |time: Option<f64>| -> Result<Vec<[f32; 3]>> {
-            let value = query
-                .get_at::<Value>(time.map(usd::TimeCode::new))
-                .map_err(|e| self.attr_err(path, attr, &e))?
-                .filter(|v| !v.is_value_block());
+            let value =
+                query.get_at::<Value>(time.map(usd::TimeCode::new)).map_err(|e| self.attr_err(path, attr, &e))?;
+            let value = self.unhollow(query.attribute(), time, value)?.filter(|v| !v.is_value_block());
             let value = value.ok_or_else(|| {
                 Error::attribute(&self.file, path, attr, format!("has no value at {}", crate::error::Time(time)))
             })?;
@@ -240,6 +277,60 @@ impl Input {
         match times {
             None => Ok(vec![one(None)?]),
             Some(times) => times.iter().map(|&t| one(Some(t))).collect(),
+        }
+    }
+
+    /// Whether some layer of the stage was read hollow (its `points` samples are read from the file per sample).
+    pub fn reads_hollow(&self) -> bool {
+        !self.hollowed.is_empty()
+    }
+
+    /// Whether a value a hollowed layer could not serve verifiably made it open the stage again in full.
+    pub fn reopened_full(&self) -> bool {
+        self.full.get().is_some()
+    }
+
+    /// `value`, openusd's value of `attr` at `time` (`None`: its default), with a sample of a layer read hollow
+    /// (an empty 3-vector array) read from its file; when that cannot be done verifiably, the value of a full
+    /// read of the stage.
+    pub(crate) fn unhollow(
+        &self,
+        attr: &usd::Attribute,
+        time: Option<f64>,
+        value: Option<Value>,
+    ) -> Result<Option<Value>> {
+        let (Some(v), Some(time)) = (&value, time) else { return Ok(value) };
+        if self.hollowed.is_empty() || !crate::samples::is_empty_vec3(v) {
+            return Ok(value);
+        }
+        let (prim, name) = (
+            attr.prim().path().as_str().to_owned(),
+            attr.path().as_str().rsplit('.').next().unwrap_or_default().to_owned(),
+        );
+        let routed =
+            crate::guard::caught(|| self.router.borrow_mut().value_at(&self.stage, &self.hollowed, attr, time));
+        match routed {
+            Ok(Ok(Some(v))) => Ok(Some(v)),
+            Ok(Ok(None)) => {
+                let stage = match self.full.get() {
+                    Some(stage) => stage,
+                    None => {
+                        let name = self.path.to_str().unwrap_or_default();
+                        let stage = open_stage(&self.file, name, GuardedResolver::default())?;
+                        self.full.get_or_init(|| stage)
+                    }
+                };
+                stage
+                    .attribute(attr.path().clone())
+                    .get_at::<Value>(usd::TimeCode::new(time))
+                    .map_err(|e| self.attr_err(&prim, &name, &e))
+            }
+            Ok(Err(e)) | Err(e) => Err(Error::attribute(
+                &self.file,
+                &prim,
+                &name,
+                format!("cannot read the sample at {} from its layer: {e}", crate::error::Time(Some(time))),
+            )),
         }
     }
 

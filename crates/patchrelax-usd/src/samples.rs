@@ -1,0 +1,276 @@
+//! Reading the input's posed `points` one time sample at a time, so a long shot is never held whole.
+//!
+//! openusd decodes an attribute's whole `timeSamples` map (every frame's array) when it is first read, and reads a
+//! whole crate layer into memory. So the guarded resolver reads a large crate layer **hollow**
+//! ([`crate::guard::read_hollow`]): the payloads of its `points` samples are left out (zero pages, not resident)
+//! and decode as empty arrays, and the layer is recorded in [`Hollowed`]. When openusd then resolves a mesh's
+//! `points` to an empty array, [`Route`] finds the opinion it came from — the strongest `timeSamples` opinion in
+//! the prim's spec stack (root layer stack first, as openusd resolves), with its layer offset folded to the stage —
+//! checks that the stage's sample times are exactly that opinion's retimed times, and reads the one or two
+//! samples the time needs from the file with [`CrateSamples`] (openusd's own crate decoder over the file, seeking
+//! to one value), evaluated as openusd does (held or linear, in layer time).
+
+use crate::error::chain;
+use openusd::sdf::{self, Value};
+use openusd::usd;
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// Crate layers opened hollow: canonical file path → the attribute specs (layer namespace) left out.
+#[derive(Clone, Default)]
+pub struct Hollowed(Arc<Mutex<HashMap<PathBuf, HashSet<String>>>>);
+
+impl Hollowed {
+    /// Record that `file` was read without the samples of `specs`.
+    pub fn record(&self, file: &Path, specs: Vec<String>) {
+        let key = file.canonicalize().unwrap_or_else(|_| file.to_owned());
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).entry(key).or_default().extend(specs);
+    }
+
+    /// Whether any layer was opened hollow.
+    pub fn is_empty(&self) -> bool {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).is_empty()
+    }
+
+    /// The canonical file of layer `identifier` when its `spec` was left out.
+    fn file_of(&self, identifier: &str, spec: &str) -> Option<PathBuf> {
+        let key = Path::new(identifier).canonicalize().ok()?;
+        let map = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        map.get(&key).filter(|specs| specs.contains(spec)).map(|_| key)
+    }
+}
+
+/// One crate file opened for single-value reads: openusd's structural read (tokens, paths, specs, fields) over the
+/// file, which then seeks to the values asked for.
+pub struct CrateSamples {
+    crate_file: openusd::usdc::CrateFile<std::io::BufReader<std::fs::File>>,
+    raw: std::fs::File,
+}
+
+/// An attribute's samples in a crate file: layer times and the value reps of each sample.
+#[derive(Debug, Clone)]
+pub struct SampleTable {
+    /// Layer times, ascending.
+    pub times: Vec<f64>,
+    /// The value rep of each sample.
+    pub reps: Vec<u64>,
+}
+
+impl CrateSamples {
+    /// Open `file` (already checked by the guard). Reads its structural sections only.
+    pub fn open(file: &Path) -> Result<Self, String> {
+        let raw = std::fs::File::open(file).map_err(|e| e.to_string())?;
+        let reader = std::io::BufReader::new(raw.try_clone().map_err(|e| e.to_string())?);
+        let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
+        Ok(CrateSamples { crate_file, raw })
+    }
+
+    fn u64_at(&self, pos: u64) -> Result<u64, String> {
+        use std::os::unix::fs::FileExt;
+        let mut b = [0u8; 8];
+        self.raw.read_exact_at(&mut b, pos).map_err(|e| format!("cannot read byte {pos}: {e}"))?;
+        Ok(u64::from_le_bytes(b))
+    }
+
+    /// Follow the recursive offset (an i64 relative to its own position) at `pos`.
+    fn jump(&self, pos: u64) -> Result<u64, String> {
+        let off = self.u64_at(pos)? as i64;
+        (pos as i64).checked_add(off).filter(|&t| t >= 0).map(|t| t as u64).ok_or_else(|| "bad offset".to_owned())
+    }
+
+    /// The `timeSamples` of attribute spec `spec` (layer namespace): times and value reps, without any value.
+    pub fn table(&mut self, spec: &str) -> Result<SampleTable, String> {
+        let f = &self.crate_file;
+        let found = f.specs.iter().find(|s| f.paths.get(s.path_index).is_some_and(|p| p.as_str() == spec));
+        let spec_entry = found.ok_or_else(|| format!("no spec {spec}"))?;
+        let mut i = spec_entry.fieldset_index;
+        let mut rep = None;
+        while let Some(Some(field)) = f.fieldsets.get(i) {
+            let field = &f.fields[*field];
+            if f.tokens.get(field.token_index).map(String::as_str) == Some("timeSamples") {
+                rep = Some(field.value_rep.0);
+            }
+            i += 1;
+        }
+        let rep = rep.ok_or_else(|| format!("{spec} has no timeSamples"))?;
+        let times_at = self.jump(rep & ((1 << 48) - 1))?;
+        let times = match self.value(self.u64_at(times_at)?)? {
+            Value::DoubleVec(t) => t,
+            other => return Err(format!("time samples times are {}", crate::read::type_of(&other))),
+        };
+        let values_at = self.jump(times_at + 8)?;
+        let n = self.u64_at(values_at)?;
+        if n != times.len() as u64 {
+            return Err(format!("{} times but {n} values", times.len()));
+        }
+        let reps = (0..n).map(|k| self.u64_at(values_at + 8 + 8 * k)).collect::<Result<Vec<_>, _>>()?;
+        Ok(SampleTable { times, reps })
+    }
+
+    /// Decode the value `rep` (a rep of this file, checked by the guard).
+    pub fn value(&mut self, rep: u64) -> Result<Value, String> {
+        // openusd's value-rep type is not nameable outside it: copy one and set its bits.
+        let mut value_rep = self.crate_file.fields.first().ok_or("the file has no fields")?.value_rep;
+        value_rep.0 = rep;
+        crate::guard::caught(|| self.crate_file.value(value_rep))?.map_err(|e| chain(&e))
+    }
+}
+
+/// Where the value of one hollowed attribute comes from: its samples in a crate file and the offset from layer
+/// time to stage time.
+pub struct Route {
+    file: PathBuf,
+    table: SampleTable,
+    offset: sdf::LayerOffset,
+}
+
+/// Open crate files and resolved routes of one stage's hollowed attributes.
+#[derive(Default)]
+pub struct Router {
+    files: HashMap<PathBuf, CrateSamples>,
+    /// Attribute path → its route (`None`: not read from a hollowed layer, or not verifiably).
+    routes: HashMap<String, Option<Route>>,
+}
+
+impl Router {
+    /// The value of `attr` at stage `time` read from its hollowed layer, or `None` when its value does not come
+    /// (verifiably) from the samples of a hollowed layer. Errors are read failures of a hollowed file.
+    pub fn value_at(
+        &mut self,
+        stage: &usd::Stage,
+        hollowed: &Hollowed,
+        attr: &usd::Attribute,
+        time: f64,
+    ) -> Result<Option<Value>, String> {
+        let key = attr.path().as_str().to_owned();
+        if !self.routes.contains_key(&key) {
+            let route = self.route(stage, hollowed, attr)?;
+            self.routes.insert(key.clone(), route);
+        }
+        let Some(route) = self.routes.get(&key).and_then(Option::as_ref) else { return Ok(None) };
+        let file = match self.files.get_mut(&route.file) {
+            Some(f) => f,
+            None => self.files.entry(route.file.clone()).or_insert(CrateSamples::open(&route.file)?),
+        };
+        evaluate(file, &route.table, route.offset.inverse().apply(time), stage.interpolation_type())
+    }
+
+    /// Find and verify the route of `attr`.
+    fn route(
+        &mut self,
+        stage: &usd::Stage,
+        hollowed: &Hollowed,
+        attr: &usd::Attribute,
+    ) -> Result<Option<Route>, String> {
+        let Some((layer, spec, offset)) = strongest_samples(stage, attr)? else { return Ok(None) };
+        let Some(file) = hollowed.file_of(&layer, &spec) else { return Ok(None) };
+        if !self.files.contains_key(&file) {
+            self.files.insert(file.clone(), CrateSamples::open(&file)?);
+        }
+        let table = self.files.get_mut(&file).map(|f| f.table(&spec)).transpose()?.unwrap_or_else(|| unreachable!());
+        // The stage's sample times are those of the opinion openusd resolved: they must be this one's, retimed.
+        let stage_times = attr.time_sample_times().map_err(|e| chain(&e))?;
+        let same = stage_times.len() == table.times.len()
+            && stage_times.iter().zip(&table.times).all(|(&s, &t)| s.to_bits() == offset.apply(t).to_bits());
+        Ok(same.then_some(Route { file, table, offset }))
+    }
+}
+
+/// The strongest `timeSamples` opinion of `attr` as openusd resolves it (an opinion in the root layer stack
+/// first, then any): its layer identifier, spec path and layer offset to the stage.
+fn strongest_samples(
+    stage: &usd::Stage,
+    attr: &usd::Attribute,
+) -> Result<Option<(String, String, sdf::LayerOffset)>, String> {
+    let name = attr.path().as_str().rsplit('.').next().unwrap_or_default().to_owned();
+    let index = attr.prim().prim_index().graph().map_err(|e| chain(&e))?;
+    let local: HashSet<String> = stage.layer_stack().into_iter().collect();
+    let mut sites = Vec::new();
+    for node in index.nodes() {
+        if !node.has_specs() || node.is_inert() {
+            continue;
+        }
+        let arc = node.map_to_root().time_offset();
+        let Ok(spec) = node.path().append_property(name.as_str()) else { continue };
+        for (id, sub) in stage.node_layer_stack(node) {
+            let Some(identifier) = stage.layer_identifier(id) else { continue };
+            let Some(layer) = stage.layer(&identifier) else { continue };
+            if layer.data().has_spec(node.path()) && layer.data().has_field(&spec, "timeSamples") {
+                sites.push((
+                    local.contains(&identifier),
+                    identifier.clone(),
+                    spec.as_str().to_owned(),
+                    arc.concatenate(&sub),
+                ));
+            }
+        }
+    }
+    let pick = sites.iter().position(|s| s.0).or(if sites.is_empty() { None } else { Some(0) });
+    Ok(pick.map(|i| {
+        let (_, layer, spec, offset) = sites.swap_remove(i);
+        (layer, spec, offset)
+    }))
+}
+
+/// openusd's evaluation of a sample list at layer time `time` (`usd::interp::evaluate`), reading only the
+/// samples it needs. `None` for a blocked sample.
+fn evaluate(
+    file: &mut CrateSamples,
+    table: &SampleTable,
+    time: f64,
+    mode: usd::InterpolationType,
+) -> Result<Option<Value>, String> {
+    let times = &table.times;
+    let Some((&first, &last)) = times.first().zip(times.last()) else { return Ok(None) };
+    let at = |file: &mut CrateSamples, i: usize| file.value(table.reps[i]).map(clean);
+    if time <= first {
+        return at(file, 0);
+    }
+    if time >= last {
+        return at(file, times.len() - 1);
+    }
+    let (lo, hi) = match times.binary_search_by(|t| t.partial_cmp(&time).unwrap_or(std::cmp::Ordering::Equal)) {
+        Ok(i) => return at(file, i),
+        Err(i) => (i - 1, i),
+    };
+    let (Some(a), Some(b)) = (at(file, lo)?, at(file, hi)?) else { return Ok(None) };
+    Ok(Some(match mode {
+        usd::InterpolationType::Held => a,
+        usd::InterpolationType::Linear => {
+            let t = (time - times[lo]) / (times[hi] - times[lo]);
+            lerp(&a, &b, t).unwrap_or(a)
+        }
+    }))
+}
+
+fn clean(v: Value) -> Option<Value> {
+    (!matches!(v, Value::ValueBlock | Value::None)).then_some(v)
+}
+
+/// openusd's linear interpolation of two 3-vector arrays (`None`: other types or lengths, then held).
+fn lerp(a: &Value, b: &Value, t: f64) -> Option<Value> {
+    let t32 = t as f32;
+    Some(match (a, b) {
+        (Value::Vec3fVec(x), Value::Vec3fVec(y)) if x.len() == y.len() => {
+            Value::Vec3fVec(x.iter().zip(y).map(|(a, b)| a.lerp(*b, t32)).collect())
+        }
+        (Value::Vec3dVec(x), Value::Vec3dVec(y)) if x.len() == y.len() => {
+            Value::Vec3dVec(x.iter().zip(y).map(|(a, b)| a.lerp(*b, t)).collect())
+        }
+        (Value::Vec3hVec(x), Value::Vec3hVec(y)) if x.len() == y.len() => {
+            Value::Vec3hVec(x.iter().zip(y).map(|(a, b)| a.lerp(*b, t32)).collect())
+        }
+        _ => return None,
+    })
+}
+
+/// Whether `value` is an empty 3-vector array (what a hollowed sample decodes to).
+pub fn is_empty_vec3(value: &Value) -> bool {
+    match value {
+        Value::Vec3fVec(v) => v.is_empty(),
+        Value::Vec3dVec(v) => v.is_empty(),
+        Value::Vec3hVec(v) => v.is_empty(),
+        _ => false,
+    }
+}
