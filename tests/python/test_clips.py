@@ -113,6 +113,18 @@ def test_chunked_output_equals_a_single_run_at_every_time(cli, anim, tmp_path, c
         assert got.tobytes() == want.tobytes()
 
 
+@pytest.mark.parametrize("chunk", [None, 7])
+def test_hollow_input_reads_equal_full_reads(cli, anim, tmp_path, chunk):
+    """`--hollow-above 0` reads the input's .usdc hollow (points samples read from the file one at a time, as for
+    layers of 16 MiB and more): the output equals that of a full read bit for bit at every time, single or
+    chunked, through the sublayer offset and scale."""
+    full = tmp_path / "full.usda"
+    cli.ok("relax", anim, "-o", full)
+    hollow = tmp_path / "hollow.usda"
+    cli.ok("relax", anim, "-o", hollow, "--hollow-above", 0, *(["--chunk-frames", chunk] if chunk else []))
+    assert_same(anim, full, hollow)
+
+
 def test_the_check_can_fail(cli, anim, tmp_path):
     """The equality check sees a one-ulp change in one clip sample."""
     single = tmp_path / "single.usda"
@@ -229,10 +241,9 @@ def peak_kib(cmd):
 
 
 def test_peak_memory_does_not_grow_with_the_shot(cli, tmp_path):
-    """Coarse: what a chunked job needs on top of opening its input (`patchrelax info`: openusd holds the whole
-    input layer and decodes a whole timeSamples map, which grows with the shot whatever we do) stays that of an
-    8-frame job for 8x the frames in chunks of 8 (25% + 4 MiB slack); the same shot in one piece breaks that
-    bound, so the test can fail."""
+    """Coarse, the issue's shape: 8x the frames in chunks of 8 peaks within 1.5x of the 8-frame job (whole peaks,
+    nothing subtracted). The 64-frame input (30 MB) is read hollow (its points samples one at a time, never the
+    whole layer); the same shot in one piece holds every frame and breaks the bound, so the test can fail."""
     from conftest import grid_topology
 
     n = 200  # 40000 vertices
@@ -251,15 +262,13 @@ def test_peak_memory_does_not_grow_with_the_shot(cli, tmp_path):
         s.Save()
         paths[frames] = tmp_path / f"in{frames}.usdc"
     b = cli.binary
-    open8 = peak_kib([b, "info", paths[8]])
     job8 = peak_kib([b, "relax", paths[8], "-o", tmp_path / "a.usdc", "--threads", 1])
-    open64 = peak_kib([b, "info", paths[64]])
     chunked = peak_kib([b, "relax", paths[64], "-o", tmp_path / "b.usda", "--chunk-frames", 8, "--threads", 1])
     whole = peak_kib([b, "relax", paths[64], "-o", tmp_path / "c.usdc", "--threads", 1])
-    bound = 1.25 * (job8 - open8) + 4096
-    print(f"peak KiB: open8 {open8} job8 {job8} open64 {open64} chunked {chunked} whole {whole} bound {bound:.0f}")
-    assert chunked - open64 <= bound, (open8, job8, open64, chunked)
-    assert whole - open64 > bound, (open8, job8, open64, whole)
+    bound = 1.5 * job8
+    print(f"peak KiB: job8 {job8} chunked64 {chunked} whole64 {whole} bound {bound:.0f}")
+    assert chunked <= bound, (job8, chunked)
+    assert whole > bound, (job8, whole)
 
 
 @pytest.mark.skipif(os.environ.get("PATCHRELAX_SLURM") != "1",

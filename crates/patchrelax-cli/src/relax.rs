@@ -168,6 +168,10 @@ pub struct RelaxArgs {
     /// Replace an existing clip folder of a chunked output (only once the new one is complete).
     #[arg(long)]
     pub force: bool,
+    /// Read .usdc input layers of at least BYTES hollow: their points samples are read from the file one at a
+    /// time instead of held (default 16 MiB; tests use 0 to exercise it on small files).
+    #[arg(long, value_name = "BYTES", hide = true)]
+    pub hollow_above: Option<u64>,
 }
 
 /// `--chunk-frames`: a whole number of samples, at least 1.
@@ -278,6 +282,7 @@ impl RelaxArgs {
             chunk_frames: self.chunk_frames,
             clip: self.clip,
             force: self.force,
+            hollow_above: self.hollow_above,
         })
     }
 

@@ -51,7 +51,7 @@ impl GuardedResolver {
         if file.read_exact_at(&mut head, 0).is_err() || head != MAGIC {
             return Ok(None);
         }
-        let holes = check_crate_file(&file, len)
+        let holes = check_crate_file(&file, len, MIN_HOLLOW.min(*above))
             .map_err(|reason| io::Error::new(io::ErrorKind::InvalidData, format!("{name}: {reason}")))?;
         let bytes = read_hollow(&file, len, &holes.ranges)?;
         if !holes.specs.is_empty() {
@@ -189,8 +189,9 @@ pub fn check_crate(bytes: &[u8]) -> Result<(), String> {
 }
 
 /// [`check_crate`] for a crate file on disk, read with positioned reads (its structural sections and the headers
-/// of its values, never the whole file), also finding what a hollow read of it may leave out.
-pub fn check_crate_file(file: &std::fs::File, len: u64) -> Result<Holes, String> {
+/// of its values, never the whole file), also finding what a hollow read of it may leave out: the samples of
+/// attributes whose samples total at least `min_hollow` bytes.
+pub fn check_crate_file(file: &std::fs::File, len: u64, min_hollow: u64) -> Result<Holes, String> {
     let mut c = Crate::new(Source::File(file, len));
     let Some((opened, hollowable)) = c.walk(|| openusd::usdc::CrateFile::open(io::BufReader::new(file)))? else {
         return Ok(Holes::default());
@@ -199,7 +200,7 @@ pub fn check_crate_file(file: &std::fs::File, len: u64) -> Result<Holes, String>
     let mut holes = Holes::default();
     for (rep, specs) in hollowable {
         if let Some(ranges) = c.sample_payloads(rep)?
-            && ranges.iter().map(|(a, b)| b - a).sum::<u64>() >= MIN_HOLLOW
+            && ranges.iter().map(|(a, b)| b - a).sum::<u64>() >= min_hollow
         {
             holes.ranges.extend(ranges);
             holes.specs.extend(specs);
@@ -220,7 +221,8 @@ pub struct Holes {
     pub specs: Vec<String>,
 }
 
-/// The smallest total payload of an attribute's samples worth leaving out of a hollow read.
+/// The smallest total payload of an attribute's samples worth leaving out of a hollow read (or the layer size
+/// from which layers are read hollow, when smaller: 0 leaves out every `points` sample, for tests).
 pub const MIN_HOLLOW: u64 = 64 << 10;
 
 /// Value types of 3-vector arrays (`Vec3d`, `Vec3f`, `Vec3h`): the `points` samples a hollow read leaves out.

@@ -64,6 +64,9 @@ pub struct Job {
     pub clip: bool,
     /// Replace an existing clip folder (from another run) of a chunked output.
     pub force: bool,
+    /// Read crate input layers of at least this many bytes hollow, their `points` samples one at a time
+    /// ([`crate::samples`]); `None`: [`read::HOLLOW_ABOVE`].
+    pub hollow_above: Option<u64>,
 }
 
 /// Progress notifications (called from worker threads).
@@ -88,7 +91,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     let mut timings = Timings::default();
     let dests = check_destinations(job)?;
 
-    let input = read::open(&job.input)?;
+    let input = read::open_with(&job.input, Some(job.hollow_above.unwrap_or(read::HOLLOW_ABOVE)))?;
     let targets = select_prims(&input, &job.prims, job.keep_going)?;
     let rests = rests_per_prim(job, &targets)?;
     input.check_composition()?;
@@ -196,7 +199,7 @@ fn build_layer(
         return Err(Error::Usage("a chunked job (value clips) writes files: it cannot be relaxed in memory".into()));
     }
     let mut timings = Timings::default();
-    let input = read::open(&job.input)?;
+    let input = read::open_with(&job.input, Some(job.hollow_above.unwrap_or(read::HOLLOW_ABOVE)))?;
     let targets = select_prims(&input, &job.prims, job.keep_going)?;
     let rests = rests_per_prim(job, &targets)?;
     input.check_composition()?;
@@ -349,7 +352,7 @@ pub fn plan_chunks(job: &Job) -> Result<clips::ClipPlan> {
         let n = job.chunk_frames.unwrap_or(0);
         clips::check_request(&job.output, n)?;
         let dests = check_destinations(job)?;
-        let input = read::open(&job.input)?;
+        let input = read::open_with(&job.input, Some(job.hollow_above.unwrap_or(read::HOLLOW_ABOVE)))?;
         let targets = select_prims(&input, &job.prims, false)?;
         rests_per_prim(job, &targets)?;
         input.check_composition()?;

@@ -152,7 +152,7 @@ fn positioned_check_refuses_what_the_in_memory_check_refuses() {
     let seed = std::fs::read(dir.0.join("big.usdc")).unwrap();
     let file = dir.0.join("m.usdc");
     let f = std::fs::File::open(dir.0.join("big.usdc")).unwrap();
-    let holes = check_crate_file(&f, seed.len() as u64).unwrap();
+    let holes = check_crate_file(&f, seed.len() as u64, 0).unwrap();
     assert!(!holes.ranges.is_empty());
     let mut rng = Rng(7);
     let mut refused = 0;
@@ -174,7 +174,7 @@ fn positioned_check_refuses_what_the_in_memory_check_refuses() {
         std::fs::write(&file, &bytes).unwrap();
         let f = std::fs::File::open(&file).unwrap();
         let in_memory = check_crate(&bytes);
-        let positioned = check_crate_file(&f, bytes.len() as u64).map(drop);
+        let positioned = check_crate_file(&f, bytes.len() as u64, 0).map(drop);
         assert_eq!(positioned, in_memory, "patch {value:#x} at byte {at}");
         refused += in_memory.is_err() as usize;
     }
@@ -187,7 +187,7 @@ fn crafted_sample_count_in_a_hollow_layer_is_refused() {
     let root = scene(&dir.0);
     let big = dir.0.join("big.usdc");
     let f = std::fs::File::open(&big).unwrap();
-    let holes = check_crate_file(&f, f.metadata().unwrap().len()).unwrap();
+    let holes = check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap();
     assert_eq!(holes.specs, vec!["/M.points".to_owned()]);
     assert_eq!(holes.ranges.len(), 9);
     // A sample's element count patched to 2^60: the reader would abort on the allocation.
