@@ -46,6 +46,7 @@ impl Hollowed {
 pub struct CrateSamples {
     crate_file: openusd::usdc::CrateFile<std::io::BufReader<std::fs::File>>,
     raw: std::fs::File,
+    len: u64,
 }
 
 /// An attribute's samples in a crate file: layer times and the value reps of each sample.
@@ -61,9 +62,10 @@ impl CrateSamples {
     /// Open `file` (already checked by the guard). Reads its structural sections only.
     pub fn open(file: &Path) -> Result<Self, String> {
         let raw = std::fs::File::open(file).map_err(|e| e.to_string())?;
+        let len = raw.metadata().map_err(|e| e.to_string())?.len();
         let reader = std::io::BufReader::new(raw.try_clone().map_err(|e| e.to_string())?);
         let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
-        Ok(CrateSamples { crate_file, raw })
+        Ok(CrateSamples { crate_file, raw, len })
     }
 
     fn u64_at(&self, pos: u64) -> Result<u64, String> {
@@ -108,8 +110,22 @@ impl CrateSamples {
         Ok(SampleTable { times, reps })
     }
 
-    /// Decode the value `rep` (a rep of this file, checked by the guard).
+    /// Decode the value `rep` (a rep of this file, checked by the guard). A 3-vector array's count is checked
+    /// against the file again first, in case the file changed since it was checked.
     pub fn value(&mut self, rep: u64) -> Result<Value, String> {
+        let (ty, p) = ((rep >> 48) & 0xFF, rep & ((1 << 48) - 1));
+        if rep >> 63 == 1 && rep & (1 << 62) == 0 && (23..=25).contains(&ty) && p != 0 {
+            let v = self.crate_file.version();
+            let (pos, count) = match (v.major, v.minor) {
+                (0, 7..) => (p + 8, self.u64_at(p)?),
+                (0, 5..=6) => (p + 4, self.u64_at(p)? & 0xFFFF_FFFF),
+                _ => (p + 8, self.u64_at(p + 4)? & 0xFFFF_FFFF),
+            };
+            let size = [24, 12, 6][(ty - 23) as usize];
+            if count.checked_mul(size).is_none_or(|n| n > self.len.saturating_sub(pos)) {
+                return Err(format!("the array at byte {p} claims {count} elements, more than the file holds"));
+            }
+        }
         // openusd's value-rep type is not nameable outside it: copy one and set its bits.
         let mut value_rep = self.crate_file.fields.first().ok_or("the file has no fields")?.value_rep;
         value_rep.0 = rep;
@@ -168,7 +184,10 @@ impl Router {
         if !self.files.contains_key(&file) {
             self.files.insert(file.clone(), CrateSamples::open(&file)?);
         }
-        let table = self.files.get_mut(&file).map(|f| f.table(&spec)).transpose()?.unwrap_or_else(|| unreachable!());
+        let table = match self.files.get_mut(&file) {
+            Some(f) => f.table(&spec)?,
+            None => return Ok(None),
+        };
         // The stage's sample times are those of the opinion openusd resolved: they must be this one's, retimed.
         let stage_times = attr.time_sample_times().map_err(|e| chain(&e))?;
         let same = stage_times.len() == table.times.len()
@@ -206,7 +225,7 @@ fn strongest_samples(
             }
         }
     }
-    let pick = sites.iter().position(|s| s.0).or(if sites.is_empty() { None } else { Some(0) });
+    let pick = sites.iter().position(|s| s.0).or((!sites.is_empty()).then_some(0));
     Ok(pick.map(|i| {
         let (_, layer, spec, offset) = sites.swap_remove(i);
         (layer, spec, offset)

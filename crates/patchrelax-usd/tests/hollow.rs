@@ -201,3 +201,30 @@ fn crafted_sample_count_in_a_hollow_layer_is_refused() {
     };
     assert!(err.contains("big.usdc") && err.contains("claims 1152921504606846976 elements"), "{err}");
 }
+
+#[test]
+fn a_hollow_sample_with_the_wrong_point_count_is_named() {
+    let dir = Dir::new("count");
+    let (counts, indices, rest) = grid();
+    let pose = |t: f32| rest.iter().map(|p| [p[0], p[1], t]).collect::<Vec<_>>();
+    let mut samples: Vec<(f64, Vec<[f32; 3]>)> = (1..=6).map(|t| (t as f64, pose(t as f32))).collect();
+    samples[3].1.truncate(rest.len() - 1);
+    let mut big = Scene::new();
+    big.mesh("/M", &counts, &indices, Some(&rest), &samples).unwrap();
+    big.patch_relax("/M", &[("layout", Value::token("restTime")), ("restTime", Value::Double(1.0))], None).unwrap();
+    let input = dir.0.join("big.usdc");
+    big.write(&input).unwrap();
+    let job = patchrelax_usd::Job {
+        input: input.clone(),
+        output: dir.0.join("out.usda"),
+        hollow_above: Some(0),
+        ..Default::default()
+    };
+    let err = patchrelax_usd::run(&job, &|_| {}).map(|_| ()).unwrap_err().to_string();
+    assert!(err.contains("big.usdc") && err.contains("/M") && err.contains("time 4"), "{err}");
+    assert!(!dir.0.join("out.usda").exists());
+    // The samples (distinct from the default) are left out of the layer's hollow read.
+    let f = std::fs::File::open(&input).unwrap();
+    assert_eq!(check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap().specs, ["/M.points"]);
+    println!("{err}");
+}
