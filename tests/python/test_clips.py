@@ -125,6 +125,39 @@ def test_hollow_input_reads_equal_full_reads(cli, anim, tmp_path, chunk):
     assert_same(anim, full, hollow)
 
 
+def test_hollow_clip_layers_fall_back_to_a_full_read(cli, anim, tmp_path):
+    """An input whose points come from value clips that are read hollow (here our own chunked output, re-relaxed):
+    the clips' samples are not where openusd's own samples would come from, so the value comes from a full read
+    of the stage; the output equals that of a run without hollow reads."""
+    top = tmp_path / "c" / "top.usda"
+    top.parent.mkdir()
+    cli.ok("relax", anim, "-o", top, "--chunk-frames", 5)
+    topo = Sdf.Layer.CreateNew(str(tmp_path / "c" / "topo.usda"))
+    topo.TransferContent(Sdf.Layer.FindOrOpen(str(anim.parent / "anim.usdc")))
+    for p in ("/World/a", "/World/b"):
+        path = topo.GetAttributeAtPath(p + ".points").path
+        for t in list(topo.ListTimeSamplesForPath(path)):
+            topo.EraseTimeSample(path, t)
+    topo.Save()
+    root = Sdf.Layer.CreateNew(str(tmp_path / "c" / "root.usda"))
+    root.timeCodesPerSecond = root.framesPerSecond = 23.976
+    root.subLayerPaths.append("./top.usda")
+    root.subLayerPaths.append("./topo.usda")
+    root.subLayerOffsets[1] = Sdf.LayerOffset(1000.5, 0.3)
+    root.Save()
+    outs = []
+    for name, extra in (("full", []), ("hollow", ["--hollow-above", 0])):
+        out = tmp_path / f"{name}.usda"
+        cli.ok("relax", tmp_path / "c" / "root.usda", "-o", out, "--prim", "/World/a", *extra)
+        outs.append(Sdf.Layer.FindOrOpen(str(out)))
+    path = Sdf.Path("/World/a.points")
+    times = outs[0].ListTimeSamplesForPath(path)
+    assert len(times) == 12 and times == outs[1].ListTimeSamplesForPath(path)
+    for t in times:
+        a, b = (np.asarray(layer.QueryTimeSample(path, t)) for layer in outs)
+        assert a.size == 75 and a.tobytes() == b.tobytes(), t
+
+
 def test_the_check_can_fail(cli, anim, tmp_path):
     """The equality check sees a one-ulp change in one clip sample."""
     single = tmp_path / "single.usda"
