@@ -10,6 +10,10 @@
 //! than [`MAX_DEPTH`] (the reader recurses once per level). A file that fails is refused with a one-line reason
 //! naming the byte offset. Panics the reader may still raise on inconsistent data (an index out of range) are
 //! caught by [`contain`] and reported the same way.
+//!
+//! A large crate file on disk ([`GuardedResolver::hollowing`]) is checked the same way with positioned reads
+//! ([`check_crate_file`]: the structure and every value's header, never the whole file) and read **hollow**
+//! ([`read_hollow`]): without the payloads of its `points` samples, which [`crate::samples`] reads one at a time.
 
 use crate::samples::Hollowed;
 use openusd::ar::{self, Asset, Resolver};

@@ -300,7 +300,8 @@ impl Input {
         value: Option<Value>,
     ) -> Result<Option<Value>> {
         let (Some(v), Some(time)) = (&value, time) else { return Ok(value) };
-        if self.hollowed.is_empty() || !crate::samples::is_empty_vec3(v) {
+        // Only `points` samples are left out of a hollow read.
+        if self.hollowed.is_empty() || !attr.path().as_str().ends_with(".points") || !crate::samples::is_empty_vec3(v) {
             return Ok(value);
         }
         let (prim, name) = (
