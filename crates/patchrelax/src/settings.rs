@@ -20,8 +20,9 @@ pub enum RotationMode {
 pub enum Anchor {
     /// The first non-degenerate rest spoke in ring order (the literal §5).
     First,
-    /// The rest spoke with the largest tangential fraction `‖ê − (ê·n̂)n̂‖ / ‖ê‖` (§13 lead 1):
-    /// a spoke nearly parallel to the normal cannot swing the frame.
+    /// The first rest spoke in ring order whose tangential fraction `‖ê − (ê·n̂)n̂‖ / ‖ê‖` is at least 0.99 of the
+    /// largest (§13 lead 1): a spoke nearly parallel to the normal cannot swing the frame, and on smooth stars, where
+    /// every spoke is nearly tangential, the literal first spoke is kept (`stabilise::anchor`).
     #[default]
     Tangential,
 }

@@ -64,7 +64,8 @@ fn nesterov_reaches_the_plain_result_in_a_third_of_the_iterations() {
 fn nesterov_converges_to_a_fixed_point_as_good_as_the_plain_one() {
     let (stencils, rest, pose) = clumped_grid();
     let long = |acceleration| {
-        let s = Settings { iterations: 3000, tolerance: Some(3e-5), acceleration, ..Settings::default() };
+        // The plain loop's slowest mode decays by ~0.1 % per iteration here: 1e-5 is near its fixed point.
+        let s = Settings { iterations: 8000, tolerance: Some(1e-5), acceleration, ..Settings::default() };
         let prepared = Rest::new(&stencils, &rest, &RestSettings::default()).unwrap();
         let mut x = pose.clone();
         let stats = relax(&stencils, &prepared, &mut x, &s).unwrap();

@@ -1,0 +1,73 @@
+//! Issue 12, "no accuracy lost to stability": where the literal method converges, the stabilised defaults must not
+//! end behind it. The case that showed a gap: a twisted noisy UV sphere (rest = the sphere), where the strict
+//! most-tangential anchor ended 9 % behind the literal first spoke at K = 100 (`stabilise::anchor`).
+
+mod common;
+
+use common::{Rng, mean_edge};
+use glam::{DQuat, DVec3};
+use patchrelax::metrics::edge_length_error;
+use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
+
+/// A UV sphere: `rings` latitude bands of `segs` quads, triangle fans at the poles (valence `segs` there).
+fn uv_sphere(rings: usize, segs: usize) -> (Stencils, Vec<DVec3>) {
+    let mut points = vec![DVec3::Y, -DVec3::Y];
+    for r in 1..rings {
+        let theta = std::f64::consts::PI * r as f64 / rings as f64;
+        for k in 0..segs {
+            let phi = std::f64::consts::TAU * k as f64 / segs as f64;
+            points.push(DVec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin()));
+        }
+    }
+    let at = |r: usize, k: usize| (2 + (r - 1) * segs + k % segs) as i32;
+    let (mut counts, mut indices) = (Vec::new(), Vec::new());
+    for k in 0..segs {
+        counts.extend([3, 3]);
+        indices.extend([0, at(1, k), at(1, k + 1), 1, at(rings - 1, k + 1), at(rings - 1, k)]);
+    }
+    for r in 1..rings - 1 {
+        for k in 0..segs {
+            counts.push(4);
+            indices.extend([at(r, k), at(r + 1, k), at(r + 1, k + 1), at(r, k + 1)]);
+        }
+    }
+    (Stencils::from_polygons(&counts, &indices, points.len()).unwrap(), points)
+}
+
+/// Twist about y through the origin, `degrees` from pole to pole, plus Gaussian noise of `sigma` mean edges.
+fn twisted(stencils: &Stencils, points: &[DVec3], degrees: f64, sigma: f64) -> Vec<DVec3> {
+    let l = mean_edge(stencils, points);
+    let mut rng = Rng::new(3);
+    points
+        .iter()
+        .map(|p| DQuat::from_rotation_y(0.5 * p.y * degrees.to_radians()) * *p + sigma * l * rng.gaussian3())
+        .collect()
+}
+
+fn edge_error(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], rs: &RestSettings, s: &Settings) -> f64 {
+    let prepared = Rest::new(stencils, rest, rs).unwrap();
+    let mut x = pose.to_vec();
+    relax(stencils, &prepared, &mut x, s).unwrap();
+    edge_length_error(stencils, &x, rest).unwrap().mean
+}
+
+#[test]
+fn defaults_keep_up_with_the_literal_method_on_a_twisted_noisy_uv_sphere() {
+    let (stencils, sphere) = uv_sphere(16, 24);
+    for (degrees, sigma) in [(90.0, 0.1), (60.0, 0.05)] {
+        let pose = twisted(&stencils, &sphere, degrees, sigma);
+        let start = edge_length_error(&stencils, &pose, &sphere).unwrap().mean;
+        let k = Settings { iterations: 100, ..Settings::default() };
+        let defaults = edge_error(&stencils, &sphere, &pose, &RestSettings::default(), &k);
+        let literal = edge_error(
+            &stencils,
+            &sphere,
+            &pose,
+            &RestSettings::literal(),
+            &Settings { iterations: 100, ..Settings::literal() },
+        );
+        eprintln!("{degrees} deg, sigma {sigma}: start {start:.4}, defaults {defaults:.5}, literal {literal:.5}");
+        assert!(literal < 0.5 * start, "the literal method must converge here: {literal} vs {start}");
+        assert!(defaults < 1.03 * literal, "{degrees} deg: defaults {defaults} vs literal {literal}");
+    }
+}
