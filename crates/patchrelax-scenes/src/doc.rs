@@ -42,6 +42,11 @@ fn f3(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| format!("{v:.3}"))
 }
 
+/// A measured value with 3 decimals, 4 below 0.1 (so that two values the tie margin separates print apart).
+fn num(v: f64) -> String {
+    if v.abs() < 0.1 { format!("{v:.4}") } else { format!("{v:.3}") }
+}
+
 fn pct(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| format!("{:+.1} %", 100.0 * v))
 }
@@ -65,24 +70,42 @@ fn verdict(t: &ComparisonTable, what: &str, key: impl Fn(&MethodResult) -> Optio
         let other = t.rows.iter().filter(|r| !ours(r) && r.method != INPUT && r.error.is_none());
         let next = other.filter_map(|r| key(r).map(|k| (k, r))).min_by(|a, b| a.0.total_cmp(&b.0));
         return match next {
-            Some((k, r)) => format!("Best {what}: patchrelax ({km:.3}; next {} {k:.3}). ", r.method),
-            None => format!("Best {what}: patchrelax ({km:.3}). "),
+            Some((k, r)) => format!("Best {what}: patchrelax ({}; next {} {}). ", num(km), r.method, num(k)),
+            None => format!("Best {what}: patchrelax ({}). ", num(km)),
         };
     }
     if ours(b) {
-        // A variant (an option of the method, named in the table) leads: met with that option, not by the defaults.
+        // A variant (an option of the method, named in the table) leads: met with that option, not by the defaults
+        // (a tie when the best other method is within the margin).
         let other = t.rows.iter().filter(|r| !ours(r) && r.method != INPUT && r.error.is_none());
         let next = other.filter_map(|r| key(r).map(|k| (k, r))).min_by(|a, b| a.0.total_cmp(&b.0));
-        let next = next.map_or(String::new(), |(k, r)| format!("; best other method {} {k:.3}", r.method));
+        let outcome = match next {
+            Some((k, _)) if k <= kb * 1.02 => "a tie (within 2 %) with that option",
+            _ => "met with that option",
+        };
+        let next = next.map_or(String::new(), |(k, r)| format!("; best other method {} {}", r.method, num(k)));
         return format!(
-            "Best {what}: {} ({kb:.3}{next}): met with that option; the default row gives {km:.3}. ",
-            b.method
+            "Best {what}: {} ({}{next}): {outcome}; the default row gives {}. ",
+            b.method,
+            num(kb),
+            num(km)
         );
     }
     if km <= kb * 1.02 {
-        format!("Best {what}: {} ({kb:.3}), patchrelax {km:.3}: a tie (within 2 %). ", b.method)
-    } else {
-        format!("Best {what}: {} ({kb:.3}), patchrelax {km:.3}: not met here. ", b.method)
+        return format!("Best {what}: {} ({}), patchrelax {}: a tie (within 2 %). ", b.method, num(kb), num(km));
+    }
+    // A variant within the tie margin of the best other method: tied with that option.
+    let tied = t.rows.iter().filter(|r| ours(r) && r.error.is_none()).filter_map(|r| key(r).map(|k| (k, r)));
+    match tied.filter(|(k, _)| *k <= kb * 1.02).min_by(|a, b| a.0.total_cmp(&b.0)) {
+        Some((k, r)) => format!(
+            "Best {what}: {} ({}), {} {}: a tie (within 2 %) with that option; the default row gives {}. ",
+            b.method,
+            num(kb),
+            r.method,
+            num(k),
+            num(km)
+        ),
+        None => format!("Best {what}: {} ({}), patchrelax {}: not met here. ", b.method, num(kb), num(km)),
     }
 }
 
@@ -197,10 +220,24 @@ fn guide(t: &ComparisonTable) -> String {
                 pct(taubin.and_then(|r| r.volume_change)),
                 inv(taubin),
             );
+            if let (Some(plain), Some(fast)) = (row(t, "patchrelax a1 b0.8"), row(t, crate::volume::ACCELERATED)) {
+                let _ = write!(
+                    s,
+                    "The rigging run is still converging at K = {}: with Nesterov acceleration, same iterations \
+                     ({}), it ends at {} and {} volume, against {} and {} without. ",
+                    t.iterations,
+                    fast.method,
+                    summary(Some(fast)),
+                    pct(fast.volume_change),
+                    summary(Some(plain)),
+                    pct(plain.volume_change),
+                );
+            }
             s.push_str(&verdict(t, "edge error", |r| Some(r.edge_error)));
+            s.push_str(&verdict(t, "|volume change|", |r| r.volume_change.map(f64::abs)));
             s.push_str(&verdict(t, "span variation", |r| Some(r.span_variation)));
             s.push_str(&verdict(t, "distance to the sphere", |r| r.truth_distance));
-            s.push_str("(Verdicts compare against patchrelax's main row, α 0 β 0.8; the α 1 rows are in the table.)");
+            s.push_str("(The default row is the talk's Fig. 4 run, α 0 β 0.8.)");
         }
         _ => {}
     }
@@ -306,6 +343,15 @@ mod tests {
         t.rows[l].edge_error = 0.090;
         let v = verdict(&t, "edge error", |r| Some(r.edge_error));
         assert!(v.contains("laplacian") && v.contains("not met"), "{v}");
+        // A variant row within the margin of the best peer: tied with that option, named.
+        let o = t.rows.iter().position(|r| r.method != METHOD && ours(r)).expect("edge_flows has variant rows");
+        t.rows[o].edge_error = 0.0915;
+        let v = verdict(&t, "edge error", |r| Some(r.edge_error));
+        assert!(v.contains("a tie (within 2 %) with that option") && v.contains(&t.rows[o].method), "{v}");
+        t.rows[o].edge_error = 0.0925;
+        let v = verdict(&t, "edge error", |r| Some(r.edge_error));
+        assert!(v.contains("not met"), "a 2.8 % gap is not a tie: {v}");
+        t.rows[o].edge_error = 1.0;
         t.rows[l].edge_error = 0.5;
         let v = verdict(&t, "edge error", |r| Some(r.edge_error));
         assert!(v.starts_with("Best edge error: patchrelax (0.100; next laplacian 0.500)"), "{v}");

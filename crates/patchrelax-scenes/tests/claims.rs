@@ -172,3 +172,22 @@ fn articulation_fold_free_keeps_the_inputs_inversions_and_the_best_edge_error() 
     assert!(guarded.inverted_faces <= input.inverted_faces, "{}", table.to_text());
     assert!(guarded.edge_error < 0.95 * row(&table, DELTA_MUSH).edge_error, "{}", table.to_text());
 }
+
+/// Issue 12, volume: the rigging run (α 1, rest = the sphere, β 0.8) is still converging at the scenario's K = 40;
+/// with Nesterov acceleration in the same 40 iterations it beats Delta Mush and Corrective Smooth on edge error and
+/// distance and keeps the volume (measured: 0.013 vs 0.034 / 0.036, distance 0.21 vs 0.26 / 0.25, +0.03 %).
+#[test]
+fn volume_rigging_run_with_nesterov_beats_delta_mush_and_keeps_the_volume() {
+    use patchrelax_scenes::compare::CORRECTIVE_SMOOTH;
+    use patchrelax_scenes::volume::ACCELERATED;
+    let table = compare(&volume(Size::Large, DEFAULT_SEED));
+    let (fast, plain) = (row(&table, ACCELERATED), row(&table, "patchrelax a1 b0.8"));
+    let (mush, cs) = (row(&table, DELTA_MUSH), row(&table, CORRECTIVE_SMOOTH));
+    assert_eq!(table.iterations, 40);
+    assert!(fast.edge_error < 0.5 * mush.edge_error.min(cs.edge_error), "{}", table.to_text());
+    assert!(fast.edge_error < 0.5 * plain.edge_error, "{}", table.to_text());
+    let dist = |r: &patchrelax_scenes::MethodResult| r.truth_distance.unwrap();
+    assert!(dist(fast) < 0.9 * dist(mush).min(dist(cs)), "{}", table.to_text());
+    assert!(fast.volume_change.unwrap().abs() < 0.002, "{}", table.to_text());
+    assert_eq!(fast.inverted_faces, 0, "{}", table.to_text());
+}
