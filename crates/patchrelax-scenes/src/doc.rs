@@ -298,6 +298,13 @@ pub fn comparison_page_with(scenarios: &[Scenario], tables: &[ComparisonTable], 
         "## Left out / measured but not shown\n\n\
          * The shape-preserving modeling mode (`--pass-band`, `--layout-prefilter`) and the defaults-vs-literal \
          comparison are measured notes with their commands in [modeling.md](modeling.md).\n\
+         * edge_flows span variation is tied, not beaten: `pre60 a1` transfers the prefiltered layout, i.e. converges \
+         to Taubin's spacing (the prefilter is Taubin pairs), and smoothing with the prefiltered weights (`pre60`, \
+         α 0) stays behind at its fixed point, since span-aware weights reproduce a star exactly only when its \
+         opposite spokes are collinear. The variants tried are in [modeling.md](modeling.md).\n\
+         * The volume rows that win (`a1 b0.8 nesterov`) are rigging mode against the clean sphere with the \
+         acceleration option; the default row is the talk's Fig. 4 run (α 0, β 0.8) and does not win there, \
+         hence \"met with that option\" in the guide.\n\
          * An annulus whose rings densify geometrically towards the hole was the first edge-flows input. Its grading \
          is nearly conformal, which uniform Laplacian smoothing already preserves, while span-aware smoothing (α 0, \
          3D mode) contracted the circular loops towards the hole; the figure uses straight loops instead.\n\
