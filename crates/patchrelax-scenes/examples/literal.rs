@@ -95,30 +95,9 @@ fn main() {
         }
     }
     // A UV sphere (triangle fans at the poles, valence 24 there).
-    let (rings, segs) = (16usize, 24usize);
-    let mut uv = vec![DVec3::Y, -DVec3::Y];
-    for r in 1..rings {
-        let th = std::f64::consts::PI * r as f64 / rings as f64;
-        for k in 0..segs {
-            let ph = std::f64::consts::TAU * k as f64 / segs as f64;
-            uv.push(DVec3::new(th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin()));
-        }
-    }
-    let at = |r: usize, k: usize| (2 + (r - 1) * segs + k % segs) as i32;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for k in 0..segs {
-        counts.push(3);
-        indices.extend([0, at(1, k), at(1, k + 1)]);
-        counts.push(3);
-        indices.extend([1, at(rings - 1, k + 1), at(rings - 1, k)]);
-    }
-    for r in 1..rings - 1 {
-        for k in 0..segs {
-            counts.push(4);
-            indices.extend([at(r, k), at(r + 1, k), at(r + 1, k + 1), at(r, k + 1)]);
-        }
-    }
-    let st = Stencils::from_polygons(&counts, &indices, uv.len()).unwrap();
+    let sphere = common::uv_sphere(16, 24);
+    let uv = sphere.points.clone();
+    let st = Stencils::from_polygons(&sphere.counts, &sphere.indices, uv.len()).unwrap();
     for (deg, sigma) in [(90.0, 0.1), (60.0, 0.05)] {
         let pose = noisy(&st, &twist(&uv, deg), sigma, 3);
         for k in [20, 100] {

@@ -4,35 +4,10 @@
 
 mod common;
 
-use common::{Rng, mean_edge};
+use common::{Rng, mean_edge, uv_sphere};
 use glam::{DQuat, DVec3};
 use patchrelax::metrics::edge_length_error;
 use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
-
-/// A UV sphere: `rings` latitude bands of `segs` quads, triangle fans at the poles (valence `segs` there).
-fn uv_sphere(rings: usize, segs: usize) -> (Stencils, Vec<DVec3>) {
-    let mut points = vec![DVec3::Y, -DVec3::Y];
-    for r in 1..rings {
-        let theta = std::f64::consts::PI * r as f64 / rings as f64;
-        for k in 0..segs {
-            let phi = std::f64::consts::TAU * k as f64 / segs as f64;
-            points.push(DVec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin()));
-        }
-    }
-    let at = |r: usize, k: usize| (2 + (r - 1) * segs + k % segs) as i32;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for k in 0..segs {
-        counts.extend([3, 3]);
-        indices.extend([0, at(1, k), at(1, k + 1), 1, at(rings - 1, k + 1), at(rings - 1, k)]);
-    }
-    for r in 1..rings - 1 {
-        for k in 0..segs {
-            counts.push(4);
-            indices.extend([at(r, k), at(r + 1, k), at(r + 1, k + 1), at(r, k + 1)]);
-        }
-    }
-    (Stencils::from_polygons(&counts, &indices, points.len()).unwrap(), points)
-}
 
 /// Twist about y through the origin, `degrees` from pole to pole, plus Gaussian noise of `sigma` mean edges.
 fn twisted(stencils: &Stencils, points: &[DVec3], degrees: f64, sigma: f64) -> Vec<DVec3> {
@@ -53,7 +28,9 @@ fn edge_error(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], rs: &RestSett
 
 #[test]
 fn defaults_keep_up_with_the_literal_method_on_a_twisted_noisy_uv_sphere() {
-    let (stencils, sphere) = uv_sphere(16, 24);
+    let mesh = uv_sphere(16, 24);
+    let (stencils, sphere) =
+        (Stencils::from_polygons(&mesh.counts, &mesh.indices, mesh.points.len()).unwrap(), mesh.points);
     for (degrees, sigma) in [(90.0, 0.1), (60.0, 0.05)] {
         let pose = twisted(&stencils, &sphere, degrees, sigma);
         let start = edge_length_error(&stencils, &pose, &sphere).unwrap().mean;

@@ -95,6 +95,32 @@ pub fn grid(xs: &[f64], ys: &[f64], z: impl Fn(f64, f64) -> f64) -> Mesh {
     Mesh { counts: vec![4; (nx - 1) * (ny - 1)], indices, points }
 }
 
+/// A UV sphere of radius 1 about the y axis: `rings` latitude bands of `segs` quads, triangle fans at the poles
+/// (valence `segs` there); vertex 0 is the north pole, 1 the south pole.
+pub fn uv_sphere(rings: usize, segs: usize) -> Mesh {
+    let mut points = vec![DVec3::Y, -DVec3::Y];
+    for r in 1..rings {
+        let theta = std::f64::consts::PI * r as f64 / rings as f64;
+        for k in 0..segs {
+            let phi = std::f64::consts::TAU * k as f64 / segs as f64;
+            points.push(DVec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin()));
+        }
+    }
+    let at = |r: usize, k: usize| (2 + (r - 1) * segs + k % segs) as i32;
+    let (mut counts, mut indices) = (Vec::new(), Vec::new());
+    for k in 0..segs {
+        counts.extend([3, 3]);
+        indices.extend([0, at(1, k), at(1, k + 1), 1, at(rings - 1, k + 1), at(rings - 1, k)]);
+    }
+    for r in 1..rings - 1 {
+        for k in 0..segs {
+            counts.push(4);
+            indices.extend([at(r, k), at(r + 1, k), at(r + 1, k + 1), at(r, k + 1)]);
+        }
+    }
+    Mesh { counts, indices, points }
+}
+
 /// Graded spacing: `n` positions from 0 growing by `ratio` each step.
 pub fn graded(n: usize, ratio: f64) -> Vec<f64> {
     let mut out = vec![0.0];
