@@ -62,6 +62,23 @@ fn corrupt_usda_and_usdc_layers() {
 }
 
 #[test]
+fn deeply_nested_usda_is_refused_not_a_stack_overflow() {
+    // 10,000 nested prims (or dictionaries) overflowed openusd's recursive parser and aborted the process.
+    let dir = TempDir::new("nesting");
+    let prims = dir.path("prims.usda");
+    std::fs::write(&prims, format!("#usda 1.0\n{}{}", "def Xform \"a\" {\n".repeat(10_000), "}\n".repeat(10_000)))
+        .unwrap();
+    fails(&dir, &prims, &[], &["prims.usda", "nests deeper than 256 levels at line 258"]);
+    // The same through a reference: the referenced layer is named.
+    let deep = dir.path("deep.usda");
+    let dict = format!("{}{{}}{}", "{ dictionary d = ".repeat(10_000), " }".repeat(10_000));
+    std::fs::write(&deep, format!("#usda 1.0\n(\n    customLayerData = {dict}\n)\ndef Xform \"a\" {{}}\n")).unwrap();
+    let top = dir.path("top.usda");
+    std::fs::write(&top, "#usda 1.0\ndef Xform \"top\" (references = @./deep.usda@</a>) {}\n").unwrap();
+    fails(&dir, &top, &[], &["deep.usda", "nests deeper than 256 levels at line 3"]);
+}
+
+#[test]
 fn missing_reference_is_a_composition_error() {
     let dir = TempDir::new("badref");
     let mut scene = grid_scene(&[]);

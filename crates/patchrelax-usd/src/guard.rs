@@ -9,7 +9,8 @@
 //! the file actually holds (LZ4 blocks: in the bytes they actually decompress to), and values may not nest deeper
 //! than [`MAX_DEPTH`] (the reader recurses once per level). A file that fails is refused with a one-line reason
 //! naming the byte offset. Panics the reader may still raise on inconsistent data (an index out of range) are
-//! caught by [`contain`] and reported the same way.
+//! caught by [`contain`] and reported the same way. Text layers (also `.usda` entries of a `.usdz`) are checked
+//! for how deep they nest ([`crate::nesting`]): openusd's text parser recurses once per level, too.
 //!
 //! A large crate file on disk ([`GuardedResolver::hollowing`]) is checked the same way with positioned reads
 //! ([`check_crate_file`]: the structure and every value's header, never the whole file) and read **hollow**
@@ -162,7 +163,7 @@ pub fn check_asset(bytes: &[u8]) -> Result<(), String> {
     if bytes.starts_with(ZIP_MAGIC) {
         return caught(|| check_zip(bytes)).unwrap_or_else(|e| Err(format!("the zip reader failed ({e})")));
     }
-    Ok(())
+    crate::nesting::check_text(bytes)
 }
 
 fn check_zip(bytes: &[u8]) -> Result<(), String> {
@@ -172,16 +173,21 @@ fn check_zip(bytes: &[u8]) -> Result<(), String> {
         let Ok(entry) = archive.by_index(i) else { continue };
         let name = entry.name().to_owned();
         let mut head = Vec::new();
-        // Only the entries that are crate files are read whole.
+        // Only the entries that are layers (crate files, text layers) are read whole.
         let mut entry = entry;
-        if entry.by_ref().take(MAGIC.len() as u64).read_to_end(&mut head).is_err() || head != MAGIC {
+        if entry.by_ref().take(MAGIC.len() as u64).read_to_end(&mut head).is_err() {
+            continue;
+        }
+        let text = !head.starts_with(MAGIC) && (name.ends_with(".usda") || name.ends_with(".usd"));
+        if head != MAGIC && !text {
             continue;
         }
         let mut data = head;
         if entry.read_to_end(&mut data).is_err() {
             continue;
         }
-        check_crate(&data).map_err(|e| format!("[{name}]: {e}"))?;
+        let checked = if text { crate::nesting::check_text(&data) } else { check_crate(&data) };
+        checked.map_err(|e| format!("[{name}]: {e}"))?;
     }
     Ok(())
 }

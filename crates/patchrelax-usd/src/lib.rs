@@ -31,6 +31,7 @@ pub mod error;
 pub mod guard;
 pub mod info;
 pub mod layout;
+pub mod nesting;
 pub mod preview;
 pub mod process;
 pub mod read;
