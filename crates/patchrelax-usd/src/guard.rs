@@ -714,15 +714,15 @@ impl<'a> Crate<'a> {
     }
 }
 
-/// The fields a hollow read may leave the samples of: `timeSamples` fields of attribute specs named `points`
-/// that no other spec shares, with those specs' paths.
+/// The fields a hollow read may leave the samples of: `timeSamples` fields of attribute specs named as in
+/// [`crate::samples::HOLLOWED`] that no other spec shares, with those specs' paths.
 fn hollowable_fields<Rd>(file: &openusd::usdc::CrateFile<Rd>) -> Vec<(usize, Vec<String>)> {
     let mut users: std::collections::BTreeMap<usize, (Vec<String>, bool)> = Default::default();
     for spec in &file.specs {
         let Some(path) = file.paths.get(spec.path_index) else { continue };
         let points = spec.spec_type == openusd::sdf::SpecType::Attribute
             && path.is_property_path()
-            && path.as_str().ends_with(".points");
+            && crate::samples::is_hollowed(path.as_str());
         let mut i = spec.fieldset_index;
         while let Some(Some(f)) = file.fieldsets.get(i) {
             let named = file.fields.get(*f).and_then(|field| file.tokens.get(field.token_index));

@@ -804,7 +804,7 @@ fn authored_normals(input: &Input, prim: &usd::Prim, topo: &read::Topology) -> R
     for (name, fallback) in [("normals", Interpolation::Vertex), ("primvars:normals", Interpolation::Constant)] {
         let attr = prim.attribute(name);
         let Some(type_name) = attr.type_name().map_err(|e| input.attr_err(path, name, &e))? else { continue };
-        let Some(value) = read::static_value(&attr).map_err(|e| input.attr_err(path, name, &e))? else { continue };
+        let Some(value) = input.static_value(&attr)? else { continue };
         let interp = attr.get_metadata::<Value>("interpolation").map_err(|e| input.attr_err(path, name, &e))?;
         let interpolation = match interp.as_ref().and_then(|v| v.as_str()) {
             None => Some(fallback),

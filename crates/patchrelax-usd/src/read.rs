@@ -300,8 +300,11 @@ impl Input {
         value: Option<Value>,
     ) -> Result<Option<Value>> {
         let (Some(v), Some(time)) = (&value, time) else { return Ok(value) };
-        // Only `points` samples are left out of a hollow read.
-        if self.hollowed.is_empty() || !attr.path().as_str().ends_with(".points") || !crate::samples::is_empty_vec3(v) {
+        // Only the samples of the attributes named in `samples::HOLLOWED` are left out of a hollow read.
+        if self.hollowed.is_empty()
+            || !crate::samples::is_hollowed(attr.path().as_str())
+            || !crate::samples::is_empty_vec3(v)
+        {
             return Ok(value);
         }
         let (prim, name) = (
@@ -333,6 +336,18 @@ impl Input {
                 format!("cannot read the sample at {} from its layer: {e}", crate::error::Time(Some(time))),
             )),
         }
+    }
+
+    /// [`static_value`] of `attr` (its earliest sample, else its default), with a sample of a layer read hollow
+    /// read from its file.
+    pub(crate) fn static_value(&self, attr: &usd::Attribute) -> Result<Option<Value>> {
+        let (prim, name) = (
+            attr.prim().path().as_str().to_owned(),
+            attr.path().as_str().rsplit('.').next().unwrap_or_default().to_owned(),
+        );
+        let value = static_value(attr).map_err(|e| self.attr_err(&prim, &name, &e))?;
+        let earliest = attr.time_sample_times().map_err(|e| self.attr_err(&prim, &name, &e))?.first().copied();
+        self.unhollow(attr, earliest, value)
     }
 
     /// The root layer's `customLayerData` (a dictionary), if it has one.

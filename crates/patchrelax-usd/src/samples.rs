@@ -2,9 +2,9 @@
 //!
 //! openusd decodes an attribute's whole `timeSamples` map (every frame's array) when it is first read, and reads a
 //! whole crate layer into memory. So the guarded resolver reads a large crate layer **hollow**
-//! ([`crate::guard::read_hollow`]): the payloads of its `points` samples are left out (zero pages, not resident)
-//! and decode as empty arrays, and the layer is recorded in [`Hollowed`]. When openusd then resolves a mesh's
-//! `points` to an empty array, [`Route`] finds the opinion it came from — the strongest `timeSamples` opinion in
+//! ([`crate::guard::read_hollow`]): the payloads of its `points` (and normals, [`HOLLOWED`]) samples are left out
+//! (zero pages, not resident) and decode as empty arrays, and the layer is recorded in [`Hollowed`]. When openusd
+//! then resolves such an attribute to an empty array, [`Route`] finds the opinion it came from — the strongest `timeSamples` opinion in
 //! the prim's spec stack (root layer stack first, as openusd resolves), with its layer offset folded to the stage —
 //! checks that the stage's sample times are exactly that opinion's retimed times, and reads the one or two
 //! samples the time needs from the file with [`CrateSamples`] (openusd's own crate decoder over the file, seeking
@@ -16,6 +16,15 @@ use openusd::usd;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+
+/// The attributes whose samples a hollow read leaves out: the posed points, and the authored normals (only their
+/// earliest sample is read, for the smoothing groups; the output recomputes them).
+pub const HOLLOWED: [&str; 3] = ["points", "normals", "primvars:normals"];
+
+/// Whether the attribute (or attribute spec) at `path` is one of [`HOLLOWED`].
+pub fn is_hollowed(path: &str) -> bool {
+    path.rsplit_once('.').is_some_and(|(_, name)| HOLLOWED.contains(&name))
+}
 
 /// Crate layers opened hollow: canonical file path → the attribute specs (layer namespace) left out.
 #[derive(Clone, Default)]

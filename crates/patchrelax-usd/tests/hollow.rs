@@ -228,3 +228,53 @@ fn a_hollow_sample_with_the_wrong_point_count_is_named() {
     assert_eq!(check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap().specs, ["/M.points"]);
     println!("{err}");
 }
+
+#[test]
+fn time_sampled_normals_are_read_hollow_and_keep_their_smoothing_groups() {
+    // faceVarying normals sampled at every frame, with a hard edge down the middle of a creased grid: the
+    // recomputed normals keep the two smoothing groups only if the earliest sample is read (from the file, when
+    // hollow).
+    let dir = Dir::new("normals");
+    let (counts, indices, rest) = grid();
+    let frames: Vec<(f64, Vec<[f32; 3]>)> = (1..=4)
+        .map(|t| {
+            let bend = 0.2 * t as f32;
+            (t as f64, rest.iter().map(|p| [p[0], p[1], bend * (p[0] - N as f32 / 2.0).abs()]).collect())
+        })
+        .collect();
+    let hard: Vec<[f32; 3]> = (0..N * N)
+        .flat_map(|f| std::iter::repeat_n(if f % N < N / 2 { [-0.5, 0.0, 1.0] } else { [0.5, 0.0, 1.0] }, 4))
+        .collect();
+    let write = |name: &str, normals: &[[f32; 3]]| {
+        let samples: Vec<(f64, Vec<[f32; 3]>)> = frames.iter().map(|(t, _)| (*t, normals.to_vec())).collect();
+        let mut big = Scene::new();
+        big.mesh("/M", &counts, &indices, Some(&rest), &frames).unwrap();
+        big.points("/M", "normals", "normal3f[]", None, &samples).unwrap();
+        big.property_field("/M", "normals", "interpolation", Value::token("faceVarying")).unwrap();
+        big.patch_relax("/M", &[("layout", Value::token("current")), ("alpha", Value::Double(0.0))], None).unwrap();
+        let input = dir.0.join(name);
+        big.write(&input).unwrap();
+        input
+    };
+    let relax = |input: &Path, hollow_above: Option<u64>, name: &str| {
+        let output = dir.0.join(name);
+        let job =
+            patchrelax_usd::Job { input: input.to_owned(), output: output.clone(), hollow_above, ..Default::default() };
+        patchrelax_usd::run(&job, &|_| {}).unwrap_or_else(|e| panic!("{e}"));
+        let out = open_with(&output, None).unwrap();
+        let m = out.prim("/M").unwrap();
+        let times = out.sample_times(&m, "normals").unwrap();
+        out.read_vec3(&m, "normals", Some(&times)).unwrap()
+    };
+    let input = write("big.usdc", &hard);
+    let f = std::fs::File::open(&input).unwrap();
+    let specs = check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap().specs;
+    assert!(specs.contains(&"/M.normals".to_owned()), "normals samples not left out: {specs:?}");
+    let (full, hollow) = (relax(&input, None, "full.usda"), relax(&input, Some(0), "hollow.usda"));
+    assert_eq!(full.len(), 4);
+    assert_eq!(bits(&hollow), bits(&full));
+    // The groups matter: one group (all corner normals equal) recomputes other normals, so an earliest sample
+    // that was not read (an empty array: no groups) could not give the same bits.
+    let smooth = write("smooth.usdc", &vec![[0.0, 0.0, 1.0]; hard.len()]);
+    assert_ne!(bits(&relax(&smooth, Some(0), "smooth.usda")), bits(&full), "the hard edge made no difference");
+}
