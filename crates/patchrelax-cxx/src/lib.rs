@@ -150,34 +150,29 @@ const MODE_DEFAULT: u8 = 255;
 fn code<T: Copy>(name: &'static str, code: u8, values: &[T], reason: &'static str) -> Result<Option<T>, Error> {
     match code {
         MODE_DEFAULT => Ok(None),
-        c => values.get(c as usize).copied().map(Some).ok_or(Error::BadSetting { name, value: c as f64, reason }),
+        c => required(name, c, values, reason).map(Some),
     }
+}
+
+/// A C++ enum code as the core's value; out of range is a setting error.
+fn required<T: Copy>(name: &'static str, code: u8, values: &[T], reason: &'static str) -> Result<T, Error> {
+    values.get(code as usize).copied().ok_or(Error::BadSetting { name, value: code as f64, reason })
 }
 
 /// The C++ settings as the core's rest settings and per-run settings.
 fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Settings), Error> {
-    let rotation_mode = match s.rotation_mode {
-        0 => RotationMode::Frames,
-        1 => RotationMode::Fit,
-        other => {
-            return Err(Error::BadSetting {
-                name: "rotationMode",
-                value: other as f64,
-                reason: "must be 0 (frames) or 1 (fit)",
-            });
-        }
-    };
-    let acceleration = match s.acceleration {
-        0 => Acceleration::Off,
-        1 => Acceleration::Nesterov,
-        other => {
-            return Err(Error::BadSetting {
-                name: "acceleration",
-                value: other as f64,
-                reason: "must be 0 (off) or 1 (nesterov)",
-            });
-        }
-    };
+    let rotation_mode = required(
+        "rotationMode",
+        s.rotation_mode,
+        &[RotationMode::Frames, RotationMode::Fit],
+        "must be 0 (frames) or 1 (fit)",
+    )?;
+    let acceleration = required(
+        "acceleration",
+        s.acceleration,
+        &[Acceleration::Off, Acceleration::Nesterov],
+        "must be 0 (off) or 1 (nesterov)",
+    )?;
     let boundary_weights = code(
         "boundaryWeights",
         s.boundary_weights,
