@@ -67,12 +67,14 @@ impl Advance {
             return longest2;
         };
         // Restart test: the step y − z against the momentum y − y_prev.
-        let agreement: f64 = y
+        // Per-chunk sums added in order, so the restart (and the result) does not depend on the thread count.
+        let partial: Vec<f64> = y
             .par_chunks(CHUNK)
             .zip(x.par_chunks(CHUNK))
             .zip(previous.par_chunks(CHUNK))
             .map(|((y, z), p)| y.iter().zip(z).zip(p).map(|((y, z), p)| (*y - *z).dot(*y - *p)).sum::<f64>())
-            .sum();
+            .collect();
+        let agreement: f64 = partial.iter().sum();
         let grew = longest2 > self.last2;
         self.last2 = longest2;
         let beta = if agreement < 0.0 || grew {

@@ -304,19 +304,25 @@ impl Stencils {
             let sum = edges.iter().map(|&(a, b)| (points[a as usize] - points[b as usize]).length()).sum::<f64>();
             (sum, edges.len())
         } else {
-            (0..self.point_count)
+            // Fixed blocks summed in order: rayon's adaptive split would make the rounding (and every result
+            // scaled by this length) depend on the thread count and on scheduling.
+            const BLOCK: usize = 4096;
+            let partial: Vec<(f64, usize)> = (0..self.point_count.div_ceil(BLOCK))
                 .into_par_iter()
-                .map(|a| {
+                .map(|block| {
                     let (mut sum, mut count) = (0.0, 0usize);
-                    for &b in self.ring(a) {
-                        if (a as u32) < b || self.is_frozen(b as usize) {
-                            sum += (points[a] - points[b as usize]).length();
-                            count += 1;
+                    for a in block * BLOCK..((block + 1) * BLOCK).min(self.point_count) {
+                        for &b in self.ring(a) {
+                            if (a as u32) < b || self.is_frozen(b as usize) {
+                                sum += (points[a] - points[b as usize]).length();
+                                count += 1;
+                            }
                         }
                     }
                     (sum, count)
                 })
-                .reduce(|| (0.0, 0), |x, y| (x.0 + y.0, x.1 + y.1))
+                .collect();
+            partial.iter().fold((0.0, 0), |x, y| (x.0 + y.0, x.1 + y.1))
         };
         if count == 0 { 0.0 } else { sum / count as f64 }
     }

@@ -4,7 +4,7 @@ mod common;
 
 use common::{Config, Mesh, Rng, graded, grid, mean_edge};
 use glam::{DMat3, DQuat, DVec3};
-use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, relax};
+use patchrelax::{Acceleration, Rest, RestSettings, RotationMode, Settings, Stencils, relax};
 
 fn stencils(m: &Mesh) -> Stencils {
     Stencils::from_polygons(&m.counts, &m.indices, m.points.len()).unwrap()
@@ -293,17 +293,26 @@ fn masked_and_frozen_vertices_never_move() {
 
 #[test]
 fn result_does_not_depend_on_the_thread_count() {
-    let m = grid(&graded(60, 1.01), &graded(50, 0.99), |x, y| (0.1 * x).sin() + (0.13 * y).cos());
+    // Over 4096 vertices, so every parallel loop and sum (mean edge length, the Nesterov restart test) has several
+    // blocks; the sums are added in a fixed order, so each thread count gives the same bits.
+    let m = grid(&graded(90, 1.01), &graded(70, 0.99), |x, y| (0.1 * x).sin() + (0.13 * y).cos());
+    assert!(m.points.len() > 4096);
     let pose = noisy(&m, 0.1, 12);
+    let st = stencils(&m);
+    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let length = |n| pool(n).install(|| st.mean_edge_length(&pose)).to_bits();
+    assert_eq!(length(1), length(2));
+    assert_eq!(length(1), length(3));
     for s in [
         Config::default(),
         Config::default().rotation(RotationMode::Fit).with(Settings { surface_blend: 0.8, ..Settings::default() }),
+        Config::default().with(Settings { acceleration: Acceleration::Nesterov, ..Settings::default() }),
     ] {
-        let one =
-            rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&m, &m.points, &pose, &s));
-        let two =
-            rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| run(&m, &m.points, &pose, &s));
-        assert_eq!(max_diff(&one, &two), 0.0);
+        let one = pool(1).install(|| run(&m, &m.points, &pose, &s));
+        for n in [2, 3] {
+            let many = pool(n).install(|| run(&m, &m.points, &pose, &s));
+            assert_eq!(max_diff(&one, &many), 0.0, "{n} threads, {s:?}");
+        }
     }
 }
 
