@@ -2,7 +2,7 @@
 //!
 //! openusd decodes an attribute's whole `timeSamples` map (every frame's array) when it is first read, and reads a
 //! whole crate layer into memory. So the guarded resolver reads a large crate layer **hollow**
-//! ([`crate::guard::read_hollow`]): the payloads of its `points` (and normals, [`HOLLOWED`]) samples are left out
+//! ([`crate::guard::read_hollow`]): the payloads of its `points` (and normals and motion vectors, [`HOLLOWED`]) samples are left out
 //! (zero pages, not resident) and decode as empty arrays, and the layer is recorded in [`Hollowed`]. When openusd
 //! then resolves such an attribute to an empty array, [`Route`] finds the opinion it came from — the strongest `timeSamples` opinion in
 //! the prim's spec stack (root layer stack first, as openusd resolves), with its layer offset folded to the stage —
@@ -17,9 +17,11 @@ use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-/// The attributes whose samples a hollow read leaves out: the posed points, and the authored normals (only their
-/// earliest sample is read, for the smoothing groups; the output recomputes them).
-pub const HOLLOWED: [&str; 3] = ["points", "normals", "primvars:normals"];
+/// The attributes whose samples a hollow read leaves out: the posed points, the authored normals (only their
+/// earliest sample is read, for the smoothing groups; the output recomputes them), and the motion vectors a cache
+/// exporter writes for motion blur (`velocities`, `accelerations`: per-vertex 3-vectors at every frame, which the
+/// processor never reads but which would otherwise stay resident with the layer and grow with the shot).
+pub const HOLLOWED: [&str; 5] = ["points", "normals", "primvars:normals", "velocities", "accelerations"];
 
 /// Whether the attribute (or attribute spec) at `path` is one of [`HOLLOWED`].
 pub fn is_hollowed(path: &str) -> bool {

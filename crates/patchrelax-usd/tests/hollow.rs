@@ -58,7 +58,8 @@ fn grid() -> (Vec<i32>, Vec<i32>, Vec<[f32; 3]>) {
     (counts, indices, rest)
 }
 
-/// `big.usdc` (a mesh with 9 `points` samples at non-uniform times and a time-sampled `velocities`), `mid.usda`
+/// `big.usdc` (a mesh with 9 `points` samples at non-uniform times, a time-sampled `velocities` and
+/// `primvars:restShape`), `mid.usda`
 /// referencing it with offset 10 and scale 2, and `root.usda` sublayering both (the crate with offset 3 and
 /// scale 0.5).
 fn scene(dir: &Path) -> PathBuf {
@@ -71,7 +72,12 @@ fn scene(dir: &Path) -> PathBuf {
         .collect();
     let mut big = Scene::new();
     big.mesh("/M", &counts, &indices, None, &samples).unwrap();
-    big.points("/M", "velocities", "vector3f[]", None, &samples[..3]).unwrap();
+    // Velocities of their own (arrays equal to the points' would be shared by the crate writer and kept whole).
+    let velocities: Vec<(f64, Vec<[f32; 3]>)> =
+        samples[..3].iter().map(|(t, p)| (*t, p.iter().map(|v| [-v[1], v[0], 2.0 * v[2]]).collect())).collect();
+    big.points("/M", "velocities", "vector3f[]", None, &velocities).unwrap();
+    // A time-sampled 3-vector attribute of another name is never hollowed (read whole, as before).
+    big.points("/M", "primvars:restShape", "point3f[]", None, &samples[3..5]).unwrap();
     big.write(&dir.join("big.usdc")).unwrap();
 
     let mut mid = Scene::new();
@@ -124,9 +130,14 @@ fn hollow_equals_full(interpolation: usd::InterpolationType) {
         let got = hollow.read_vec3(&ph, "points", Some(&times)).unwrap();
         assert_eq!(bits(&got), bits(&want), "{path} at {times:?}");
         assert!(!hollow.reopened_full(), "{path}: served by the fallback full read, not per sample");
-        // An attribute not named points is never hollowed.
-        let v = |i: &Input, p: &usd::Prim| i.read_vec3(p, "velocities", Some(&times[..4])).unwrap();
-        assert_eq!(bits(&v(&hollow, &ph)), bits(&v(&full, &pf)));
+        // Velocities are hollowed too and read per sample; another name is read as before; both equal a full read.
+        for name in ["velocities", "primvars:restShape"] {
+            let v = |i: &Input, p: &usd::Prim| i.read_vec3(p, name, Some(&times[..6])).unwrap();
+            let want = v(&full, &pf);
+            assert!(want.iter().all(|p| p.len() == (N + 1) * (N + 1)), "{name}");
+            assert_eq!(bits(&v(&hollow, &ph)), bits(&want), "{path}.{name}");
+        }
+        assert!(!hollow.reopened_full(), "{path}: velocities were served by the fallback full read");
     }
     // The sublayered crate's samples at stage times 3 + 0.5 t, the referenced ones at 10 + 2 t.
     let m = hollow.mesh("/M").unwrap();
@@ -188,8 +199,9 @@ fn crafted_sample_count_in_a_hollow_layer_is_refused() {
     let big = dir.0.join("big.usdc");
     let f = std::fs::File::open(&big).unwrap();
     let holes = check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap();
-    assert_eq!(holes.specs, vec!["/M.points".to_owned()]);
-    assert_eq!(holes.ranges.len(), 9);
+    // The 9 points and 3 velocities samples are left out, the restShape samples are not.
+    assert_eq!(holes.specs, vec!["/M.points".to_owned(), "/M.velocities".to_owned()]);
+    assert_eq!(holes.ranges.len(), 12);
     // A sample's element count patched to 2^60: the reader would abort on the allocation.
     let mut bytes = std::fs::read(&big).unwrap();
     let at = holes.ranges[4].0 as usize;
