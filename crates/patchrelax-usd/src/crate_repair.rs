@@ -30,6 +30,7 @@
 //! With no short compressed array left, openusd's reader and Pixar's agree on every int array, so this read back
 //! stands for Pixar's. Any failure refuses the write.
 
+use crate::crate_bytes::Source;
 use openusd::sdf::{self, AbstractData};
 use openusd::usdc::{CrateData, CrateFile, CrateWriter};
 use std::collections::{HashMap, HashSet};
@@ -96,21 +97,14 @@ fn open(bytes: &[u8]) -> R<CrateFile<Cursor<&[u8]>>> {
         .map_err(|e| format!("cannot read the written crate back: {e:#}"))
 }
 
+/// The u64 at `pos` of the crate bytes `b`.
 fn le_u64(b: &[u8], pos: u64) -> R<u64> {
-    let p = usize::try_from(pos).map_err(|_| format!("offset {pos} out of range"))?;
-    b.get(p..p + 8)
-        .map(|s| u64::from_le_bytes(s.try_into().unwrap_or_default()))
-        .ok_or_else(|| format!("crate truncated at byte {pos}"))
+    Source::Bytes(b).u64(pos)
 }
 
 /// The position a recursive offset (an i64 relative to its own position) at `pos` points to.
 fn jump(b: &[u8], pos: u64) -> R<u64> {
-    let off = le_u64(b, pos)? as i64;
-    (pos as i64)
-        .checked_add(off)
-        .filter(|&t| t >= 0 && (t as usize) < b.len())
-        .map(|t| t as u64)
-        .ok_or_else(|| format!("offset at byte {pos} points outside the crate"))
+    Source::Bytes(b).jump(pos)
 }
 
 /// Where the value reps nested in the value `rep` refers to are stored (time-sample values, dictionary

@@ -16,9 +16,9 @@
 //! ([`check_crate_file`]: the structure and every value's header, never the whole file) and read **hollow**
 //! ([`read_hollow`]): without the payloads of its `points` samples, which [`crate::samples`] reads one at a time.
 
+use crate::crate_bytes::Source;
 use crate::samples::Hollowed;
 use openusd::ar::{self, Asset, Resolver};
-use std::borrow::Cow;
 use std::collections::HashSet;
 use std::io::{self, Cursor, Read};
 use std::os::unix::fs::FileExt;
@@ -299,13 +299,6 @@ struct Crate<'a> {
     pinned: HashSet<u64>,
 }
 
-/// The bytes a check reads: a buffer, or a file read at positions (never whole).
-#[derive(Clone, Copy)]
-enum Source<'a> {
-    Bytes(&'a [u8]),
-    File(&'a std::fs::File, u64),
-}
-
 type R<T = ()> = Result<T, String>;
 
 /// Element sizes of the array types the reader allocates `count × size` bytes for, and whether it may store them
@@ -379,12 +372,12 @@ impl<'a> Crate<'a> {
         if (rep >> 48) & 0xFF != 46 || rep & (1 << 62) != 0 {
             return Ok(None);
         }
-        let times_at = self.jump(rep & ((1 << 48) - 1))?;
-        let values_at = self.jump(times_at + 8)?;
-        let n = self.u64(values_at)?;
+        let times_at = self.b.jump(rep & ((1 << 48) - 1))?;
+        let values_at = self.b.jump(times_at + 8)?;
+        let n = self.b.u64(values_at)?;
         let mut out = Vec::new();
         for i in 0..n {
-            let sample = self.u64(values_at + 8 + 8 * i)?;
+            let sample = self.b.u64(values_at + 8 + 8 * i)?;
             let ty = (sample >> 48) & 0xFF;
             let p = sample & ((1 << 48) - 1);
             if sample >> 63 != 1 || sample & (1 << 62) != 0 || !VEC3_ARRAYS.contains(&ty) || self.pinned.contains(&p) {
@@ -395,9 +388,9 @@ impl<'a> Crate<'a> {
             }
             let Some((size, _)) = element(ty) else { return Ok(None) };
             let (pos, count) = match (self.at_least(5), self.at_least(7)) {
-                (_, true) => (p + 8, self.u64(p)?),
-                (true, false) => (p + 4, self.u32(p)?),
-                (false, false) => (p + 8, self.u32(p + 4)?),
+                (_, true) => (p + 8, self.b.u64(p)?),
+                (true, false) => (p + 4, self.b.u32(p)?),
+                (false, false) => (p + 8, self.b.u32(p + 4)?),
             };
             self.claim(pos, count, size, "array")?;
             out.push((p, pos + count * size));
@@ -405,40 +398,9 @@ impl<'a> Crate<'a> {
         Ok(Some(out))
     }
 
-    fn len(&self) -> u64 {
-        match self.b {
-            Source::Bytes(b) => b.len() as u64,
-            Source::File(_, len) => len,
-        }
-    }
-
-    fn bytes(&self, pos: u64, n: u64) -> R<Cow<'a, [u8]>> {
-        let end = pos.checked_add(n).filter(|&e| e <= self.len()).ok_or_else(|| format!("truncated at byte {pos}"))?;
-        match self.b {
-            Source::Bytes(b) => Ok(Cow::Borrowed(&b[pos as usize..end as usize])),
-            Source::File(f, _) => {
-                let mut buf = vec![0u8; n as usize];
-                f.read_exact_at(&mut buf, pos).map_err(|e| format!("cannot read bytes {pos}..{end}: {e}"))?;
-                Ok(Cow::Owned(buf))
-            }
-        }
-    }
-
-    fn u8(&self, pos: u64) -> R<u8> {
-        Ok(self.bytes(pos, 1)?[0])
-    }
-
-    fn u32(&self, pos: u64) -> R<u64> {
-        Ok(u32::from_le_bytes(self.bytes(pos, 4)?[..].try_into().unwrap_or_default()) as u64)
-    }
-
-    fn u64(&self, pos: u64) -> R<u64> {
-        Ok(u64::from_le_bytes(self.bytes(pos, 8)?[..].try_into().unwrap_or_default()))
-    }
-
     /// `count` elements of `size` bytes starting at `pos` must lie in the file.
     fn claim(&self, pos: u64, count: u64, size: u64, what: &str) -> R {
-        let left = self.len().saturating_sub(pos);
+        let left = self.b.len().saturating_sub(pos);
         match count.checked_mul(size) {
             Some(n) if n <= left => Ok(()),
             _ => Err(format!(
@@ -447,22 +409,15 @@ impl<'a> Crate<'a> {
         }
     }
 
-    /// A recursive offset (an i64 relative to its own position) at `pos`: the position it points to.
-    fn jump(&self, pos: u64) -> R<u64> {
-        let off = self.u64(pos)? as i64;
-        let to = (pos as i64).checked_add(off).filter(|&t| t >= 0 && (t as u64) < self.len());
-        to.map(|t| t as u64).ok_or_else(|| format!("offset at byte {pos} points outside the file"))
-    }
-
     fn at_least(&self, minor: u8) -> bool {
         (self.ver.0, self.ver.1) >= (0, minor)
     }
 
     /// A compressed block at `pos` (u64 size, then TfFastCompression data): its end and decompressed size.
     fn compressed(&self, pos: u64, what: &str) -> R<(u64, u64)> {
-        let size = self.u64(pos)?;
+        let size = self.b.u64(pos)?;
         self.claim(pos + 8, size, 1, what)?;
-        let block = self.bytes(pos + 8, size)?;
+        let block = self.b.bytes(pos + 8, size)?;
         let out = match block.split_first() {
             None => 0,
             Some((0, lz4)) => lz4_size(lz4).map_err(|e| format!("{what} at byte {pos}: {e}"))?,
@@ -484,10 +439,10 @@ impl<'a> Crate<'a> {
     }
 
     fn structure(&mut self) -> R {
-        if self.len() < 32 {
+        if self.b.len() < 32 {
             return Ok(()); // the reader refuses a truncated header itself
         }
-        let b = self.bytes(0, 32)?;
+        let b = self.b.bytes(0, 32)?;
         self.ver = (b[8], b[9], b[10]);
         if self.ver.0 != 0 || self.ver.1 > 12 {
             return Ok(()); // refused by the reader's version check
@@ -495,8 +450,8 @@ impl<'a> Crate<'a> {
         if !self.at_least(4) {
             return Err(format!("crate version 0.{}.{} is older than 0.4.0, which is not supported", b[9], b[10]));
         }
-        let toc = self.u64(16)?;
-        let count = self.u64(toc)?;
+        let toc = self.b.u64(16)?;
+        let count = self.b.u64(toc)?;
         if count == 0 || count >= 64 {
             return Err(format!("table of contents at byte {toc} claims {count} sections"));
         }
@@ -504,13 +459,13 @@ impl<'a> Crate<'a> {
         let mut sections: Vec<(String, u64)> = Vec::new();
         for i in 0..count {
             let at = toc + 8 + 32 * i;
-            let raw = self.bytes(at, 16)?;
+            let raw = self.b.bytes(at, 16)?;
             let name = String::from_utf8_lossy(raw.split(|&c| c == 0).next().unwrap_or_default()).into_owned();
-            let (start, size) = (self.u64(at + 16)?, self.u64(at + 24)?);
-            if start.checked_add(size).is_none_or(|e| e > self.len()) {
+            let (start, size) = (self.b.u64(at + 16)?, self.b.u64(at + 24)?);
+            if start.checked_add(size).is_none_or(|e| e > self.b.len()) {
                 return Err(format!(
                     "section {name:?} claims bytes {start}..+{size}, beyond the end of the file ({} bytes)",
-                    self.len()
+                    self.b.len()
                 ));
             }
             if !sections.iter().any(|(n, _)| *n == name) {
@@ -519,18 +474,18 @@ impl<'a> Crate<'a> {
         }
         let find = |name: &str| sections.iter().find(|(n, _)| n == name).map(|(_, s)| *s);
         if let Some(s) = find("TOKENS") {
-            let claimed = self.u64(s + 8)?;
+            let claimed = self.b.u64(s + 8)?;
             let (_, out) = self.compressed(s + 16, "TOKENS")?;
             if claimed != out {
                 return Err(format!("TOKENS section claims {claimed} bytes of tokens but decompresses to {out}"));
             }
         }
         if let Some(s) = find("STRINGS") {
-            let n = self.u64(s)?;
+            let n = self.b.u64(s)?;
             self.claim(s + 8, n, 4, "STRINGS section")?;
         }
         if let Some(s) = find("FIELDS") {
-            let n = self.u64(s)?;
+            let n = self.b.u64(s)?;
             let end = self.encoded_ints(s + 8, n, "FIELDS section")?;
             let (_, out) = self.compressed(end, "FIELDS section values")?;
             if n.checked_mul(8).is_none_or(|need| need > out) {
@@ -538,11 +493,11 @@ impl<'a> Crate<'a> {
             }
         }
         if let Some(s) = find("FIELDSETS") {
-            let n = self.u64(s)?;
+            let n = self.b.u64(s)?;
             self.encoded_ints(s + 8, n, "FIELDSETS section")?;
         }
         if let Some(s) = find("PATHS") {
-            let (paths, n) = (self.u64(s)?, self.u64(s + 8)?);
+            let (paths, n) = (self.b.u64(s)?, self.b.u64(s + 8)?);
             // Pixar's writer counts one path more than it encodes (the empty path); allow slack, not 10⁹ more.
             if paths > n.saturating_mul(2).saturating_add(1) {
                 return Err(format!("PATHS section claims {paths} paths but encodes {n}"));
@@ -553,7 +508,7 @@ impl<'a> Crate<'a> {
             }
         }
         if let Some(s) = find("SPECS") {
-            let n = self.u64(s)?;
+            let n = self.b.u64(s)?;
             let mut at = s + 8;
             for _ in 0..3 {
                 at = self.encoded_ints(at, n, "SPECS section")?;
@@ -589,9 +544,9 @@ impl<'a> Crate<'a> {
             48 => self.array(p, ty, compressed)?,
             40 | 41 | 50 => self.indexed(p, "vector")?,
             32..=39 | 54 => self.list_op(p, ty, depth)?,
-            49 => self.claim(p + 8, self.u64(p)?, 16, "layer offsets")?,
-            45 => self.claim(p + 8, self.u64(p)?, 8, "variant selections")?,
-            58 => self.claim(p + 8, self.u64(p)?, 8, "relocates")?,
+            49 => self.claim(p + 8, self.b.u64(p)?, 16, "layer offsets")?,
+            45 => self.claim(p + 8, self.b.u64(p)?, 8, "variant selections")?,
+            58 => self.claim(p + 8, self.b.u64(p)?, 8, "relocates")?,
             46 => self.time_samples(p, depth)?,
             31 if !array => {
                 self.dictionary(p, depth)?;
@@ -610,10 +565,10 @@ impl<'a> Crate<'a> {
         let mut pos = if self.at_least(5) { p } else { p + 4 };
         let count = if self.at_least(7) {
             pos += 8;
-            self.u64(pos - 8)?
+            self.b.u64(pos - 8)?
         } else {
             pos += 4;
-            self.u32(pos - 4)?
+            self.b.u32(pos - 4)?
         };
         let compressed = flagged
             && count >= 4
@@ -629,10 +584,10 @@ impl<'a> Crate<'a> {
             self.encoded_ints(pos, count, "compressed array")?;
             return Ok(());
         }
-        match self.u8(pos)? {
+        match self.b.u8(pos)? {
             b'i' => self.encoded_ints(pos + 1, count, "compressed array").map(drop),
             b't' => {
-                let lut = self.u32(pos + 1)?;
+                let lut = self.b.u32(pos + 1)?;
                 self.claim(pos + 5, lut, size, "array lookup table")?;
                 self.encoded_ints(pos + 5 + lut * size, count, "compressed array").map(drop)
             }
@@ -641,18 +596,18 @@ impl<'a> Crate<'a> {
     }
 
     fn indexed(&self, p: u64, what: &str) -> R {
-        self.claim(p + 8, self.u64(p)?, 4, what)
+        self.claim(p + 8, self.b.u64(p)?, 4, what)
     }
 
     /// A list op at `p`: a header byte, then one count-prefixed list per flag, in the reader's order.
     fn list_op(&mut self, p: u64, ty: u64, depth: usize) -> R {
-        let header = self.u8(p)?;
+        let header = self.b.u8(p)?;
         let mut pos = p + 1;
         for bit in [1, 2, 5, 6, 3, 4] {
             if header & (1 << bit) == 0 {
                 continue;
             }
-            let n = self.u64(pos)?;
+            let n = self.b.u64(pos)?;
             pos += 8;
             match ty {
                 36 | 38 | 32 | 33 | 34 | 54 => {
@@ -685,14 +640,14 @@ impl<'a> Crate<'a> {
         if depth > MAX_DEPTH {
             return Err(format!("values nested deeper than {MAX_DEPTH} levels"));
         }
-        let n = self.u64(p)?;
+        let n = self.b.u64(p)?;
         // Each entry reads at least a key, an offset and a value rep.
         self.claim(p + 8, n, 20, "dictionary")?;
         let mut pos = p + 8;
         for _ in 0..n {
-            self.u32(pos)?;
-            let rep_at = self.jump(pos + 4)?;
-            let rep = self.u64(rep_at)?;
+            self.b.u32(pos)?;
+            let rep_at = self.b.jump(pos + 4)?;
+            let rep = self.b.u64(rep_at)?;
             self.value(rep, depth + 1)?;
             pos = rep_at + 8;
         }
@@ -700,14 +655,14 @@ impl<'a> Crate<'a> {
     }
 
     fn time_samples(&mut self, p: u64, depth: usize) -> R {
-        let times_at = self.jump(p)?;
-        let times = self.u64(times_at)?;
+        let times_at = self.b.jump(p)?;
+        let times = self.b.u64(times_at)?;
         self.value(times, depth + 1)?;
-        let values_at = self.jump(times_at + 8)?;
-        let n = self.u64(values_at)?;
+        let values_at = self.b.jump(times_at + 8)?;
+        let n = self.b.u64(values_at)?;
         self.claim(values_at + 8, n, 8, "time samples")?;
         for i in 0..n {
-            let rep = self.u64(values_at + 8 + 8 * i)?;
+            let rep = self.b.u64(values_at + 8 + 8 * i)?;
             self.value(rep, depth + 1)?;
         }
         Ok(())

@@ -25,6 +25,7 @@
 
 pub mod atomic;
 pub mod clips;
+mod crate_bytes;
 pub mod crate_repair;
 pub mod derived;
 pub mod error;

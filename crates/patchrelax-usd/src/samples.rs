@@ -10,6 +10,7 @@
 //! samples the time needs from the file with [`CrateSamples`] (openusd's own crate decoder over the file, seeking
 //! to one value), evaluated as openusd does (held or linear, in layer time).
 
+use crate::crate_bytes::Source;
 use crate::error::chain;
 use openusd::sdf::{self, Value};
 use openusd::usd;
@@ -79,17 +80,9 @@ impl CrateSamples {
         Ok(CrateSamples { crate_file, raw, len })
     }
 
-    fn u64_at(&self, pos: u64) -> Result<u64, String> {
-        use std::os::unix::fs::FileExt;
-        let mut b = [0u8; 8];
-        self.raw.read_exact_at(&mut b, pos).map_err(|e| format!("cannot read byte {pos}: {e}"))?;
-        Ok(u64::from_le_bytes(b))
-    }
-
-    /// Follow the recursive offset (an i64 relative to its own position) at `pos`.
-    fn jump(&self, pos: u64) -> Result<u64, String> {
-        let off = self.u64_at(pos)? as i64;
-        (pos as i64).checked_add(off).filter(|&t| t >= 0).map(|t| t as u64).ok_or_else(|| "bad offset".to_owned())
+    /// The file, read at positions.
+    fn source(&self) -> Source<'_> {
+        Source::File(&self.raw, self.len)
     }
 
     /// The `timeSamples` of attribute spec `spec` (layer namespace): times and value reps, without any value.
@@ -107,17 +100,17 @@ impl CrateSamples {
             i += 1;
         }
         let rep = rep.ok_or_else(|| format!("{spec} has no timeSamples"))?;
-        let times_at = self.jump(rep & ((1 << 48) - 1))?;
-        let times = match self.value(self.u64_at(times_at)?)? {
+        let times_at = self.source().jump(rep & ((1 << 48) - 1))?;
+        let times = match self.value(self.source().u64(times_at)?)? {
             Value::DoubleVec(t) => t,
             other => return Err(format!("time samples times are {}", crate::read::type_of(&other))),
         };
-        let values_at = self.jump(times_at + 8)?;
-        let n = self.u64_at(values_at)?;
+        let values_at = self.source().jump(times_at + 8)?;
+        let n = self.source().u64(values_at)?;
         if n != times.len() as u64 {
             return Err(format!("{} times but {n} values", times.len()));
         }
-        let reps = (0..n).map(|k| self.u64_at(values_at + 8 + 8 * k)).collect::<Result<Vec<_>, _>>()?;
+        let reps = (0..n).map(|k| self.source().u64(values_at + 8 + 8 * k)).collect::<Result<Vec<_>, _>>()?;
         Ok(SampleTable { times, reps })
     }
 
@@ -128,9 +121,9 @@ impl CrateSamples {
         if rep >> 63 == 1 && rep & (1 << 62) == 0 && (23..=25).contains(&ty) && p != 0 {
             let v = self.crate_file.version();
             let (pos, count) = match (v.major, v.minor) {
-                (0, 7..) => (p + 8, self.u64_at(p)?),
-                (0, 5..=6) => (p + 4, self.u64_at(p)? & 0xFFFF_FFFF),
-                _ => (p + 8, self.u64_at(p + 4)? & 0xFFFF_FFFF),
+                (0, 7..) => (p + 8, self.source().u64(p)?),
+                (0, 5..=6) => (p + 4, self.source().u64(p)? & 0xFFFF_FFFF),
+                _ => (p + 8, self.source().u64(p + 4)? & 0xFFFF_FFFF),
             };
             let size = [24, 12, 6][(ty - 23) as usize];
             if count.checked_mul(size).is_none_or(|n| n > self.len.saturating_sub(pos)) {
