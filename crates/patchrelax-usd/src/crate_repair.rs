@@ -87,6 +87,9 @@ pub fn write(data: &sdf::Data) -> R<Vec<u8>> {
     let mut raw = Cursor::new(Vec::new());
     CrateWriter::write(data, &mut raw).map_err(|e| format!("the crate writer failed: {e:#}"))?;
     let repaired = repair(raw.get_ref())?;
+    // The unrepaired bytes are not needed by the check, which reads the whole file back: free them first (for a
+    // long shot written unchunked they are as large as the layer).
+    drop(raw);
     verify(&repaired, data)?;
     Ok(repaired)
 }
