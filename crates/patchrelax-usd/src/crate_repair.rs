@@ -31,6 +31,7 @@
 //! stands for Pixar's. Any failure refuses the write.
 
 use crate::crate_bytes::Source;
+use crate::samples::CrateSamples;
 use openusd::sdf::{self, AbstractData};
 use openusd::usdc::{CrateData, CrateFile, CrateWriter};
 use std::collections::{HashMap, HashSet};
@@ -86,10 +87,8 @@ fn is_int_array(rep: u64) -> bool {
 pub fn write(data: &sdf::Data) -> R<Vec<u8>> {
     let mut raw = Cursor::new(Vec::new());
     CrateWriter::write(data, &mut raw).map_err(|e| format!("the crate writer failed: {e:#}"))?;
-    let repaired = repair(raw.get_ref())?;
-    // The unrepaired bytes are not needed by the check, which reads the whole file back: free them first (for a
-    // long shot written unchunked they are as large as the layer).
-    drop(raw);
+    // Repaired in place: a long shot written unchunked holds one copy of its bytes, not two.
+    let repaired = repair(raw.into_inner())?;
     verify(&repaired, data)?;
     Ok(repaired)
 }
@@ -149,15 +148,15 @@ fn nested_slots(b: &[u8], rep: u64) -> R<Vec<u64>> {
     }
 }
 
-struct Repair<'a> {
-    src: &'a [u8],
-    /// Bootstrap and value heap of the repaired file.
+struct Repair {
+    /// Bootstrap and value heap of the file, repaired in place: nested reps are patched where they are stored
+    /// (each read before it is patched), re-encoded arrays appended.
     heap: Vec<u8>,
     /// Reps already repaired: old → new.
     done: HashMap<u64, u64>,
 }
 
-impl Repair<'_> {
+impl Repair {
     /// The repaired form of `rep` (defect (b)), after repairing the reps nested in it in place.
     fn value(&mut self, rep: u64, depth: usize) -> R<u64> {
         if depth > crate::guard::MAX_DEPTH {
@@ -167,11 +166,11 @@ impl Repair<'_> {
             return Ok(new);
         }
         let new = if is_int_array(rep) && rep & COMPRESSED_BIT != 0 && rep & INLINED_BIT == 0 {
-            let count = le_u64(self.src, rep & PAYLOAD)?;
+            let count = le_u64(&self.heap, rep & PAYLOAD)?;
             if count < PIXAR_MIN_COMPRESSED { self.store_uncompressed(rep, count)? } else { rep }
         } else {
-            for slot in nested_slots(self.src, rep)? {
-                let inner = le_u64(self.src, slot)?;
+            for slot in nested_slots(&self.heap, rep)? {
+                let inner = le_u64(&self.heap, slot)?;
                 let fixed = self.value(inner, depth + 1)?;
                 if fixed != inner {
                     let at = slot as usize;
@@ -187,7 +186,7 @@ impl Repair<'_> {
     /// Store the compressed int array `rep` (of `count` elements) raw at the end of the heap; its new rep.
     fn store_uncompressed(&mut self, rep: u64, count: u64) -> R<u64> {
         let wide = ty(rep) >= 5; // int64, uint64
-        let values = decode_ints(self.src, (rep & PAYLOAD) + 8, count as usize, wide)?;
+        let values = decode_ints(&self.heap, (rep & PAYLOAD) + 8, count as usize, wide)?;
         let offset = self.heap.len() as u64;
         if offset > PAYLOAD {
             return Err("crate too large for the repair".to_owned());
@@ -251,9 +250,11 @@ fn decode_ints(b: &[u8], pos: u64, count: usize, wide: bool) -> R<Vec<i64>> {
     Ok(out)
 }
 
-/// Repair both defects in the crate file `src` written by openusd 0.6.0 (see the module documentation).
-pub fn repair(src: &[u8]) -> R<Vec<u8>> {
-    let file = open(src)?;
+/// Repair both defects in the crate file `src` written by openusd 0.6.0 (see the module documentation), reusing
+/// its buffer: the structural sections after the value heap are copied out (they are small), the heap is
+/// repaired in place, and the sections are written after it again.
+pub fn repair(mut src: Vec<u8>) -> R<Vec<u8>> {
+    let file = open(&src)?;
     let mut sections: Vec<(String, u64, u64)> =
         file.sections.iter().map(|s| (s.name().to_owned(), s.start, s.size)).collect();
     sections.sort_by_key(|s| s.1);
@@ -263,7 +264,14 @@ pub fn repair(src: &[u8]) -> R<Vec<u8>> {
     }
     let fields: Vec<(String, u64)> =
         file.fields.iter().map(|f| (file.tokens[f.token_index].clone(), f.value_rep.0)).collect();
-    let mut fix = Repair { src, heap: src[..heap_end].to_vec(), done: HashMap::new() };
+    drop(file);
+    let section_bytes = sections
+        .iter()
+        .map(|(_, start, size)| src.get(*start as usize..(*start + *size) as usize).map(<[u8]>::to_vec))
+        .collect::<Option<Vec<_>>>()
+        .ok_or("a section lies outside the crate")?;
+    src.truncate(heap_end);
+    let mut fix = Repair { heap: src, done: HashMap::new() };
 
     let mut reps = Vec::with_capacity(fields.len());
     for (name, rep) in &fields {
@@ -282,8 +290,7 @@ pub fn repair(src: &[u8]) -> R<Vec<u8>> {
 
     let mut out = fix.heap;
     let mut toc = Vec::with_capacity(sections.len());
-    for (name, start, size) in &sections {
-        let bytes = src.get(*start as usize..(*start + *size) as usize).ok_or("a section lies outside the crate")?;
+    for ((name, _, _), bytes) in sections.iter().zip(&section_bytes) {
         let at = out.len() as u64;
         if name == "FIELDS" {
             // [u64 count][u64 size][token indices, compressed][u64 size][value reps, compressed]: the indices
@@ -328,7 +335,9 @@ pub fn verify(bytes: &[u8], expected: &dyn AbstractData) -> R {
     let read = crate::guard::caught(|| CrateData::open(Cursor::new(bytes), true))
         .map_err(|e| format!("cannot read the written crate back: {e}"))?
         .map_err(|e| format!("cannot read the written crate back: {e:#}"))?;
-    crate::guard::caught(|| compare(&read, expected)).map_err(|e| format!("reading the crate back failed: {e}"))?
+    let mut samples = CrateSamples::in_memory(bytes).map_err(|e| format!("cannot read the written crate back: {e}"))?;
+    crate::guard::caught(|| compare(&read, &mut samples, expected))
+        .map_err(|e| format!("reading the crate back failed: {e}"))?
 }
 
 /// Defect (a): the vector fields have the vector types. Defect (b): no int array of fewer than 16 elements is
@@ -373,8 +382,10 @@ fn check_pixar_rules(bytes: &[u8]) -> R {
     Ok(())
 }
 
-/// `read` holds exactly the specs, fields and values of `expected`.
-fn compare(read: &dyn AbstractData, expected: &dyn AbstractData) -> R {
+/// `read` (with `samples`, the same bytes read a value at a time) holds exactly what `expected` does. A
+/// `timeSamples` field is compared one sample at a time: openusd decodes such a field whole, which for a long shot
+/// written unchunked would be another copy of every frame.
+fn compare(read: &dyn AbstractData, samples: &mut CrateSamples<'_, Cursor<&[u8]>>, expected: &dyn AbstractData) -> R {
     let mut want = expected.spec_paths();
     let mut got = read.spec_paths();
     want.sort();
@@ -395,6 +406,23 @@ fn compare(read: &dyn AbstractData, expected: &dyn AbstractData) -> R {
         }
         for name in &fields {
             let a = expected.get_field(path, name).map_err(|e| format!("{path}.{name}: {e}"))?;
+            if name == sdf::FieldKey::TimeSamples.as_str()
+                && let sdf::Value::TimeSamples(want) = &*a
+            {
+                let table =
+                    samples.table(path.as_str()).map_err(|e| format!("{path}.{name} does not read back: {e}"))?;
+                if table.times.iter().map(|t| t.to_bits()).ne(want.iter().map(|(t, _)| t.to_bits())) {
+                    return Err(format!("{path} field {name} reads back different times"));
+                }
+                for ((t, value), rep) in want.iter().zip(&table.reps) {
+                    let got =
+                        samples.value(*rep).map_err(|e| format!("{path}.{name} at {t} does not read back: {e}"))?;
+                    if got != *value {
+                        return Err(format!("{path} field {name} reads back different at time {t}"));
+                    }
+                }
+                continue;
+            }
             let b = read.get_field(path, name).map_err(|e| format!("{path}.{name} does not read back: {e}"))?;
             if a != b {
                 return Err(format!("{path} field {name} reads back different"));
@@ -525,6 +553,13 @@ over "Over"
         let other = layer(&QUAD.replace("[0, 1, 2, 3]", "[0, 1, 3, 2]"));
         let err = verify(&bytes, &other).unwrap_err();
         assert!(err.contains("faceVertexIndices"), "{err}");
+        // Time samples are compared one at a time: a different value, a different time.
+        let other = layer(&QUAD.replace("2: [2, 7, 1, 8", "2: [2, 7, 1, 9"));
+        let err = verify(&bytes, &other).unwrap_err();
+        assert!(err.contains("primvars:ids") && err.contains("different at time 2"), "{err}");
+        let other = layer(&QUAD.replace("1: [3, 1, 4", "1.5: [3, 1, 4"));
+        let err = verify(&bytes, &other).unwrap_err();
+        assert!(err.contains("primvars:ids") && err.contains("different times"), "{err}");
     }
 
     #[test]

@@ -54,11 +54,16 @@ impl Hollowed {
 }
 
 /// One crate file opened for single-value reads: openusd's structural read (tokens, paths, specs, fields) over the
-/// file, which then seeks to the values asked for.
-pub struct CrateSamples {
-    crate_file: openusd::usdc::CrateFile<std::io::BufReader<std::fs::File>>,
-    raw: std::fs::File,
-    len: u64,
+/// file (or a buffer holding one), which then seeks to the values asked for.
+pub struct CrateSamples<'a, R = std::io::BufReader<std::fs::File>> {
+    crate_file: openusd::usdc::CrateFile<R>,
+    bytes: Backing<'a>,
+}
+
+/// Where a [`CrateSamples`] reads its bytes at positions.
+enum Backing<'a> {
+    File(std::fs::File, u64),
+    Buffer(&'a [u8]),
 }
 
 /// An attribute's samples in a crate file: layer times and the value reps of each sample.
@@ -70,19 +75,33 @@ pub struct SampleTable {
     pub reps: Vec<u64>,
 }
 
-impl CrateSamples {
+impl CrateSamples<'static> {
     /// Open `file` (already checked by the guard). Reads its structural sections only.
     pub fn open(file: &Path) -> Result<Self, String> {
         let raw = std::fs::File::open(file).map_err(|e| e.to_string())?;
         let len = raw.metadata().map_err(|e| e.to_string())?.len();
         let reader = std::io::BufReader::new(raw.try_clone().map_err(|e| e.to_string())?);
         let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
-        Ok(CrateSamples { crate_file, raw, len })
+        Ok(CrateSamples { crate_file, bytes: Backing::File(raw, len) })
     }
+}
 
-    /// The file, read at positions.
+impl<'a> CrateSamples<'a, std::io::Cursor<&'a [u8]>> {
+    /// A crate file held in `bytes` (one just written, read back a value at a time by its check).
+    pub fn in_memory(bytes: &'a [u8]) -> Result<Self, String> {
+        let reader = std::io::Cursor::new(bytes);
+        let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
+        Ok(CrateSamples { crate_file, bytes: Backing::Buffer(bytes) })
+    }
+}
+
+impl<R: std::io::Read + std::io::Seek> CrateSamples<'_, R> {
+    /// The file's bytes, read at positions.
     fn source(&self) -> Source<'_> {
-        Source::File(&self.raw, self.len)
+        match &self.bytes {
+            Backing::File(f, len) => Source::File(f, *len),
+            Backing::Buffer(b) => Source::Bytes(b),
+        }
     }
 
     /// The `timeSamples` of attribute spec `spec` (layer namespace): times and value reps, without any value.
@@ -126,7 +145,7 @@ impl CrateSamples {
                 _ => (p + 8, self.source().u64(p + 4)? & 0xFFFF_FFFF),
             };
             let size = [24, 12, 6][(ty - 23) as usize];
-            if count.checked_mul(size).is_none_or(|n| n > self.len.saturating_sub(pos)) {
+            if count.checked_mul(size).is_none_or(|n| n > self.source().len().saturating_sub(pos)) {
                 return Err(format!("the array at byte {p} claims {count} elements, more than the file holds"));
             }
         }
@@ -148,7 +167,7 @@ pub struct Route {
 /// Open crate files and resolved routes of one stage's hollowed attributes.
 #[derive(Default)]
 pub struct Router {
-    files: HashMap<PathBuf, CrateSamples>,
+    files: HashMap<PathBuf, CrateSamples<'static>>,
     /// Attribute path → its route (`None`: not read from a hollowed layer, or not verifiably).
     routes: HashMap<String, Option<Route>>,
 }
@@ -239,14 +258,14 @@ fn strongest_samples(
 /// openusd's evaluation of a sample list at layer time `time` (`usd::interp::evaluate`), reading only the
 /// samples it needs. `None` for a blocked sample.
 fn evaluate(
-    file: &mut CrateSamples,
+    file: &mut CrateSamples<'_>,
     table: &SampleTable,
     time: f64,
     mode: usd::InterpolationType,
 ) -> Result<Option<Value>, String> {
     let times = &table.times;
     let Some((&first, &last)) = times.first().zip(times.last()) else { return Ok(None) };
-    let at = |file: &mut CrateSamples, i: usize| file.value(table.reps[i]).map(clean);
+    let at = |file: &mut CrateSamples<'_>, i: usize| file.value(table.reps[i]).map(clean);
     if time <= first {
         return at(file, 0);
     }
