@@ -27,7 +27,7 @@ use crate::error::{Error, Result};
 use crate::process::{Job, Progress, relax_for, relax_in_memory};
 use crate::report::Report;
 use crate::schema::{Overrides, RestOverride};
-use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
+use patchrelax::Named;
 use serde_json::{Map, Value as J, json};
 use std::path::{Path, PathBuf};
 
@@ -216,40 +216,6 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         "restAttr",
         "restCurrent",
     ])?;
-    let iterations =
-        match f.map.get("iterations") {
-            None => None,
-            Some(v) => Some(v.as_u64().and_then(|n| u32::try_from(n).ok()).ok_or_else(|| {
-                f.bad("iterations", format!("must be a whole number from 0 to {}, got {v}", u32::MAX))
-            })?),
-        };
-    let rotation_mode = match f.string("rotationMode")? {
-        None => None,
-        Some(name) => Some(RotationMode::parse(&name).ok_or_else(|| {
-            f.bad("rotationMode", format!("unknown rotation mode \"{name}\" (allowed: {})", RotationMode::choices()))
-        })?),
-    };
-    let acceleration = match f.string("acceleration")? {
-        None => None,
-        Some(name) => Some(Acceleration::parse(&name).ok_or_else(|| {
-            f.bad("acceleration", format!("unknown acceleration \"{name}\" (allowed: {})", Acceleration::choices()))
-        })?),
-    };
-    let boundary_weights = match f.string("boundaryWeights")? {
-        None => None,
-        Some(name) => Some(BoundaryWeights::parse(&name).ok_or_else(|| {
-            f.bad(
-                "boundaryWeights",
-                format!("unknown boundary weights \"{name}\" (allowed: {})", BoundaryWeights::choices()),
-            )
-        })?),
-    };
-    let layout_prefilter = match f.map.get("layoutPrefilter") {
-        None => None,
-        Some(v) => Some(v.as_u64().and_then(|n| u32::try_from(n).ok()).ok_or_else(|| {
-            f.bad("layoutPrefilter", format!("must be a whole number from 0 to {}, got {v}", u32::MAX))
-        })?),
-    };
     let mut rests = Vec::new();
     if let Some(p) = f.string("restPrim")? {
         rests.push(RestOverride::Prim(p));
@@ -270,12 +236,12 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         ));
     }
     Ok(Overrides {
-        iterations,
+        iterations: f.whole("iterations")?,
         alpha: f.number("alpha")?,
         surface_blend: f.number("surfaceBlend")?,
         step: f.number("step")?,
         pin_boundary: f.bool("pinBoundary")?,
-        rotation_mode,
+        rotation_mode: f.choice("rotationMode", "rotation mode")?,
         mask_primvar: f.string("maskPrimvar")?,
         pin_subset: f.string("pinSubset")?,
         envelope: match f.number("envelope")? {
@@ -285,11 +251,11 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         tolerance: f.number("tolerance")?,
         rest: rests.pop(),
         literal: f.bool("literal")?,
-        acceleration,
+        acceleration: f.choice("acceleration", "acceleration")?,
         max_face_turn: f.number("maxFaceTurn")?,
         pass_band: f.number("passBand")?,
-        layout_prefilter,
-        boundary_weights,
+        layout_prefilter: f.whole("layoutPrefilter")?,
+        boundary_weights: f.choice("boundaryWeights", "boundary weights")?,
         rotation_smoothing: f.bool("rotationSmoothing")?,
         weld_seams: f.bool("weldSeams")?,
         divergence_guard: f.bool("divergenceGuard")?,
@@ -330,6 +296,28 @@ impl Fields<'_> {
         }
     }
 
+    /// A whole number from 0 to `u32::MAX`.
+    fn whole(&self, key: &str) -> Result<Option<u32>> {
+        match self.map.get(key) {
+            None => Ok(None),
+            Some(v) => v
+                .as_u64()
+                .and_then(|n| u32::try_from(n).ok())
+                .map(Some)
+                .ok_or_else(|| self.bad(key, format!("must be a whole number from 0 to {}, got {v}", u32::MAX))),
+        }
+    }
+
+    /// One of the names of a settings enum (`what` names the setting in the error).
+    fn choice<T: Named>(&self, key: &str, what: &str) -> Result<Option<T>> {
+        match self.string(key)? {
+            None => Ok(None),
+            Some(name) => T::parse(&name)
+                .map(Some)
+                .ok_or_else(|| self.bad(key, format!("unknown {what} \"{name}\" (allowed: {})", T::choices()))),
+        }
+    }
+
     fn bool(&self, key: &str) -> Result<Option<bool>> {
         match self.map.get(key) {
             None => Ok(None),
@@ -364,6 +352,7 @@ fn folder(recipe: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use patchrelax::{Acceleration, BoundaryWeights, RotationMode};
 
     fn parse_str(text: &str) -> Result<Job> {
         parse(Path::new("shots/r.patchrelax"), text)
@@ -435,6 +424,14 @@ mod tests {
                 "\"settings.weldSeams\" must be true",
             ),
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"acceleration": "x"}}"#, "unknown acceleration"),
+            (
+                r#"{"patchrelax": 1, "input": "a.usda", "settings": {"boundaryWeights": "halfDisk"}}"#,
+                "\"settings.boundaryWeights\" unknown boundary weights \"halfDisk\" (allowed: \"curled\", \"mirrored\", \"halfdisk\")",
+            ),
+            (
+                r#"{"patchrelax": 1, "input": "a.usda", "settings": {"layoutPrefilter": 2.5}}"#,
+                "\"settings.layoutPrefilter\" must be a whole number from 0 to 4294967295, got 2.5",
+            ),
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"restTime": 1, "restAttr": "r"}}"#, "at most one"),
             (r#"{"patchrelax": 1, "input": "a.usda", "frames": [3, 1]}"#, "START must not exceed END"),
             (r#"{"patchrelax": 1, "input": "a.usda", "prims": "/A"}"#, "\"prims\" must be a list"),
