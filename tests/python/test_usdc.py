@@ -235,3 +235,20 @@ def test_relax_reads_pixar_written_usdc_with_short_int_arrays(cli, tmp_path, out
         outs[ext] = Sdf.Layer.OpenAsAnonymous(str(out))
     # customLayerData names the input file, which differs.
     assert assert_layers_equal(outs["usda"], outs["usdc"], ignore=("customLayerData",)) > 0
+
+
+def test_every_layer_bench_writes_opens_in_pxr(cli, tmp_path):
+    """`bench --keep` writes its generated input as `.usdc` beside the relaxed outputs: Pixar's USD opens every
+    one (the input used to be written by openusd's crate writer unrepaired, which pxr refuses: "Invalid children
+    found in primChildren field")."""
+    keep = tmp_path / "bench"
+    cli.ok("bench", "--vertices", "2000", "--frames", "3", "--iterations", "2", "--threads", "1", "--keep", keep)
+    layers = sorted(p for p in keep.rglob("*") if p.suffix in (".usda", ".usdc"))
+    assert {"bench.usdc", "bench.relaxed.usdc", "bench.relaxed.usda"} <= {p.name for p in layers}
+    for p in layers:
+        assert Sdf.Layer.OpenAsAnonymous(str(p)) is not None, p
+    stage = Usd.Stage.Open(str(keep / "bench.usdc"))
+    points = stage.GetAttributeAtPath("/Bench/Torus.points")
+    assert len(points.GetTimeSamples()) == 3
+    assert len(points.Get(points.GetTimeSamples()[0])) >= 2000
+

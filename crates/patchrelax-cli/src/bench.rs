@@ -1,6 +1,6 @@
 //! `patchrelax bench`: an end-to-end timing run. Generates a noisy quad torus of about `--vertices` points with
-//! `--frames` time samples and its clean rest prim, writes it as `.usdc` with openusd (fine as input: openusd
-//! reads its own crate files), runs the same job as `relax` into a `.usdc` (the recommended output), and reports
+//! `--frames` time samples and its clean rest prim, writes it as `.usdc` (the repaired crate writer, so
+//! Pixar's USD opens it too), runs the same job as `relax` into a `.usdc` (the recommended output), and reports
 //! the total time, the read / relax / write shares, frames per second and the peak memory (VmHWM). The job is then
 //! run again into a `.usda`, to compare the two output formats' write time and size.
 //!

@@ -1,7 +1,7 @@
 //! Authoring small input scenes with openusd, for the demo, the benchmark and tests: `def` prims, meshes with
 //! points defaults and time samples, `PatchRelaxAPI` with settings, relationships, references, instancing and
-//! layer metadata, written as `.usda` (or `.usdc`, which openusd reads back but Pixar's USD may not: use it only
-//! as input to this tool).
+//! layer metadata, written as `.usda` or `.usdc` (through the output's repaired crate writer, so Pixar's USD opens
+//! it as well as openusd).
 
 use crate::error::{Error, Result, chain};
 use openusd::gf;
@@ -217,11 +217,12 @@ impl Scene {
             let text = bracket_single_api_schemas(&text);
             return crate::atomic::Staged::write(dest, |w| w.write_all(text.as_bytes()))?.commit();
         }
-        let format = sdf::LayerRegistry::find_by_extension(ext)
-            .ok_or_else(|| Error::output(dest, format!("unknown layer extension {ext:?}")))?;
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        format.write(&self.data, &mut bytes).map_err(|e| fail(&e))?;
-        crate::atomic::Staged::write(dest, |w| w.write_all(bytes.get_ref()))?.commit()
+        if !(ext.eq_ignore_ascii_case("usdc") || ext.eq_ignore_ascii_case("usd")) {
+            return Err(Error::output(dest, format!("unknown layer extension {ext:?}")));
+        }
+        // The output's crate writer: openusd's, repaired and read back, so Pixar's USD opens the file too.
+        let bytes = crate::crate_repair::write(&self.data).map_err(|e| fail(&e))?;
+        crate::atomic::Staged::write(dest, |w| w.write_all(&bytes))?.commit()
     }
 }
 
