@@ -158,6 +158,29 @@ def test_hollow_clip_layers_fall_back_to_a_full_read(cli, anim, tmp_path):
         assert a.size == 75 and a.tobytes() == b.tobytes(), t
 
 
+def test_clips_over_weaker_samples_are_refused_naming_both_layers(cli, anim, tmp_path):
+    """A chunked run's `--preview` sublayers its clips over the input's samples. Pixar's USD shows the clips (its
+    resolve info says value clips); openusd 0.6.0 takes local timeSamples before clips, so it would read the
+    input's points. Relaxing that stage is refused naming both layers, instead of relaxing points usdview does not
+    show; the flattened stage relaxes."""
+    top = tmp_path / "c" / "top.usda"
+    top.parent.mkdir()
+    preview = tmp_path / "c" / "view.usda"
+    cli.ok("relax", anim, "-o", top, "--chunk-frames", 5, "--preview", preview)
+    view = Usd.Stage.Open(str(preview))
+    attr = view.GetPrimAtPath("/World/a").GetAttribute("points")
+    assert attr.GetResolveInfo(attr.GetTimeSamples()[0]).GetSource() == Usd.ResolveInfoSourceValueClips
+    again = tmp_path / "again.usda"
+    r = cli.run("relax", preview, "-o", again)
+    assert r.returncode == 1, r.stderr
+    assert "value clips authored on /World/" in r.stderr and "top.usda" in r.stderr, r.stderr
+    assert "anim.usdc" in r.stderr and "usdcat --flatten" in r.stderr, r.stderr
+    assert not again.exists()
+    flat = tmp_path / "flat.usda"
+    view.Export(str(flat))
+    cli.ok("relax", flat, "-o", again)
+
+
 def test_the_check_can_fail(cli, anim, tmp_path):
     """The equality check sees a one-ulp change in one clip sample."""
     single = tmp_path / "single.usda"

@@ -249,6 +249,36 @@ impl Input {
         prim.attribute(attr).time_sample_times().map_err(|e| self.attr_err(path, attr, &e))
     }
 
+    /// Refuse to read the samples of `attr` where openusd and Pixar's USD resolve them from different opinions.
+    /// openusd 0.6.0 takes `timeSamples` from any layer of the root layer stack before value clips; Pixar's USD
+    /// takes clips anchored (on the prim or an ancestor) in a layer stronger than the one holding the samples. That
+    /// is the layout of a chunked run's `--preview` (its clips sublayered over the input): read through openusd it
+    /// gives the input's points, while usdview shows the relaxed clips. The error names both layers.
+    fn check_clips_over_samples(&self, prim: &usd::Prim, attr: &str) -> Result<()> {
+        let Ok(attr_path) = prim.path().append_property(attr) else { return Ok(()) };
+        let layers = self.stage.layer_stack();
+        let has = |id: &str, path: &sdf::Path, field: &str| {
+            self.stage.layer(id).is_some_and(|layer| layer.data().has_field(path, field))
+        };
+        let Some(samples) = layers.iter().position(|id| has(id, &attr_path, "timeSamples")) else { return Ok(()) };
+        for id in &layers[..samples] {
+            if let Some(anchor) = prim.path().ancestors_below_root().find(|p| has(id, p, "clips")) {
+                return Err(Error::attribute(
+                    &self.file,
+                    prim.path().as_str(),
+                    attr,
+                    format!(
+                        "Pixar's USD reads it from the value clips authored on {anchor} in {id}, a stronger layer \
+                         than {}, whose timeSamples openusd 0.6.0 (patchrelax's reader) would read instead; relax \
+                         the stage the clips were made from, or flatten this one first (usdcat --flatten)",
+                        layers[samples]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Read a point-like array (`point3f[]`, `float3[]`, `double3[]`, `half3[]`, …) at each of `times`, or at the
     /// default time when `times` is `None`.
     pub fn read_vec3(&self, prim: &usd::Prim, attr: &str, times: Option<&[f64]>) -> Result<Vec<Vec<[f32; 3]>>> {
@@ -274,6 +304,9 @@ impl Input {
                 Error::attribute(&self.file, path, attr, format!("expected an array of 3-vectors, found {found}"))
             })
         };
+        if times.is_some() {
+            self.check_clips_over_samples(prim, attr)?;
+        }
         match times {
             None => Ok(vec![one(None)?]),
             Some(times) => times.iter().map(|&t| one(Some(t))).collect(),
