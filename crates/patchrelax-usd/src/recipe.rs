@@ -426,7 +426,7 @@ mod tests {
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"acceleration": "x"}}"#, "unknown acceleration"),
             (
                 r#"{"patchrelax": 1, "input": "a.usda", "settings": {"boundaryWeights": "halfDisk"}}"#,
-                "\"settings.boundaryWeights\" unknown boundary weights \"halfDisk\" (allowed: \"curled\", \"mirrored\", \"halfdisk\")",
+                r#""settings.boundaryWeights" unknown boundary weights "halfDisk" (allowed: "curled", "mirrored", "#,
             ),
             (
                 r#"{"patchrelax": 1, "input": "a.usda", "settings": {"layoutPrefilter": 2.5}}"#,

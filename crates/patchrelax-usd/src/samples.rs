@@ -2,8 +2,9 @@
 //!
 //! openusd decodes an attribute's whole `timeSamples` map (every frame's array) when it is first read, and reads a
 //! whole crate layer into memory. So the guarded resolver reads a large crate layer **hollow**
-//! ([`crate::guard::read_hollow`]): the payloads of its `points` (and normals and motion vectors, [`HOLLOWED`]) samples are left out
-//! (zero pages, not resident) and decode as empty arrays, and the layer is recorded in [`Hollowed`]. When openusd
+//! ([`crate::guard::read_hollow`]): the payloads of its `points` (and normals and motion vectors, [`HOLLOWED`])
+//! samples are left out (zero pages, not resident) and decode as empty arrays, and the layer is recorded in
+//! [`Hollowed`]. When openusd
 //! then resolves such an attribute to an empty array, [`Route`] finds the opinion it came from — the strongest `timeSamples` opinion in
 //! the prim's spec stack (root layer stack first, as openusd resolves), with its layer offset folded to the stage —
 //! checks that the stage's sample times are exactly that opinion's retimed times, and reads the one or two

@@ -15,8 +15,8 @@ use glam::{DVec2, DVec3};
 
 /// `|v̂| / ℓ` of the half-disk weights above which `BoundaryWeights::Curled` mirrors a boundary star. Measured:
 /// suzanne_cc0's boundary stars 0.09–0.46 (median 0.28), cc1's 0.01–0.30, the pawn's and bishop's rims 0.16–0.17,
-/// the clumping cloth's flat border ≈ 0. A threshold above the pawn's rim (0.18 or 0.2) closes its K 100 twist gap but fails
-/// `tests/stability.rs`: the unmirrored rim drifts at K 400 and 1000 with β > 0 (RMS 0.086 → 0.18).
+/// the clumping cloth's flat border ≈ 0. A threshold above the pawn's rim (0.18 or 0.2) closes its K 100 twist
+/// gap but fails `tests/stability.rs`: the unmirrored rim drifts at K 400 and 1000 with β > 0 (RMS 0.086 → 0.18).
 pub const CURL: f64 = 0.1;
 
 /// True when a boundary star with half-disk weights `w` on `spokes` (mean length `mean_length`) is curled: its rest
