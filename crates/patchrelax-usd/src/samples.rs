@@ -59,6 +59,8 @@ impl Hollowed {
 pub struct CrateSamples<'a, R = std::io::BufReader<std::fs::File>> {
     crate_file: openusd::usdc::CrateFile<R>,
     bytes: Backing<'a>,
+    /// Spec path (layer namespace) → its fieldset index, so each [`CrateSamples::table`] is one look-up.
+    fieldsets: HashMap<String, usize>,
 }
 
 /// Where a [`CrateSamples`] reads its bytes at positions.
@@ -83,7 +85,7 @@ impl CrateSamples<'static> {
         let len = raw.metadata().map_err(|e| e.to_string())?.len();
         let reader = std::io::BufReader::new(raw.try_clone().map_err(|e| e.to_string())?);
         let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
-        Ok(CrateSamples { crate_file, bytes: Backing::File(raw, len) })
+        Ok(CrateSamples::new(crate_file, Backing::File(raw, len)))
     }
 }
 
@@ -92,11 +94,22 @@ impl<'a> CrateSamples<'a, std::io::Cursor<&'a [u8]>> {
     pub fn in_memory(bytes: &'a [u8]) -> Result<Self, String> {
         let reader = std::io::Cursor::new(bytes);
         let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
-        Ok(CrateSamples { crate_file, bytes: Backing::Buffer(bytes) })
+        Ok(CrateSamples::new(crate_file, Backing::Buffer(bytes)))
     }
 }
 
-impl<R: std::io::Read + std::io::Seek> CrateSamples<'_, R> {
+impl<'a, R: std::io::Read + std::io::Seek> CrateSamples<'a, R> {
+    fn new(crate_file: openusd::usdc::CrateFile<R>, bytes: Backing<'a>) -> Self {
+        let mut fieldsets = HashMap::with_capacity(crate_file.specs.len());
+        for s in &crate_file.specs {
+            if let Some(p) = crate_file.paths.get(s.path_index) {
+                // The first spec of a path wins, as a scan would find it.
+                fieldsets.entry(p.as_str().to_owned()).or_insert(s.fieldset_index);
+            }
+        }
+        CrateSamples { crate_file, bytes, fieldsets }
+    }
+
     /// The file's bytes, read at positions.
     fn source(&self) -> Source<'_> {
         match &self.bytes {
@@ -108,9 +121,7 @@ impl<R: std::io::Read + std::io::Seek> CrateSamples<'_, R> {
     /// The `timeSamples` of attribute spec `spec` (layer namespace): times and value reps, without any value.
     pub fn table(&mut self, spec: &str) -> Result<SampleTable, String> {
         let f = &self.crate_file;
-        let found = f.specs.iter().find(|s| f.paths.get(s.path_index).is_some_and(|p| p.as_str() == spec));
-        let spec_entry = found.ok_or_else(|| format!("no spec {spec}"))?;
-        let mut i = spec_entry.fieldset_index;
+        let mut i = *self.fieldsets.get(spec).ok_or_else(|| format!("no spec {spec}"))?;
         let mut rep = None;
         while let Some(Some(field)) = f.fieldsets.get(i) {
             let field = &f.fields[*field];
