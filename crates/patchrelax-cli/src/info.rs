@@ -128,7 +128,7 @@ fn mesh_text(m: &MeshInfo) -> String {
             let off_or = |v: f64| if v == 0.0 { "off".to_owned() } else { num(v) };
             s.push_str(&format!(
                 "      acceleration {}, maxFaceTurn {}, passBand {}, layoutPrefilter {}, boundaryWeights {}, \
-                 rotationSmoothing {}, weldSeams {}, divergenceGuard {}\n",
+                 rotationSmoothing {}, weldSeams {}, divergenceGuard {}, transfer {}, holdRigid {}\n",
                 patchrelax::Named::name(core.acceleration),
                 core.max_face_turn.map_or("off".to_owned(), num),
                 off_or(core.pass_band),
@@ -136,7 +136,9 @@ fn mesh_text(m: &MeshInfo) -> String {
                 patchrelax::Named::name(rest.boundary_weights),
                 core.rotation_smoothing,
                 core.weld_seams,
-                core.divergence_guard
+                core.divergence_guard,
+                patchrelax::Named::name(core.transfer),
+                core.hold_rigid
             ));
         }
     }

@@ -3,7 +3,7 @@
 use crate::progress::Progress;
 use crate::{CliResult, init_threads};
 use clap::{ArgGroup, Args};
-use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
+use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode, Transfer};
 use patchrelax_usd::{Job, Overrides, Report, RestOverride};
 use std::path::PathBuf;
 
@@ -74,8 +74,8 @@ pub struct RelaxArgs {
     /// Rest = each frame itself (layout current, modeling mode; needs --alpha below 1).
     #[arg(long)]
     pub rest_current: bool,
-    /// Jacobi iterations per frame (the cap when --tolerance is given). 20 (the default) settles a pose cleanup;
-    /// smoothing (--alpha 0) and strongly deformed poses may want 50-200: raise it with --tolerance and read each
+    /// Jacobi iterations per frame: the cap, since a frame stops once it meets --tolerance (on by default). 100
+    /// (the default) lets a skinned joint reach its limit; a frame that hits the cap is named on stderr. Read each
     /// frame's iterations and lastStep in --report.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
     pub iterations: Option<u32>,
@@ -104,8 +104,8 @@ pub struct RelaxArgs {
     #[arg(long, value_name = "E", allow_negative_numbers = true, value_parser = parse_envelope)]
     pub envelope: Option<f64>,
     /// Stop a frame early once the longest single-vertex step of an iteration is at most T mean rest edge lengths
-    /// (the mesh's mean edge length in its rest layout, so T does not depend on scene units), e.g. 1e-4; 0 (the
-    /// default): always run --iterations. The report gives each frame's iterations run and last step in that unit.
+    /// (the mesh's mean edge length in its rest layout, so T does not depend on scene units); 0.001 by default, 0:
+    /// off (always run --iterations). The report gives each frame's iterations run and last step in that unit.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub tolerance: Option<f64>,
     /// Rotation estimate from rest to pose: frames (orthonormal vertex frames, the talk's reading) or fit (best-fit
@@ -155,6 +155,17 @@ pub struct RelaxArgs {
     /// --literal). Overrides patchRelax:divergenceGuard.
     #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
     pub divergence_guard: Option<bool>,
+    /// How the rest layout is carried onto the pose: spokes (the default: each rest spoke by the mean rotation of its
+    /// two ends, so a bent joint keeps its edge lengths instead of inflating) or offset (the whole rest offset by one
+    /// rotation, the talk's; also chosen by --literal). Overrides patchRelax:transfer.
+    #[arg(long, value_name = "MODE", value_parser = transfer())]
+    pub transfer: Option<Transfer>,
+    /// Hold rigid parts, true (the default) or false (also chosen by --literal): where the pose is a rigid motion of
+    /// the rest (a limb between joints), it stays where the rig put it (cache noise removed) and the joints relax
+    /// with it held, so more iterations never unbend a limb. Rigging mode only (alpha above 0, a rest other than
+    /// the pose). Overrides patchRelax:holdRigid.
+    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
+    pub hold_rigid: Option<bool>,
     /// Relax only the time samples in this closed range (others are copied unchanged).
     #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
     pub frames: Option<(f64, f64)>,
@@ -215,6 +226,12 @@ fn boundary_weights() -> impl clap::builder::TypedValueParser<Value = BoundaryWe
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(BoundaryWeights::NAMES.iter().map(|(name, _)| *name))
         .map(|name: String| BoundaryWeights::parse(&name).expect("a possible value"))
+}
+
+fn transfer() -> impl clap::builder::TypedValueParser<Value = Transfer> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Transfer::NAMES.iter().map(|(name, _)| *name))
+        .map(|name: String| Transfer::parse(&name).expect("a possible value"))
 }
 
 /// `--envelope`: a number in [0, 1] (the library's check, so the flag and the schema say the same).
@@ -290,6 +307,8 @@ impl RelaxArgs {
                 rotation_smoothing: self.rotation_smoothing,
                 weld_seams: self.weld_seams,
                 divergence_guard: self.divergence_guard,
+                transfer: self.transfer,
+                hold_rigid: self.hold_rigid,
             },
             frames: self.frames,
             preview: self.preview.clone(),
@@ -354,10 +373,14 @@ impl RelaxArgs {
         if let Some(n) = self.layout_prefilter {
             flag("layout-prefilter", Some(n.to_string()));
         }
+        if let Some(m) = self.transfer {
+            flag("transfer", Some(m.name().to_owned()));
+        }
         let switches = [
             ("rotation-smoothing", self.rotation_smoothing),
             ("weld-seams", self.weld_seams),
             ("divergence-guard", self.divergence_guard),
+            ("hold-rigid", self.hold_rigid),
         ];
         for (name, v) in switches {
             if let Some(v) = v {
@@ -391,6 +414,9 @@ pub fn run(args: RelaxArgs) -> CliResult {
         if let Some(line) = diverged_warning(prim) {
             eprintln!("{line}");
         }
+        if let Some(line) = capped_warning(prim) {
+            eprintln!("{line}");
+        }
     }
     if report.failed.is_empty() {
         return Ok(());
@@ -419,6 +445,32 @@ pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<Str
         prim.stats.len(),
         first.stats.iterations
     ))
+}
+
+/// The warning for a prim whose frames ran to the iteration cap without meeting the tolerance (a tolerance is set,
+/// the frame neither converged nor diverged), naming the frames.
+pub fn capped_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+    if prim.settings.tolerance == 0.0 {
+        return None;
+    }
+    let capped: Vec<_> = prim.stats.iter().filter(|f| !f.stats.converged && !f.stats.diverged).collect();
+    let first = capped.first()?;
+    let times: Vec<String> = capped.iter().take(8).map(|f| f.time.map_or("default".to_string(), num_time)).collect();
+    let more = if capped.len() > 8 { format!(" and {} more", capped.len() - 8) } else { String::new() };
+    Some(format!(
+        "patchrelax: warning: {}: {} of {} frames reached the cap of {} iterations before the tolerance {} (frames          {}{more}; last step {:.2e} mean edges at the first): raise --iterations or --tolerance",
+        prim.path,
+        capped.len(),
+        prim.stats.len(),
+        prim.settings.iterations,
+        prim.settings.tolerance,
+        times.join(", "),
+        first.stats.last_step
+    ))
+}
+
+fn num_time(t: f64) -> String {
+    if t.fract() == 0.0 && t.abs() < 1e15 { format!("{}", t as i64) } else { format!("{t}") }
 }
 
 /// Run a job with a progress line on a terminal.
@@ -525,6 +577,10 @@ mod tests {
             "false",
             "--divergence-guard",
             "true",
+            "--transfer",
+            "offset",
+            "--hold-rigid",
+            "false",
             "--threads",
             "1",
         ];

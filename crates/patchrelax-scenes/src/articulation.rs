@@ -5,9 +5,9 @@
 //! elbow), which folds nowhere.
 
 use crate::mesh::grid_topology;
-use crate::scenario::{Scenario, Size};
+use crate::scenario::{Regions, Scenario, Size};
 use glam::{DMat3, DVec3};
-use patchrelax::{RestSettings, Settings};
+use patchrelax::{RestSettings, Settings, Stencils};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Half length of the limb; the joint sits at x = 0.
@@ -48,6 +48,11 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
     };
     let orientation: Vec<DVec3> = rest.iter().map(|&p| bend(p, right * smooth(p.x))).collect();
     let topology = grid_topology(segments, rings, true);
+    let skin: Vec<[f64; 2]> = rest.iter().map(|p| if p.x > 1e-9 { [0.0, 1.0] } else { [1.0, 0.0] }).collect();
+    let regions = Regions::from_skin(
+        &Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube"),
+        &skin,
+    );
     // Issue 12: fold-free steps (no face turns more than 45° from the input) keep the inverted faces at the input's
     // count where the plain method pleats the inside of the elbow (docs size: 12 vs 52, measured).
     // The edges the hard step stretches across the inside corner then stay long (edge max 14.0 vs 1.15 without it:
@@ -72,5 +77,6 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
         iterations,
         up_axis: UpAxis::Y,
         view: ViewDir::Orbit { azimuth_deg: 0.0, elevation_deg: 35.0 },
+        regions: Some(regions),
     }
 }

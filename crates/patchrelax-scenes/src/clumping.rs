@@ -16,6 +16,9 @@ const WIDTH: f64 = 2.0;
 const DENSITY: f64 = 0.08;
 
 /// Row label of the variant with Nesterov acceleration and 30 iterations.
+/// Row label of the plain (unaccelerated) loop.
+pub const PLAIN: &str = "patchrelax plain";
+/// Row label of 30 accelerated iterations.
 pub const ACCELERATED_30: &str = "patchrelax nesterov 30it";
 
 /// The clumping scenario at `size`, attractors and jitter drawn from `seed`.
@@ -54,11 +57,12 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
     // Heavy clumping with folds: the best-fit rotation (no single spoke decides R) removes every fold; with the
     // default `frames` rotation 2 inversions of 79 remain at the docs size (measured).
     let settings = Settings { iterations, alpha: 1.0, ..Settings::default() };
-    // Issue 12: Nesterov momentum reaches the plain 100-iteration edge error in 25 iterations (docs size, measured).
+    // Nesterov momentum (the default at α = 1) reaches the plain 100-iteration edge error in 30 iterations (docs
+    // size, measured); the plain loop is a variant.
     let accelerated = Settings { acceleration: Acceleration::Nesterov, ..settings.clone() };
     let variants = vec![
         (ACCELERATED_30.to_string(), Settings { iterations: 30, ..accelerated.clone() }),
-        ("patchrelax nesterov".to_string(), accelerated),
+        (PLAIN.to_string(), Settings { acceleration: Acceleration::Off, ..settings.clone() }),
     ];
     Scenario {
         name: "clumping".into(),
@@ -78,5 +82,6 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
         iterations,
         up_axis: UpAxis::Z,
         view: ViewDir::Orbit { azimuth_deg: 0.0, elevation_deg: 70.0 },
+        regions: None,
     }
 }

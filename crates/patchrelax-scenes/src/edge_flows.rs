@@ -70,5 +70,6 @@ pub fn edge_flows(size: Size, seed: u64) -> Scenario {
         iterations,
         up_axis: UpAxis::Z,
         view: ViewDir::Orbit { azimuth_deg: 0.0, elevation_deg: 89.0 },
+        regions: None,
     }
 }

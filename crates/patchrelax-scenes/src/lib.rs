@@ -32,6 +32,7 @@ pub mod convergence_doc;
 pub mod doc;
 pub mod edge_flows;
 pub mod focus;
+pub mod limb;
 pub mod mesh;
 pub mod panel;
 pub mod rng;
@@ -45,8 +46,9 @@ pub use clumping::clumping;
 pub use compare::{ComparisonTable, MethodResult, compare};
 pub use edge_flows::edge_flows;
 pub use focus::{Focus, focus};
+pub use limb::limb;
 pub use panel::{comparison_panel, write_panel, write_panels};
-pub use scenario::{DEFAULT_SEED, Scenario, Size};
+pub use scenario::{DEFAULT_SEED, Regions, Scenario, Size};
 pub use volume::volume;
 
 /// The four scenarios, in figure order, with [`DEFAULT_SEED`].

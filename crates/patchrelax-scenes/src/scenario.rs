@@ -62,6 +62,91 @@ pub struct Scenario {
     pub up_axis: UpAxis,
     /// View direction for the panel.
     pub view: ViewDir,
+    /// Joint and rigid regions of a skinned pose (rigging scenes), for the region measures of `compare`.
+    pub regions: Option<Regions>,
+}
+
+/// Where a skinned pose bends and where it is rigid, from its skin weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Regions {
+    /// Vertices in a joint: inside a blend zone (no bone has the whole weight, or a neighbour follows another bone),
+    /// or one ring from it. The joint edge error is measured on the edges between two of them.
+    pub joint: Vec<bool>,
+    /// Vertices three rings or more from any blend zone: a relaxation should leave them where the rig put them.
+    pub rigid: Vec<bool>,
+    /// The pose without cache noise, when the scene's pose has some: what rigid vertices are measured against.
+    pub clean_pose: Option<Vec<DVec3>>,
+}
+
+impl Regions {
+    /// Regions from per-vertex skin weights (one weight per bone, summing to 1).
+    pub fn from_skin<const B: usize>(stencils: &Stencils, skin: &[[f64; B]]) -> Regions {
+        let dominant = |w: &[f64; B]| (0..B).max_by(|&a, &b| w[a].total_cmp(&w[b])).unwrap_or(0);
+        let n = skin.len();
+        let blend: Vec<bool> = (0..n)
+            .map(|i| {
+                let own = dominant(&skin[i]);
+                skin[i][own] < 1.0 - 1e-9 || stencils.ring(i).iter().any(|&j| dominant(&skin[j as usize]) != own)
+            })
+            .collect();
+        // Ring distance to the blend zone (breadth first).
+        let mut distance = vec![u32::MAX; n];
+        let mut frontier: Vec<usize> = (0..n).filter(|&i| blend[i]).collect();
+        for &i in &frontier {
+            distance[i] = 0;
+        }
+        let mut d = 0;
+        while !frontier.is_empty() {
+            d += 1;
+            let mut next = Vec::new();
+            for &i in &frontier {
+                for &j in stencils.ring(i) {
+                    if distance[j as usize] == u32::MAX {
+                        distance[j as usize] = d;
+                        next.push(j as usize);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        Regions {
+            joint: distance.iter().map(|&d| d <= 1).collect(),
+            rigid: distance.iter().map(|&d| d >= 3).collect(),
+            clean_pose: None,
+        }
+    }
+
+    /// These regions with the noise-free pose of a noisy scene.
+    pub fn with_clean_pose(self, clean: Vec<DVec3>) -> Regions {
+        Regions { clean_pose: Some(clean), ..self }
+    }
+
+    /// Mean `|l / l_ref − 1|` over the edges between two joint vertices.
+    pub fn joint_edge_error(&self, stencils: &Stencils, points: &[DVec3], reference: &[DVec3]) -> f64 {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (a, b) in stencils.edges() {
+            let (a, b) = (a as usize, b as usize);
+            if self.joint[a] && self.joint[b] {
+                let l0 = (reference[a] - reference[b]).length();
+                if l0 > 0.0 {
+                    sum += ((points[a] - points[b]).length() / l0 - 1.0).abs();
+                    count += 1;
+                }
+            }
+        }
+        sum / count.max(1) as f64
+    }
+
+    /// Mean distance of the rigid vertices from where the rig put them (the clean pose, else `pose`), in `unit`s.
+    pub fn rigid_moved(&self, points: &[DVec3], pose: &[DVec3], unit: f64) -> f64 {
+        let reference = self.clean_pose.as_deref().unwrap_or(pose);
+        let (mut sum, mut count) = (0.0, 0usize);
+        for i in (0..points.len()).filter(|&i| self.rigid[i]) {
+            sum += (points[i] - reference[i]).length() / unit;
+            count += 1;
+        }
+        sum / count.max(1) as f64
+    }
 }
 
 impl Scenario {

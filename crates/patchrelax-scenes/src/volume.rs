@@ -42,7 +42,7 @@ pub fn volume(size: Size, seed: u64) -> Scenario {
     let main = Settings { iterations, alpha: 0.0, surface_blend: 0.8, ..Settings::default() };
     let variants = vec![
         ("patchrelax a0 b0".to_string(), Settings { surface_blend: 0.0, ..main.clone() }),
-        ("patchrelax a1 b0.8".to_string(), Settings { alpha: 1.0, ..main.clone() }),
+        ("patchrelax a1 b0.8".to_string(), Settings { alpha: 1.0, acceleration: Acceleration::Off, ..main.clone() }),
         ("patchrelax a1 b0".to_string(), Settings { alpha: 1.0, surface_blend: 0.0, ..main.clone() }),
         (ACCELERATED.to_string(), Settings { alpha: 1.0, acceleration: Acceleration::Nesterov, ..main.clone() }),
     ];
@@ -65,5 +65,6 @@ pub fn volume(size: Size, seed: u64) -> Scenario {
         iterations,
         up_axis: UpAxis::Y,
         view: ViewDir::ThreeQuarter,
+        regions: None,
     }
 }

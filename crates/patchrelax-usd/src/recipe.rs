@@ -19,7 +19,7 @@
 //! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
 //! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
 //! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, `rotationSmoothing`, `weldSeams`,
-//! `divergenceGuard`, and at most one rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
+//! `divergenceGuard`, `transfer`, `holdRigid`, and at most one rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
 //! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
 
 use crate::atomic::{self, Destinations, Staged};
@@ -173,6 +173,8 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     put("rotationSmoothing", o.rotation_smoothing.map(|v| json!(v)));
     put("weldSeams", o.weld_seams.map(|v| json!(v)));
     put("divergenceGuard", o.divergence_guard.map(|v| json!(v)));
+    put("transfer", o.transfer.map(|m| json!(m.name())));
+    put("holdRigid", o.hold_rigid.map(|v| json!(v)));
     match &o.rest {
         Some(RestOverride::Prim(p)) => put("restPrim", Some(json!(p))),
         Some(RestOverride::Time(t)) => put("restTime", Some(json!(t))),
@@ -211,6 +213,8 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         "rotationSmoothing",
         "weldSeams",
         "divergenceGuard",
+        "transfer",
+        "holdRigid",
         "restPrim",
         "restTime",
         "restAttr",
@@ -259,6 +263,8 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         rotation_smoothing: f.bool("rotationSmoothing")?,
         weld_seams: f.bool("weldSeams")?,
         divergence_guard: f.bool("divergenceGuard")?,
+        transfer: f.choice("transfer", "transfer")?,
+        hold_rigid: f.bool("holdRigid")?,
     })
 }
 

@@ -10,7 +10,7 @@
 //!
 //! | attribute | type | fallback |
 //! |---|---|---|
-//! | `patchRelax:iterations` | int | 20 |
+//! | `patchRelax:iterations` | int | 100 (the cap: the tolerance stops a frame at its limit) |
 //! | `patchRelax:alpha` | double | 1 |
 //! | `patchRelax:surfaceBlend` | double | 0 |
 //! | `patchRelax:step` | double | 0.5 |
@@ -22,7 +22,7 @@
 //! | `patchRelax:restAttr` | token | `primvars:rest` |
 //! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
 //! | `patchRelax:pinSubset` | token | `""` (no pinned subset) |
-//! | `patchRelax:tolerance` | double | 0 (off: always run `iterations`) |
+//! | `patchRelax:tolerance` | double | 0.001 (0 = off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 //! | `patchRelax:acceleration` | token `off`/`nesterov` | `off` |
 //! | `patchRelax:maxFaceTurn` | double, degrees in (0, 180] | 0 (off: no fold-free limit) |
@@ -32,10 +32,13 @@
 //! | `patchRelax:rotationSmoothing` | bool | true |
 //! | `patchRelax:weldSeams` | bool | true |
 //! | `patchRelax:divergenceGuard` | bool | true |
+//! | `patchRelax:transfer` | token `spokes`/`offset` | `spokes` |
+//! | `patchRelax:holdRigid` | bool | true |
 //!
-//! The last four are stabilisation fixes the talk does not have: with `--literal` (the talk's method) they are not
-//! read, and take the literal values (`halfdisk`, false, false, false) unless a command-line flag
-//! (`--boundary-weights`, `--rotation-smoothing`, `--weld-seams`, `--divergence-guard`) names them.
+//! The last six are fixes the talk does not have: with `--literal` (the talk's method) they are not read, and take
+//! the literal values (`halfdisk`, false, false, false, `offset`, false) unless a command-line flag
+//! (`--boundary-weights`, `--rotation-smoothing`, `--weld-seams`, `--divergence-guard`, `--transfer`,
+//! `--hold-rigid`) names them.
 //! The enum tokens are the core's names (`patchrelax::Named`), the ones the CLI, recipes, C++ and Python use; a
 //! value outside an attribute's range is refused naming the prim and the attribute, with the core's reason.
 
@@ -43,7 +46,7 @@ use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
-use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
+use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode, Transfer};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
 pub const IDENTITY_LAYOUT: &str = "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so \
@@ -104,7 +107,7 @@ pub struct PrimSettings {
     /// (relaxed − input). A time-sampled envelope is read per frame (see the report's frames).
     pub envelope: f64,
     /// `patchRelax:tolerance` / `--tolerance`: stop a frame early once the longest step of an iteration is at most
-    /// this many mean rest edge lengths (`iterations` stays the cap); 0: off.
+    /// this many mean rest edge lengths (`iterations` stays the cap; default 0.001); 0: off.
     pub tolerance: f64,
     /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
     /// false: the stabilised production defaults.
@@ -133,13 +136,20 @@ pub struct PrimSettings {
     pub weld_seams: Option<bool>,
     /// `patchRelax:divergenceGuard` (`patchrelax::Settings::divergence_guard`); `None`: on (off with `--literal`).
     pub divergence_guard: Option<bool>,
+    // --- rigging mode: a limit that keeps the pose (`None` is the mode's default, as above) ---
+    /// `patchRelax:transfer` / `--transfer` (`patchrelax::Settings::transfer`); `None`: spokes (offset with
+    /// `--literal`).
+    pub transfer: Option<Transfer>,
+    /// `patchRelax:holdRigid` / `--hold-rigid` (`patchrelax::Settings::hold_rigid`); `None`: on (off with
+    /// `--literal`).
+    pub hold_rigid: Option<bool>,
 }
 
 impl Default for PrimSettings {
     /// The schema fallbacks.
     fn default() -> Self {
         PrimSettings {
-            iterations: 20,
+            iterations: patchrelax::settings::DEFAULT_ITERATIONS,
             alpha: 1.0,
             surface_blend: 0.0,
             step: 0.5,
@@ -152,7 +162,7 @@ impl Default for PrimSettings {
             mask_primvar: String::new(),
             pin_subset: String::new(),
             envelope: 1.0,
-            tolerance: 0.0,
+            tolerance: patchrelax::settings::DEFAULT_TOLERANCE,
             literal: false,
             acceleration: Acceleration::Off,
             max_face_turn: None,
@@ -162,6 +172,8 @@ impl Default for PrimSettings {
             rotation_smoothing: None,
             weld_seams: None,
             divergence_guard: None,
+            transfer: None,
+            hold_rigid: None,
         }
     }
 }
@@ -206,6 +218,8 @@ pub struct Overrides {
     pub rotation_smoothing: Option<bool>,
     pub weld_seams: Option<bool>,
     pub divergence_guard: Option<bool>,
+    pub transfer: Option<Transfer>,
+    pub hold_rigid: Option<bool>,
 }
 
 impl PrimSettings {
@@ -354,6 +368,14 @@ impl PrimSettings {
         if o.divergence_guard.is_none() {
             self.divergence_guard = reader.bool("divergenceGuard")?;
         }
+        if o.transfer.is_none()
+            && let Some(v) = reader.token("transfer")?
+        {
+            self.transfer = Some(reader.named("transfer", "transfer", &v)?);
+        }
+        if o.hold_rigid.is_none() {
+            self.hold_rigid = reader.bool("holdRigid")?;
+        }
         Ok(())
     }
 
@@ -417,6 +439,12 @@ impl PrimSettings {
         if let Some(v) = o.divergence_guard {
             self.divergence_guard = Some(v);
         }
+        if let Some(v) = o.transfer {
+            self.transfer = Some(v);
+        }
+        if let Some(v) = o.hold_rigid {
+            self.hold_rigid = Some(v);
+        }
         match &o.rest {
             None => {}
             Some(RestOverride::Prim(p)) => {
@@ -469,6 +497,8 @@ impl PrimSettings {
             rotation_smoothing: self.rotation_smoothing.unwrap_or(base.rotation_smoothing),
             weld_seams: self.weld_seams.unwrap_or(base.weld_seams),
             divergence_guard: self.divergence_guard.unwrap_or(base.divergence_guard),
+            transfer: self.transfer.unwrap_or(base.transfer),
+            hold_rigid: self.hold_rigid.unwrap_or(base.hold_rigid),
             ..base
         }
     }

@@ -34,6 +34,8 @@ pub(crate) struct Advance {
     pub restarts: u32,
     /// Longest single-vertex step squared of the previous iteration.
     last2: f64,
+    /// `Settings::attachment` as applied: weights (times the mask, 0 on pinned boundaries), targets, passes.
+    hold: Option<(Vec<f64>, Vec<DVec3>, u32)>,
 }
 
 impl Advance {
@@ -41,10 +43,19 @@ impl Advance {
     pub fn new(stencils: &Stencils, input: &[DVec3], s: &Settings) -> Advance {
         Advance {
             guard: s.max_face_turn.map(|degrees| FoldGuard::new(stencils, input, degrees)),
-            previous: (s.acceleration == Acceleration::Nesterov).then(|| input.to_vec()),
+            previous: Acceleration::momentum(s).then(|| input.to_vec()),
             since_restart: 0,
             restarts: 0,
             last2: f64::INFINITY,
+            hold: s.attachment.as_ref().map(|a| {
+                let weights = (0..a.weights.len())
+                    .map(|i| {
+                        let m = s.mask.as_deref().map_or(1.0, |m| m[i]);
+                        if s.pin_boundary && stencils.is_boundary(i) { 0.0 } else { a.weights[i] * m }
+                    })
+                    .collect();
+                (weights, a.targets.iter().map(|t| DVec3::from_array(*t)).collect(), a.low_pass)
+            }),
         }
     }
 
@@ -58,6 +69,10 @@ impl Advance {
         y: &mut Vec<DVec3>,
         longest2: f64,
     ) -> f64 {
+        let longest2 = match &self.hold {
+            Some((weights, targets, passes)) => attach(stencils, x, y, weights, targets, *passes),
+            None => longest2,
+        };
         let longest2 = match self.guard.as_mut() {
             Some(guard) => guard.limit(stencils, x, y).unwrap_or(longest2),
             None => longest2,
@@ -116,4 +131,50 @@ impl Advance {
             *x = previous;
         }
     }
+}
+
+/// The attachment step `y_i ← y_i + a_i S(t − y)_i` (`Settings::attachment`); returns the iteration's longest step
+/// squared measured afterwards (from `x`), so a vertex the attachment holds back does not count as moving.
+fn attach(stencils: &Stencils, x: &[DVec3], y: &mut [DVec3], weights: &[f64], targets: &[DVec3], passes: u32) -> f64 {
+    let mut diff: Vec<DVec3> = y
+        .par_iter()
+        .zip(targets.par_iter().zip(weights))
+        .with_min_len(CHUNK)
+        .map(|(y, (t, a))| if *a > 0.0 { *t - *y } else { DVec3::ZERO })
+        .collect();
+    for _ in 0..passes {
+        diff = (0..diff.len())
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|i| {
+                if weights[i] == 0.0 {
+                    return DVec3::ZERO;
+                }
+                let (mut sum, mut count) = (DVec3::ZERO, 0u32);
+                for &j in stencils.ring(i) {
+                    if weights[j as usize] > 0.0 {
+                        sum += diff[j as usize];
+                        count += 1;
+                    }
+                }
+                if count == 0 { diff[i] } else { 0.5 * diff[i] + 0.5 * sum / count as f64 }
+            })
+            .collect();
+    }
+    let partial: Vec<f64> = y
+        .par_chunks_mut(CHUNK)
+        .zip(x.par_chunks(CHUNK))
+        .zip(weights.par_chunks(CHUNK).zip(diff.par_chunks(CHUNK)))
+        .map(|((y, x), (a, d))| {
+            let mut longest2: f64 = 0.0;
+            for ((y, x), (a, d)) in y.iter_mut().zip(x).zip(a.iter().zip(d)) {
+                if *a > 0.0 {
+                    *y += *a * *d;
+                }
+                longest2 = longest2.max((*y - *x).length_squared());
+            }
+            longest2
+        })
+        .collect();
+    partial.into_iter().fold(0.0, f64::max)
 }

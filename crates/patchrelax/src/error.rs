@@ -27,6 +27,9 @@ pub enum Error {
     /// A mask value is NaN or outside `[0, 1]`.
     #[error("mask value {value} at vertex {vertex} is outside [0, 1]")]
     BadMask { vertex: usize, value: f64 },
+    /// An attachment weight is NaN or outside `[0, 1]`, or its target is not finite (value NaN).
+    #[error("attachment at vertex {vertex} is invalid: weight {value} (weights lie in [0, 1], targets are finite)")]
+    BadAttachment { vertex: usize, value: f64 },
     /// The relaxation produced a NaN or infinite point (or one beyond the range of the caller's float type).
     #[error("relaxation diverged: relaxed point {vertex} is not finite after {iterations} iterations: ({x}, {y}, {z})")]
     NonFiniteResult { vertex: usize, iterations: u32, x: f64, y: f64, z: f64 },

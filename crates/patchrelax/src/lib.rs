@@ -23,12 +23,14 @@
 //! | [`settings`] | §1/§12 parameters |
 //! | [`accelerate`] | beyond the talk (issue 12): Nesterov momentum with restart on the §8 fixed-point iteration |
 //! | [`fold`] | beyond the talk (issue 12): fold-free steps, no face turns against its input orientation |
+//! | [`hold`] | rigging mode (beyond the talk): rigid parts of the pose held, so the iteration has a limit that keeps the pose |
 //! | [`shape`] | shape-preserving modeling mode: span-aware λ\|μ smoothing (`pass_band`, issue 12) |
 //! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!
 //! ```
 //! use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
-//! // One quad split into a 3×3 grid of points; pose = rest shifted: relaxing with α = 1 keeps it.
+//! // One quad split into a 3×3 grid of points; pose = rest shifted: relaxing with α = 1 keeps it, and the first
+//! // iteration already meets the default tolerance.
 //! let counts = [4, 4, 4, 4];
 //! let indices = [0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7];
 //! let rest: Vec<[f32; 3]> = (0..9).map(|v| [(v % 3) as f32, (v / 3) as f32, 0.0]).collect();
@@ -37,7 +39,7 @@
 //! let prepared = Rest::new(&stencils, &rest, &RestSettings::default()).unwrap();
 //! let mut pose: Vec<[f32; 3]> = rest.iter().map(|p| [p[0] + 1.0, p[1], p[2]]).collect();
 //! let stats = relax(&stencils, &prepared, &mut pose, &settings).unwrap();
-//! assert_eq!(stats.iterations, 20);
+//! assert!(stats.converged && stats.iterations == 1);
 //! assert!((pose[4][0] - 2.0).abs() < 1e-6);
 //! ```
 
@@ -49,6 +51,7 @@ pub mod displacement;
 pub mod error;
 pub mod fold;
 pub mod frame;
+pub mod hold;
 mod kernel;
 pub mod metrics;
 pub mod normals;
@@ -71,5 +74,8 @@ pub use kernel::simd_level;
 pub use points::Point;
 pub use relax::{Stats, has_block_kernels, relax};
 pub use rest::Rest;
-pub use settings::{Acceleration, Anchor, BoundaryWeights, Named, RestSettings, RotationMode, Settings, SurfaceMode};
+pub use settings::{
+    Acceleration, Anchor, Attachment, BoundaryWeights, Named, RestSettings, RotationMode, Settings, SurfaceMode,
+    Transfer,
+};
 pub use stencil::Stencils;

@@ -13,9 +13,10 @@ use crate::points::{Point, check_points, write_points};
 use crate::relax::Stats;
 use crate::rest::Rest;
 use crate::rest::face_normal_sum;
-use crate::settings::{Settings, SurfaceMode};
+use crate::settings::{Settings, SurfaceMode, Transfer};
 use crate::stabilise::divergence::Guard;
 use crate::stabilise::smoothing::{NO_ROTATION, local_state, update_from_state};
+use crate::stabilise::spokes::spoke_update;
 use crate::star::Star;
 use crate::stencil::Stencils;
 use glam::DVec3;
@@ -29,7 +30,8 @@ const CHUNK: usize = 1024;
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
     let mut x = check_points("pose", points, stencils.len())?;
-    let stats = relax_points(stencils, rest, &mut x, settings);
+    let held = crate::hold::with_hold(stencils, rest, &x, settings);
+    let stats = relax_points(stencils, rest, &mut x, held.as_ref().unwrap_or(settings));
     write_points(points, &x);
     Ok(stats)
 }
@@ -59,10 +61,13 @@ fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Se
     };
     // Rotation smoothing runs a first pass (each vertex's own rotation and Laplacian); the second pass then needs
     // no star measurement, unless the literal lift needs the pose charts.
-    let smoothed = s.rotation_smoothing && s.alpha != 0.0;
-    let from_state = smoothed && !(s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift);
+    let lift = s.surface_blend > 0.0 && s.surface_mode == SurfaceMode::Lift;
+    let spokes = s.transfer == Transfer::Spokes && !lift;
+    let smoothed = (s.rotation_smoothing || spokes) && s.alpha != 0.0;
+    let from_state = smoothed && !lift;
     let len = if smoothed { stencils.len() } else { 0 };
     let mut rotations = vec![NO_ROTATION; len];
+    let mut smoothed_rotations = if spokes && s.rotation_smoothing { vec![NO_ROTATION; len] } else { Vec::new() };
     // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
     let mut bases = vec![DVec3::ZERO; len];
     let mut guard = Guard::default();
@@ -81,7 +86,12 @@ fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Se
                 },
             );
         }
-        let pass = Pass { x: current, input_normals: &input_normals, rotations: &rotations };
+        // The spoke transfer with rotation smoothing carries each spoke by its ends' smoothed rotations.
+        if spokes && s.rotation_smoothing && smoothed {
+            crate::stabilise::spokes::smooth_rotations(stencils, rest, &rotations, &mut smoothed_rotations);
+        }
+        let rotations_used = if spokes && s.rotation_smoothing && smoothed { &smoothed_rotations } else { &rotations };
+        let pass = Pass { x: current, input_normals: &input_normals, rotations: rotations_used };
         let (max_step, skipped) = y
             .par_chunks_mut(CHUNK)
             .enumerate()
@@ -91,7 +101,9 @@ fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Se
                 for (k, yi) in out.iter_mut().enumerate() {
                     let i = c * CHUNK + k;
                     let step = jacobi_step(stencils, s, current, i, || {
-                        if from_state {
+                        if from_state && spokes {
+                            spoke_update(stencils, rest, &pass, &bases, i, s)
+                        } else if from_state {
                             update_from_state(stencils, rest, &pass, &bases, i, s)
                         } else {
                             update(stencils, rest, &pass, i, s, star)

@@ -20,7 +20,7 @@ use crate::plan::{LANES, Plan};
 use crate::points::{Point, check_points, write_points};
 use crate::reference;
 use crate::rest::Rest;
-use crate::settings::{Settings, SurfaceMode};
+use crate::settings::{Settings, SurfaceMode, Transfer};
 use crate::stabilise::divergence::{Guard, Verdict};
 use crate::stabilise::smoothing::{NO_ROTATION, local_state};
 use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, relax_tangent, tangent_update, uses_motion_map};
@@ -133,7 +133,8 @@ pub(crate) fn welds(rest: &Rest, s: &Settings) -> bool {
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
     let mut x = check_points("pose", points, stencils.len())?;
-    let stats = relax_points(stencils, rest, &mut x, settings);
+    let held = crate::hold::with_hold(stencils, rest, &x, settings);
+    let stats = relax_points(stencils, rest, &mut x, held.as_ref().unwrap_or(settings));
     write_points(points, &x);
     // Never hand back non-finite points: checked after the write-back, so a value that overflows the caller's
     // float type (f32) is caught too.
@@ -149,7 +150,9 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
 /// True when `settings` run on the block kernels (3D or tangent surface mode, either rotation; the literal Lift
 /// surface mode runs the reference code).
 pub fn has_block_kernels(settings: &Settings) -> bool {
-    !(settings.surface_blend > 0.0 && settings.surface_mode == SurfaceMode::Lift)
+    let lift = settings.surface_blend > 0.0 && settings.surface_mode == SurfaceMode::Lift;
+    let spokes = settings.transfer == Transfer::Spokes && settings.alpha != 0.0;
+    !(lift || spokes)
 }
 
 /// The loop on validated f64 points.

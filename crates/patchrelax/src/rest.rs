@@ -54,6 +54,9 @@ pub struct Rest {
     pub(crate) plan: Option<Plan>,
     /// Boundary vertices that coincide in the rest (`stabilise::seams`).
     pub(crate) seams: Seams,
+    /// The rest points the precompute ran on (after the layout prefilter): rest spokes of the spoke transfer and
+    /// the rest patches of the rigid hold.
+    pub(crate) points: Vec<DVec3>,
 }
 
 #[derive(Debug, Clone)]
@@ -133,6 +136,7 @@ impl Rest {
             mean_edge_length,
             plan: None,
             seams: Seams::find(stencils, &points, mean_edge_length),
+            points: Vec::new(),
         };
         for v in per_block.into_iter().flatten() {
             rest.anchor.push(v.anchor);
@@ -149,8 +153,9 @@ impl Rest {
             rest.frames.push(v.frame);
         }
         if settings.rotation_mode == RotationMode::Fit {
-            rest.fit = Some(FitRest { points, chart: fit_chart });
+            rest.fit = Some(FitRest { points: points.clone(), chart: fit_chart });
         }
+        rest.points = points;
         rest.plan = Some(Plan::new(stencils, &rest));
         Ok(rest)
     }
@@ -186,6 +191,11 @@ impl Rest {
     /// True when vertex `i`'s rest star has no chart (the vertex never moves).
     pub fn has_chart(&self, i: usize) -> bool {
         self.flags[i] & NO_CHART == 0
+    }
+
+    /// The rest points the precompute ran on (after the layout prefilter).
+    pub fn points(&self) -> &[DVec3] {
+        &self.points
     }
 
     /// Mean rest edge length (the unit of the stopping tolerance and of reports).
@@ -236,6 +246,7 @@ impl Rest {
             + 4 * self.half_disk_start.len()
             + 8 * self.half_disk.len()
             + fit
+            + 24 * self.points.len()
             + self.plan.as_ref().map_or(0, Plan::heap_bytes)
     }
 }

@@ -87,15 +87,42 @@ impl RestSettings {
     }
 }
 
-/// Acceleration of the Jacobi fixed-point iteration (issue 12, `accelerate`).
+/// Acceleration of the Jacobi fixed-point iteration (`accelerate`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Acceleration {
-    /// Plain Jacobi iterations (§8 as the talk describes it).
+    /// Nesterov where the iteration has a limit to reach (α > 0: rigging and cleanup, with the rigid hold), plain
+    /// iterations at α = 0, where the iteration count is the amount of smoothing.
     #[default]
+    Auto,
+    /// Plain Jacobi iterations (§8 as the talk describes it).
     Off,
     /// Nesterov momentum with gradient and residual restart.
     Nesterov,
+}
+
+impl Acceleration {
+    /// True when a run with these settings uses momentum.
+    pub fn momentum(s: &Settings) -> bool {
+        match s.acceleration {
+            Acceleration::Auto => s.alpha > 0.0,
+            Acceleration::Off => false,
+            Acceleration::Nesterov => true,
+        }
+    }
+}
+
+/// How the rest layout is carried onto the pose in the transfer term `α R v̂` of the displacement (§6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Transfer {
+    /// Each rest spoke is carried by the mean rotation of its two ends, `Σ_k w_k ½(R_i ⊕ R_j) ê_k` (as rigid as
+    /// possible per edge): a bent joint keeps its edge lengths instead of inflating, so the iteration has a limit
+    /// worth reaching (`stabilise::spokes`). Equal to `R v̂` wherever neighbouring rotations agree.
+    #[default]
+    Spokes,
+    /// The whole rest offset by one rotation, `R_i v̂_i` (§6 literally; with rotation smoothing, `R̄_i v̂_i`).
+    Offset,
 }
 
 /// The names of a settings enum, one table serving every front end (schema reader, CLI, C++ and Python): the
@@ -136,7 +163,12 @@ impl Named for SurfaceMode {
 }
 
 impl Named for Acceleration {
-    const NAMES: &'static [(&'static str, Self)] = &[("off", Acceleration::Off), ("nesterov", Acceleration::Nesterov)];
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("auto", Acceleration::Auto), ("off", Acceleration::Off), ("nesterov", Acceleration::Nesterov)];
+}
+
+impl Named for Transfer {
+    const NAMES: &'static [(&'static str, Self)] = &[("spokes", Transfer::Spokes), ("offset", Transfer::Offset)];
 }
 
 impl Named for BoundaryWeights {
@@ -153,7 +185,7 @@ impl Named for BoundaryWeights {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, rename_all = "camelCase")]
 pub struct Settings {
-    /// Number of Jacobi iterations `K` (default 20).
+    /// Number of Jacobi iterations `K`, the cap when a tolerance is set (default [`DEFAULT_ITERATIONS`]).
     pub iterations: u32,
     /// Rest-layout blend `α ∈ [0, 1]`: 0 = span-aware smoothing, 1 = transfer the rest layout (default 1).
     pub alpha: f64,
@@ -169,7 +201,8 @@ pub struct Settings {
     /// neighbours' rotations `R_j` instead of its own `R_i`, which removes the noise feedback through a single star's
     /// frame (§13).
     pub rotation_smoothing: bool,
-    /// Stop early when the longest step of an iteration is at most `tolerance` × mean edge length.
+    /// Stop early when the longest step of an iteration is at most `tolerance` × mean edge length (default
+    /// [`DEFAULT_TOLERANCE`]; `None` runs every iteration).
     pub tolerance: Option<f64>,
     /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
     pub mask: Option<Vec<f64>>,
@@ -179,11 +212,12 @@ pub struct Settings {
     /// Stop a diverging run and return its last good iterate (default on; literal: off; `stabilise::divergence`):
     /// [`crate::Stats::diverged`] tells when it happened.
     pub divergence_guard: bool,
-    // Faster convergence and fold-free steps (issue 12, beyond the talk): `accelerate.rs`, `fold.rs`.
-    /// Acceleration of the Jacobi iteration (default off): `Nesterov` extrapolates each iteration along the last
-    /// one's motion, restarting whenever a step turns against it or the longest step grows (see `accelerate`).
-    /// Off by default: where more iterations make the result worse (a bent joint, surface blend) it gets there
-    /// faster, and the §13 table's pawn at β = 0.8 does not settle with it.
+    // Faster convergence and fold-free steps (beyond the talk): `accelerate.rs`, `fold.rs`.
+    /// Acceleration of the Jacobi iteration (default auto: Nesterov when α > 0; literal: off). `Nesterov`
+    /// extrapolates each iteration along the last one's motion, restarting whenever a step turns against it or the
+    /// longest step grows (see `accelerate`). With the rigid hold and the spoke transfer the iteration has a limit
+    /// that keeps the pose, and momentum reaches it in fewer iterations (the skinned limb: 200 instead of more than
+    /// 1000 to come within 2 % of it); at α = 0 the iteration count is the amount of smoothing, so auto runs plain.
     pub acceleration: Acceleration,
     /// Fold-free steps (default off): no face may turn more than this many degrees, in (0, 180], from its
     /// orientation in the input pose (90: not against it); the steps of a violating face's vertices are halved, then
@@ -196,7 +230,43 @@ pub struct Settings {
     /// step with `τ` followed by the same step with the inflating `μ = 1 / (k_PB − 1/τ)`, which keeps the volume and
     /// detail that plain smoothing (α = 0) melts away. 0.1 is Taubin's usual value.
     pub pass_band: f64,
+    // --- rigging mode: a limit that keeps the pose ---
+    /// How the rest layout is carried onto the pose (default spokes; literal: offset).
+    pub transfer: Transfer,
+    /// Hold rigid parts (default on; literal: off; `hold`): where a patch of the pose is a rigid motion of the rest
+    /// (the residual of the best rotation over a few rings is small), its vertices are attached to that rigid motion
+    /// of the rest, so they stay where the rig put them (cache noise removed) and the joints between them relax
+    /// with them as boundary conditions. Active with α > 0 when the pose differs from the rest and no
+    /// [`Settings::attachment`] is given.
+    pub hold_rigid: bool,
+    /// Explicit attachment (default none): after each iteration `y_i ← y_i + a_i S(t − y)_i` ([`Attachment`]).
+    /// `relax` fills it from [`Settings::hold_rigid`] when it is `None`; a host may give its own (soft pins). Not
+    /// serialised.
+    #[serde(skip)]
+    pub attachment: Option<Attachment>,
 }
+
+/// Per-vertex attachment of the iteration to target points (`Settings::attachment`): after each iteration
+/// `y_i ← y_i + a_i S(t − y)_i`, where `S` smooths the difference field `low_pass` times over the attached
+/// vertices (each pass `v_i ← ½ v_i + ½ mean of v_j` over the attached neighbours `j`). With `low_pass` 0 an
+/// attached vertex (`a_i = 1`) is at its target after every iteration; with more passes only the low-frequency part
+/// of the difference is held, so the relaxation can still remove noise from the attached vertices.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Attachment {
+    /// `a_i ∈ [0, 1]`.
+    pub weights: Vec<f64>,
+    /// `t_i`.
+    pub targets: Vec<[f64; 3]>,
+    /// Smoothing passes `S` of the difference field (0: none).
+    pub low_pass: u32,
+}
+
+/// Default iteration cap `K`: with the rigid hold and the spoke transfer the iteration has a limit, which the
+/// tolerance stop reaches (measured on the skinned limb: joint edge error 0.20 at K = 20, 0.15 at 100, 0.12 at 1000
+/// against 0.22 for the input and the best peer).
+pub const DEFAULT_ITERATIONS: u32 = 200;
+/// Default stopping tolerance, in mean rest edge lengths of the longest single-vertex step.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 
 /// Largest accepted step `τ`. At τ = 1 the Jacobi step replaces each vertex by its target, which leaves the
 /// highest-frequency mode of the weighted Laplacian (the checkerboard of a quad mesh, Jacobi eigenvalue −1) undamped;
@@ -207,20 +277,23 @@ pub const MAX_STEP: f64 = 0.9;
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            iterations: 20,
+            iterations: DEFAULT_ITERATIONS,
             alpha: 1.0,
             surface_blend: 0.0,
             step: 0.5,
             pin_boundary: false,
             surface_mode: SurfaceMode::Tangent,
             rotation_smoothing: true,
-            tolerance: None,
+            tolerance: Some(DEFAULT_TOLERANCE),
             mask: None,
             weld_seams: true,
             divergence_guard: true,
-            acceleration: Acceleration::Off,
+            acceleration: Acceleration::Auto,
             max_face_turn: None,
             pass_band: 0.0,
+            transfer: Transfer::Spokes,
+            hold_rigid: true,
+            attachment: None,
         }
     }
 }
@@ -234,6 +307,11 @@ impl Settings {
             rotation_smoothing: false,
             weld_seams: false,
             divergence_guard: false,
+            iterations: 20,
+            tolerance: None,
+            acceleration: Acceleration::Off,
+            transfer: Transfer::Offset,
+            hold_rigid: false,
             ..Settings::default()
         }
     }
@@ -277,6 +355,19 @@ impl Settings {
                 return Err(Error::BadMask { vertex, value });
             }
         }
+        if let Some(a) = &self.attachment {
+            for (what, len) in [("attachment weights", a.weights.len()), ("attachment targets", a.targets.len())] {
+                if len != point_count {
+                    return Err(Error::PointCountMismatch { what, expected: point_count, got: len });
+                }
+            }
+            if let Some((vertex, &value)) = a.weights.iter().enumerate().find(|(_, m)| !(0.0..=1.0).contains(*m)) {
+                return Err(Error::BadAttachment { vertex, value });
+            }
+            if let Some(vertex) = a.targets.iter().position(|t| !t.iter().all(|c| c.is_finite())) {
+                return Err(Error::BadAttachment { vertex, value: f64::NAN });
+            }
+        }
         Ok(())
     }
 }
@@ -303,6 +394,7 @@ mod tests {
         names_round_trip::<SurfaceMode>();
         names_round_trip::<BoundaryWeights>();
         names_round_trip::<Acceleration>();
+        names_round_trip::<Transfer>();
     }
 
     #[test]

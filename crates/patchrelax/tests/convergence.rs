@@ -49,10 +49,13 @@ fn clumped_grid() -> (Stencils, Vec<DVec3>, Vec<DVec3>) {
 #[test]
 fn nesterov_reaches_the_plain_result_in_a_third_of_the_iterations() {
     let (stencils, rest, pose) = clumped_grid();
+    // Every iteration run, nothing held: the acceleration's effect alone.
+    let base = Settings { tolerance: None, hold_rigid: false, ..Settings::default() };
     let plain = |k| {
-        error(&stencils, &relaxed(&stencils, &rest, &pose, &Settings { iterations: k, ..Settings::default() }), &rest)
+        let s = Settings { iterations: k, acceleration: Acceleration::Off, ..base.clone() };
+        error(&stencils, &relaxed(&stencils, &rest, &pose, &s), &rest)
     };
-    let fast = Settings { iterations: 30, acceleration: Acceleration::Nesterov, ..Settings::default() };
+    let fast = Settings { iterations: 30, acceleration: Acceleration::Nesterov, ..base.clone() };
     let accelerated = error(&stencils, &relaxed(&stencils, &rest, &pose, &fast), &rest);
     let (start, plain30, plain90) = (error(&stencils, &pose, &rest), plain(30), plain(90));
     assert!(plain90 < 0.5 * start, "the plain loop must make progress: {plain90} vs {start}");
@@ -64,8 +67,15 @@ fn nesterov_reaches_the_plain_result_in_a_third_of_the_iterations() {
 fn nesterov_converges_to_a_fixed_point_as_good_as_the_plain_one() {
     let (stencils, rest, pose) = clumped_grid();
     let long = |acceleration| {
-        // The plain loop's slowest mode decays by ~0.1 % per iteration here: 1e-5 is near its fixed point.
-        let s = Settings { iterations: 8000, tolerance: Some(1e-5), acceleration, ..Settings::default() };
+        // The plain loop's slowest mode decays by ~0.1 % per iteration here: 1e-5 is near its fixed point. Nothing
+        // held, so the fixed point is the rest's (with the rigid hold the clump's surroundings keep the pose).
+        let s = Settings {
+            iterations: 8000,
+            tolerance: Some(1e-5),
+            acceleration,
+            hold_rigid: false,
+            ..Settings::default()
+        };
         let prepared = Rest::new(&stencils, &rest, &RestSettings::default()).unwrap();
         let mut x = pose.clone();
         let stats = relax(&stencils, &prepared, &mut x, &s).unwrap();

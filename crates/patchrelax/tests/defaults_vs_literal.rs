@@ -34,7 +34,9 @@ fn defaults_keep_up_with_the_literal_method_on_a_twisted_noisy_uv_sphere() {
     for (degrees, sigma) in [(90.0, 0.1), (60.0, 0.05)] {
         let pose = twisted(&stencils, &sphere, degrees, sigma);
         let start = edge_length_error(&stencils, &pose, &sphere).unwrap().mean;
-        let k = Settings { iterations: 100, ..Settings::default() };
+        // The stabilised method against the talk's on restoring the rest: the rigid hold, which keeps a pose's rigid
+        // parts (here the twisted poles), is off, and every iteration runs.
+        let k = Settings { iterations: 100, tolerance: None, hold_rigid: false, ..Settings::default() };
         let defaults = edge_error(&stencils, &sphere, &pose, &RestSettings::default(), &k);
         let literal = edge_error(
             &stencils,

@@ -240,8 +240,10 @@ fn restoration_error_falls_by_orders_of_magnitude_with_pinned_boundary() {
         .map(|(i, p)| if st.is_boundary(i) { *p } else { *p + 0.05 * rng.gaussian3() })
         .collect();
     let err = |k| {
-        let s = Config::default().with(Settings { iterations: k, pin_boundary: true, ..Settings::default() });
-        max_diff(&run(&m, &m.points, &pose, &s), &m.points)
+        // The talk's restoration property: every iteration run (no tolerance stop), nothing of the noisy pose held.
+        let s =
+            Settings { iterations: k, pin_boundary: true, tolerance: None, hold_rigid: false, ..Settings::default() };
+        max_diff(&run(&m, &m.points, &pose, &Config::default().with(s)), &m.points)
     };
     let (e0, e50, e200, e1000) = (max_diff(&pose, &m.points), err(50), err(200), err(1000));
     assert!(e50 < e0 / 20.0 && e200 < e50 / 50.0 && e1000 < 1e-12, "{e0} {e50} {e200} {e1000}");

@@ -221,7 +221,18 @@ fn closed_meshes_restore_well_below_the_noise_in_3d_mode() {
 fn welded_seams_stay_closed_and_stop_the_patches_drifting_apart() {
     let c = noisy_case("teapot_npm.usda", 0.05);
     let welded = Config::default().with(Settings { iterations: 1000, ..Settings::default() });
-    let unwelded = Config::default().with(Settings { iterations: 1000, weld_seams: false, ..Settings::default() });
+    // The drift is measured with the talk's transfer, plain iterations and no rigid hold: the defaults' hold keeps a
+    // noisy static pose's patches in place by itself, and the spoke transfer with momentum drifts far less
+    // (unwelded: 0.067 with the hold, 0.085 without, welded 0.051).
+    let loose = Settings {
+        iterations: 1000,
+        hold_rigid: false,
+        transfer: patchrelax::Transfer::Offset,
+        acceleration: patchrelax::Acceleration::Off,
+        ..Settings::default()
+    };
+    let welded_loose = Config::default().with(loose.clone());
+    let unwelded = Config::default().with(Settings { weld_seams: false, ..loose });
     let rest = Rest::new(&c.stencils, &c.rest, &welded.rest).unwrap();
     assert!(rest.seams().len() > 100, "the teapot's seams were not found: {}", rest.seams().len());
     let x = relaxed(&c, &welded);
@@ -230,7 +241,8 @@ fn welded_seams_stay_closed_and_stop_the_patches_drifting_apart() {
         assert!(group.iter().all(|&i| x[i as usize] == x[group[0] as usize]), "seam group {group:?} opened");
     }
     let bare = unwelded.with(Settings { divergence_guard: false, ..unwelded.run.clone() });
-    let (on, off, off_bare) = (error(&c, &x), run(&c, &unwelded), run(&c, &bare));
+    assert!(error(&c, &x) < 0.1, "welded with the defaults: {}", error(&c, &x));
+    let (on, off, off_bare) = (run(&c, &welded_loose), run(&c, &unwelded), run(&c, &bare));
     // Measured: welded 0.044; unwelded the divergence guard stops the drift early (0.11), without it the corners end
     // 1.9 mean edges away.
     assert!(on < 0.1 && off > 2.0 * on && off_bare > 10.0 * on, "welded {on}, unwelded {off}, unguarded {off_bare}");

@@ -4,7 +4,8 @@
 //! the 3D mode, but `d` is not a symmetric operator (per-star weights, mirrored boundaries, pose rotations), and the
 //! damping `M = I − β n nᵀ` can push one of its soft modes out of the unit circle: on the pawn's open base an axial
 //! stretch grows by ≈ 0.5 % per iteration, from 1e-4 noise exactly as from 0.05. The guard watches the longest step
-//! of every iteration; once it has grown [`GROWTH`] times above its minimum the loop stops and returns the last
+//! of every iteration; once it has stayed [`GROWTH`] times above its minimum for [`PERSISTENCE`] iterations the
+//! loop stops and returns the last
 //! snapshot, taken whenever the longest step halved (so at most twice the minimum step, and a handful of copies
 //! per run). A converging run never triggers it.
 
@@ -12,6 +13,13 @@ use glam::DVec3;
 
 /// Growth of the longest step over its running minimum that counts as divergence.
 pub const GROWTH: f64 = 8.0;
+
+/// Consecutive iterations the longest step must stay above [`GROWTH`] times its minimum before the guard stops the
+/// run. A diverging mode grows steadily; a converging run whose longest step jitters (one star of a collapsed
+/// candy-wrapper twist flipping between two rotations) spikes for an iteration or two: on the noisy skinned limb a
+/// single spike stopped a run that was still converging (joint edge error 0.151 returned at K = 360 where K = 340
+/// had reached 0.133).
+pub const PERSISTENCE: u32 = 10;
 
 /// Longest steps (in mean rest edge lengths) below this are rounding noise and never count as growth.
 pub const FLOOR: f64 = 1e-9;
@@ -26,6 +34,8 @@ pub struct Guard {
     /// Points after `snapshot_iteration` iterations.
     snapshot: Vec<DVec3>,
     snapshot_iteration: u32,
+    /// Consecutive iterations above the growth bound.
+    above: u32,
 }
 
 /// What the loop does after an iteration.
@@ -54,8 +64,13 @@ impl Guard {
             return Verdict::Continue;
         }
         if step > GROWTH * self.minimum && step > FLOOR {
-            x.copy_from_slice(&self.snapshot);
-            return Verdict::Restored { iteration: self.snapshot_iteration, step: self.snapshot_step };
+            self.above += 1;
+            if self.above >= PERSISTENCE {
+                x.copy_from_slice(&self.snapshot);
+                return Verdict::Restored { iteration: self.snapshot_iteration, step: self.snapshot_step };
+            }
+        } else {
+            self.above = 0;
         }
         Verdict::Continue
     }
@@ -102,7 +117,15 @@ mod tests {
         let (verdicts, x) = run(&steps);
         assert_eq!(*verdicts.last().unwrap(), Verdict::Restored { iteration: 4, step: 0.125 });
         assert_eq!(x[0], DVec3::splat(4.0));
-        // 0.1 · 1.5^k > 0.8 first at k = 6: iteration 11.
-        assert_eq!(verdicts.len(), 11);
+        // 0.1 · 1.5^k > 0.8 first at k = 6 (iteration 11), and stays above for PERSISTENCE iterations: iteration 20.
+        assert_eq!(verdicts.len(), 10 + PERSISTENCE as usize);
+    }
+
+    #[test]
+    fn a_spike_of_a_converging_run_is_not_divergence() {
+        let mut steps: Vec<f64> = (0..100).map(|k| 0.95f64.powi(k)).collect();
+        steps.extend([0.5, 0.6, 0.01, 0.009]);
+        steps.extend((0..50).map(|k| 0.008 * 0.95f64.powi(k)));
+        assert!(run(&steps).0.iter().all(|v| *v == Verdict::Continue));
     }
 }

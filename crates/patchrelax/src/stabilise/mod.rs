@@ -9,6 +9,7 @@
 //! | [`smoothing`] | `rotation_smoothing` | `frames` on coarse, noisy meshes (suzanne_cc0/cc1 free) |
 //! | [`tangent`] | `surface_mode = Tangent` | surface mode β = 0.8 and β = 1 on curved meshes |
 //! | [`seams`] | `weld_seams` | unwelded patch seams (teapot: patches drift apart, corners swing away) |
+//! | [`spokes`] | `transfer = Spokes` | rigging mode: a bent joint's limit inflates with `R v̂` (not a §13 row) |
 //! | [`divergence`] | `divergence_guard` | linearly unstable rows (pawn, free base, β 0.7–0.9, K = 1000) |
 
 pub mod anchor;
@@ -16,4 +17,5 @@ pub mod boundary;
 pub mod divergence;
 pub mod seams;
 pub mod smoothing;
+pub mod spokes;
 pub mod tangent;

@@ -28,6 +28,10 @@ pub fn local_state(
     if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
         return None;
     }
+    if s.transfer == crate::settings::Transfer::Spokes {
+        let q = crate::stabilise::spokes::star_rotation(stencils, rest, x, i, star).unwrap_or(NO_ROTATION);
+        return Some((q, laplacian(stencils, rest, i, s, star)));
+    }
     let q = match pose_rotation_frame(stencils, rest, x, i, star) {
         // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
         Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
@@ -61,7 +65,7 @@ pub(crate) fn smoothed_frame(stencils: &Stencils, rest: &Rest, rotations: &[DQua
 /// Rotation smoothing (§13 fix): the mean of the neighbours' rotations `R_j`, weighted by the transfer weights, with
 /// quaternion signs aligned to vertex `i`'s own rotation. `None` when vertex `i` has no rotation itself (A29).
 #[inline]
-fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usize, w: &[f64]) -> Option<DQuat> {
+pub(crate) fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usize, w: &[f64]) -> Option<DQuat> {
     let own = rotations[i];
     if own.length_squared() == 0.0 {
         return None;

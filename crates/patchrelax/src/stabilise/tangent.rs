@@ -38,15 +38,25 @@ pub(crate) fn tangent_update(
     base: DVec3,
     rotated_frame: Option<DMat3>,
 ) -> DVec3 {
-    let (xi, local) = (pass.x[i], rest.offset[i]);
-    let x3 = xi + s.step * (base - s.alpha * rotated_frame.map_or(DVec3::ZERO, |m| m * local));
+    match rotated_frame {
+        Some(m) => transfer_update(pass, i, s, base, m * rest.offset[i], m.z_axis),
+        None => transfer_update(pass, i, s, base, DVec3::ZERO, DVec3::ZERO),
+    }
+}
+
+/// [`tangent_update`] with the transferred rest offset `rv = R v̂` given in world coordinates and `normal` the
+/// rotated rest normal `R n̂` (the axis whose share `1 − β^k` the surface step keeps).
+#[inline]
+pub(crate) fn transfer_update(pass: &Pass, i: usize, s: &Settings, base: DVec3, rv: DVec3, normal: DVec3) -> DVec3 {
+    let xi = pass.x[i];
+    let x3 = xi + s.step * (base - s.alpha * rv);
     let beta = s.surface_blend;
     if beta == 0.0 {
         return x3;
     }
     let n0 = pass.input_normals[i];
     let keep = 1.0 - beta.powi(NORMAL_TRANSFER_EXPONENT);
-    let rv_s = rotated_frame.map_or(DVec3::ZERO, |m| m * DVec3::new(local.x, local.y, keep * local.z));
+    let rv_s = rv - (1.0 - keep) * rv.dot(normal) * normal;
     let ds = base - s.alpha * rv_s;
     blend(xi, x3, xi + s.step * (ds - ds.dot(n0) * n0), beta)
 }

@@ -1,0 +1,246 @@
+//! Rigging mode's rigid hold (beyond the talk; `Settings::hold_rigid`). With α = 1 and the undeformed rest, the
+//! iteration's only fixed point is the rest shape itself up to one rigid motion: a bent limb unbends as K grows.
+//! A rig moves most of a character rigidly, so the pose itself says what must stay: around every vertex the best
+//! rotation of its rest patch (the vertices within [`HOLD_RINGS`] edges) onto the posed patch, and the residual of
+//! that fit relative to the patch's size. A small residual means the rig moved the patch rigidly; the vertex is then
+//! attached to that rigid motion of its rest position, `t_i = R_i (x̂_i − ĉ_i) + c_i`, which is where the rig put it
+//! (with cache noise: its denoised position, the fit averaging the noise over the patch). A large residual (a joint)
+//! leaves the vertex free, with a smooth transition between: `a_i = 1 − smoothstep(r₀, r₁, r_i)`, eroded by
+//! [`HOLD_EROSION`] rings (so the free zone reaches past the joint) and smoothed [`HOLD_SMOOTHING`] times.
+//!
+//! Every iteration then ends with `y_i ← y_i + a_i (t_i − y_i)` (`accelerate::Advance`): held parts are boundary
+//! conditions of the joints between them, and the iteration has a limit that keeps the pose.
+
+use crate::frame::fit_rotation;
+use crate::rest::Rest;
+use crate::settings::{Attachment, Settings};
+use crate::stencil::Stencils;
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+/// Edge rings of the patch whose best rotation measures a vertex's rigidity.
+pub const HOLD_RINGS: usize = 3;
+/// Residual (relative to the patch's RMS radius) below which a patch is rigid: fully held.
+pub const RIGID_RESIDUAL: f64 = 0.02;
+/// Residual above which a patch is deformed: free.
+pub const DEFORMED_RESIDUAL: f64 = 0.06;
+/// Rings by which the free zone is widened (held weights eroded by a minimum over the ring).
+pub const HOLD_EROSION: usize = 1;
+/// Edge rings of the patch whose rigid motion places a held vertex. Cache noise averages out over the patch (its
+/// centroid error falls as one over the square root of its size), but a larger patch reaches into the joint: on the
+/// skinned limb 6 rings moved the clean pose's rigid parts by 0.004 mean edges and 8 rings by 0.014, for a noisy
+/// pose's placement error of 0.020 (3 rings) → 0.013 (6) → 0.020 (8).
+pub const TARGET_RINGS: usize = 8;
+/// Attachment weight of a fully rigid vertex per iteration. Below 1 the hold is a spring, which was meant to let
+/// the relaxation average the targets' noise over a whole rigid part; measured, it does not (noisy limb: 0.020 →
+/// 0.018 at 0.3) and the clean limb's rigid parts drift (0.001 at 0.3, 0.035 at 0.03), so a rigid vertex is held.
+pub const HOLD_STRENGTH: f64 = 1.0;
+/// Smoothing passes of the held difference: the held vertices keep the low-frequency part of the pose (where the rig
+/// put them) and the relaxation removes the rest (noise).
+pub const HOLD_LOW_PASS: u32 = 5;
+/// Taubin λ|μ pairs (boundary kept) both copies are filtered with before the residuals are measured: cache noise is
+/// high-frequency and a joint's distortion is not, so the filter tells them apart.
+pub const RIGIDITY_PREFILTER: u32 = 5;
+/// Smoothing passes of the held weights (each the mean over the vertex and its ring).
+pub const HOLD_SMOOTHING: usize = 2;
+
+/// `settings` with the rigid hold's attachment filled in for relaxing `pose` against `rest`, or `None` when the
+/// hold does not apply: switched off, an explicit attachment given, modeling mode (α = 0, the pass band on, or a
+/// rest built with the layout prefilter, which is for a rest that is the noisy input itself), the pose is the rest
+/// itself (modeling mode's copy of the current mesh), or nothing is rigid.
+pub(crate) fn with_hold(stencils: &Stencils, rest: &Rest, pose: &[DVec3], s: &Settings) -> Option<Settings> {
+    let modeling = s.alpha == 0.0 || s.pass_band > 0.0 || rest.settings().layout_prefilter > 0;
+    if !s.hold_rigid || s.attachment.is_some() || modeling {
+        return None;
+    }
+    let rest_points = rest.points();
+    if rest_points.len() != pose.len() || rest_points == pose {
+        return None;
+    }
+    let mut attachment = rigid_hold(stencils, rest_points, pose);
+    // Welded seam vertices move as one: one target (the group's mean) and the group's smallest weight.
+    if s.weld_seams && !s.pin_boundary {
+        let seams = rest.seams();
+        for g in 0..seams.len() {
+            let group = seams.group(g);
+            let mean = group.iter().map(|&v| DVec3::from_array(attachment.targets[v as usize])).sum::<DVec3>()
+                / group.len().max(1) as f64;
+            let weight = group.iter().map(|&v| attachment.weights[v as usize]).fold(1.0, f64::min);
+            for &v in group {
+                attachment.targets[v as usize] = mean.to_array();
+                attachment.weights[v as usize] = weight;
+            }
+        }
+    }
+    attachment.weights.iter().any(|&a| a > 0.0).then(|| Settings { attachment: Some(attachment), ..s.clone() })
+}
+
+/// The parameters of the rigid hold (the module's constants are the defaults).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoldParams {
+    /// [`HOLD_RINGS`].
+    pub rings: usize,
+    /// [`RIGID_RESIDUAL`].
+    pub rigid: f64,
+    /// [`DEFORMED_RESIDUAL`].
+    pub deformed: f64,
+    /// [`HOLD_EROSION`].
+    pub erosion: usize,
+    /// [`HOLD_SMOOTHING`].
+    pub smoothing: usize,
+    /// [`RIGIDITY_PREFILTER`].
+    pub prefilter: u32,
+    /// [`TARGET_RINGS`].
+    pub target_rings: usize,
+    /// [`HOLD_STRENGTH`].
+    pub strength: f64,
+    /// [`HOLD_LOW_PASS`]; `None`: the patch-fit targets instead of the pose.
+    pub low_pass: Option<u32>,
+}
+
+impl Default for HoldParams {
+    fn default() -> Self {
+        HoldParams {
+            rings: HOLD_RINGS,
+            rigid: RIGID_RESIDUAL,
+            deformed: DEFORMED_RESIDUAL,
+            erosion: HOLD_EROSION,
+            smoothing: HOLD_SMOOTHING,
+            prefilter: RIGIDITY_PREFILTER,
+            target_rings: TARGET_RINGS,
+            strength: HOLD_STRENGTH,
+            low_pass: None,
+        }
+    }
+}
+
+/// The rigid hold of `pose` against `rest` (see the module doc): weights and targets per vertex. Frozen vertices
+/// get weight 0 (they never move).
+pub fn rigid_hold(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3]) -> Attachment {
+    rigid_hold_with(stencils, rest, pose, &HoldParams::default())
+}
+
+/// [`rigid_hold`] with other parameters (for measurements).
+pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &HoldParams) -> Attachment {
+    let n = stencils.len();
+    let filtered = |points: &[DVec3]| crate::shape::prefiltered_layout(stencils, points.to_vec(), p.prefilter);
+    let (rest_lo, pose_lo) = (filtered(rest), filtered(pose));
+    let residuals: Vec<f64> = (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
+            |scratch, i| {
+                gather_patch(stencils, i, p.rings, scratch);
+                patch_fit(&rest_lo, &pose_lo, &scratch.patch, None).0
+            },
+        )
+        .collect();
+    let rigidity: Vec<f64> = residuals.iter().map(|&r| 1.0 - smoothstep(p.rigid, p.deformed, r)).collect();
+    // Targets of the vertices that may be held (the eroded weights only shrink), from a fit over the larger patch
+    // weighted by each patch vertex's rigidity, so the joint does not pull on it.
+    let targets: Vec<DVec3> = (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
+            |scratch, i| {
+                if rigidity[i] == 0.0 {
+                    return pose[i];
+                }
+                gather_patch(stencils, i, p.target_rings, scratch);
+                patch_fit(rest, pose, &scratch.patch, Some(&rigidity)).1
+            },
+        )
+        .collect();
+    let mut weights = rigidity;
+    for _ in 0..p.erosion {
+        weights =
+            (0..n).map(|i| stencils.ring(i).iter().fold(weights[i], |m, &j| m.min(weights[j as usize]))).collect();
+    }
+    for _ in 0..p.smoothing {
+        weights = (0..n)
+            .map(|i| {
+                let ring = stencils.ring(i);
+                (weights[i] + ring.iter().map(|&j| weights[j as usize]).sum::<f64>()) / (1 + ring.len()) as f64
+            })
+            .collect();
+    }
+    for (i, w) in weights.iter_mut().enumerate() {
+        *w = if stencils.is_frozen(i) { 0.0 } else { *w * p.strength };
+    }
+    match p.low_pass {
+        Some(low_pass) => Attachment { weights, targets: pose.iter().map(|t| t.to_array()).collect(), low_pass },
+        None => Attachment { weights, targets: targets.iter().map(|t| t.to_array()).collect(), low_pass: 0 },
+    }
+}
+
+/// Scratch space of [`gather_patch`], reused across vertices: a stamp per vertex (the vertices with the current
+/// stamp are in the patch) and the patch.
+struct Scratch {
+    mark: Vec<u32>,
+    patch: Vec<u32>,
+    stamp: u32,
+}
+
+/// The vertices within `rings` edges of vertex `i` (`i` first) into `scratch.patch`.
+fn gather_patch(stencils: &Stencils, i: usize, rings: usize, scratch: &mut Scratch) {
+    let Scratch { mark, patch, stamp } = scratch;
+    *stamp = stamp.wrapping_add(1);
+    if *stamp == 0 {
+        mark.fill(0);
+        *stamp = 1;
+    }
+    let stamp = *stamp;
+    patch.clear();
+    patch.push(i as u32);
+    mark[i] = stamp;
+    let mut start = 0;
+    for _ in 0..rings {
+        let end = patch.len();
+        for k in start..end {
+            for &j in stencils.ring(patch[k] as usize) {
+                if mark[j as usize] != stamp {
+                    mark[j as usize] = stamp;
+                    patch.push(j);
+                }
+            }
+        }
+        start = end;
+    }
+}
+
+/// The best rotation of the rest patch onto the posed patch (about their centroids), each patch vertex weighted by
+/// `weights` (all 1 without): the residual relative to the rest patch's RMS radius, and where that rigid motion puts
+/// the patch's first vertex.
+fn patch_fit(rest: &[DVec3], pose: &[DVec3], patch: &[u32], weights: Option<&[f64]>) -> (f64, DVec3) {
+    let i = patch[0] as usize;
+    let w = |j: u32| weights.map_or(1.0, |w| w[j as usize]);
+    let m: f64 = patch.iter().map(|&j| w(j)).sum();
+    if patch.len() < 3 || m <= 0.0 {
+        return (f64::INFINITY, pose[i]);
+    }
+    let c0 = patch.iter().map(|&j| w(j) * rest[j as usize]).sum::<DVec3>() / m;
+    let c1 = patch.iter().map(|&j| w(j) * pose[j as usize]).sum::<DVec3>() / m;
+    let mut c = DMat3::ZERO;
+    let mut radius2 = 0.0;
+    for &j in patch {
+        let (a, b) = (rest[j as usize] - c0, (pose[j as usize] - c1) * w(j));
+        c += DMat3::from_cols(b * a.x, b * a.y, b * a.z);
+        radius2 += w(j) * a.length_squared();
+    }
+    if radius2 <= 0.0 {
+        return (f64::INFINITY, pose[i]);
+    }
+    let rotation = fit_rotation(c);
+    let residual2: f64 = patch
+        .iter()
+        .map(|&j| w(j) * (rotation * (rest[j as usize] - c0) - (pose[j as usize] - c1)).length_squared())
+        .sum();
+    ((residual2 / radius2).sqrt(), rotation * (rest[i] - c0) + c1)
+}
+
+fn smoothstep(lo: f64, hi: f64, x: f64) -> f64 {
+    let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
