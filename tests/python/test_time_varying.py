@@ -164,3 +164,21 @@ def test_negative_tolerance_refused(cli, tmp_path, out_dir):
     src = settings_scene(tmp_path, iterations=3)
     out = out_dir / "o.usda"
     assert_fails(cli.run("relax", src, "-o", out, "--tolerance", "-1"), out, "tolerance", GRID)
+
+
+def test_envelope_samples_spelled_as_whole_numbers_interpolate(cli, tmp_path, out_dir):
+    # pxr writes the double samples 0.0 and 1.0 as `0` and `1`; they must interpolate like `0.0` and `1.0` do.
+    src = settings_scene(tmp_path, iterations=3)
+
+    def envelope(prim):
+        attr = envelope_attr(prim)
+        attr.Set(0.0, 0.0)
+        attr.Set(1.0, 4.0)
+    author(src, envelope)
+    assert "0: 0," in src.read_text() and "4: 1," in src.read_text()  # pxr's spelling, no decimal point
+    report = out_dir / "r.json"
+    relax(cli, src, out_dir / "o.usda", "--report", report)
+    attr = open_prim(src, GRID).GetAttribute("patchRelax:envelope")
+    frames = json.loads(report.read_text())["prims"][0]["stats"]
+    assert [(f["time"], f["envelope"]) for f in frames] == [(t, attr.Get(t)) for t in (1.0, 2.0)]
+    assert [f["envelope"] for f in frames] == [0.25, 0.5]

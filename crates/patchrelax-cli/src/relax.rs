@@ -391,6 +391,9 @@ pub fn run(args: RelaxArgs) -> CliResult {
         if let Some(line) = diverged_warning(prim) {
             eprintln!("{line}");
         }
+        if let Some(line) = motion_warning(prim) {
+            eprintln!("{line}");
+        }
     }
     if report.failed.is_empty() {
         return Ok(());
@@ -419,6 +422,22 @@ pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<Str
         prim.stats.len(),
         first.stats.iterations
     ))
+}
+
+/// The warning for a prim whose authored `velocities`/`accelerations` the output blocks.
+pub fn motion_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+    let blocked: Vec<_> = patchrelax_usd::process::MOTION
+        .into_iter()
+        .filter(|m| prim.normals.iter().any(|n| n.starts_with(&format!("{m} "))))
+        .collect();
+    (!blocked.is_empty()).then(|| {
+        format!(
+            "patchrelax: warning: {}: {} blocked in the output: the input's values describe the unrelaxed motion; \
+             motion blur then follows the relaxed points' samples",
+            prim.path,
+            blocked.join(" and ")
+        )
+    })
 }
 
 /// Run a job with a progress line on a terminal.

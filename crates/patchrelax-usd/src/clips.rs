@@ -293,7 +293,8 @@ fn declare(data: &mut sdf::Data, prim: &sdf::Path, d: &AttrDecl, block: bool) ->
 fn prim_decls(clip: &read::Input, prim: &openusd::usd::Prim) -> Result<Vec<AttrDecl>> {
     let path = prim.path().as_str();
     let mut out = Vec::new();
-    for name in ["points", "extent", "normals", "normals:indices", "primvars:normals", "primvars:normals:indices"] {
+    let names = ["points", "extent", "normals", "normals:indices", "primvars:normals", "primvars:normals:indices"];
+    for name in names.into_iter().chain(crate::process::MOTION) {
         let attr = prim.attribute(name);
         let Some(type_name) = attr.type_name().map_err(|e| clip.attr_err(path, name, &e))? else { continue };
         let interpolation = attr

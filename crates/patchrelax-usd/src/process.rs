@@ -576,6 +576,7 @@ impl AuthoredNormals {
     fn describe(&self) -> String {
         let n = &self.output;
         match (n.interpolation, &self.groups) {
+            (None, _) if MOTION.contains(&n.attr.as_str()) => format!("{} (blocked: {MOTION_REASON})", n.attr),
             (None, _) => format!("{} (blocked)", n.attr),
             (Some(i), Some(g)) => {
                 format!("{} ({}, recomputed keeping {} smoothing groups)", n.attr, i.token(), g.len())
@@ -837,8 +838,37 @@ fn authored_normals(input: &Input, prim: &usd::Prim, topo: &read::Topology) -> R
         };
         out.push(AuthoredNormals { output, groups });
     }
+    // Velocities and accelerations are blocked, not recomputed: the input's describe the unrelaxed motion (motion
+    // blur would disagree with the relaxed points by the correction's change per frame), and ones derived from
+    // the relaxed samples would need each frame's neighbours, which a chunk or a `--frames` run does not have.
+    // Blocked, renderers interpolate the relaxed points' own samples, which is consistent in every run.
+    for name in MOTION {
+        let attr = prim.attribute(name);
+        let Some(type_name) = attr.type_name().map_err(|e| input.attr_err(path, name, &e))? else { continue };
+        let sampled = attr.num_time_samples().map_err(|e| input.attr_err(path, name, &e))? > 0;
+        let default = attr.get::<Value>().map_err(|e| input.attr_err(path, name, &e))?;
+        if !sampled && default.is_none_or(|v| v.is_value_block()) {
+            continue;
+        }
+        let type_name = type_name.as_str().to_owned();
+        let output = NormalsOutput {
+            attr: name.to_owned(),
+            type_name,
+            interpolation: None,
+            values: Vec::new(),
+            block_indices: false,
+        };
+        out.push(AuthoredNormals { output, groups: None });
+    }
     Ok(out)
 }
+
+/// The motion attributes the output blocks when the mesh authors them (see [`authored_normals`]).
+pub const MOTION: [&str; 2] = ["velocities", "accelerations"];
+
+/// Why [`MOTION`] attributes are blocked, in the report.
+const MOTION_REASON: &str =
+    "the input's values describe the unrelaxed motion; renderers use the relaxed points' samples";
 
 /// The output's `customLayerData`: the input root layer's own entries, and
 /// `patchRelax = { tool, version, input, inputLayer, commandLine, frames, time, prims = { "/path" = { settings…,

@@ -44,7 +44,7 @@ pub struct PrimReport {
     pub copied_frames: Vec<f64>,
     /// Core statistics per relaxed frame.
     pub stats: Vec<FrameStats>,
-    /// Authored normals attributes that were recomputed or blocked.
+    /// Authored normals attributes that were recomputed or blocked, and the blocked `velocities`/`accelerations`.
     pub normals: Vec<String>,
     pub timings: PrimTimings,
 }

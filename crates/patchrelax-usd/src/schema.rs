@@ -509,18 +509,45 @@ pub fn envelopes(
     };
     let reader = Reader { input, prim, path };
     let query = attr.query();
+    let sample_times = attr.time_sample_times().map_err(|e| input.attr_err(path, name, &e))?;
+    // The sample at stage time `at` as a double (`None`: blocked).
+    let sample = |at: f64| -> Result<Option<f64>> {
+        let value = query.get_at::<Value>(usd::TimeCode::new(at)).map_err(|e| input.attr_err(path, name, &e))?;
+        value.filter(|v| !v.is_value_block()).map(|v| reader.as_double("envelope", v)).transpose()
+    };
     times
         .iter()
         .map(|&t| {
-            let value = query.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, name, &e))?;
-            let e = match value.filter(|v| !v.is_value_block()) {
-                None => settings.envelope,
-                Some(v) => reader.as_double("envelope", v)?,
+            // Interpolated here, as pxr does for a double: openusd 0.6.0 holds samples its text parser kept as
+            // ints (`{1: 0, 4: 1}`, pxr's usual spelling) instead of interpolating them.
+            let value = match bracketing(&sample_times, t) {
+                Some((lo, hi)) if lo < hi => match (sample(lo)?, sample(hi)?) {
+                    (Some(a), Some(b)) => {
+                        let alpha = (t - lo) / (hi - lo);
+                        Some((1.0 - alpha) * a + alpha * b)
+                    }
+                    (a, _) => a, // a block on either side holds the lower sample (pxr)
+                },
+                _ => sample(t)?,
             };
+            let e = value.unwrap_or(settings.envelope);
             check_envelope(e).map_err(|reason| reader.bad("envelope", format!("{reason} at time {t}")))?;
             Ok(e)
         })
         .collect()
+}
+
+/// The sample times bracketing `t` in sorted `times`: equal at or beyond an end or on a sample.
+fn bracketing(times: &[f64], t: f64) -> Option<(f64, f64)> {
+    let (first, last) = (*times.first()?, *times.last()?);
+    if t <= first {
+        return Some((first, first));
+    }
+    if t >= last {
+        return Some((last, last));
+    }
+    let i = times.partition_point(|&s| s < t);
+    Some(if times[i] == t { (t, t) } else { (times[i - 1], times[i]) })
 }
 
 /// Parse a `patchRelax:rotationMode` token (the core's name table).

@@ -2,7 +2,7 @@
 //!
 //! - `points` time samples at the same stage times as the input (or a default when the input had none),
 //! - `extent` recomputed per sample,
-//! - authored normals recomputed per sample (see [`crate::derived`]),
+//! - authored normals recomputed per sample (see [`crate::derived`]), authored `velocities`/`accelerations` blocked,
 //!
 //! the input's layer metadata (`timeCodesPerSecond`, `framesPerSecond`, `startTimeCode`, `endTimeCode`, `upAxis`,
 //! `metersPerUnit`, `defaultPrim`) and a `customLayerData["patchRelax"]` dictionary with the tool version and the
