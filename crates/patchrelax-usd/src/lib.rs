@@ -41,6 +41,7 @@ pub mod report;
 pub mod samples;
 pub mod scene;
 pub mod schema;
+pub mod text_strings;
 pub mod write;
 
 /// The openusd version this crate is built on, for callers authoring their own scenes.

@@ -19,7 +19,9 @@ pub fn stage_preview(meta: &LayerMetadata, dest: &Path, output: &Path, input: &P
         let r = relative(&base, &abs).ok_or_else(|| {
             Error::output(dest, format!("cannot express {} relative to the preview's folder", p.display()))
         })?;
-        let s = r.to_str().ok_or_else(|| Error::output(dest, "path is not valid UTF-8"))?.replace('\\', "/");
+        let s = r.to_str().ok_or_else(|| Error::output(dest, "path is not valid UTF-8"))?;
+        // `\` separates folders only on Windows; elsewhere it is a character of the name and stays.
+        let s = if std::path::MAIN_SEPARATOR == '\\' { s.replace('\\', "/") } else { s.to_owned() };
         Ok(if s.starts_with("../") { s } else { format!("./{s}") })
     };
     let mut data = new_layer(meta);

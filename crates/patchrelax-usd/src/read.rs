@@ -384,10 +384,17 @@ impl Input {
     }
 
     /// The root layer's `customLayerData` (a dictionary), if it has one.
+    /// From a text root layer, its strings are as Pixar's USD reads them (see [`crate::text_strings`]).
     pub fn custom_layer_data(&self) -> Result<Option<Value>> {
-        self.stage.stage_metadata("customLayerData").map_err(|e| Error::Open {
+        let value = self.stage.stage_metadata("customLayerData").map_err(|e| Error::Open {
             file: self.file.clone(),
             reason: format!("cannot read layer metadata customLayerData: {}", chain(&e)),
+        })?;
+        Ok(match (value, text_header(&self.path)) {
+            (Some(v), Some(header)) => {
+                Some(crate::text_strings::from_text(v, &crate::text_strings::declared_string_arrays(&header)))
+            }
+            (v, _) => v,
         })
     }
 
@@ -527,5 +534,23 @@ pub(crate) fn scalar_array(value: &Value) -> Option<Vec<f64>> {
         Value::DoubleVec(v) => Some(v.clone()),
         Value::HalfVec(v) => Some(v.iter().map(|x| x.to_f64()).collect()),
         _ => None,
+    }
+}
+
+/// The metadata block of a text layer at `path` (up to its first line that is just `)`), or `None` when the file
+/// is not usda text (a crate file, a package) or cannot be read.
+fn text_header(path: &Path) -> Option<String> {
+    use std::io::BufRead;
+    let mut reader = std::io::BufReader::new(std::fs::File::open(path).ok()?);
+    let mut text = String::new();
+    reader.read_line(&mut text).ok()?;
+    if !text.starts_with("#usda") {
+        return None;
+    }
+    loop {
+        let start = text.len();
+        if reader.read_line(&mut text).ok()? == 0 || text[start..].trim_end() == ")" {
+            return Some(text);
+        }
     }
 }

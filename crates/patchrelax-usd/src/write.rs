@@ -187,12 +187,14 @@ pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
         return Staged::write(dest, |w| w.write_all(&bytes));
     }
     let mut failure = None;
+    let (view, marker) = for_text(data);
     let staged = Staged::write(dest, |w| {
-        let mut adapter = IoAdapter(w);
-        openusd::usda::TextWriter::write(data, &mut adapter).map_err(|e| {
+        let mut adapter = crate::text_strings::HeaderFix::new(IoAdapter(w), marker);
+        openusd::usda::TextWriter::write(&view, &mut adapter).map_err(|e| {
             failure = Some(chain(&e));
             std::io::Error::other("usda writer failed")
-        })
+        })?;
+        adapter.finish().map(drop)
     });
     match (staged, failure) {
         (Ok(s), _) => Ok(s),
@@ -203,8 +205,69 @@ pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
 
 /// A layer as usda text, in memory: the bytes [`stage_layer`] writes to a `.usda` destination.
 pub fn to_usda(data: &sdf::Data) -> Result<String> {
-    openusd::usda::TextWriter::write_to_string(data)
-        .map_err(|e| Error::Usage(format!("internal error writing the layer as usda: {}", chain(&e))))
+    let (view, marker) = for_text(data);
+    let mut w = crate::text_strings::HeaderFix::new(Vec::new(), marker);
+    let internal = |e: String| Error::Usage(format!("internal error writing the layer as usda: {e}"));
+    openusd::usda::TextWriter::write(&view, &mut w).map_err(|e| internal(chain(&e)))?;
+    let bytes = w.finish().map_err(|e| internal(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| internal(e.to_string()))
+}
+
+/// `data` with its `customLayerData` prepared for the usda writer ([`crate::text_strings::to_text`]), without
+/// copying the layer, and the `-0.0` marker used.
+fn for_text(data: &sdf::Data) -> (TextView<'_>, Option<String>) {
+    let prepared =
+        data.get_field(&sdf::Path::abs_root(), "customLayerData").ok().map(|v| crate::text_strings::to_text(&v));
+    let (custom, marker) = prepared.map_or((None, None), |(v, m)| (Some(v), m));
+    (TextView { data, custom }, marker)
+}
+
+/// A layer whose root `customLayerData` reads as `custom` (when given); every other field is `data`'s.
+struct TextView<'a> {
+    data: &'a sdf::Data,
+    custom: Option<Value>,
+}
+
+impl AbstractData for TextView<'_> {
+    fn has_spec(&self, path: &sdf::Path) -> bool {
+        self.data.has_spec(path)
+    }
+    fn has_field(&self, path: &sdf::Path, field: &str) -> bool {
+        self.data.has_field(path, field)
+    }
+    fn spec_type(&self, path: &sdf::Path) -> Option<SpecType> {
+        self.data.spec_type(path)
+    }
+    fn try_field(
+        &self,
+        path: &sdf::Path,
+        field: &str,
+    ) -> std::result::Result<Option<std::borrow::Cow<'_, Value>>, sdf::DataError> {
+        match &self.custom {
+            Some(v) if field == "customLayerData" && *path == sdf::Path::abs_root() => {
+                Ok(Some(std::borrow::Cow::Borrowed(v)))
+            }
+            _ => self.data.try_field(path, field),
+        }
+    }
+    fn list_fields(&self, path: &sdf::Path) -> Option<Vec<String>> {
+        self.data.list_fields(path)
+    }
+    fn spec_paths(&self) -> Vec<sdf::Path> {
+        self.data.spec_paths()
+    }
+    fn create_spec(&mut self, _: sdf::Path, _: SpecType) {
+        unreachable!("a TextView is only read")
+    }
+    fn erase_spec(&mut self, _: &sdf::Path) {
+        unreachable!("a TextView is only read")
+    }
+    fn set_field(&mut self, _: &sdf::Path, _: &str, _: Value) {
+        unreachable!("a TextView is only read")
+    }
+    fn erase_field(&mut self, _: &sdf::Path, _: &str) {
+        unreachable!("a TextView is only read")
+    }
 }
 
 /// `TextWriter::write` wants a sized `Write`.
