@@ -12,6 +12,7 @@ mod core_cmd;
 mod demo;
 mod farm;
 mod info;
+mod live_plugin;
 mod progress;
 mod relax;
 mod render_cmd;

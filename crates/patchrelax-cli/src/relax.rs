@@ -383,7 +383,19 @@ pub fn run(args: RelaxArgs) -> CliResult {
     let job = args.job()?;
     let report = if args.live { run_live(&job)? } else { run_job(&job)? };
     if args.live {
-        println!("{} (a recipe: USD with the patchrelax plugin relaxes on open)", summary(&report));
+        let preview = if report.preview.is_some() { "; the preview shows relaxed points only there" } else { "" };
+        println!(
+            "{} (a recipe: USD with the patchrelax plugin on PXR_PLUGINPATH_NAME relaxes on open{preview})",
+            summary(&report)
+        );
+        let plugin_path = std::env::var("PXR_PLUGINPATH_NAME").ok();
+        if let Some(reason) = crate::live_plugin::unreachable_reason(plugin_path.as_deref()) {
+            eprintln!(
+                "patchrelax: warning: {reason}: Pixar's USD will not open the recipe (\"Cannot determine file \
+                 format\") and shows the input unrelaxed; export PXR_PLUGINPATH_NAME=DIR/lib/usd (the plugin's \
+                 install folder)"
+            );
+        }
     } else {
         println!("{}", summary(&report));
     }
