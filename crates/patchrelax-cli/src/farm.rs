@@ -64,6 +64,10 @@ pub enum Engine {
 
 #[derive(Args, Debug)]
 #[command(after_help = PLAN_EXAMPLES)]
+#[command(mut_arg("output", |a| a.help("The top layer (.usda; the clips are .usdc in OUTPUT-STEM.clips/ next to it)")))]
+#[command(mut_arg("preview", |a| a.help("Also write a root layer sublayering the top layer over the input, with it")))]
+#[command(mut_arg("live", |a| a.hide(true)), mut_arg("frames", |a| a.hide(true)), mut_arg("clip", |a| a.hide(true)))]
+#[command(mut_arg("report", |a| a.hide(true)), mut_arg("keep_going", |a| a.hide(true)))]
 pub struct PlanArgs {
     #[command(flatten)]
     pub relax: RelaxArgs,
@@ -107,7 +111,7 @@ fn plan(args: PlanArgs) -> CliResult {
     for (given, flag) in [
         (r.frames.is_some(), "--frames"),
         (r.clip, "--clip"),
-        (r.preview.is_some(), "--preview"),
+        (r.live, "--live"),
         (r.report.is_some(), "--report"),
         (r.keep_going, "--keep-going"),
     ] {
@@ -118,11 +122,34 @@ fn plan(args: PlanArgs) -> CliResult {
     if args.workers.is_some() && args.engine != Engine::Local {
         return Err("--workers is for --engine local".into());
     }
-    let mut job = r.job()?;
-    job.input = absolute(&job.input);
-    job.output = absolute(&job.output);
-    let mut plan = patchrelax_usd::process::plan_chunks(&job).map_err(|e| e.to_string())?;
+    // The output's folder is created (the job and clip folders go next to the top layer); removed again when
+    // the plan is refused.
+    let out_folder = patchrelax_usd::atomic::folder(&r.output);
+    let created = !out_folder.exists();
+    if created {
+        std::fs::create_dir_all(&out_folder).map_err(|e| format!("{}: cannot create: {e}", out_folder.display()))?;
+    }
+    let planned = (|| -> CliResult<_> {
+        let mut job = r.job()?;
+        job.input = absolute(&job.input);
+        job.output = absolute(&job.output);
+        if let Some(p) = &mut job.preview {
+            *p = absolute(p);
+        }
+        let plan = patchrelax_usd::process::plan_chunks(&job).map_err(|e| e.to_string())?;
+        Ok((job, plan))
+    })();
+    let (job, mut plan) = match planned {
+        Ok(p) => p,
+        Err(e) => {
+            if created {
+                let _ = std::fs::remove_dir(&out_folder);
+            }
+            return Err(e);
+        }
+    };
     plan.command_line = std::env::args().collect();
+    plan.preview = job.preview.clone();
     let jobs = job_folder(&job.output);
     if jobs.exists() && !r.force {
         return Err(format!(
@@ -215,6 +242,11 @@ fn plan(args: PlanArgs) -> CliResult {
     staged_plan.commit().map_err(|e| e.to_string())?;
     staged_clips.commit(r.force).map_err(|e| e.to_string())?;
     staged_jobs.commit(r.force).map_err(|e| e.to_string())?;
+    // A top layer from the replaced plan names its clips, which are gone: assemble writes the new one.
+    if job.output.is_file() {
+        std::fs::remove_file(&job.output)
+            .map_err(|e| format!("{}: cannot remove the previous plan's top layer: {e}", job.output.display()))?;
+    }
     println!("planned {n} tasks of {} samples -> {}", plan.chunk_frames, jobs.display());
     match args.engine {
         Engine::Slurm => {

@@ -25,6 +25,7 @@ use crate::read::{self, LayerMetadata};
 use crate::write::{self, new_layer};
 use openusd::gf;
 use openusd::sdf::{self, AbstractData, FieldKey, Value};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// What a chunked output is made of: which prims, their sample times, the chunks and where everything goes.
@@ -44,6 +45,9 @@ pub struct ClipPlan {
     /// The command that made the plan (recorded in the top layer's `customLayerData`).
     #[serde(default)]
     pub command_line: Vec<String>,
+    /// A preview root layer to write with the top layer (`farm plan --preview`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preview: Option<PathBuf>,
 }
 
 /// One relaxed prim of a plan.
@@ -113,6 +117,7 @@ impl ClipPlan {
             prims,
             chunks,
             command_line: Vec::new(),
+            preview: None,
         })
     }
 
@@ -143,6 +148,7 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
     let rel = format!("./{}", folder_name(plan));
     let mut decls: Vec<Option<Vec<AttrDecl>>> = vec![None; plan.prims.len()];
     let mut first_meta = None;
+    let mut seen = HashMap::new();
     for (k, chunk) in plan.chunks.iter().enumerate() {
         let path = folder.join(&chunk.file);
         let name = format!("{rel}/{}", chunk.file);
@@ -190,8 +196,12 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
             Ok(())
         });
         clip_check.map_err(|e| bad(e.to_string()))?;
+        let custom = clip.custom_layer_data()?;
+        if let Some(why) = settings_differ(&mut seen, k, custom.as_ref()) {
+            return Err(bad(format!("was relaxed with other settings ({why}; rerun its task)")));
+        }
         if first_meta.is_none() {
-            first_meta = Some((clip.layer_metadata()?, clip.custom_layer_data()?));
+            first_meta = Some((clip.layer_metadata()?, custom));
         }
     }
     let (meta, first_custom) = first_meta.ok_or_else(|| Error::output(&plan.output, "the plan has no chunks"))?;
@@ -237,12 +247,56 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
 pub fn assemble_plan(plan: &ClipPlan) -> Result<()> {
     let mut dests = atomic::Destinations::new(&[&plan.input]);
     dests.add(&plan.output, "top layer", &["usda"])?;
+    if let Some(p) = &plan.preview {
+        dests.add(p, "preview", &["usda"])?;
+    }
     let folder = plan.folder();
     if !folder.is_dir() {
         return Err(Error::output(&folder, "the clip folder is missing: run the plan's tasks first"));
     }
-    let staged = crate::guard::contain(&plan.output.display().to_string(), || assemble(plan, &folder, None))?;
+    let mut staged = crate::guard::contain(&plan.output.display().to_string(), || assemble(plan, &folder, None))?;
+    if let (Some(preview), Some(chunk)) = (&plan.preview, plan.chunks.first()) {
+        // The clips carry the input's layer metadata: the preview gets it without opening the input.
+        let meta = read::open(&folder.join(&chunk.file))?.layer_metadata()?;
+        staged.push(crate::preview::stage_preview(&meta, preview, &plan.output, &plan.input)?);
+    }
     atomic::commit_all(staged)
+}
+
+/// Check the per-prim settings clip `k` records (`customLayerData["patchRelax"]["prims"]`) against those an
+/// earlier clip recorded for the same prim (`seen`: path → first chunk and settings). The reason when they
+/// differ, e.g. `/World/a: iterations Int(7), not Int(3) in chunk 0`.
+fn settings_differ(seen: &mut HashMap<String, (usize, Value)>, k: usize, custom: Option<&Value>) -> Option<String> {
+    let prims = match custom {
+        Some(Value::Dictionary(d)) => match d.get("patchRelax") {
+            Some(Value::Dictionary(ours)) => ours.get("prims"),
+            _ => None,
+        },
+        _ => None,
+    };
+    let Some(Value::Dictionary(prims)) = prims else { return Some("its settings are not recorded".into()) };
+    let mut paths: Vec<&String> = prims.keys().collect();
+    paths.sort();
+    for path in paths {
+        let settings = &prims[path];
+        let Some((j, first)) = seen.get(path) else {
+            seen.insert(path.clone(), (k, settings.clone()));
+            continue;
+        };
+        if first == settings {
+            continue;
+        }
+        let (Value::Dictionary(x), Value::Dictionary(y)) = (first, settings) else {
+            return Some(format!("{path}: settings unlike chunk {j}'s"));
+        };
+        let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+        keys.sort();
+        keys.dedup();
+        let key = keys.into_iter().find(|key| x.get(*key) != y.get(*key))?;
+        let show = |v: Option<&Value>| v.map_or("unset".to_owned(), |v| format!("{v:?}"));
+        return Some(format!("{path}: {key} {}, not {} as in chunk {j}", show(y.get(key)), show(x.get(key))));
+    }
+    None
 }
 
 /// A clip's `customLayerData` with the provenance of the whole plan: every frame, the plan's command line.
