@@ -170,6 +170,17 @@ fn check_zip(bytes: &[u8]) -> Result<(), String> {
     // An archive the zip reader cannot open is left to openusd to report.
     let Ok(mut archive) = zip::ZipArchive::new(Cursor::new(bytes)) else { return Ok(()) };
     for i in 0..archive.len() {
+        // Only the central directory is read here: a compressed entry is refused before anything is inflated
+        // (a 2 MB package can deflate to gigabytes; USDZ stores every entry uncompressed, by its spec).
+        let Ok(entry) = archive.by_index_raw(i) else { continue };
+        if entry.compression() != zip::CompressionMethod::Stored {
+            return Err(format!(
+                "[{}]: is compressed ({}); a USDZ package stores its files uncompressed (repackage it with usdzip)",
+                entry.name(),
+                entry.compression()
+            ));
+        }
+        drop(entry);
         let Ok(entry) = archive.by_index(i) else { continue };
         let name = entry.name().to_owned();
         let mut head = Vec::new();
@@ -190,6 +201,21 @@ fn check_zip(bytes: &[u8]) -> Result<(), String> {
         checked.map_err(|e| format!("[{name}]: {e}"))?;
     }
     Ok(())
+}
+
+/// Prims may nest at most [`crate::nesting::MAX_TEXT_DEPTH`] levels deep, as in text layers: openusd 0.6.0's
+/// stage traversal checks each prim's ancestors for every ancestor, a cost that grows with the cube of the depth
+/// (`info` on a 50 KB crate file of 2,000 nested prims took 84 s).
+fn prim_depth(paths: &[openusd::sdf::Path]) -> R<()> {
+    let max = crate::nesting::MAX_TEXT_DEPTH;
+    let prim = |p: &openusd::sdf::Path| p.as_str().split('.').next().unwrap_or_default().matches('/').count();
+    let Some(deepest) = paths.iter().max_by_key(|p| prim(p)) else { return Ok(()) };
+    let depth = prim(deepest);
+    if depth <= max {
+        return Ok(());
+    }
+    let head: Vec<&str> = deepest.as_str().split('/').skip(1).take(3).collect();
+    Err(format!("prims nest {depth} levels deep (at /{}/…; at most {max} are read, as in text layers)", head.join("/")))
 }
 
 /// Check a crate file: every size it claims fits in the bytes it holds (see the module documentation).
@@ -356,6 +382,7 @@ impl<'a> Crate<'a> {
             Ok(Err(_)) => return Ok(None),
             Err(e) => return Err(format!("the USD reader failed ({e})")),
         };
+        prim_depth(&file.paths)?;
         let hollowable = hollowable_fields(&file);
         for (i, field) in file.fields.iter().enumerate() {
             self.hollowing = hollowable.iter().any(|(f, _)| *f == i);

@@ -106,6 +106,7 @@ impl Input {
                     1 => String::new(),
                     n => format!(" (and {} more)", n - 1),
                 };
+                let first = arc_chain_limit(first).unwrap_or_else(|| first.to_string());
                 Err(Error::Composition { file: self.file.clone(), reason: format!("{first}{more}") })
             }
         }
@@ -553,4 +554,24 @@ fn text_header(path: &Path) -> Option<String> {
             return Some(text);
         }
     }
+}
+
+/// openusd 0.6.0 abandons a prim whose composition arcs nest 100 deep and reports it as an arc cycle, also when no
+/// site repeats (a chain of 100 references, which Pixar's USD composes): such a report is spelled as what it is.
+fn arc_chain_limit(error: &openusd::pcp::Error) -> Option<String> {
+    let openusd::pcp::Error::ArcCycle(chain) = error else { return None };
+    let mut sites: Vec<(&str, &str)> = vec![(chain.root_layer.as_str(), chain.composing.as_str())];
+    sites.extend(chain.hops.iter().map(|h| (h.layer.as_str(), h.path.as_str())));
+    let n = sites.len();
+    sites.sort_unstable();
+    sites.dedup();
+    if sites.len() < n || n < 90 {
+        return None; // a real cycle (a site repeats), or too short to be the depth limit
+    }
+    Some(format!(
+        "the composition arcs at {} nest 100 deep without a cycle (a chain of references or payloads): openusd \
+         0.6.0, patchrelax's USD reader, stops there, where Pixar's USD composes them; flatten the chain first \
+         (usdcat --flatten)",
+        chain.composing
+    ))
 }
