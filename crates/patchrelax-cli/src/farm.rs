@@ -240,8 +240,8 @@ fn plan(args: PlanArgs) -> CliResult {
     )?;
     let staged_plan = clips::stage_plan(&plan, &tmp.join("plan.json")).map_err(|e| e.to_string())?;
     staged_plan.commit().map_err(|e| e.to_string())?;
-    staged_clips.commit(r.force).map_err(|e| e.to_string())?;
-    staged_jobs.commit(r.force).map_err(|e| e.to_string())?;
+    patchrelax_usd::atomic::commit_together(vec![(staged_clips, r.force), (staged_jobs, r.force)], vec![])
+        .map_err(|e| e.to_string())?;
     // A top layer from the replaced plan names its clips, which are gone: assemble writes the new one.
     if job.output.is_file() {
         std::fs::remove_file(&job.output)
@@ -324,21 +324,25 @@ fn run_local(jobs: &Path, plan: &ClipPlan, workers: usize) -> CliResult {
             let log = jobs.join("logs").join(format!("task-{k}.log"));
             let out = std::fs::File::create(&log).map_err(|e| format!("{}: cannot create: {e}", log.display()))?;
             let err = out.try_clone().map_err(|e| format!("{}: {e}", log.display()))?;
-            let child = Command::new("sh")
+            let mut command = Command::new("sh");
+            command
                 .arg(jobs.join("tasks").join(format!("{k:04}.sh")))
                 .env("RAYON_NUM_THREADS", threads.to_string())
                 .stdin(Stdio::null())
                 .stdout(out)
-                .stderr(err)
-                .spawn()
-                .map_err(|e| format!("cannot start task {k}: {e}"))?;
+                .stderr(err);
+            // Tracked, so SIGINT/SIGTERM to this process stops the task too (it removes its temporaries).
+            let child =
+                crate::signals::spawn_tracked(&mut command).map_err(|e| format!("cannot start task {k}: {e}"))?;
             running.push((k, child));
         }
         if running.is_empty() {
             break;
         }
         let (k, mut child) = running.remove(0);
-        let status = child.wait().map_err(|e| format!("task {k}: {e}"))?;
+        let status = child.wait().map_err(|e| format!("task {k}: {e}"));
+        crate::signals::untrack(&child);
+        let status = status?;
         if !status.success() && failed.is_none() {
             let chunk = &plan.chunks[k];
             let log = jobs.join("logs").join(format!("task-{k}.log"));

@@ -95,6 +95,8 @@ fn main() -> ExitCode {
         Command::Farm(cmd) => farm::run(cmd),
     })
     .unwrap_or_else(|e| Err(format!("internal error: {e}")));
+    // A signal being handled ends the process with its own status, never 0.
+    patchrelax_usd::atomic::settle();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {

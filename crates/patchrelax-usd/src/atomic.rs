@@ -62,7 +62,11 @@ impl Staged {
 
     /// Rename the temporary file to its destination.
     pub fn commit(mut self) -> Result<()> {
-        let mut live = live();
+        self.rename(&mut live())
+    }
+
+    /// The rename, under the caller's hold of the temporary-file list.
+    fn rename(&mut self, live: &mut Vec<PathBuf>) -> Result<()> {
         std::fs::rename(&self.tmp, &self.dest).map_err(|e| Error::output(&self.dest, format!("cannot write: {e}")))?;
         live.retain(|p| *p != self.tmp);
         self.committed = true;
@@ -110,7 +114,16 @@ impl StagedFolder {
     /// Rename the temporary folder to its destination, replacing an existing one when `replace` (checked before
     /// any work by the caller; refused here too).
     pub fn commit(mut self, replace: bool) -> Result<()> {
-        let mut live = live();
+        let old = self.rename(replace, &mut live())?;
+        if let Some(old) = old {
+            let _ = std::fs::remove_dir_all(old);
+        }
+        Ok(())
+    }
+
+    /// The rename, under the caller's hold of the temporary-file list; returns the replaced folder's new name,
+    /// to remove once the hold is released.
+    fn rename(&mut self, replace: bool, live: &mut Vec<PathBuf>) -> Result<Option<PathBuf>> {
         let fail = |e: std::io::Error| Error::output(&self.dest, format!("cannot write: {e}"));
         let old = if self.dest.exists() {
             if !replace {
@@ -125,11 +138,7 @@ impl StagedFolder {
         std::fs::rename(&self.tmp, &self.dest).map_err(fail)?;
         live.retain(|p| *p != self.tmp);
         self.committed = true;
-        drop(live);
-        if let Some(old) = old {
-            let _ = std::fs::remove_dir_all(old);
-        }
-        Ok(())
+        Ok(old)
     }
 }
 
@@ -142,9 +151,56 @@ impl Drop for StagedFolder {
     }
 }
 
-/// Commit several staged files; all were fully written before the first rename.
+/// Whether a run's outputs were put in place ([`commit_all`], [`commit_outputs`]), for the signal handler's message.
+static WRITTEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether this process has put its outputs in place (a signal after that is too late to undo them).
+pub fn outputs_written() -> bool {
+    WRITTEN.load(Ordering::SeqCst)
+}
+
+/// Commit several staged files, the run's outputs; all were fully written before the first rename.
 pub fn commit_all(staged: Vec<Staged>) -> Result<()> {
-    staged.into_iter().try_for_each(Staged::commit)
+    commit_outputs(Vec::new(), staged)
+}
+
+/// Commit a run's outputs: staged folders (each replacing an existing one when its flag says so), then staged
+/// files. The renames happen under one hold of the temporary-file list, so a signal (whose handler takes the list
+/// to remove what is left) comes before all of them or after all of them: never a partial set.
+pub fn commit_outputs(folders: Vec<(StagedFolder, bool)>, staged: Vec<Staged>) -> Result<()> {
+    commit_locked(folders, staged, true)
+}
+
+/// [`commit_outputs`] for files that are not yet the run's outputs (a farm plan's job and clip folders).
+pub fn commit_together(folders: Vec<(StagedFolder, bool)>, staged: Vec<Staged>) -> Result<()> {
+    commit_locked(folders, staged, false)
+}
+
+fn commit_locked(folders: Vec<(StagedFolder, bool)>, staged: Vec<Staged>, outputs: bool) -> Result<()> {
+    let mut replaced = Vec::new();
+    let result = (|| -> Result<()> {
+        let mut live = live();
+        for (mut folder, replace) in folders {
+            replaced.extend(folder.rename(replace, &mut live)?);
+        }
+        for mut s in staged {
+            s.rename(&mut live)?;
+        }
+        if outputs {
+            WRITTEN.store(true, Ordering::SeqCst);
+        }
+        Ok(())
+    })();
+    for old in replaced {
+        let _ = std::fs::remove_dir_all(old);
+    }
+    result
+}
+
+/// Wait for a signal being handled to finish (its handler keeps the temporary-file list and exits the process),
+/// so a process that received SIGINT or SIGTERM never exits 0; call before exiting.
+pub fn settle() {
+    drop(live());
 }
 
 /// Check that `dest` can be written: its folder exists and accepts a new file, and it is not a folder itself.
@@ -193,7 +249,36 @@ fn temp_path(dest: &Path) -> Result<PathBuf> {
     while !name.is_char_boundary(cut) {
         cut -= 1;
     }
+    remove_stale(&dir, &name[..cut]);
     Ok(dir.join(format!(".{}.{}-{n}.tmp", &name[..cut], std::process::id())))
+}
+
+/// Remove the temporaries a killed run (SIGKILL, a crash: nothing could clean up) left for the same destination
+/// in `dir`: only entries named exactly as [`temp_path`] names them for `stem` (`.STEM.PID-N.tmp`) whose process
+/// no longer exists. Another run writing there now is alive, so its files stay.
+fn remove_stale(dir: &Path, stem: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let prefix = format!(".{stem}.");
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(&prefix)).and_then(|r| r.strip_suffix(".tmp"))
+        else {
+            continue;
+        };
+        let Some((pid, n)) = rest.split_once('-') else { continue };
+        let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+        let Ok(pid) = pid.parse::<u32>() else { continue };
+        if !digits(n) || pid == std::process::id() || process_exists(pid) {
+            continue;
+        }
+        let path = entry.path();
+        let _ = if path.is_dir() { std::fs::remove_dir_all(&path) } else { std::fs::remove_file(&path) };
+    }
+}
+
+/// Whether a process with this id exists (on Linux, `/proc/PID`).
+fn process_exists(pid: u32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
 }
 
 /// `dest` as an absolute path with its folder resolved through symlinks (the file itself need not exist), for

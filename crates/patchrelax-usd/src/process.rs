@@ -154,10 +154,7 @@ fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Repo
     if let Some(path) = &job.report {
         staged.push(report.stage(path)?);
     }
-    if let Some(dir) = folder {
-        dir.commit(job.force)?;
-    }
-    atomic::commit_all(staged)?;
+    atomic::commit_outputs(folder.into_iter().map(|d| (d, job.force)).collect(), staged)?;
     report.timings.write += t.elapsed().as_secs_f64() - (report.timings.write - write_time);
     report.timings.total = start.elapsed().as_secs_f64();
     Ok(report)
