@@ -329,6 +329,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn usda_text_escapes_metadata_strings_and_keeps_negative_zero() {
+        // The recipe's layer (the USD plugin hands this text to Pixar's parser) and `.usda` files alike.
+        let mut data = new_layer(&LayerMetadata::default());
+        let custom = dictionary([
+            ("cmd".to_owned(), Value::String("relax\r\n C:\\new\\t.ma 'q\"".into())),
+            ("zero".to_owned(), Value::Double(-0.0)),
+        ]);
+        data.set_field(&sdf::Path::abs_root(), "customLayerData", custom);
+        let text = to_usda(&data).unwrap();
+        let header = text.split_once("\n)\n").unwrap().0;
+        assert!(header.contains("double zero = -0.0"), "{header}");
+        let line = header.lines().find(|l| l.contains("string cmd")).unwrap();
+        assert!(!line.contains('\r') && !line.contains('\''), "{line:?}");
+        assert!(line.contains(r#""relax\r\n C:\\new\\t.ma \x27q\x22""#), "{line}");
+    }
+
+    #[test]
     fn output_format_follows_the_extension() {
         assert_eq!(check_format(Path::new("a/out.usda")).unwrap(), Format::Text);
         assert_eq!(check_format(Path::new("out.usdc")).unwrap(), Format::Crate);
