@@ -93,7 +93,7 @@ def test_the_output_folder_is_created(cli, anim, tmp_path):  # noqa: F811
     assert r.returncode == 0, r.stderr
     assert (top.parent / "farm.farm" / "plan.json").is_file() and (top.parent / "farm.clips").is_dir()
     # A refused plan does not leave the folder it would have created.
-    r = plan(cli, anim, tmp_path / "other" / "farm.usda", "--live")
+    r = plan(cli, anim, tmp_path / "other" / "two" / "farm.usda", "--live")
     assert r.returncode != 0 and not (tmp_path / "other").exists()
-    r = plan(cli, tmp_path / "missing.usda", tmp_path / "other2" / "farm.usda")
+    r = plan(cli, tmp_path / "missing.usda", tmp_path / "other2" / "x" / "farm.usda")
     assert r.returncode != 0 and not (tmp_path / "other2").exists(), r.stderr

@@ -65,7 +65,7 @@ pub enum Engine {
 #[derive(Args, Debug)]
 #[command(after_help = PLAN_EXAMPLES)]
 #[command(mut_arg("output", |a| a.help("The top layer (.usda; the clips are .usdc in OUTPUT-STEM.clips/ next to it)")))]
-#[command(mut_arg("preview", |a| a.help("Also write a root layer sublayering the top layer over the input, with it")))]
+#[command(mut_arg("preview", |a| a.help("Also write a root layer sublayering the top layer over the input (by assemble)")))]
 #[command(mut_arg("live", |a| a.hide(true)), mut_arg("frames", |a| a.hide(true)), mut_arg("clip", |a| a.hide(true)))]
 #[command(mut_arg("report", |a| a.hide(true)), mut_arg("keep_going", |a| a.hide(true)))]
 pub struct PlanArgs {
@@ -125,8 +125,13 @@ fn plan(args: PlanArgs) -> CliResult {
     // The output's folder is created (the job and clip folders go next to the top layer); removed again when
     // the plan is refused.
     let out_folder = patchrelax_usd::atomic::folder(&r.output);
-    let created = !out_folder.exists();
-    if created {
+    // The folders this creates, deepest first (to remove, empty, if the plan is refused).
+    let created: Vec<PathBuf> = out_folder
+        .ancestors()
+        .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+        .map(Path::to_path_buf)
+        .collect();
+    if !created.is_empty() {
         std::fs::create_dir_all(&out_folder).map_err(|e| format!("{}: cannot create: {e}", out_folder.display()))?;
     }
     let planned = (|| -> CliResult<_> {
@@ -142,8 +147,8 @@ fn plan(args: PlanArgs) -> CliResult {
     let (job, mut plan) = match planned {
         Ok(p) => p,
         Err(e) => {
-            if created {
-                let _ = std::fs::remove_dir(&out_folder);
+            for dir in &created {
+                let _ = std::fs::remove_dir(dir);
             }
             return Err(e);
         }
