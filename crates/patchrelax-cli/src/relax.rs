@@ -406,7 +406,19 @@ pub fn run(args: RelaxArgs) -> CliResult {
     let job = args.job()?;
     let report = if args.live { run_live(&job)? } else { run_job(&job)? };
     if args.live {
-        println!("{} (a recipe: USD with the patchrelax plugin relaxes on open)", summary(&report));
+        let preview = if report.preview.is_some() { "; the preview shows relaxed points only there" } else { "" };
+        println!(
+            "{} (a recipe: USD with the patchrelax plugin on PXR_PLUGINPATH_NAME relaxes on open{preview})",
+            summary(&report)
+        );
+        let plugin_path = std::env::var("PXR_PLUGINPATH_NAME").ok();
+        if let Some(reason) = crate::live_plugin::unreachable_reason(plugin_path.as_deref()) {
+            eprintln!(
+                "patchrelax: warning: {reason}: Pixar's USD will not open the recipe (\"Cannot determine file \
+                 format\") and shows the input unrelaxed; export PXR_PLUGINPATH_NAME=DIR/lib/usd (the plugin's \
+                 install folder)"
+            );
+        }
     } else {
         println!("{}", summary(&report));
     }
@@ -415,6 +427,9 @@ pub fn run(args: RelaxArgs) -> CliResult {
             eprintln!("{line}");
         }
         if let Some(line) = capped_warning(prim) {
+            eprintln!("{line}");
+        }
+        if let Some(line) = motion_warning(prim) {
             eprintln!("{line}");
         }
     }
@@ -458,7 +473,8 @@ pub fn capped_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<Strin
     let times: Vec<String> = capped.iter().take(8).map(|f| f.time.map_or("default".to_string(), num_time)).collect();
     let more = if capped.len() > 8 { format!(" and {} more", capped.len() - 8) } else { String::new() };
     Some(format!(
-        "patchrelax: warning: {}: {} of {} frames reached the cap of {} iterations before the tolerance {} (frames          {}{more}; last step {:.2e} mean edges at the first): raise --iterations or --tolerance",
+        "patchrelax: warning: {}: {} of {} frames reached the cap of {} iterations before the tolerance {} (frames \
+         {}{more}; last step {:.2e} mean edges at the first): raise --iterations or --tolerance",
         prim.path,
         capped.len(),
         prim.stats.len(),
@@ -471,6 +487,22 @@ pub fn capped_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<Strin
 
 fn num_time(t: f64) -> String {
     if t.fract() == 0.0 && t.abs() < 1e15 { format!("{}", t as i64) } else { format!("{t}") }
+}
+
+/// The warning for a prim whose authored `velocities`/`accelerations` the output blocks.
+pub fn motion_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+    let blocked: Vec<_> = patchrelax_usd::process::MOTION
+        .into_iter()
+        .filter(|m| prim.normals.iter().any(|n| n.starts_with(&format!("{m} "))))
+        .collect();
+    (!blocked.is_empty()).then(|| {
+        format!(
+            "patchrelax: warning: {}: {} blocked in the output: the input's values describe the unrelaxed motion; \
+             motion blur then follows the relaxed points' samples",
+            prim.path,
+            blocked.join(" and ")
+        )
+    })
 }
 
 /// Run a job with a progress line on a terminal.

@@ -106,6 +106,7 @@ impl Input {
                     1 => String::new(),
                     n => format!(" (and {} more)", n - 1),
                 };
+                let first = arc_chain_limit(first).unwrap_or_else(|| first.to_string());
                 Err(Error::Composition { file: self.file.clone(), reason: format!("{first}{more}") })
             }
         }
@@ -384,10 +385,17 @@ impl Input {
     }
 
     /// The root layer's `customLayerData` (a dictionary), if it has one.
+    /// From a text root layer, its strings are as Pixar's USD reads them (see [`crate::text_strings`]).
     pub fn custom_layer_data(&self) -> Result<Option<Value>> {
-        self.stage.stage_metadata("customLayerData").map_err(|e| Error::Open {
+        let value = self.stage.stage_metadata("customLayerData").map_err(|e| Error::Open {
             file: self.file.clone(),
             reason: format!("cannot read layer metadata customLayerData: {}", chain(&e)),
+        })?;
+        Ok(match (value, text_header(&self.path)) {
+            (Some(v), Some(header)) => {
+                Some(crate::text_strings::from_text(v, &crate::text_strings::declared_string_arrays(&header)))
+            }
+            (v, _) => v,
         })
     }
 
@@ -528,4 +536,42 @@ pub(crate) fn scalar_array(value: &Value) -> Option<Vec<f64>> {
         Value::HalfVec(v) => Some(v.iter().map(|x| x.to_f64()).collect()),
         _ => None,
     }
+}
+
+/// The metadata block of a text layer at `path` (up to its first line that is just `)`), or `None` when the file
+/// is not usda text (a crate file, a package) or cannot be read.
+fn text_header(path: &Path) -> Option<String> {
+    use std::io::BufRead;
+    let mut reader = std::io::BufReader::new(std::fs::File::open(path).ok()?);
+    let mut text = String::new();
+    reader.read_line(&mut text).ok()?;
+    if !text.starts_with("#usda") {
+        return None;
+    }
+    loop {
+        let start = text.len();
+        if reader.read_line(&mut text).ok()? == 0 || text[start..].trim_end() == ")" {
+            return Some(text);
+        }
+    }
+}
+
+/// openusd 0.6.0 abandons a prim whose composition arcs nest 100 deep and reports it as an arc cycle, also when no
+/// site repeats (a chain of 100 references, which Pixar's USD composes): such a report is spelled as what it is.
+fn arc_chain_limit(error: &openusd::pcp::Error) -> Option<String> {
+    let openusd::pcp::Error::ArcCycle(chain) = error else { return None };
+    let mut sites: Vec<(&str, &str)> = vec![(chain.root_layer.as_str(), chain.composing.as_str())];
+    sites.extend(chain.hops.iter().map(|h| (h.layer.as_str(), h.path.as_str())));
+    let n = sites.len();
+    sites.sort_unstable();
+    sites.dedup();
+    if sites.len() < n || n < 90 {
+        return None; // a real cycle (a site repeats), or too short to be the depth limit
+    }
+    Some(format!(
+        "the composition arcs at {} nest 100 deep without a cycle (a chain of references or payloads): openusd \
+         0.6.0, patchrelax's USD reader, stops there, where Pixar's USD composes them; flatten the chain first \
+         (usdcat --flatten)",
+        chain.composing
+    ))
 }
