@@ -34,6 +34,7 @@ SETTINGS = {
     "restTime": Sdf.ValueTypeNames.Double,
     "restAttr": Sdf.ValueTypeNames.Token,
     "maskPrimvar": Sdf.ValueTypeNames.Token,
+    "maskMode": Sdf.ValueTypeNames.Token,
     "pinSubset": Sdf.ValueTypeNames.Token,
     "envelope": Sdf.ValueTypeNames.Double,
     "tolerance": Sdf.ValueTypeNames.Double,

@@ -22,6 +22,7 @@ FALLBACKS = {
     "restTime": None,  # no fallback: the earliest sample
     "restAttr": "primvars:rest",
     "maskPrimvar": "",
+    "maskMode": "blend",
     "pinSubset": "",
     "tolerance": 0.0,
     # issue 12: the core's defaults
@@ -95,6 +96,7 @@ def test_allowed_tokens(stage):
         "off", "nesterov"]
     assert list(prim.GetAttribute("patchRelax:boundaryWeights").GetMetadata("allowedTokens")) == [
         "curled", "mirrored", "halfdisk"]
+    assert list(prim.GetAttribute("patchRelax:maskMode").GetMetadata("allowedTokens")) == ["blend", "step"]
 
 
 def test_rest_prim_is_a_relationship(stage):

@@ -164,3 +164,22 @@ def test_negative_tolerance_refused(cli, tmp_path, out_dir):
     src = settings_scene(tmp_path, iterations=3)
     out = out_dir / "o.usda"
     assert_fails(cli.run("relax", src, "-o", out, "--tolerance", "-1"), out, "tolerance", GRID)
+
+
+@pytest.mark.parametrize("samples, time", [({1.0: float("nan"), 2.0: 0.5}, "time 1"),
+                                           ({1.0: 0.5, 2.0: float("nan")}, "time 2")])
+def test_nan_envelope_sample_names_its_time(cli, tmp_path, out_dir, samples, time):
+    # A crate file holds the NaN as a double (Pixar's text format spells it `nan`); the earliest sample is also
+    # the envelope's value outside the sampled frames, and was refused without a time.
+    src = settings_scene(tmp_path, iterations=3)
+
+    def envelope(prim):
+        attr = envelope_attr(prim)
+        for t, v in samples.items():
+            attr.Set(v, t)
+    author(src, envelope)
+    crate = tmp_path / "s.usdc"
+    assert Sdf.Layer.FindOrOpen(str(src)).Export(str(crate))
+    out = out_dir / "o.usda"
+    r = cli.run("relax", crate, "-o", out)
+    assert_fails(r, out, GRID, "patchRelax:envelope", "NaN", "outside [0, 1]", time)

@@ -1,7 +1,7 @@
 //! `patchrelax core`: one relaxation without USD, for independent checks. Input JSON:
 //! `{"faceVertexCounts": [..], "faceVertexIndices": [..], "rest": [[x,y,z], ..], "pose": [[x,y,z], ..],
 //! "settings": {..}}` (float32 points; `settings` uses the core's camelCase names, missing fields take the core
-//! defaults); output `{"points": [[x,y,z], ..]}` with the float32 results.
+//! defaults, unknown ones are refused); output `{"points": [[x,y,z], ..]}` with the float32 results.
 
 use crate::CliResult;
 use clap::Args;
@@ -38,11 +38,30 @@ macro_rules! field {
     }};
 }
 
+/// Refuse a key of the top level or of `settings` that nothing reads (a misspelt setting would silently take its
+/// default): the known settings are the fields of the core's `RestSettings` and `Settings`, as serde names them.
+fn check_keys(settings: &serde_json::Value, file: &str) -> CliResult {
+    let known = |v: serde_json::Value| v.as_object().map(|o| o.keys().cloned().collect::<Vec<_>>()).unwrap_or_default();
+    let mut names = known(serde_json::to_value(RestSettings::default()).map_err(|e| e.to_string())?);
+    names.extend(known(serde_json::to_value(Settings::default()).map_err(|e| e.to_string())?));
+    let given = settings.as_object().ok_or_else(|| format!("{file}: field \"settings\": expected an object"))?;
+    match given.keys().find(|k| !names.contains(k)) {
+        Some(key) => Err(format!("{file}: unknown setting \"settings.{key}\" (known: {})", names.join(", "))),
+        None => Ok(()),
+    }
+}
+
+/// The top-level fields of the input.
+const FIELDS: [&str; 5] = ["faceVertexCounts", "faceVertexIndices", "rest", "pose", "settings"];
+
 pub fn run(args: CoreArgs) -> CliResult {
     let file = args.input.display().to_string();
     Destinations::new(&[&args.input]).add(&args.output, "output", &["json"]).map_err(|e| e.to_string())?;
     let text = std::fs::read_to_string(&args.input).map_err(|e| format!("{file}: cannot read: {e}"))?;
     let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{file}: not JSON: {e}"))?;
+    if let Some(key) = doc.as_object().and_then(|o| o.keys().find(|k| !FIELDS.contains(&k.as_str()))) {
+        return Err(format!("{file}: unknown field \"{key}\" (known: {})", FIELDS.join(", ")));
+    }
     let counts: Vec<i32> = field!(doc, "faceVertexCounts", file);
     let indices: Vec<i32> = field!(doc, "faceVertexIndices", file);
     let rest: Vec<[f32; 3]> = field!(doc, "rest", file);
@@ -50,7 +69,10 @@ pub fn run(args: CoreArgs) -> CliResult {
     // One "settings" object: the rest settings (rotationMode, anchor, boundaryWeights) and the per-run ones.
     let (rest_settings, settings): (RestSettings, Settings) = match doc.get("settings") {
         None | Some(serde_json::Value::Null) => Default::default(),
-        Some(_) => (field!(doc, "settings", file), field!(doc, "settings", file)),
+        Some(given) => {
+            check_keys(given, &file)?;
+            (field!(doc, "settings", file), field!(doc, "settings", file))
+        }
     };
     let stencils = Stencils::from_polygons(&counts, &indices, pose.len()).map_err(|e| format!("{file}: {e}"))?;
     let prepared = Rest::new(&stencils, &rest, &rest_settings).map_err(|e| format!("{file}: {e}"))?;

@@ -116,13 +116,20 @@ fn mesh_text(m: &MeshInfo) -> String {
                 },
                 patchrelax_usd::Layout::RestAttr => format!("attribute {}", p.rest_attr),
             };
-            let mask = if p.mask_primvar.is_empty() { "none".to_owned() } else { p.mask_primvar.clone() };
+            let mask = if p.mask_primvar.is_empty() {
+                "none".to_owned()
+            } else {
+                format!("{} ({})", p.mask_primvar, patchrelax::Named::name(p.mask_mode))
+            };
             s.push_str(&format!(
                 "      layout {} (rest: {rest}), mask {mask}, envelope {}, tolerance {}\n",
                 p.layout.token(),
                 num(p.envelope),
                 if p.tolerance == 0.0 { "off".to_owned() } else { num(p.tolerance) }
             ));
+            if let Some(e) = &m.rest_error {
+                s.push_str(&format!("      rest refused (relax would fail): {e}\n"));
+            }
             // Beyond the talk (issue 12): the effective values (the stabilisation switches' default is on).
             let (core, rest) = (p.core(), p.rest());
             let off_or = |v: f64| if v == 0.0 { "off".to_owned() } else { num(v) };
@@ -168,6 +175,7 @@ fn to_json(info: &StageInfo) -> serde_json::Value {
                 "timeSamples": x.times,
                 "settings": x.settings.as_ref().and_then(|s| s.as_ref().ok()),
                 "settingsError": x.settings.as_ref().and_then(|s| s.as_ref().err()),
+                "restError": x.rest_error,
             })
         })
         .collect();

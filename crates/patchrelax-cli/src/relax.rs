@@ -3,7 +3,7 @@
 use crate::progress::Progress;
 use crate::{CliResult, init_threads};
 use clap::{ArgGroup, Args};
-use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
+use patchrelax::{Acceleration, BoundaryWeights, MaskMode, Named, RotationMode};
 use patchrelax_usd::{Job, Overrides, Report, RestOverride};
 use std::path::PathBuf;
 
@@ -80,13 +80,13 @@ pub struct RelaxArgs {
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
     pub iterations: Option<u32>,
     /// Rest-layout blend in [0, 1]: 0 = span-aware smoothing, 1 = restore the rest layout.
-    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
     pub alpha: Option<f64>,
     /// Surface blend in [0, 1]: 0 = 3D update, 1 = slide along the surface.
-    #[arg(long, value_name = "B", allow_negative_numbers = true)]
+    #[arg(long, value_name = "B", allow_hyphen_values = true)]
     pub surface_blend: Option<f64>,
     /// Step towards the target per iteration, in (0, 0.9] (at 1 the Jacobi iteration diverges).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub step: Option<f64>,
     /// Keep boundary vertices in place.
     #[arg(long)]
@@ -94,6 +94,12 @@ pub struct RelaxArgs {
     /// Per-vertex float primvar in [0, 1] scaling each vertex's motion (read at each frame when time-sampled).
     #[arg(long, value_name = "NAME")]
     pub mask_primvar: Option<String>,
+    /// What a mask value means: blend (the default: that fraction of the effect, output = input + m x (relaxed -
+    /// input), as Maya deltaMush and Blender Corrective Smooth weights; mask-0 vertices stay in place) or step (the
+    /// mask scales each iteration's step, so a fractional value mostly slows the iteration). Overrides
+    /// patchRelax:maskMode.
+    #[arg(long, value_name = "MODE", value_parser = mask_mode())]
+    pub mask_mode: Option<MaskMode>,
     /// Pin the vertices of the mesh's GeomSubset NAME (a face subset pins its faces' vertices; a point subset its
     /// points); overrides patchRelax:pinSubset.
     #[arg(long, value_name = "NAME")]
@@ -101,12 +107,12 @@ pub struct RelaxArgs {
     /// Blend of each frame's result with its input, in [0, 1]: output = input + E x (relaxed - input) (0: the
     /// input, 1: fully relaxed). Overrides patchRelax:envelope, which may be time-sampled; other schema settings
     /// are uniform.
-    #[arg(long, value_name = "E", allow_negative_numbers = true, value_parser = parse_envelope)]
+    #[arg(long, value_name = "E", allow_hyphen_values = true, value_parser = parse_envelope)]
     pub envelope: Option<f64>,
     /// Stop a frame early once the longest single-vertex step of an iteration is at most T mean rest edge lengths
     /// (the mesh's mean edge length in its rest layout, so T does not depend on scene units), e.g. 1e-4; 0 (the
     /// default): always run --iterations. The report gives each frame's iterations run and last step in that unit.
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     pub tolerance: Option<f64>,
     /// Rotation estimate from rest to pose: frames (orthonormal vertex frames, the talk's reading) or fit (best-fit
     /// rotation of the one-ring spokes).
@@ -122,7 +128,7 @@ pub struct RelaxArgs {
     /// in the input pose; a violating face's vertices take shorter steps. Off by default. 45 keeps a skinned elbow
     /// from pleating; it also keeps the input's own folds, so leave it off for clumped cloth. Overrides
     /// patchRelax:maxFaceTurn; 0 means off, here as in the schema (e.g. to switch an authored limit off).
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = crate::parse_finite)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = crate::parse_finite)]
     pub max_face_turn: Option<f64>,
     /// Run the method exactly as the talk describes it (first-spoke anchor, half-disk boundary weights, no rotation
     /// smoothing, lifted surface mode) instead of the stabilised defaults; for reference: it diverges on some meshes.
@@ -131,7 +137,7 @@ pub struct RelaxArgs {
     /// Shape-preserving smoothing (for --alpha 0): each iteration adds an inflating step with Taubin's pass-band K
     /// in [0, 1), which keeps volume and detail that plain smoothing melts (0.05 keeps a sphere's and a noisy
     /// Suzanne's volume within 1 %); 0 (the default): off. Overrides patchRelax:passBand.
-    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub pass_band: Option<f64>,
     /// Compute the span-aware weights on the rest after N Taubin smoothing pairs (boundary kept), so noise in a rest
     /// that is the noisy input itself (--rest-current, modeling) is not kept as intended spacing; about
@@ -168,6 +174,11 @@ pub struct RelaxArgs {
     /// instead of stopping at the first that cannot.
     #[arg(long)]
     pub keep_going: bool,
+    /// When stderr is not a terminal (farm logs), print a progress line with the frame rate every N frames of a
+    /// mesh (0: none); on a terminal the progress line is rewritten in place instead.
+    #[arg(long, value_name = "N", default_value_t = crate::progress::EVERY, allow_negative_numbers = true,
+          value_parser = parse_every)]
+    pub progress_every: usize,
     /// Worker threads, 1 to 4 x the available cores (default: one per core).
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_threads)]
     pub threads: Option<usize>,
@@ -176,8 +187,8 @@ pub struct RelaxArgs {
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = parse_chunk)]
     pub chunk_frames: Option<usize>,
     /// Write only one value clip: the samples in --frames (a farm task's unit of work; `patchrelax farm assemble`
-    /// writes the top layer).
-    #[arg(long, requires = "frames")]
+    /// writes the top layer). Not with --live (a recipe is relaxed whole when it opens).
+    #[arg(long, requires = "frames", conflicts_with = "live")]
     pub clip: bool,
     /// Replace an existing clip folder of a chunked output (only once the new one is complete).
     #[arg(long)]
@@ -186,6 +197,11 @@ pub struct RelaxArgs {
     /// time instead of held (default 16 MiB; tests use 0 to exercise it on small files).
     #[arg(long, value_name = "BYTES", hide = true)]
     pub hollow_above: Option<u64>,
+}
+
+/// `--progress-every`: a whole number of frames, 0 for none.
+fn parse_every(s: &str) -> Result<usize, String> {
+    crate::parse_count(s).map(|n| n as usize)
 }
 
 /// `--chunk-frames`: a whole number of samples, at least 1.
@@ -208,6 +224,13 @@ fn acceleration() -> impl clap::builder::TypedValueParser<Value = Acceleration> 
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(Acceleration::NAMES.iter().map(|(name, _)| *name))
         .map(|name: String| Acceleration::parse(&name).expect("a possible value"))
+}
+
+/// `--mask-mode`: the core's names.
+fn mask_mode() -> impl clap::builder::TypedValueParser<Value = MaskMode> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(MaskMode::NAMES.iter().map(|(name, _)| *name))
+        .map(|name: String| MaskMode::parse(&name).expect("a possible value"))
 }
 
 /// `--boundary-weights`: the core's names.
@@ -277,6 +300,7 @@ impl RelaxArgs {
                 pin_boundary: self.pin_boundary.then_some(true),
                 rotation_mode: self.rotation_mode,
                 mask_primvar: self.mask_primvar.clone(),
+                mask_mode: self.mask_mode,
                 pin_subset: self.pin_subset.clone(),
                 envelope: self.envelope,
                 tolerance: self.tolerance,
@@ -348,6 +372,9 @@ impl RelaxArgs {
         if let Some(m) = self.acceleration {
             flag("acceleration", Some(m.name().to_owned()));
         }
+        if let Some(m) = self.mask_mode {
+            flag("mask-mode", Some(m.name().to_owned()));
+        }
         if let Some(m) = self.boundary_weights {
             flag("boundary-weights", Some(m.name().to_owned()));
         }
@@ -381,7 +408,8 @@ impl RelaxArgs {
 pub fn run(args: RelaxArgs) -> CliResult {
     init_threads(args.threads)?;
     let job = args.job()?;
-    let report = if args.live { run_live(&job)? } else { run_job(&job)? };
+    let every = args.progress_every;
+    let report = if args.live { run_live(&job, every)? } else { run_job_every(&job, every)? };
     if args.live {
         println!("{} (a recipe: USD with the patchrelax plugin relaxes on open)", summary(&report));
     } else {
@@ -421,17 +449,22 @@ pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<Str
     ))
 }
 
-/// Run a job with a progress line on a terminal.
+/// Run a job with a progress line on a terminal (in logs: a line every [`crate::progress::EVERY`] frames).
 pub fn run_job(job: &Job) -> CliResult<Report> {
-    let progress = Progress::stderr();
+    run_job_every(job, crate::progress::EVERY)
+}
+
+/// [`run_job`] with a progress line every `every` frames off a terminal (0: none).
+fn run_job_every(job: &Job, every: usize) -> CliResult<Report> {
+    let progress = Progress::stderr(every);
     let result = patchrelax_usd::run(job, &|p| progress.update(p));
     progress.finish();
     result.map_err(|e| with_hint(e.to_string()))
 }
 
 /// Write the job as a recipe (`--live`), after running it once, with a progress line on a terminal.
-fn run_live(job: &Job) -> CliResult<Report> {
-    let progress = Progress::stderr();
+fn run_live(job: &Job, every: usize) -> CliResult<Report> {
+    let progress = Progress::stderr(every);
     let result = patchrelax_usd::recipe::write_live(job, &|p| progress.update(p));
     progress.finish();
     result.map_err(|e| with_hint(e.to_string()))
@@ -500,6 +533,8 @@ mod tests {
             "--pin-boundary",
             "--mask-primvar",
             "m",
+            "--mask-mode",
+            "step",
             "--pin-subset",
             "lips",
             "--envelope",

@@ -22,7 +22,7 @@ const EXAMPLES: &str = "\
 Examples:
   patchrelax render shot.usda --prim /World/Char/Geo/body --time 1001 -o body.png
   # faces coloured by edge-length change against the rest prim
-  patchrelax render shot.relaxed.usda --prim /World/cloth --time 12 --rest-prim /World/clothRest -o cloth.png
+  patchrelax render shot.preview.usda --prim /World/cloth --time 12 --rest-prim /World/clothRest -o cloth.png
   # before | after, side by side: one camera, one colour range, zoomed onto the elbow
   patchrelax render shot.usda shot.preview.usda --label before --label after --prim /World/Char/Geo/body \\
       --time 1001 --rest-prim /World/Char/Rest --focus /World/Char/Geo/elbowLocator --range 0.3 -o elbow.png
@@ -185,7 +185,14 @@ fn read_mesh(
     let type_name = input.type_name(&prim)?;
     if type_name != "Mesh" {
         let shown = if type_name.is_empty() { "an untyped prim".to_owned() } else { format!("of type {type_name}") };
-        return Err(Error::prim(&input.file, prim_path, format!("is {shown}, not a Mesh")));
+        // A layer `relax -o` wrote holds only `over`s: the mesh is the stage that composes it over the input.
+        let hint = if type_name.is_empty() {
+            " (a layer of overrides, like the one `relax -o` writes, has no meshes of its own: render the --preview \
+             stage, which composes it over the input)"
+        } else {
+            ""
+        };
+        return Err(Error::prim(&input.file, prim_path, format!("is {shown}, not a Mesh{hint}")));
     }
     let topo = input.topology(&prim)?;
     let time = match args.time {

@@ -9,7 +9,7 @@
 pub mod recipe;
 
 use patchrelax::{
-    Acceleration, BoundaryWeights, Error, Rest, RestSettings, RotationMode, Settings, Stats, Stencils, relax,
+    Acceleration, BoundaryWeights, Error, MaskMode, Rest, RestSettings, RotationMode, Settings, Stats, Stencils, relax,
 };
 
 #[cxx::bridge(namespace = "patchrelax::ffi")]
@@ -31,6 +31,8 @@ mod ffi {
         // --- issue 12 (beyond the talk) ---
         /// 0 = off, 1 = nesterov.
         acceleration: u8,
+        /// What the mask means: 0 = blend (the fraction of the effect), 1 = step (scales each iteration's step).
+        mask_mode: u8,
         /// Fold-free steps in degrees, (0, 180]; 0 = off.
         max_face_turn: f64,
         /// Pass-band of shape-preserving smoothing, [0, 1); 0 = off.
@@ -173,6 +175,8 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
         &[Acceleration::Off, Acceleration::Nesterov],
         "must be 0 (off) or 1 (nesterov)",
     )?;
+    let mask_mode =
+        required("maskMode", s.mask_mode, &[MaskMode::Blend, MaskMode::Step], "must be 0 (blend) or 1 (step)")?;
     let boundary_weights = code(
         "boundaryWeights",
         s.boundary_weights,
@@ -199,6 +203,7 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
         pin_boundary: s.pin_boundary,
         tolerance: (s.tolerance >= 0.0 || s.tolerance.is_nan()).then_some(s.tolerance),
         mask: (!mask.is_empty()).then(|| mask.to_vec()),
+        mask_mode,
         acceleration,
         // 0 is "off"; anything else (negative, NaN) reaches the core's range check.
         max_face_turn: (s.max_face_turn != 0.0).then_some(s.max_face_turn),
@@ -254,6 +259,7 @@ mod tests {
             tolerance: -1.0,
             literal: false,
             acceleration: 0,
+            mask_mode: 0,
             max_face_turn: 0.0,
             pass_band: 0.0,
             layout_prefilter: 0,
@@ -289,6 +295,7 @@ mod tests {
         assert_eq!(to_settings(&literal, &[]).unwrap(), (RestSettings::literal(), Settings::literal()));
         let all = ffi::FfiSettings {
             acceleration: 1,
+            mask_mode: 1,
             max_face_turn: 45.0,
             pass_band: 0.1,
             layout_prefilter: 3,
@@ -301,6 +308,7 @@ mod tests {
         let (r, s) = to_settings(&all, &[]).unwrap();
         assert_eq!((r.layout_prefilter, r.boundary_weights, r.anchor), (3, BoundaryWeights::Mirrored, Anchor::First));
         assert_eq!((s.acceleration, s.max_face_turn, s.pass_band), (Acceleration::Nesterov, Some(45.0), 0.1));
+        assert_eq!(s.mask_mode, MaskMode::Step);
         // Set switches win over the literal base; the others keep it.
         assert_eq!((s.rotation_smoothing, s.weld_seams, s.divergence_guard), (false, false, true));
         assert_eq!(s.surface_mode, Settings::literal().surface_mode);

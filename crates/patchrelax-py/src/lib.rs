@@ -65,6 +65,7 @@ fn apply_settings(r: &mut RestSettings, s: &mut Settings, kwargs: Option<&Bound<
             "pin_boundary" => s.pin_boundary = value.extract()?,
             "tolerance" => s.tolerance = value.extract()?,
             "mask" => s.mask = if value.is_none() { None } else { Some(mask_values(&value)?) },
+            "mask_mode" => s.mask_mode = named(&key, &value)?,
             "rotation_mode" => r.rotation_mode = named(&key, &value)?,
             "anchor" => r.anchor = named(&key, &value)?,
             "surface_mode" => s.surface_mode = named(&key, &value)?,
@@ -210,8 +211,8 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 /// `relaxer.relax(points, **overrides)` per frame. Settings: iterations, alpha, surface_blend, step,
 /// pin_boundary, rotation_mode ('frames'|'fit'), anchor ('tangential'|'first'), surface_mode ('tangent'|'lift'),
 /// boundary_weights ('curled'|'mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None),
-/// rotation_smoothing, weld_seams, divergence_guard (bools), acceleration ('off'|'nesterov'), max_face_turn
-/// (degrees or None), pass_band (float), layout_prefilter (int).
+/// mask_mode ('blend'|'step'), rotation_smoothing, weld_seams, divergence_guard (bools), acceleration
+/// ('off'|'nesterov'), max_face_turn (degrees or None), pass_band (float), layout_prefilter (int).
 ///
 /// One Relaxer may be used from several threads: calls run one at a time (each with the GIL released), so
 /// threads relaxing different frames with one relaxer get the same answers as one thread would.
@@ -296,6 +297,7 @@ impl Relaxer {
         d.set_item("boundary_weights", r.boundary_weights.name())?;
         d.set_item("tolerance", s.tolerance)?;
         d.set_item("mask", s.mask.clone())?;
+        d.set_item("mask_mode", s.mask_mode.name())?;
         d.set_item("layout_prefilter", r.layout_prefilter)?;
         d.set_item("rotation_smoothing", s.rotation_smoothing)?;
         d.set_item("weld_seams", s.weld_seams)?;

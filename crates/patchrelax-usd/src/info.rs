@@ -29,6 +29,9 @@ pub struct MeshInfo {
     pub times: Vec<f64>,
     /// Settings when the mesh applies `PatchRelaxAPI` (`Err`: why they are invalid).
     pub settings: Option<std::result::Result<PrimSettings, String>>,
+    /// Why `relax` would refuse the rest these settings name (a rest prim of another topology or point count, a
+    /// missing target, ...), checked as `relax` checks it; `None` when it is usable or there are no settings.
+    pub rest_error: Option<String>,
 }
 
 /// Summarise the stage at `path`.
@@ -53,7 +56,14 @@ fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
     let first = times.first().map(std::slice::from_ref);
     let points =
         input.read_vec3(&prim, "points", first).map(|p| p.first().map_or(0, Vec::len)).map_err(|e| e.to_string());
-    let faces = input.topology(&prim).map(|t| t.counts.len()).map_err(|e| e.to_string());
+    let topology = input.topology(&prim);
+    let faces = topology.as_ref().map(|t| t.counts.len()).map_err(|e| e.to_string());
     let settings = e.has_api.then(|| PrimSettings::read(input, &prim).map_err(|e| e.to_string()));
-    Ok(MeshInfo { path: e.path, has_api: e.has_api, instance: e.instance, points, faces, times, settings })
+    let rest_error = match (&settings, &topology, &points) {
+        (Some(Ok(s)), Ok(topo), Ok(n)) => {
+            crate::layout::resolve(input, &prim, topo, *n, s).err().map(|e| e.to_string())
+        }
+        _ => None,
+    };
+    Ok(MeshInfo { path: e.path, has_api: e.has_api, instance: e.instance, points, faces, times, settings, rest_error })
 }

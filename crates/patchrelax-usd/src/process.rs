@@ -81,15 +81,30 @@ pub enum Progress<'a> {
 }
 
 /// Run the job; `progress` is told about prims and frames as they go.
+/// A run that fails after its destinations were checked still writes `job.report` when given, holding the error
+/// (and no layer).
 pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
+    let start = Instant::now();
+    let dests = check_destinations(job)?;
     // openusd reads values lazily: a reader panic anywhere in the job is reported as an error of the input.
-    crate::guard::contain(&job.input.display().to_string(), || run_contained(job, progress))
+    let result = crate::guard::contain(&job.input.display().to_string(), || run_contained(job, dests, progress));
+    match (result, &job.report) {
+        (Err(e), Some(path)) => {
+            let mut report = make_report(job, Vec::new(), Vec::new(), Timings::default());
+            report.error = Some(e.to_string());
+            report.timings.total = start.elapsed().as_secs_f64();
+            match report.stage(path).and_then(Staged::commit) {
+                Ok(()) => Err(e),
+                Err(w) => Err(Error::Usage(format!("{e} (and the report could not be written: {w})"))),
+            }
+        }
+        (result, _) => result,
+    }
 }
 
-fn run_contained(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
+fn run_contained(job: &Job, dests: atomic::Destinations, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     let start = Instant::now();
     let mut timings = Timings::default();
-    let dests = check_destinations(job)?;
 
     let input = read::open_with(&job.input, Some(job.hollow_above.unwrap_or(read::HOLLOW_ABOVE)))?;
     let targets = select_prims(&input, &job.prims, job.keep_going)?;
@@ -254,11 +269,22 @@ fn unchunked_layer(
     Ok((data, prims, failed))
 }
 
+/// The distinct stage times relaxed over all prims (a default value counts as one frame): two meshes of a 24-frame
+/// shot are 24 frames, not 48.
+fn distinct_frames(prims: &[PrimReport]) -> usize {
+    let mut times: Vec<Option<u64>> =
+        prims.iter().flat_map(|p| p.frames.iter().map(|t| t.map(|t| (t + 0.0).to_bits()))).collect();
+    times.sort_unstable();
+    times.dedup();
+    times.len()
+}
+
 /// The report of a job (its `total` time is set by the caller).
 fn make_report(job: &Job, prims: Vec<PrimReport>, failed: Vec<PrimFailure>, timings: Timings) -> Report {
     let totals = Totals {
         prims: prims.len(),
-        frames: prims.iter().map(|p| p.frames.len()).sum(),
+        frames: distinct_frames(&prims),
+        prim_frames: prims.iter().map(|p| p.frames.len()).sum(),
         vertices: prims.iter().map(|p| p.points).sum(),
         vertex_frames: prims.iter().map(|p| p.points * p.frames.len()).sum(),
     };
@@ -271,6 +297,7 @@ fn make_report(job: &Job, prims: Vec<PrimReport>, failed: Vec<PrimFailure>, timi
         frame_range: job.frames.map(|(a, b)| [a, b]),
         prims,
         failed,
+        error: None,
         totals,
         timings,
     }
@@ -469,6 +496,26 @@ fn rests_per_prim(job: &Job, targets: &[String]) -> Result<Vec<Option<String>>> 
 
 /// The prims to relax: the given paths (checked), or every Mesh applying `PatchRelaxAPI`.
 fn select_prims(input: &Input, explicit: &[String], keep_going: bool) -> Result<Vec<String>> {
+    let targets = select_prims_unchecked(input, explicit, keep_going)?;
+    // The output authors an `over` for every component of each target's path: a name that is not a USD identifier
+    // (a corrupt or hand-edited layer; openusd's text reader takes `def Mesh "a b"`) is refused before any work.
+    for path in &targets {
+        let names = path.split('/').filter(|n| !n.is_empty() && !n.contains('{'));
+        if let Some(name) = names.into_iter().find(|n| !openusd::sdf::Path::is_valid_identifier(n)) {
+            return Err(Error::prim(
+                &input.file,
+                path,
+                format!(
+                    "the prim name \"{name}\" is not a USD identifier (a letter or _, then letters, digits or _), \
+                     so no layer can override it; Pixar's USD refuses such a layer (rename the prim)"
+                ),
+            ));
+        }
+    }
+    Ok(targets)
+}
+
+fn select_prims_unchecked(input: &Input, explicit: &[String], keep_going: bool) -> Result<Vec<String>> {
     // Traverse the whole stage even for explicit prims: openusd reports composition errors (a missing reference
     // anywhere) only for what was composed, and `relax` must refuse the same stages `info` refuses.
     let meshes = input.meshes()?;

@@ -17,7 +17,7 @@
 //! Only `input` is required (a path relative to the recipe's folder, or absolute): with nothing else the meshes
 //! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
 //! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
-//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
+//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `maskMode`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
 //! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, `rotationSmoothing`, `weldSeams`,
 //! `divergenceGuard`, and at most one rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
 //! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
@@ -161,6 +161,7 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     put("pinBoundary", o.pin_boundary.map(|v| json!(v)));
     put("rotationMode", o.rotation_mode.map(|m| json!(m.name())));
     put("maskPrimvar", o.mask_primvar.as_ref().map(|v| json!(v)));
+    put("maskMode", o.mask_mode.map(|m| json!(m.name())));
     put("pinSubset", o.pin_subset.as_ref().map(|v| json!(v)));
     put("envelope", o.envelope.map(|v| json!(v)));
     put("tolerance", o.tolerance.map(|v| json!(v)));
@@ -199,6 +200,7 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         "pinBoundary",
         "rotationMode",
         "maskPrimvar",
+        "maskMode",
         "pinSubset",
         "envelope",
         "tolerance",
@@ -243,6 +245,7 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         pin_boundary: f.bool("pinBoundary")?,
         rotation_mode: f.choice("rotationMode", "rotation mode")?,
         mask_primvar: f.string("maskPrimvar")?,
+        mask_mode: f.choice("maskMode", "mask mode")?,
         pin_subset: f.string("pinSubset")?,
         envelope: match f.number("envelope")? {
             Some(e) => Some(crate::schema::check_envelope(e).map(|()| e).map_err(|r| f.bad("envelope", r))?),

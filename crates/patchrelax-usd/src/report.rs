@@ -23,6 +23,8 @@ pub struct Report {
     pub prims: Vec<PrimReport>,
     /// Meshes that could not be relaxed (only with `keep_going`; they are not in the output layer).
     pub failed: Vec<PrimFailure>,
+    /// The one-line error of a run that failed (no layer was written); `null` when it ran.
+    pub error: Option<String>,
     pub totals: Totals,
     pub timings: Timings,
 }
@@ -91,8 +93,10 @@ pub struct PrimTimings {
 #[serde(rename_all = "camelCase")]
 pub struct Totals {
     pub prims: usize,
-    /// Relaxed frames summed over prims.
+    /// Distinct stage times relaxed (of any prim).
     pub frames: usize,
+    /// Relaxed frames summed over prims (mesh-frames).
+    pub prim_frames: usize,
     /// Points summed over prims.
     pub vertices: usize,
     /// Points × relaxed frames.

@@ -22,6 +22,7 @@
 //! | `patchRelax:restAttr` | token | `primvars:rest` |
 //! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
 //! | `patchRelax:pinSubset` | token | `""` (no pinned subset) |
+//! | `patchRelax:maskMode` | token `blend`/`step` | `blend` (output = input + mask · (relaxed − input)) |
 //! | `patchRelax:tolerance` | double | 0 (off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 //! | `patchRelax:acceleration` | token `off`/`nesterov` | `off` |
@@ -43,7 +44,7 @@ use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
-use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode};
+use patchrelax::{Acceleration, BoundaryWeights, MaskMode, Named, RotationMode};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
 pub const IDENTITY_LAYOUT: &str = "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so \
@@ -97,6 +98,8 @@ pub struct PrimSettings {
     pub rest_attr: String,
     /// Empty: no mask.
     pub mask_primvar: String,
+    /// `patchRelax:maskMode` / `--mask-mode`: what the mask means (the core's `Settings::mask_mode`, default blend).
+    pub mask_mode: MaskMode,
     /// `patchRelax:pinSubset` / `--pin-subset`: name of a `GeomSubset` child of the mesh whose vertices (a `point`
     /// subset) or whose faces' vertices (a `face` subset) never move; empty: none.
     pub pin_subset: String,
@@ -150,6 +153,7 @@ impl Default for PrimSettings {
             rest_time: None,
             rest_attr: "primvars:rest".to_owned(),
             mask_primvar: String::new(),
+            mask_mode: MaskMode::Blend,
             pin_subset: String::new(),
             envelope: 1.0,
             tolerance: 0.0,
@@ -189,6 +193,7 @@ pub struct Overrides {
     pub pin_boundary: Option<bool>,
     pub rotation_mode: Option<RotationMode>,
     pub mask_primvar: Option<String>,
+    pub mask_mode: Option<MaskMode>,
     pub pin_subset: Option<String>,
     /// `--envelope E`: one envelope for every frame (the authored one, even time-sampled, is not read).
     pub envelope: Option<f64>,
@@ -273,14 +278,28 @@ impl PrimSettings {
         {
             s.mask_primvar = v;
         }
+        if o.mask_mode.is_none()
+            && let Some(v) = reader.token("maskMode")?
+        {
+            s.mask_mode = reader.named("maskMode", "mask mode", &v)?;
+        }
         if o.pin_subset.is_none()
             && let Some(v) = reader.token("pinSubset")?
         {
             s.pin_subset = v;
         }
         if o.envelope.is_none()
-            && let Some(v) = reader.double("envelope")?
+            && let Some(v) = reader.value("envelope")?.map(|v| reader.as_number("envelope", v)).transpose()?
         {
+            // A value outside [0, 1] taken from the earliest sample (no default) is named with its time.
+            if let Err(reason) = check_envelope(v) {
+                let attr = prim.attribute("patchRelax:envelope");
+                let from_default = attr.get::<Value>().ok().flatten().is_some_and(|d| !d.is_value_block());
+                let first = attr.time_sample_times().ok().and_then(|t| t.first().copied());
+                if let (false, Some(t)) = (from_default, first) {
+                    return Err(reader.bad("envelope", format!("{reason} at time {t} (its earliest sample)")));
+                }
+            }
             s.envelope = v;
         }
         if o.tolerance.is_none()
@@ -380,6 +399,9 @@ impl PrimSettings {
         if let Some(v) = &o.mask_primvar {
             self.mask_primvar = v.clone();
         }
+        if let Some(v) = o.mask_mode {
+            self.mask_mode = v;
+        }
         if let Some(v) = &o.pin_subset {
             self.pin_subset = v.clone();
         }
@@ -466,6 +488,7 @@ impl PrimSettings {
             acceleration: self.acceleration,
             max_face_turn: self.max_face_turn,
             pass_band: self.pass_band,
+            mask_mode: self.mask_mode,
             rotation_smoothing: self.rotation_smoothing.unwrap_or(base.rotation_smoothing),
             weld_seams: self.weld_seams.unwrap_or(base.weld_seams),
             divergence_guard: self.divergence_guard.unwrap_or(base.divergence_guard),
@@ -515,7 +538,7 @@ pub fn envelopes(
             let value = query.get_at::<Value>(usd::TimeCode::new(t)).map_err(|e| input.attr_err(path, name, &e))?;
             let e = match value.filter(|v| !v.is_value_block()) {
                 None => settings.envelope,
-                Some(v) => reader.as_double("envelope", v)?,
+                Some(v) => reader.as_number("envelope", v)?,
             };
             check_envelope(e).map_err(|reason| reader.bad("envelope", format!("{reason} at time {t}")))?;
             Ok(e)
@@ -577,6 +600,15 @@ impl Reader<'_> {
     }
 
     fn as_double(&self, name: &str, v: Value) -> Result<f64> {
+        let d = self.as_number(name, v)?;
+        if !d.is_finite() {
+            return Err(self.bad(name, format!("{d} is not finite")));
+        }
+        Ok(d)
+    }
+
+    /// A number of any numeric type, as a double (NaN and infinities included).
+    fn as_number(&self, name: &str, v: Value) -> Result<f64> {
         let d = match v {
             Value::Double(d) => d,
             Value::Float(f) => f as f64,
@@ -586,9 +618,6 @@ impl Reader<'_> {
             Value::TimeCode(t) => t.value(),
             other => return Err(self.bad(name, format!("expected a double, found {}", type_of(&other)))),
         };
-        if !d.is_finite() {
-            return Err(self.bad(name, format!("{d} is not finite")));
-        }
         Ok(d)
     }
 

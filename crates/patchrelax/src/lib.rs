@@ -71,5 +71,7 @@ pub use kernel::simd_level;
 pub use points::Point;
 pub use relax::{Stats, has_block_kernels, relax};
 pub use rest::Rest;
-pub use settings::{Acceleration, Anchor, BoundaryWeights, Named, RestSettings, RotationMode, Settings, SurfaceMode};
+pub use settings::{
+    Acceleration, Anchor, BoundaryWeights, MaskMode, Named, RestSettings, RotationMode, Settings, SurfaceMode,
+};
 pub use stencil::Stencils;

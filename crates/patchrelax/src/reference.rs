@@ -29,7 +29,7 @@ const CHUNK: usize = 1024;
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
     let mut x = check_points("pose", points, stencils.len())?;
-    let stats = relax_points(stencils, rest, &mut x, settings);
+    let stats = crate::relax::relax_masked(stencils, rest, &mut x, settings, relax_points);
     write_points(points, &x);
     Ok(stats)
 }

@@ -133,7 +133,7 @@ pub(crate) fn welds(rest: &Rest, s: &Settings) -> bool {
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
     let mut x = check_points("pose", points, stencils.len())?;
-    let stats = relax_points(stencils, rest, &mut x, settings);
+    let stats = relax_masked(stencils, rest, &mut x, settings, relax_points);
     write_points(points, &x);
     // Never hand back non-finite points: checked after the write-back, so a value that overflows the caller's
     // float type (f32) is caught too.
@@ -144,6 +144,28 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
         other => other,
     })?;
     Ok(stats)
+}
+
+/// Run `relax_points` on `x` with the mask's meaning (`Settings::mask_mode`): a step mask is the loop's own; a blend
+/// mask runs the loop with its zeros as pins and blends the result per vertex, `x_i + m_i (relaxed_i − x_i)`.
+pub(crate) fn relax_masked(
+    stencils: &Stencils,
+    rest: &Rest,
+    x: &mut Vec<DVec3>,
+    s: &Settings,
+    relax_points: fn(&Stencils, &Rest, &mut Vec<DVec3>, &Settings) -> Stats,
+) -> Stats {
+    let Some(mask) = s.mask.as_deref().filter(|_| s.mask_mode == crate::settings::MaskMode::Blend) else {
+        return relax_points(stencils, rest, x, s);
+    };
+    let input = x.clone();
+    let pins = mask.iter().map(|&m| if m > 0.0 { 1.0 } else { 0.0 }).collect();
+    let stats = relax_points(stencils, rest, x, &Settings { mask: Some(pins), ..s.clone() });
+    // A mask of 1 keeps the relaxed point bit for bit, so a mask of 0s and 1s gives the step meaning's result.
+    for ((p, q), &m) in x.iter_mut().zip(&input).zip(mask).filter(|(_, m)| **m < 1.0) {
+        *p = *q + m * (*p - *q);
+    }
+    stats
 }
 
 /// True when `settings` run on the block kernels (3D or tangent surface mode, either rotation; the literal Lift

@@ -98,6 +98,22 @@ pub enum Acceleration {
     Nesterov,
 }
 
+/// What the per-vertex mask `m_i` means (`Settings::mask`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MaskMode {
+    /// A painted value is that fraction of the effect, as Maya deltaMush and Blender Corrective Smooth weights are:
+    /// the relaxation runs with the vertices of mask 0 held in place (pins) and the others free, and its result is
+    /// blended per vertex, `output = input + m_i (relaxed − input)`. A painted 0.5 on a noisy Suzanne: 50 % of the
+    /// full effect at 10, 40 and 100 iterations (`tests/mask_mode.rs`).
+    #[default]
+    Blend,
+    /// The mask scales each iteration's step, `y_i = x_i + m_i (x_new − x_i)` (A22): a fractional mask slows the
+    /// iteration, so a painted 0.5 gives nearly the whole effect once it has run (the same Suzanne: 91 % at 10
+    /// iterations, 98 % at 40 and 100).
+    Step,
+}
+
 /// The names of a settings enum, one table serving every front end (schema reader, CLI, C++ and Python): the
 /// lower-case words used in USD attributes, JSON and keyword arguments.
 pub trait Named: Sized + Copy + 'static {
@@ -139,6 +155,10 @@ impl Named for Acceleration {
     const NAMES: &'static [(&'static str, Self)] = &[("off", Acceleration::Off), ("nesterov", Acceleration::Nesterov)];
 }
 
+impl Named for MaskMode {
+    const NAMES: &'static [(&'static str, Self)] = &[("blend", MaskMode::Blend), ("step", MaskMode::Step)];
+}
+
 impl Named for BoundaryWeights {
     const NAMES: &'static [(&'static str, Self)] = &[
         ("curled", BoundaryWeights::Curled),
@@ -171,8 +191,11 @@ pub struct Settings {
     pub rotation_smoothing: bool,
     /// Stop early when the longest step of an iteration is at most `tolerance` × mean edge length.
     pub tolerance: Option<f64>,
-    /// Optional per-vertex mask `m_i ∈ [0, 1]` multiplying each step (A22).
+    /// Optional per-vertex mask `m_i ∈ [0, 1]`: the fraction of the effect at each vertex (see `mask_mode`).
     pub mask: Option<Vec<f64>>,
+    /// What the mask means (default blend: `output = input + m_i (relaxed − input)`; step: it scales each
+    /// iteration's step, A22). A mask of only 0s and 1s gives the same result either way.
+    pub mask_mode: MaskMode,
     /// Boundary vertices that coincide in the rest (unwelded patch seams) move as one (default on; literal: off;
     /// `stabilise::seams`). No effect with `pin_boundary`.
     pub weld_seams: bool,
@@ -216,6 +239,7 @@ impl Default for Settings {
             rotation_smoothing: true,
             tolerance: None,
             mask: None,
+            mask_mode: MaskMode::Blend,
             weld_seams: true,
             divergence_guard: true,
             acceleration: Acceleration::Off,
@@ -303,6 +327,7 @@ mod tests {
         names_round_trip::<SurfaceMode>();
         names_round_trip::<BoundaryWeights>();
         names_round_trip::<Acceleration>();
+        names_round_trip::<MaskMode>();
     }
 
     #[test]

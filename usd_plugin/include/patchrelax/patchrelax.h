@@ -39,6 +39,12 @@ enum class Acceleration : std::uint8_t {
     Nesterov = 1,  ///< Momentum with restart: fewer iterations for the same result; drifts faster where more hurt.
 };
 
+/// What a mask value means.
+enum class MaskMode : std::uint8_t {
+    Blend = 0,  ///< That fraction of the effect: output = input + m (relaxed - input); mask 0 stays (default).
+    Step = 1,   ///< The mask scales each iteration's step (a fractional value mostly slows the iteration).
+};
+
 /// Weights of boundary stars (ALGORITHM.md §4).
 enum class BoundaryWeights : std::uint8_t {
     Curled = 0,    ///< Mirrored chart where the boundary curls, half-disk elsewhere (default).
@@ -56,7 +62,8 @@ struct Settings {
     bool pin_boundary = false;      ///< Keep boundary vertices in place.
     RotationMode rotation_mode = RotationMode::Frames;
     double tolerance = -1.0;        ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
-    std::vector<double> mask;       ///< Per-vertex step multiplier in [0, 1]; empty = no mask.
+    std::vector<double> mask;       ///< Per-vertex fraction of the effect in [0, 1] (mask_mode); empty = no mask.
+    MaskMode mask_mode = MaskMode::Blend;
     bool literal = false;           ///< The talk's method exactly (no stability fixes); for reference only.
     // --- beyond the talk (issue 12) ---
     Acceleration acceleration = Acceleration::Off;
@@ -162,6 +169,7 @@ private:
         f.tolerance = s.tolerance;
         f.literal = s.literal;
         f.acceleration = static_cast<std::uint8_t>(s.acceleration);
+        f.mask_mode = static_cast<std::uint8_t>(s.mask_mode);
         f.max_face_turn = s.max_face_turn;
         f.pass_band = s.pass_band;
         f.layout_prefilter = s.layout_prefilter;
