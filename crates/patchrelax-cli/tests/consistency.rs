@@ -224,3 +224,21 @@ fn info_notices_a_rest_of_another_topology() {
     let good = write(&grid_scene(&[]), &dir, "good.usda");
     assert!(!ok(&["info", good.to_str().unwrap()]).contains("rest refused"));
 }
+
+#[test]
+fn a_nan_in_the_inputs_custom_layer_data_does_not_block_a_usdc_output() {
+    let dir = TempDir::new("nanmeta");
+    let mut scene = grid_scene(&[]);
+    let custom = [("gain".to_owned(), Value::Double(f64::NAN)), ("shot".to_owned(), Value::String("s010".into()))];
+    scene.metadata("customLayerData", Value::Dictionary(custom.into_iter().collect()));
+    let src = write(&scene, &dir, "in.usdc");
+    for name in ["o.usdc", "o.usda"] {
+        let out = dir.path(name);
+        let r = relax(&src, &out, &[]);
+        assert!(r.status.success(), "{name}: {}", String::from_utf8_lossy(&r.stderr));
+        let stage = patchrelax_usd::openusd::usd::Stage::open(out.to_str().unwrap()).unwrap();
+        drop(stage);
+    }
+    let text = std::fs::read_to_string(dir.path("o.usda")).unwrap();
+    assert!(text.contains("double gain = nan"), "{text}");
+}

@@ -417,19 +417,39 @@ fn compare(read: &dyn AbstractData, samples: &mut CrateSamples<'_, Cursor<&[u8]>
                 for ((t, value), rep) in want.iter().zip(&table.reps) {
                     let got =
                         samples.value(*rep).map_err(|e| format!("{path}.{name} at {t} does not read back: {e}"))?;
-                    if got != *value {
+                    if !same(&got, value) {
                         return Err(format!("{path} field {name} reads back different at time {t}"));
                     }
                 }
                 continue;
             }
             let b = read.get_field(path, name).map_err(|e| format!("{path}.{name} does not read back: {e}"))?;
-            if a != b {
+            if !same(&a, &b) {
                 return Err(format!("{path} field {name} reads back different"));
             }
         }
     }
     Ok(())
+}
+
+/// Values equal, a NaN equal to a NaN (`PartialEq` says it differs from itself, so a NaN anywhere in, say, the
+/// input's `customLayerData` copied to the output failed every read-back): floats and doubles, their arrays and
+/// dictionaries holding them compare NaN as equal; everything else as `==` does.
+fn same(a: &sdf::Value, b: &sdf::Value) -> bool {
+    use sdf::Value as V;
+    let double = |x: f64, y: f64| x == y || (x.is_nan() && y.is_nan());
+    match (a, b) {
+        (V::Double(x), V::Double(y)) => double(*x, *y),
+        (V::Float(x), V::Float(y)) => double(*x as f64, *y as f64),
+        (V::DoubleVec(x), V::DoubleVec(y)) => x.len() == y.len() && x.iter().zip(y).all(|(x, y)| double(*x, *y)),
+        (V::FloatVec(x), V::FloatVec(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(x, y)| double(*x as f64, *y as f64))
+        }
+        (V::Dictionary(x), V::Dictionary(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+        }
+        _ => a == b,
+    }
 }
 
 #[cfg(test)]

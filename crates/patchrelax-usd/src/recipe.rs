@@ -78,11 +78,20 @@ pub fn parse(recipe: &Path, text: &str) -> Result<Job> {
         Some(J::Object(map)) => overrides(&Fields { recipe, prefix: "settings.", map })?,
         Some(v) => return Err(bad(recipe, format!("\"settings\" must be an object, got {v}"))),
     };
+    let rest_prims = fields.strings("restPrims")?;
+    // As on the command line (--rest-prim per --prim excludes --rest-time, ...): one rest source only, never dropped.
+    if !rest_prims.is_empty() && overrides.rest.is_some() {
+        return Err(bad(
+            recipe,
+            "\"restPrims\" gives each mesh's rest: it cannot be combined with settings.restPrim, restTime, restAttr \
+             or restCurrent",
+        ));
+    }
     Ok(Job {
         input,
         output: recipe.to_path_buf(),
         prims: fields.strings("prims")?,
-        rest_prims: fields.strings("restPrims")?,
+        rest_prims,
         overrides,
         frames,
         keep_going: fields.bool("keepGoing")?.unwrap_or(false),
@@ -377,7 +386,7 @@ mod tests {
             "restPrims": ["/RA", "/RB"], "frames": [1001, 1010.5],
             "settings": {"iterations": 40, "alpha": 0.5, "surfaceBlend": 0.8, "step": 0.25, "pinBoundary": true,
                          "rotationMode": "fit", "maskPrimvar": "primvars:m", "pinSubset": "lips", "envelope": 0.5,
-                         "tolerance": 1e-4, "literal": false, "restTime": 1001, "acceleration": "nesterov",
+                         "tolerance": 1e-4, "literal": false, "acceleration": "nesterov",
                          "maxFaceTurn": 45, "passBand": 0.05, "layoutPrefilter": 3, "boundaryWeights": "mirrored",
                          "rotationSmoothing": false, "weldSeams": true, "divergenceGuard": false}}"#;
         let job = parse_str(text).unwrap();
@@ -386,7 +395,7 @@ mod tests {
         assert_eq!((o.pin_boundary, o.rotation_mode, o.literal), (Some(true), Some(RotationMode::Fit), Some(false)));
         assert_eq!(
             (o.envelope, o.tolerance, o.rest.clone()),
-            (Some(0.5), Some(1e-4), Some(RestOverride::Time(1001.0)))
+            (Some(0.5), Some(1e-4), None) // restPrims is the rest: no other source with it
         );
         assert_eq!(
             (o.acceleration, o.max_face_turn, o.pass_band),
@@ -437,6 +446,11 @@ mod tests {
             ),
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"restTime": 1, "restAttr": "r"}}"#, "at most one"),
             (r#"{"patchrelax": 1, "input": "a.usda", "frames": [3, 1]}"#, "START must not exceed END"),
+            (
+                r#"{"patchrelax": 1, "input": "a.usda", "prims": ["/A", "/B"], "restPrims": ["/RA", "/RB"],
+                    "settings": {"restTime": 1}}"#,
+                "cannot be combined with settings.restPrim, restTime",
+            ),
             (r#"{"patchrelax": 1, "input": "a.usda", "prims": "/A"}"#, "\"prims\" must be a list"),
         ];
         for (text, want) in cases {
