@@ -123,8 +123,22 @@ pub fn draw_text(image: &mut Image, x: i64, y: i64, text: &str, scale: u32, colo
     }
 }
 
-/// `text` cut to as many leading characters as fit in `max_width` pixels.
+/// `text` as it fits in `max_width` pixels: whole when it fits, else its start and its end joined by `...` (labels
+/// such as file names of one shot differ at the end, which cutting the tail lost), else as many leading characters
+/// as fit.
 pub(crate) fn fit_text(text: &str, scale: u32, max_width: u32) -> String {
+    if text_width(text, scale) <= max_width {
+        return text.to_owned();
+    }
+    let chars: Vec<char> = text.chars().collect();
+    for keep in (1..chars.len()).rev() {
+        let head = keep / 2;
+        let tail: String = chars[chars.len() - (keep - head)..].iter().collect();
+        let joined = format!("{}...{tail}", chars[..head].iter().collect::<String>());
+        if text_width(&joined, scale) <= max_width {
+            return joined;
+        }
+    }
     let mut out = String::new();
     for c in text.chars() {
         out.push(c);
@@ -134,4 +148,27 @@ pub(crate) fn fit_text(text: &str, scale: u32, max_width: u32) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_label_keeps_its_start_and_its_end() {
+        let labels = ["shot010_body_v012_relaxed_alpha_0.5.usda", "shot010_body_v012_relaxed_alpha_0.8.usda"];
+        let width = text_width("shot010_body_v012", 1);
+        let fitted: Vec<String> = labels.iter().map(|l| fit_text(l, 1, width)).collect();
+        for (f, l) in fitted.iter().zip(labels) {
+            assert!(
+                text_width(f, 1) <= width
+                    && f.contains("...")
+                    && f.starts_with("shot")
+                    && l.ends_with(&f[f.len() - 4..]),
+                "{f}"
+            );
+        }
+        assert_ne!(fitted[0], fitted[1], "the ends that tell the labels apart are kept");
+        assert_eq!(fit_text("short", 1, width), "short");
+    }
 }
