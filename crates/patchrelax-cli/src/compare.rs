@@ -3,6 +3,7 @@
 //! with matched iteration counts, prints one table per scenario, and optionally writes all tables as JSON and one
 //! side-by-side panel PNG per scenario (input | Laplacian | Delta Mush | Corrective Smooth | patchrelax, overview and
 //! close-up rows); `--doc DIR` writes `DIR/comparison.md` and its panels `DIR/img/*.png` (`scripts/gen-comparison`).
+//! Given a stage and `--prim`, it compares on that mesh instead (`compare_shot`).
 
 use crate::CliResult;
 use clap::{Args, ValueEnum};
@@ -19,6 +20,8 @@ Examples:
   patchrelax compare --size large --json compare.json --png panels/
   patchrelax compare --scenario clumping --scenario volume
   patchrelax compare --doc docs        # docs/comparison.md and docs/img/*.png (what scripts/gen-comparison runs)
+  # your own shot: the frame farthest from the rest, or every frame of --frames (at most 48), tables and panels
+  patchrelax compare shot.usdc --prim /World/Char/Geo/body --rest-prim /World/Char/Rest --frames 1012:1012 --png cmp/
 
 Scenarios: edge_flows (Fig. 1, modeling mode), clumping (Fig. 2), articulation (Fig. 3), volume (Fig. 4).
 Edge error and distances are measured against the scenario's ground truth when it has one, else its rest.
@@ -26,12 +29,28 @@ Each panel PNG is named after its scenario (DIR/clumping.png, ...): input | lapl
 smooth lw | patchrelax, a row framing every mesh and a close-up row of the scenario's region of interest (the
 elbow, the worst clump, the dense border); faces are coloured by the log2 ratio of their edge lengths to the rest.
 `corrective smooth lw` is Blender's Corrective Smooth with the length-weighted smooth type. --doc uses the large
-scenarios unless --size says otherwise; every sentence of the page is computed from the measured tables.";
+scenarios unless --size says otherwise; every sentence of the page is computed from the measured tables.
+With SHOT and --prim the mesh is compared as it is in the stage: the pose is its points at each frame, the rest
+is --rest-prim (else the rest its PatchRelaxAPI settings name), the method runs with its schema settings and the
+baselines with as many iterations; edge error is measured against the rest. Panels are named PRIMNAME_TIME.png.";
 
 /// Compare patchrelax with Laplacian, cotangent, Taubin, Delta Mush and Corrective Smooth on the talk's scenarios.
 #[derive(Args, Debug)]
 #[command(after_help = EXAMPLES)]
 pub struct CompareArgs {
+    /// A stage to compare on (with --prim) instead of the talk's scenarios.
+    #[arg(value_name = "SHOT", requires = "prim", conflicts_with_all = ["scenarios", "doc", "size"])]
+    pub shot: Option<PathBuf>,
+    /// The Mesh of SHOT to compare on.
+    #[arg(long, value_name = "PATH", requires = "shot")]
+    pub prim: Option<String>,
+    /// The rest of the mesh (default: the rest its PatchRelaxAPI settings name).
+    #[arg(long, value_name = "PATH", requires = "shot")]
+    pub rest_prim: Option<String>,
+    /// Compare every frame in this closed range (default: the frame farthest from the rest).
+    #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = crate::relax::parse_frames,
+          requires = "shot")]
+    pub frames: Option<(f64, f64)>,
     /// Mesh size: small (a few hundred points) or large (a few thousand); default small, large with --doc.
     #[arg(long, value_enum)]
     pub size: Option<SizeArg>,
@@ -79,8 +98,12 @@ pub fn select(size: Size, names: &[String]) -> CliResult<Vec<Scenario>> {
 pub fn run(args: CompareArgs) -> CliResult {
     let size_arg = args.size.unwrap_or(if args.doc.is_some() { SizeArg::Large } else { SizeArg::Small });
     let size = Size::from(size_arg);
-    let scenarios = select(size, &args.scenarios)?;
-    let mut dests = Destinations::new(&[]);
+    let scenarios = match (&args.shot, &args.prim) {
+        (Some(shot), Some(prim)) => crate::compare_shot::scenarios(shot, prim, args.rest_prim.as_deref(), args.frames)?,
+        _ => select(size, &args.scenarios)?,
+    };
+    let inputs: Vec<&std::path::Path> = args.shot.iter().map(PathBuf::as_path).collect();
+    let mut dests = Destinations::new(&inputs);
     if let Some(doc) = &args.doc {
         if doc.is_file() {
             return Err(format!("{}: --doc wants a folder, and this is a file", doc.display()));

@@ -8,6 +8,7 @@
 
 mod bench;
 mod compare;
+mod compare_shot;
 mod core_cmd;
 mod demo;
 mod farm;
@@ -42,6 +43,7 @@ Examples:
   patchrelax demo demo-out/
   patchrelax bench --vertices 100000 --frames 48
   patchrelax compare --json compare.json --png panels/
+  patchrelax compare shot.usdc --prim /World/Char/Geo/body --rest-prim /World/Char/Rest --png cmp/
   patchrelax render shot.usda --prim /World/cloth --frame 12 --rest-prim /World/clothRest -o cloth.png";
 
 #[derive(Subcommand, Debug)]

@@ -191,3 +191,56 @@ fn render_errors_name_the_culprit_and_leave_no_file() {
         assert_fails(&run(&args), &png, names, &[]);
     }
 }
+
+/// `compare SHOT --prim P --rest-prim R --frames A:B`: the method and the baselines on the user's own mesh, one table
+/// (and panel) per frame; the method's row is the core's result with the mesh's schema settings.
+#[test]
+fn compare_runs_the_baselines_on_a_mesh_of_the_users_shot() {
+    let dir = TempDir::new("compare-shot");
+    let src = write(&grid_scene(&[("iterations", Value::Int(7))]), &dir, "shot.usda");
+    let (json, png) = (dir.path("t.json"), dir.path("cmp"));
+    let stdout = ok(&[
+        "compare",
+        src.to_str().unwrap(),
+        "--prim",
+        "/Root/grid",
+        "--rest-prim",
+        "/Root/rest",
+        "--frames",
+        "2:3",
+        "--json",
+        json.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    for row in ["patchrelax", "laplacian", "taubin", "delta mush", "corrective smooth lw", "/Root/grid"] {
+        assert!(stdout.contains(row), "{row}: {stdout}");
+    }
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let tables = doc["tables"].as_array().unwrap();
+    assert_eq!(tables.iter().map(|t| t["scenario"].as_str().unwrap()).collect::<Vec<_>>(), ["grid_2", "grid_3"]);
+    let rest = grid_rest(5);
+    for (t, table) in [2u32, 3].iter().zip(tables) {
+        assert_eq!(table["iterations"], 7);
+        let row = |m: &str| table["rows"].as_array().unwrap().iter().find(|r| r["method"] == m).unwrap().clone();
+        // The method's row measures the core's own result on this frame.
+        let want = core(&rest, &grid_pose(&rest, *t), &patchrelax::Settings { iterations: 7, ..Default::default() });
+        let edge = |p: &[[f32; 3]]| {
+            let (counts, indices) = grid_topology(5);
+            let st = patchrelax::Stencils::from_polygons(&counts, &indices, p.len()).unwrap();
+            let widen = |q: &[[f32; 3]]| {
+                q.iter().map(|v| glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect::<Vec<_>>()
+            };
+            patchrelax::metrics::edge_length_error(&st, &widen(p), &widen(&rest)).unwrap().mean
+        };
+        let got = row("patchrelax")["edgeError"].as_f64().unwrap();
+        assert!((got - edge(&want)).abs() < 1e-6, "time {t}: {got} vs {}", edge(&want));
+        assert!(got < row("input")["edgeError"].as_f64().unwrap());
+        assert!(png.join(format!("grid_{t}.png")).is_file());
+    }
+    // Frames outside the samples, and --prim without a shot, are refused.
+    let out = run(&["compare", src.to_str().unwrap(), "--prim", "/Root/grid", "--frames", "7:9"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no points samples in --frames 7:9"));
+    assert_eq!(run(&["compare", "--prim", "/Root/grid"]).status.code(), Some(2));
+}
