@@ -74,6 +74,8 @@ SETTINGS = {
         "mask": [0.0 if v % 5 == 0 else 0.25 + 0.75 * (v % 3) / 2 for v in range(49)],
     },
     "smoothing": {"alpha": 0.0, "iterations": 30},
+    # The mask's meaning (blend is the default, "fit+mask+pin" above): the step meaning by keyword.
+    "step mask": {"iterations": 15, "mask_mode": "step", "mask": [0.0 if v % 7 == 0 else 0.5 for v in range(49)]},
     # Issue 12's options and issue 10's switches, reached by keyword and checked against the core.
     "options": {"acceleration": "nesterov", "max_face_turn": 60.0, "iterations": 30, "weld_seams": False},
     "shape": {"alpha": 0.0, "pass_band": 0.05, "layout_prefilter": 5, "iterations": 10, "divergence_guard": False},
@@ -84,6 +86,7 @@ CAMEL = {
     "pin_boundary": "pinBoundary",
     "rotation_mode": "rotationMode",
     "max_face_turn": "maxFaceTurn",
+    "mask_mode": "maskMode",
     "weld_seams": "weldSeams",
     "pass_band": "passBand",
     "layout_prefilter": "layoutPrefilter",

@@ -386,3 +386,53 @@ def test_opencue_job_file_runs_every_chunk_then_assembles(cli, anim, tmp_path):
     assert not top.exists()
     subprocess.run(layers["assemble"].findtext("cmd").split(), check=True, capture_output=True)
     assert_same(anim, single, top)
+
+
+def test_clips_declared_only_through_their_manifest_are_named(cli, tmp_path):
+    """A mesh whose `points` no layer of the stage declares, its values in value clips whose manifest declares it:
+    Pixar's USD reads the clips, openusd 0.6.0 reads nothing. Refused in one line naming the clips and the way out
+    (declare the attribute, or flatten) instead of "has no value"; the flattened stage relaxes."""
+    rest = grid_rest()
+    clip_paths = []
+    for k in (1, 2):
+        clip = Usd.Stage.CreateNew(str(tmp_path / f"clip{k}.usdc"))
+        attr = UsdGeom.Mesh.Define(clip, "/World/a").CreatePointsAttr()
+        attr.Set(vec3f(grid_pose(rest, k)), Usd.TimeCode(k))
+        clip.Save()
+        clip_paths.append(Sdf.AssetPath(f"./clip{k}.usdc"))
+    manifest = Sdf.Layer.CreateNew(str(tmp_path / "manifest.usda"))
+    spec = Sdf.CreatePrimInLayer(manifest, "/World/a")
+    spec.specifier = Sdf.SpecifierOver
+    Sdf.AttributeSpec(spec, "points", Sdf.ValueTypeNames.Point3fArray)
+    manifest.Save()
+    s = Usd.Stage.CreateNew(str(tmp_path / "shot.usda"))
+    set_layer_metadata(s, 1, 2)
+    UsdGeom.Xform.Define(s, "/World")
+    mesh = UsdGeom.Mesh.Define(s, "/World/a")
+    counts, indices = __import__("conftest").grid_topology()
+    mesh.CreateFaceVertexCountsAttr(counts)
+    mesh.CreateFaceVertexIndicesAttr(indices)
+    mesh.GetPrim().CreateAttribute("restPoints", Sdf.ValueTypeNames.Point3fArray).Set(vec3f(rest))
+    apply_patchrelax(mesh.GetPrim(), iterations=3, layout="restAttr", restAttr="restPoints")
+    clips = Usd.ClipsAPI(mesh.GetPrim())
+    clips.SetClipAssetPaths(clip_paths)
+    clips.SetClipPrimPath("/World/a")
+    clips.SetClipActive([(1, 0), (2, 1)])
+    clips.SetClipTimes([(1, 1), (2, 2)])
+    clips.SetClipManifestAssetPath(Sdf.AssetPath("./manifest.usda"))
+    s.Save()
+    del s
+    composed_stage = Usd.Stage.Open(str(tmp_path / "shot.usda"))
+    attr = composed_stage.GetPrimAtPath("/World/a").GetAttribute("points")
+    assert attr.GetTimeSamples() == [1.0, 2.0]  # Pixar's USD reads the clips
+    assert not composed_stage.GetRootLayer().GetAttributeAtPath("/World/a.points")
+    out = tmp_path / "o.usda"
+    r = cli.run("relax", tmp_path / "shot.usda", "-o", out)
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert r.returncode == 1 and len(lines) == 1, r.stderr
+    for words in ("/World/a.points", "declared only by the value clips authored on /World/a", "usdcat --flatten"):
+        assert words in lines[0], lines[0]
+    assert not out.exists()
+    flat = tmp_path / "flat.usda"
+    composed_stage.Export(str(flat))
+    cli.ok("relax", flat, "-o", out)

@@ -279,6 +279,28 @@ impl Input {
         Ok(())
     }
 
+    /// Why `attr` of `prim` reads no value when value clips are anchored on it (or an ancestor) and no layer of the
+    /// stage declares it: Pixar's USD then takes its values from the clips (the clips' manifest declares it), while
+    /// openusd 0.6.0 reads clip values only for attributes a layer of the stage declares. `None` otherwise.
+    fn clips_without_declaration(&self, prim: &usd::Prim, attr: &str) -> Option<String> {
+        let attr_path = prim.path().append_property(attr).ok()?;
+        let layers = self.stage.layer_stack();
+        let layer = |id: &String| self.stage.layer(id);
+        if layers.iter().filter_map(layer).any(|l| l.data().has_spec(&attr_path)) {
+            return None;
+        }
+        let (id, anchor) = layers.iter().find_map(|id| {
+            let data = layer(id)?;
+            prim.path().ancestors_below_root().find(|p| data.data().has_field(p, "clips")).map(|a| (id.clone(), a))
+        })?;
+        Some(format!(
+            "is declared only by the value clips authored on {anchor} in {id} (through their manifest): Pixar's USD \
+             reads it from the clips, openusd 0.6.0 (patchrelax's reader) only for an attribute a layer of the stage \
+             declares; declare it in that layer (e.g. `point3f[] {attr}` in the prim's over, as patchrelax's chunked \
+             output does), or flatten the stage first (usdcat --flatten)"
+        ))
+    }
+
     /// Read a point-like array (`point3f[]`, `float3[]`, `double3[]`, `half3[]`, …) at each of `times`, or at the
     /// default time when `times` is `None`.
     pub fn read_vec3(&self, prim: &usd::Prim, attr: &str, times: Option<&[f64]>) -> Result<Vec<Vec<[f32; 3]>>> {
@@ -297,8 +319,11 @@ impl Input {
             let value =
                 query.get_at::<Value>(time.map(usd::TimeCode::new)).map_err(|e| self.attr_err(path, attr, &e))?;
             let value = self.unhollow(query.attribute(), time, value)?.filter(|v| !v.is_value_block());
-            let value = value.ok_or_else(|| {
-                Error::attribute(&self.file, path, attr, format!("has no value at {}", crate::error::Time(time)))
+            let value = value.ok_or_else(|| match self.clips_without_declaration(prim, attr) {
+                Some(reason) => Error::attribute(&self.file, path, attr, reason),
+                None => {
+                    Error::attribute(&self.file, path, attr, format!("has no value at {}", crate::error::Time(time)))
+                }
             })?;
             vec3_array(value).map_err(|found| {
                 Error::attribute(&self.file, path, attr, format!("expected an array of 3-vectors, found {found}"))
