@@ -37,7 +37,8 @@ stages those must agree, else give --time. A relaxed layer written by `relax -o`
 covers 95% of the faces of every tile together. With several stages or a --label, --width/--height are the size of
 each tile, and the captions above and one legend below are added; a single unlabelled stage is exactly W x H. --focus PRIM frames the ball around PRIM's bounds (its points at the time, read from the
 first stage; --radius overrides the ball's radius); --focus X,Y,Z needs --radius. --zoom Z > 1 magnifies either
-framing.";
+framing: around the focus, else, with a rest, around the face whose edge lengths changed most (of any tile; the
+summary line names it), else around the middle of the meshes' bounds.";
 
 /// Smallest half-width of the automatic colour range (log2 units), so a nearly undeformed mesh is not drawn
 /// saturated.
@@ -82,7 +83,8 @@ pub struct RenderArgs {
     /// View direction: degrees above the horizon, -90 to 90 (default 20).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = parse_elevation)]
     pub elevation: Option<f64>,
-    /// Magnify the framed region Z times (Z > 0; 1 = fit).
+    /// Magnify the framed region Z times (Z > 0; 1 = fit): around --focus, else (with a rest) around the face of
+    /// largest edge-length change, else the middle of the bounds.
     #[arg(long, value_name = "Z", allow_hyphen_values = true, value_parser = parse_positive)]
     pub zoom: Option<f64>,
     /// Frame a region instead of the whole meshes: a prim with points (its bounds) or a point X,Y,Z (with --radius).
@@ -250,13 +252,28 @@ fn read_mesh(
 }
 
 /// The camera every tile shares: the focus region if one is given, else all meshes framed together; then zoomed.
-fn camera(args: &RenderArgs, drawn: &[Drawn], meshes: &[MeshRef]) -> CliResult<Camera> {
+/// Without --focus, a --zoom above 1 with a rest centres on the face of largest edge-length change (of any tile), not
+/// on the middle of the bounds (often empty space, or a part that did not change); the note says where.
+fn camera(args: &RenderArgs, drawn: &[Drawn], meshes: &[MeshRef]) -> CliResult<(Camera, Option<String>)> {
     let view = ViewDir::Orbit {
         azimuth_deg: args.azimuth.unwrap_or(AZIMUTH),
         elevation_deg: args.elevation.unwrap_or(ELEVATION),
     };
     let up = drawn[0].up;
+    let zoom = args.zoom.unwrap_or(1.0);
+    let mut note = None;
     let camera = match &args.focus {
+        None if zoom > 1.0 => {
+            let mut framed = Camera::frame_meshes_with(meshes, view, up);
+            if let Some((tile, face, center)) = largest_change(drawn, meshes) {
+                framed.center = center;
+                note = Some(format!(
+                    ", zoomed {zoom}x on the largest edge change (face {face} of {}, at {:.4}, {:.4}, {:.4})",
+                    drawn[tile].file, center[0], center[1], center[2]
+                ));
+            }
+            framed
+        }
         None => Camera::frame_meshes_with(meshes, view, up),
         Some(Focus::Point(c)) => {
             let r = args.radius.unwrap_or_else(|| usage("--focus X,Y,Z needs --radius R".to_owned()));
@@ -276,7 +293,30 @@ fn camera(args: &RenderArgs, drawn: &[Drawn], meshes: &[MeshRef]) -> CliResult<C
             Camera::focus(centre, r, view, up)
         }
     };
-    Ok(camera.zoomed(args.zoom.unwrap_or(1.0)))
+    Ok((camera.zoomed(zoom), note))
+}
+
+/// The tile, face and face centroid (in that tile's points) of the largest |log2 edge length / rest| over the tiles
+/// that have a rest; `None` without a rest.
+fn largest_change(drawn: &[Drawn], meshes: &[MeshRef]) -> Option<(usize, usize, [f64; 3])> {
+    let mut best: Option<(f64, usize, usize)> = None;
+    for (tile, (d, mesh)) in drawn.iter().zip(meshes).enumerate() {
+        let Some((rest, _)) = &d.rest else { continue };
+        for (face, v) in edge_length_log_ratio(mesh, rest).iter().enumerate().filter(|(_, v)| v.is_finite()) {
+            if best.is_none_or(|(b, _, _)| v.abs() > b) {
+                best = Some((v.abs(), tile, face));
+            }
+        }
+    }
+    let (_, tile, face) = best?;
+    let d = &drawn[tile];
+    let start: usize = d.counts[..face].iter().map(|&c| c as usize).sum();
+    let corners = &d.indices[start..start + d.counts[face] as usize];
+    let mut center = [0.0; 3];
+    for &v in corners {
+        (0..3).for_each(|k| center[k] += d.points[v as usize][k] / corners.len() as f64);
+    }
+    Some((tile, face, center))
 }
 
 pub fn run(args: RenderArgs) -> CliResult {
@@ -344,7 +384,7 @@ pub fn run(args: RenderArgs) -> CliResult {
     for (d, mesh) in drawn.iter().zip(&meshes) {
         mesh.validate().map_err(|e| format!("{}: {}: cannot draw at {}: {e}", d.file, d.prim, Time(d.time)))?;
     }
-    let camera = camera(&args, &drawn, &meshes)?;
+    let (camera, zoom_note) = camera(&args, &drawn, &meshes)?;
     let scalars: Vec<Option<Vec<f64>>> = drawn
         .iter()
         .zip(&meshes)
@@ -388,11 +428,12 @@ pub fn run(args: RenderArgs) -> CliResult {
     };
     let stages = if n > 1 { format!(" of {n} stages side by side") } else { String::new() };
     println!(
-        "rendered {} at {}{stages} ({} points, {} faces{coloured}) -> {} ({}x{})",
+        "rendered {} at {}{stages} ({} points, {} faces{coloured}{}) -> {} ({}x{})",
         d.prim,
         Time(d.time),
         d.points.len(),
         d.counts.len(),
+        zoom_note.unwrap_or_default(),
         args.output.display(),
         image.width,
         image.height

@@ -244,3 +244,30 @@ fn compare_runs_the_baselines_on_a_mesh_of_the_users_shot() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no points samples in --frames 7:9"));
     assert_eq!(run(&["compare", "--prim", "/Root/grid"]).status.code(), Some(2));
 }
+
+/// Without --focus, `--zoom` with a rest magnifies around the face whose edges changed most (what the colours show),
+/// not the middle of the bounds, and the summary line says which face.
+#[test]
+fn zoom_without_focus_centres_on_the_largest_edge_change() {
+    let dir = TempDir::new("zoom");
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    let png = dir.path("z.png");
+    let args = ["render", src.to_str().unwrap(), "--prim", "/Root/grid", "--time", "3", "--rest-prim", "/Root/rest"];
+    let stdout = ok(&[&args[..], &["--zoom", "3", "-o", png.to_str().unwrap()]].concat());
+    let (counts, indices) = grid_topology(5);
+    let rest: Vec<[f64; 3]> = grid_rest(5).iter().map(|p| p.map(f64::from)).collect();
+    let pose: Vec<[f64; 3]> = grid_pose(&grid_rest(5), 3).iter().map(|p| p.map(f64::from)).collect();
+    let mesh = patchrelax_render::MeshRef { points: &pose, face_vertex_counts: &counts, face_vertex_indices: &indices };
+    let ratios = patchrelax_render::edge_length_log_ratio(&mesh, &rest);
+    // The first face of the largest change, as the command picks it.
+    let face = (0..ratios.len()).fold(0, |best, f| if ratios[f].abs() > ratios[best].abs() { f } else { best });
+    let corners = &indices[4 * face..4 * face + 4];
+    let c: Vec<f64> = (0..3).map(|k| corners.iter().map(|&v| pose[v as usize][k]).sum::<f64>() / 4.0).collect();
+    let want = format!("zoomed 3x on the largest edge change (face {face} of ");
+    assert!(stdout.contains(&want), "{stdout}");
+    assert!(stdout.contains(&format!("at {:.4}, {:.4}, {:.4})", c[0], c[1], c[2])), "{stdout}");
+    // Without a rest there is no change to centre on: the bounds' middle, and no note.
+    let plain =
+        ok(&["render", src.to_str().unwrap(), "--prim", "/Root/grid", "--zoom", "3", "-o", png.to_str().unwrap()]);
+    assert!(!plain.contains("zoomed"), "{plain}");
+}
