@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 import pytest
-from conftest import Sdf, Usd, UsdGeom, apply_patchrelax, define_mesh, grid_pose, grid_rest, set_layer_metadata, vec3f
+from conftest import (Sdf, Usd, UsdGeom, apply_patchrelax, define_mesh, grid_pose, grid_rest, grid_topology,
+                      set_layer_metadata, vec3f)
 
 ATTRS = ("points", "extent", "normals")
 
@@ -388,28 +389,31 @@ def test_opencue_job_file_runs_every_chunk_then_assembles(cli, anim, tmp_path):
     assert_same(anim, single, top)
 
 
-def test_clips_declared_only_through_their_manifest_are_named(cli, tmp_path):
-    """A mesh whose `points` no layer of the stage declares, its values in value clips whose manifest declares it:
-    Pixar's USD reads the clips, openusd 0.6.0 reads nothing. Refused in one line naming the clips and the way out
-    (declare the attribute, or flatten) instead of "has no value"; the flattened stage relaxes."""
+def test_clips_declared_only_through_their_manifest_are_read(cli, tmp_path):
+    """A mesh whose `points` and `normals` no layer of the stage declares, their values in value clips whose
+    manifest declares them: Pixar's USD reads the clips (openusd 0.6.0 alone reads nothing: "has no value").
+    Relaxed like the flattened stage, bit for bit, normals recomputed, and the input is not modified."""
     rest = grid_rest()
     clip_paths = []
     for k in (1, 2):
         clip = Usd.Stage.CreateNew(str(tmp_path / f"clip{k}.usdc"))
-        attr = UsdGeom.Mesh.Define(clip, "/World/a").CreatePointsAttr()
-        attr.Set(vec3f(grid_pose(rest, k)), Usd.TimeCode(k))
+        clip_mesh = UsdGeom.Mesh.Define(clip, "/World/a")
+        clip_mesh.CreatePointsAttr().Set(vec3f(grid_pose(rest, k)), Usd.TimeCode(k))
+        clip_mesh.CreateNormalsAttr().Set([(0.0, 0.0, 1.0)] * 25, Usd.TimeCode(k))
         clip.Save()
         clip_paths.append(Sdf.AssetPath(f"./clip{k}.usdc"))
     manifest = Sdf.Layer.CreateNew(str(tmp_path / "manifest.usda"))
     spec = Sdf.CreatePrimInLayer(manifest, "/World/a")
     spec.specifier = Sdf.SpecifierOver
     Sdf.AttributeSpec(spec, "points", Sdf.ValueTypeNames.Point3fArray)
+    Sdf.AttributeSpec(spec, "normals", Sdf.ValueTypeNames.Normal3fArray)
     manifest.Save()
-    s = Usd.Stage.CreateNew(str(tmp_path / "shot.usda"))
+    shot = tmp_path / "shot.usda"
+    s = Usd.Stage.CreateNew(str(shot))
     set_layer_metadata(s, 1, 2)
     UsdGeom.Xform.Define(s, "/World")
     mesh = UsdGeom.Mesh.Define(s, "/World/a")
-    counts, indices = __import__("conftest").grid_topology()
+    counts, indices = grid_topology()
     mesh.CreateFaceVertexCountsAttr(counts)
     mesh.CreateFaceVertexIndicesAttr(indices)
     mesh.GetPrim().CreateAttribute("restPoints", Sdf.ValueTypeNames.Point3fArray).Set(vec3f(rest))
@@ -422,17 +426,24 @@ def test_clips_declared_only_through_their_manifest_are_named(cli, tmp_path):
     clips.SetClipManifestAssetPath(Sdf.AssetPath("./manifest.usda"))
     s.Save()
     del s
-    composed_stage = Usd.Stage.Open(str(tmp_path / "shot.usda"))
+    before = shot.read_bytes()
+    composed_stage = Usd.Stage.Open(str(shot))
     attr = composed_stage.GetPrimAtPath("/World/a").GetAttribute("points")
     assert attr.GetTimeSamples() == [1.0, 2.0]  # Pixar's USD reads the clips
     assert not composed_stage.GetRootLayer().GetAttributeAtPath("/World/a.points")
-    out = tmp_path / "o.usda"
-    r = cli.run("relax", tmp_path / "shot.usda", "-o", out)
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    assert r.returncode == 1 and len(lines) == 1, r.stderr
-    for words in ("/World/a.points", "declared only by the value clips authored on /World/a", "usdcat --flatten"):
-        assert words in lines[0], lines[0]
-    assert not out.exists()
+    assert "2 time samples: 1, 2" in cli.ok("info", shot).stdout
+    out, flat_out = tmp_path / "o.usda", tmp_path / "flat_o.usda"
+    cli.ok("relax", shot, "-o", out)
     flat = tmp_path / "flat.usda"
     composed_stage.Export(str(flat))
-    cli.ok("relax", flat, "-o", out)
+    cli.ok("relax", flat, "-o", flat_out)
+    got, want = Sdf.Layer.FindOrOpen(str(out)), Sdf.Layer.FindOrOpen(str(flat_out))
+    for name in ("points", "normals"):
+        path = Sdf.Path(f"/World/a.{name}")
+        assert got.ListTimeSamplesForPath(path) == want.ListTimeSamplesForPath(path) == [1.0, 2.0], name
+        for t in (1.0, 2.0):
+            np.testing.assert_array_equal(np.asarray(got.QueryTimeSample(path, t)),
+                                          np.asarray(want.QueryTimeSample(path, t)))
+    relaxed = np.asarray(got.QueryTimeSample(Sdf.Path("/World/a.points"), 2.0))
+    assert not np.array_equal(relaxed, np.asarray(grid_pose(rest, 2), np.float32))  # it did relax
+    assert shot.read_bytes() == before

@@ -52,6 +52,7 @@ fn info_contained(path: &Path) -> Result<StageInfo> {
 
 fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
     let prim = input.stage.prim(e.path.as_str());
+    input.declare_clip_points(&prim)?;
     let times = input.sample_times(&prim, "points")?;
     let first = times.first().map(std::slice::from_ref);
     let points =

@@ -194,6 +194,7 @@ impl Input {
                 ),
             ));
         }
+        self.declare_clip_points(&prim)?;
         Ok(prim)
     }
 
@@ -274,6 +275,31 @@ impl Input {
                         layers[samples]
                     ),
                 ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Declare `points` and `normals` of `prim` in the root layer, in memory only (no input file is ever written),
+    /// when value clips anchored on it (or an ancestor) provide them and no layer of the stage declares them (their
+    /// manifest does): Pixar's USD reads such clips, openusd 0.6.0 only for an attribute a layer declares. A
+    /// declaration holds no value, so the clips' samples are what is read, as in Pixar's USD; one under which the
+    /// clips give no samples is removed again (the stage then has no such attribute, as before).
+    pub fn declare_clip_points(&self, prim: &usd::Prim) -> Result<()> {
+        for (name, type_name) in [("points", "point3f[]"), ("normals", "normal3f[]")] {
+            if self.clips_without_declaration(prim, name).is_none() {
+                continue;
+            }
+            let path = prim.path().as_str();
+            let fail = |e: &dyn std::fmt::Display| {
+                self.attr_err(path, name, &format!("cannot declare it for its value clips: {e}"))
+            };
+            self.stage.set_edit_target(self.stage.edit_target_root()).map_err(|e| fail(&e))?;
+            let attr =
+                prim.create_attribute(name, type_name).and_then(|a| a.set_custom(false)).map_err(|e| fail(&e))?;
+            if attr.num_time_samples().map_err(|e| fail(&e))? == 0 {
+                let attr_path = prim.path().append_property(name).map_err(|e| fail(&e))?;
+                self.stage.remove_property(attr_path).map_err(|e| fail(&e))?;
             }
         }
         Ok(())
