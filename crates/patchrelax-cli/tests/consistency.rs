@@ -242,3 +242,26 @@ fn a_nan_in_the_inputs_custom_layer_data_does_not_block_a_usdc_output() {
     let text = std::fs::read_to_string(dir.path("o.usda")).unwrap();
     assert!(text.contains("double gain = nan"), "{text}");
 }
+
+#[test]
+fn a_preview_of_a_layer_without_a_time_range_gets_the_range_of_the_frames() {
+    let dir = TempDir::new("previewrange");
+    // The shot (with its range) sublayered by a small layer that only applies the schema, as a first shot does.
+    write(&grid_scene(&[]), &dir, "shot.usda");
+    let setup = dir.path("setup.usda");
+    std::fs::write(
+        &setup,
+        "#usda 1.0\n(\n    subLayers = [@./shot.usda@]\n)\n\nover \"Root\"\n{\n    over \"grid\"\n    {\n        \
+         uniform int patchRelax:iterations = 5\n    }\n}\n",
+    )
+    .unwrap();
+    let (out, preview) = (dir.path("o.usdc"), dir.path("view.usda"));
+    assert!(relax(&setup, &out, &["--preview", preview.to_str().unwrap()]).status.success());
+    let text = std::fs::read_to_string(&preview).unwrap();
+    assert!(text.contains("startTimeCode = 1") && text.contains("endTimeCode = 3"), "{text}");
+    // An authored range is kept as it is.
+    let src = write(&grid_scene(&[]), &dir, "in.usda");
+    assert!(relax(&src, &out, &["--preview", preview.to_str().unwrap(), "--frames", "2:3"]).status.success());
+    let text = std::fs::read_to_string(&preview).unwrap();
+    assert!(text.contains("startTimeCode = 1") && text.contains("endTimeCode = 3"), "{text}");
+}

@@ -160,7 +160,7 @@ fn run_contained(job: &Job, dests: atomic::Destinations, progress: &(dyn Fn(Prog
     };
     let t = Instant::now();
     if let Some(preview) = &job.preview {
-        staged.push(crate::preview::stage_preview(&meta, preview, &job.output, &job.input)?);
+        staged.push(crate::preview::stage_preview(&preview_metadata(&meta, &prims), preview, &job.output, &job.input)?);
     }
     timings.write = write_time + t.elapsed().as_secs_f64();
 
@@ -267,6 +267,20 @@ fn unchunked_layer(
     let data = write::build(meta, outputs, custom)?;
     timings.write = t.elapsed().as_secs_f64();
     Ok((data, prims, failed))
+}
+
+/// The preview's layer metadata: the input root layer's, and, when it authors no time range (a small layer that
+/// sublayers the shot and applies the schema), the range of the relaxed and copied samples, so usdview plays them.
+fn preview_metadata(meta: &LayerMetadata, prims: &[PrimReport]) -> LayerMetadata {
+    let mut out = meta.clone();
+    if meta.start_time_code.is_none() && meta.end_time_code.is_none() {
+        let times = prims.iter().flat_map(|p| p.frames.iter().flatten().chain(&p.copied_frames)).copied();
+        let (lo, hi) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| (lo.min(t), hi.max(t)));
+        if lo <= hi {
+            (out.start_time_code, out.end_time_code) = (Some(lo), Some(hi));
+        }
+    }
+    out
 }
 
 /// The distinct stage times relaxed over all prims (a default value counts as one frame): two meshes of a 24-frame
