@@ -128,6 +128,7 @@ std::string case_json(const Mesh& m, const patchrelax::Settings& s) {
            num(s.surface_blend, 17) + ",\"step\":" + num(s.step, 17) + ",\"pinBoundary\":" +
            (s.pin_boundary ? "true" : "false") + ",\"rotationMode\":\"" +
            (s.rotation_mode == patchrelax::RotationMode::Fit ? "fit" : "frames") + "\",\"mask\":" + mask +
+           ",\"maskMode\":\"" + (s.mask_mode == patchrelax::MaskMode::Step ? "step" : "blend") + "\"" +
            (s.literal ? ",\"anchor\":\"first\",\"surfaceMode\":\"lift\"" : "") + issue12_json(s) + "}}";
 }
 
@@ -201,6 +202,9 @@ int main(int argc, char** argv) {
     fit.step = 0.8;
     fit.pin_boundary = true;
     for (size_t v = 0; v < n; ++v) fit.mask.push_back(v % 5 == 0 ? 0.0 : 0.25 + 0.75 * static_cast<double>(v % 3) / 2);
+    // The mask's other meaning: it scales each step (the default blends the result).
+    patchrelax::Settings step_mask = fit;
+    step_mask.mask_mode = patchrelax::MaskMode::Step;
     patchrelax::Settings literal;
     literal.literal = true;
     literal.surface_blend = 0.5;
@@ -224,7 +228,8 @@ int main(int argc, char** argv) {
     // Frames → fit → frames → literal → …: the relaxer rebuilds its rest precompute whenever the settings it
     // depends on change (rotation mode, literal, boundary weights, layout prefilter).
     const std::vector<std::pair<std::string, patchrelax::Settings>> cases = {
-        {"defaults", defaults},       {"fit+mask+pin", fit},         {"defaults again", defaults},
+        {"defaults", defaults},       {"fit+mask+pin", fit},         {"fit+step mask+pin", step_mask},
+        {"defaults again", defaults},
         {"literal", literal},         {"nesterov+fold-free+switches", fold_free},
         {"pass band+prefilter", shape}, {"literal+curled+rotation smoothing", literal_curled},
         {"defaults after all", defaults}};
