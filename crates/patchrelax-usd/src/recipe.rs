@@ -385,7 +385,8 @@ mod tests {
         let text = r#"{"patchrelax": 1, "input": "../in/shot.usdc", "prims": ["/A", "/B"],
             "restPrims": ["/RA", "/RB"], "frames": [1001, 1010.5],
             "settings": {"iterations": 40, "alpha": 0.5, "surfaceBlend": 0.8, "step": 0.25, "pinBoundary": true,
-                         "rotationMode": "fit", "maskPrimvar": "primvars:m", "pinSubset": "lips", "envelope": 0.5,
+                         "rotationMode": "fit", "maskPrimvar": "primvars:m", "maskMode": "step", "pinSubset": "lips",
+                         "envelope": 0.5,
                          "tolerance": 1e-4, "literal": false, "acceleration": "nesterov",
                          "maxFaceTurn": 45, "passBand": 0.05, "layoutPrefilter": 3, "boundaryWeights": "mirrored",
                          "rotationSmoothing": false, "weldSeams": true, "divergenceGuard": false}}"#;
@@ -402,6 +403,7 @@ mod tests {
             (Some(Acceleration::Nesterov), Some(45.0), Some(0.05))
         );
         assert_eq!((o.layout_prefilter, o.boundary_weights), (Some(3), Some(BoundaryWeights::Mirrored)));
+        assert_eq!(o.mask_mode, Some(patchrelax::MaskMode::Step));
         assert_eq!((o.rotation_smoothing, o.weld_seams, o.divergence_guard), (Some(false), Some(true), Some(false)));
         assert_eq!((job.prims.len(), job.rest_prims.len(), job.frames), (2, 2, Some((1001.0, 1010.5))));
         let again = parse(Path::new("shots/r.patchrelax"), &text_of(&job)).unwrap();
