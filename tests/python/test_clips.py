@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 import pytest
-from conftest import Sdf, Usd, UsdGeom, apply_patchrelax, define_mesh, grid_pose, grid_rest, set_layer_metadata, vec3f
+from conftest import (Sdf, Usd, UsdGeom, apply_patchrelax, define_mesh, grid_pose, grid_rest, grid_topology,
+                      set_layer_metadata, vec3f)
 
 ATTRS = ("points", "extent", "normals")
 
@@ -386,3 +387,63 @@ def test_opencue_job_file_runs_every_chunk_then_assembles(cli, anim, tmp_path):
     assert not top.exists()
     subprocess.run(layers["assemble"].findtext("cmd").split(), check=True, capture_output=True)
     assert_same(anim, single, top)
+
+
+def test_clips_declared_only_through_their_manifest_are_read(cli, tmp_path):
+    """A mesh whose `points` and `normals` no layer of the stage declares, their values in value clips whose
+    manifest declares them: Pixar's USD reads the clips (openusd 0.6.0 alone reads nothing: "has no value").
+    Relaxed like the flattened stage, bit for bit, normals recomputed, and the input is not modified."""
+    rest = grid_rest()
+    clip_paths = []
+    for k in (1, 2):
+        clip = Usd.Stage.CreateNew(str(tmp_path / f"clip{k}.usdc"))
+        clip_mesh = UsdGeom.Mesh.Define(clip, "/World/a")
+        clip_mesh.CreatePointsAttr().Set(vec3f(grid_pose(rest, k)), Usd.TimeCode(k))
+        clip_mesh.CreateNormalsAttr().Set([(0.0, 0.0, 1.0)] * 25, Usd.TimeCode(k))
+        clip.Save()
+        clip_paths.append(Sdf.AssetPath(f"./clip{k}.usdc"))
+    manifest = Sdf.Layer.CreateNew(str(tmp_path / "manifest.usda"))
+    spec = Sdf.CreatePrimInLayer(manifest, "/World/a")
+    spec.specifier = Sdf.SpecifierOver
+    Sdf.AttributeSpec(spec, "points", Sdf.ValueTypeNames.Point3fArray)
+    Sdf.AttributeSpec(spec, "normals", Sdf.ValueTypeNames.Normal3fArray)
+    manifest.Save()
+    shot = tmp_path / "shot.usda"
+    s = Usd.Stage.CreateNew(str(shot))
+    set_layer_metadata(s, 1, 2)
+    UsdGeom.Xform.Define(s, "/World")
+    mesh = UsdGeom.Mesh.Define(s, "/World/a")
+    counts, indices = grid_topology()
+    mesh.CreateFaceVertexCountsAttr(counts)
+    mesh.CreateFaceVertexIndicesAttr(indices)
+    mesh.GetPrim().CreateAttribute("restPoints", Sdf.ValueTypeNames.Point3fArray).Set(vec3f(rest))
+    apply_patchrelax(mesh.GetPrim(), iterations=3, layout="restAttr", restAttr="restPoints")
+    clips = Usd.ClipsAPI(mesh.GetPrim())
+    clips.SetClipAssetPaths(clip_paths)
+    clips.SetClipPrimPath("/World/a")
+    clips.SetClipActive([(1, 0), (2, 1)])
+    clips.SetClipTimes([(1, 1), (2, 2)])
+    clips.SetClipManifestAssetPath(Sdf.AssetPath("./manifest.usda"))
+    s.Save()
+    del s
+    before = shot.read_bytes()
+    composed_stage = Usd.Stage.Open(str(shot))
+    attr = composed_stage.GetPrimAtPath("/World/a").GetAttribute("points")
+    assert attr.GetTimeSamples() == [1.0, 2.0]  # Pixar's USD reads the clips
+    assert not composed_stage.GetRootLayer().GetAttributeAtPath("/World/a.points")
+    assert "2 time samples: 1, 2" in cli.ok("info", shot).stdout
+    out, flat_out = tmp_path / "o.usda", tmp_path / "flat_o.usda"
+    cli.ok("relax", shot, "-o", out)
+    flat = tmp_path / "flat.usda"
+    composed_stage.Export(str(flat))
+    cli.ok("relax", flat, "-o", flat_out)
+    got, want = Sdf.Layer.FindOrOpen(str(out)), Sdf.Layer.FindOrOpen(str(flat_out))
+    for name in ("points", "normals"):
+        path = Sdf.Path(f"/World/a.{name}")
+        assert got.ListTimeSamplesForPath(path) == want.ListTimeSamplesForPath(path) == [1.0, 2.0], name
+        for t in (1.0, 2.0):
+            np.testing.assert_array_equal(np.asarray(got.QueryTimeSample(path, t)),
+                                          np.asarray(want.QueryTimeSample(path, t)))
+    relaxed = np.asarray(got.QueryTimeSample(Sdf.Path("/World/a.points"), 2.0))
+    assert not np.array_equal(relaxed, np.asarray(grid_pose(rest, 2), np.float32))  # it did relax
+    assert shot.read_bytes() == before

@@ -182,3 +182,22 @@ def test_envelope_samples_spelled_as_whole_numbers_interpolate(cli, tmp_path, ou
     frames = json.loads(report.read_text())["prims"][0]["stats"]
     assert [(f["time"], f["envelope"]) for f in frames] == [(t, attr.Get(t)) for t in (1.0, 2.0)]
     assert [f["envelope"] for f in frames] == [0.25, 0.5]
+
+
+@pytest.mark.parametrize("samples, time", [({1.0: float("nan"), 2.0: 0.5}, "time 1"),
+                                           ({1.0: 0.5, 2.0: float("nan")}, "time 2")])
+def test_nan_envelope_sample_names_its_time(cli, tmp_path, out_dir, samples, time):
+    # A crate file holds the NaN as a double (Pixar's text format spells it `nan`); the earliest sample is also
+    # the envelope's value outside the sampled frames, and was refused without a time.
+    src = settings_scene(tmp_path, iterations=3)
+
+    def envelope(prim):
+        attr = envelope_attr(prim)
+        for t, v in samples.items():
+            attr.Set(v, t)
+    author(src, envelope)
+    crate = tmp_path / "s.usdc"
+    assert Sdf.Layer.FindOrOpen(str(src)).Export(str(crate))
+    out = out_dir / "o.usda"
+    r = cli.run("relax", crate, "-o", out)
+    assert_fails(r, out, GRID, "patchRelax:envelope", "NaN", "outside [0, 1]", time)

@@ -17,7 +17,7 @@
 //! Only `input` is required (a path relative to the recipe's folder, or absolute): with nothing else the meshes
 //! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
 //! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
-//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
+//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `maskMode`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
 //! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, `rotationSmoothing`, `weldSeams`,
 //! `divergenceGuard`, `transfer`, `holdRigid`, and at most one rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
 //! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
@@ -78,11 +78,20 @@ pub fn parse(recipe: &Path, text: &str) -> Result<Job> {
         Some(J::Object(map)) => overrides(&Fields { recipe, prefix: "settings.", map })?,
         Some(v) => return Err(bad(recipe, format!("\"settings\" must be an object, got {v}"))),
     };
+    let rest_prims = fields.strings("restPrims")?;
+    // As on the command line (--rest-prim per --prim excludes --rest-time, ...): one rest source only, never dropped.
+    if !rest_prims.is_empty() && overrides.rest.is_some() {
+        return Err(bad(
+            recipe,
+            "\"restPrims\" gives each mesh's rest: it cannot be combined with settings.restPrim, restTime, restAttr \
+             or restCurrent",
+        ));
+    }
     Ok(Job {
         input,
         output: recipe.to_path_buf(),
         prims: fields.strings("prims")?,
-        rest_prims: fields.strings("restPrims")?,
+        rest_prims,
         overrides,
         frames,
         keep_going: fields.bool("keepGoing")?.unwrap_or(false),
@@ -161,6 +170,7 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     put("pinBoundary", o.pin_boundary.map(|v| json!(v)));
     put("rotationMode", o.rotation_mode.map(|m| json!(m.name())));
     put("maskPrimvar", o.mask_primvar.as_ref().map(|v| json!(v)));
+    put("maskMode", o.mask_mode.map(|m| json!(m.name())));
     put("pinSubset", o.pin_subset.as_ref().map(|v| json!(v)));
     put("envelope", o.envelope.map(|v| json!(v)));
     put("tolerance", o.tolerance.map(|v| json!(v)));
@@ -201,6 +211,7 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         "pinBoundary",
         "rotationMode",
         "maskPrimvar",
+        "maskMode",
         "pinSubset",
         "envelope",
         "tolerance",
@@ -247,6 +258,7 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         pin_boundary: f.bool("pinBoundary")?,
         rotation_mode: f.choice("rotationMode", "rotation mode")?,
         mask_primvar: f.string("maskPrimvar")?,
+        mask_mode: f.choice("maskMode", "mask mode")?,
         pin_subset: f.string("pinSubset")?,
         envelope: match f.number("envelope")? {
             Some(e) => Some(crate::schema::check_envelope(e).map(|()| e).map_err(|r| f.bad("envelope", r))?),
@@ -379,8 +391,9 @@ mod tests {
         let text = r#"{"patchrelax": 1, "input": "../in/shot.usdc", "prims": ["/A", "/B"],
             "restPrims": ["/RA", "/RB"], "frames": [1001, 1010.5],
             "settings": {"iterations": 40, "alpha": 0.5, "surfaceBlend": 0.8, "step": 0.25, "pinBoundary": true,
-                         "rotationMode": "fit", "maskPrimvar": "primvars:m", "pinSubset": "lips", "envelope": 0.5,
-                         "tolerance": 1e-4, "literal": false, "restTime": 1001, "acceleration": "nesterov",
+                         "rotationMode": "fit", "maskPrimvar": "primvars:m", "maskMode": "step", "pinSubset": "lips",
+                         "envelope": 0.5,
+                         "tolerance": 1e-4, "literal": false, "acceleration": "nesterov",
                          "maxFaceTurn": 45, "passBand": 0.05, "layoutPrefilter": 3, "boundaryWeights": "mirrored",
                          "rotationSmoothing": false, "weldSeams": true, "divergenceGuard": false}}"#;
         let job = parse_str(text).unwrap();
@@ -389,13 +402,14 @@ mod tests {
         assert_eq!((o.pin_boundary, o.rotation_mode, o.literal), (Some(true), Some(RotationMode::Fit), Some(false)));
         assert_eq!(
             (o.envelope, o.tolerance, o.rest.clone()),
-            (Some(0.5), Some(1e-4), Some(RestOverride::Time(1001.0)))
+            (Some(0.5), Some(1e-4), None) // restPrims is the rest: no other source with it
         );
         assert_eq!(
             (o.acceleration, o.max_face_turn, o.pass_band),
             (Some(Acceleration::Nesterov), Some(45.0), Some(0.05))
         );
         assert_eq!((o.layout_prefilter, o.boundary_weights), (Some(3), Some(BoundaryWeights::Mirrored)));
+        assert_eq!(o.mask_mode, Some(patchrelax::MaskMode::Step));
         assert_eq!((o.rotation_smoothing, o.weld_seams, o.divergence_guard), (Some(false), Some(true), Some(false)));
         assert_eq!((job.prims.len(), job.rest_prims.len(), job.frames), (2, 2, Some((1001.0, 1010.5))));
         let again = parse(Path::new("shots/r.patchrelax"), &text_of(&job)).unwrap();
@@ -440,6 +454,11 @@ mod tests {
             ),
             (r#"{"patchrelax": 1, "input": "a.usda", "settings": {"restTime": 1, "restAttr": "r"}}"#, "at most one"),
             (r#"{"patchrelax": 1, "input": "a.usda", "frames": [3, 1]}"#, "START must not exceed END"),
+            (
+                r#"{"patchrelax": 1, "input": "a.usda", "prims": ["/A", "/B"], "restPrims": ["/RA", "/RB"],
+                    "settings": {"restTime": 1}}"#,
+                "cannot be combined with settings.restPrim, restTime",
+            ),
             (r#"{"patchrelax": 1, "input": "a.usda", "prims": "/A"}"#, "\"prims\" must be a list"),
         ];
         for (text, want) in cases {

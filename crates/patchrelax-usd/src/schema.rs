@@ -22,6 +22,7 @@
 //! | `patchRelax:restAttr` | token | `primvars:rest` |
 //! | `patchRelax:maskPrimvar` | token | `""` (no mask) |
 //! | `patchRelax:pinSubset` | token | `""` (no pinned subset) |
+//! | `patchRelax:maskMode` | token `blend`/`step` | `blend` (output = input + mask · (relaxed − input)) |
 //! | `patchRelax:tolerance` | double | 0.001 (0 = off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 //! | `patchRelax:acceleration` | token `off`/`nesterov` | `off` |
@@ -46,7 +47,7 @@ use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
-use patchrelax::{Acceleration, BoundaryWeights, Named, RotationMode, Transfer};
+use patchrelax::{Acceleration, BoundaryWeights, MaskMode, Named, RotationMode, Transfer};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
 pub const IDENTITY_LAYOUT: &str = "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so \
@@ -100,6 +101,8 @@ pub struct PrimSettings {
     pub rest_attr: String,
     /// Empty: no mask.
     pub mask_primvar: String,
+    /// `patchRelax:maskMode` / `--mask-mode`: what the mask means (the core's `Settings::mask_mode`, default blend).
+    pub mask_mode: MaskMode,
     /// `patchRelax:pinSubset` / `--pin-subset`: name of a `GeomSubset` child of the mesh whose vertices (a `point`
     /// subset) or whose faces' vertices (a `face` subset) never move; empty: none.
     pub pin_subset: String,
@@ -160,6 +163,7 @@ impl Default for PrimSettings {
             rest_time: None,
             rest_attr: "primvars:rest".to_owned(),
             mask_primvar: String::new(),
+            mask_mode: MaskMode::Blend,
             pin_subset: String::new(),
             envelope: 1.0,
             tolerance: patchrelax::settings::DEFAULT_TOLERANCE,
@@ -201,6 +205,7 @@ pub struct Overrides {
     pub pin_boundary: Option<bool>,
     pub rotation_mode: Option<RotationMode>,
     pub mask_primvar: Option<String>,
+    pub mask_mode: Option<MaskMode>,
     pub pin_subset: Option<String>,
     /// `--envelope E`: one envelope for every frame (the authored one, even time-sampled, is not read).
     pub envelope: Option<f64>,
@@ -287,14 +292,28 @@ impl PrimSettings {
         {
             s.mask_primvar = v;
         }
+        if o.mask_mode.is_none()
+            && let Some(v) = reader.token("maskMode")?
+        {
+            s.mask_mode = reader.named("maskMode", "mask mode", &v)?;
+        }
         if o.pin_subset.is_none()
             && let Some(v) = reader.token("pinSubset")?
         {
             s.pin_subset = v;
         }
         if o.envelope.is_none()
-            && let Some(v) = reader.double("envelope")?
+            && let Some(v) = reader.value("envelope")?.map(|v| reader.as_number("envelope", v)).transpose()?
         {
+            // A value outside [0, 1] taken from the earliest sample (no default) is named with its time.
+            if let Err(reason) = check_envelope(v) {
+                let attr = prim.attribute("patchRelax:envelope");
+                let from_default = attr.get::<Value>().ok().flatten().is_some_and(|d| !d.is_value_block());
+                let first = attr.time_sample_times().ok().and_then(|t| t.first().copied());
+                if let (false, Some(t)) = (from_default, first) {
+                    return Err(reader.bad("envelope", format!("{reason} at time {t} (its earliest sample)")));
+                }
+            }
             s.envelope = v;
         }
         if o.tolerance.is_none()
@@ -402,6 +421,9 @@ impl PrimSettings {
         if let Some(v) = &o.mask_primvar {
             self.mask_primvar = v.clone();
         }
+        if let Some(v) = o.mask_mode {
+            self.mask_mode = v;
+        }
         if let Some(v) = &o.pin_subset {
             self.pin_subset = v.clone();
         }
@@ -494,6 +516,7 @@ impl PrimSettings {
             acceleration: self.acceleration,
             max_face_turn: self.max_face_turn,
             pass_band: self.pass_band,
+            mask_mode: self.mask_mode,
             rotation_smoothing: self.rotation_smoothing.unwrap_or(base.rotation_smoothing),
             weld_seams: self.weld_seams.unwrap_or(base.weld_seams),
             divergence_guard: self.divergence_guard.unwrap_or(base.divergence_guard),
@@ -543,7 +566,8 @@ pub fn envelopes(
     // The sample at stage time `at` as a double (`None`: blocked).
     let sample = |at: f64| -> Result<Option<f64>> {
         let value = query.get_at::<Value>(usd::TimeCode::new(at)).map_err(|e| input.attr_err(path, name, &e))?;
-        value.filter(|v| !v.is_value_block()).map(|v| reader.as_double("envelope", v)).transpose()
+        // NaN passes here, so the range check below names its time.
+        value.filter(|v| !v.is_value_block()).map(|v| reader.as_number("envelope", v)).transpose()
     };
     times
         .iter()
@@ -634,6 +658,15 @@ impl Reader<'_> {
     }
 
     fn as_double(&self, name: &str, v: Value) -> Result<f64> {
+        let d = self.as_number(name, v)?;
+        if !d.is_finite() {
+            return Err(self.bad(name, format!("{d} is not finite")));
+        }
+        Ok(d)
+    }
+
+    /// A number of any numeric type, as a double (NaN and infinities included).
+    fn as_number(&self, name: &str, v: Value) -> Result<f64> {
         let d = match v {
             Value::Double(d) => d,
             Value::Float(f) => f as f64,
@@ -643,9 +676,6 @@ impl Reader<'_> {
             Value::TimeCode(t) => t.value(),
             other => return Err(self.bad(name, format!("expected a double, found {}", type_of(&other)))),
         };
-        if !d.is_finite() {
-            return Err(self.bad(name, format!("{d} is not finite")));
-        }
         Ok(d)
     }
 

@@ -75,7 +75,7 @@ pub use points::Point;
 pub use relax::{Stats, has_block_kernels, relax};
 pub use rest::Rest;
 pub use settings::{
-    Acceleration, Anchor, Attachment, BoundaryWeights, Named, RestSettings, RotationMode, Settings, SurfaceMode,
-    Transfer,
+    Acceleration, Anchor, Attachment, BoundaryWeights, MaskMode, Named, RestSettings, RotationMode, Settings,
+    SurfaceMode, Transfer,
 };
 pub use stencil::Stencils;

@@ -31,7 +31,7 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
     settings.validate(stencils.len())?;
     let mut x = check_points("pose", points, stencils.len())?;
     let held = crate::hold::with_hold(stencils, rest, &x, settings);
-    let stats = relax_points(stencils, rest, &mut x, held.as_ref().unwrap_or(settings));
+    let stats = crate::relax::relax_masked(stencils, rest, &mut x, held.as_ref().unwrap_or(settings), relax_points);
     write_points(points, &x);
     Ok(stats)
 }
