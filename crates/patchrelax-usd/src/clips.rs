@@ -142,6 +142,9 @@ struct AttrDecl {
 pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result<Vec<Staged>> {
     let rel = format!("./{}", folder_name(plan));
     let mut decls: Vec<Option<Vec<AttrDecl>>> = vec![None; plan.prims.len()];
+    // Skinned meshes: their clips block `skel:skeleton`, which clips cannot carry (only attribute values), so the
+    // top layer authors the block.
+    let mut unbind = vec![false; plan.prims.len()];
     let mut first_meta = None;
     for (k, chunk) in plan.chunks.iter().enumerate() {
         let path = folder.join(&chunk.file);
@@ -164,6 +167,8 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
                 }
                 let p = clip.prim(&prim.path).map_err(|e| Error::Usage(format!("{e}")))?;
                 let found = prim_decls(&clip, &p)?;
+                let rel = p.relationship(crate::skel::SKELETON_REL);
+                unbind[i] |= rel.has_authored_targets().map_err(|e| clip.attr_err(&prim.path, "skel:skeleton", &e))?;
                 for d in found.iter().filter(|d| !d.blocked) {
                     let got = clip.sample_times(&p, &d.name)?;
                     if got != expected {
@@ -200,7 +205,7 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
     top.set_field(&sdf::Path::abs_root(), FieldKey::CustomLayerData.as_str(), custom);
     let mut manifest = new_layer(&LayerMetadata::default());
     let manifest_path = format!("{rel}/{}", manifest_name(&plan.output));
-    for (prim, decls) in plan.prims.iter().zip(&decls) {
+    for ((prim, decls), &unbind) in plan.prims.iter().zip(&decls).zip(&unbind) {
         let decls = decls.as_deref().unwrap_or_default();
         let mut assets = Vec::new();
         let mut active = Vec::new();
@@ -218,6 +223,9 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
             ("manifestAssetPath".to_owned(), Value::AssetPath(sdf::AssetPath::new(manifest_path.clone()))),
         ]);
         let spec = over(&mut top, &prim.path)?;
+        if unbind {
+            write::unbind_skeleton(&mut top, &spec)?;
+        }
         top.set_field(&spec, FieldKey::Clips.as_str(), write::dictionary([("default".to_owned(), clip_set)]));
         over(&mut manifest, &prim.path)?;
         for d in decls {

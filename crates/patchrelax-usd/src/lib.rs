@@ -9,6 +9,7 @@
 //! | [`read`] | opening the stage, finding meshes, topology, composed `points` per time sample |
 //! | [`samples`] | reading `points` one time sample at a time from large crate layers read hollow |
 //! | [`schema`] | `PatchRelaxAPI` settings with the schema's fallbacks, command-line overrides |
+//! | [`skel`] | UsdSkel input: a skinned mesh's posed points per animation sample, its rigid prior from the weights |
 //! | [`layout`] | the rest layout: rest prim, rest time, rest attribute, current frame; the mask primvar |
 //! | [`derived`] | `extent` and normals recomputed from the relaxed points |
 //! | [`write`] | the output layer |
@@ -41,6 +42,7 @@ pub mod report;
 pub mod samples;
 pub mod scene;
 pub mod schema;
+pub mod skel;
 pub mod write;
 
 /// The openusd version this crate is built on, for callers authoring their own scenes.

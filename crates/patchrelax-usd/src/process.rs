@@ -20,8 +20,9 @@ use crate::derived::{self, Interpolation, SmoothingGroups};
 use crate::error::{Error, Result};
 use crate::layout::{self, Rest};
 use crate::read::{self, Input, LayerMetadata};
-use crate::report::{FrameStats, PrimFailure, PrimReport, PrimTimings, Report, Timings, Totals};
+use crate::report::{FrameStats, PrimFailure, PrimReport, PrimTimings, Report, SkinnedReport, Timings, Totals};
 use crate::schema::{self, Overrides, PrimSettings, RestOverride};
+use crate::skel::Skinned;
 use crate::write::{self, NormalsOutput, PrimOutput};
 use openusd::sdf::{self, Value};
 use openusd::usd;
@@ -232,7 +233,7 @@ fn unchunked_layer(
         (true, Some((a, b))) => {
             let mut windows = Vec::new();
             for path in targets {
-                let times = input.sample_times(&input.mesh(path)?, "points")?;
+                let times = pose_times(input, path)?;
                 windows.push(Some(clips::clip_times(&times, a, b)).filter(|w| !w.is_empty()));
             }
             if windows.iter().all(Option::is_none) {
@@ -338,7 +339,7 @@ fn relax_targets(
 fn plan(input: &Input, targets: &[String], job: &Job, n: usize) -> Result<clips::ClipPlan> {
     let mut prims = Vec::with_capacity(targets.len());
     for path in targets {
-        let times = input.sample_times(&input.mesh(path)?, "points")?;
+        let times = pose_times(input, path)?;
         prims.push(clips::PlanPrim { path: path.clone(), times });
     }
     let mut plan = clips::ClipPlan::new(&job.input, &job.output, n, prims)?;
@@ -536,10 +537,19 @@ fn relax_prim(
         copied_frames: relaxed.copied,
         stats: relaxed.stats,
         normals: mesh.normals.iter().map(AuthoredNormals::describe).collect(),
+        skinned: mesh.skinned.as_ref().map(|s| SkinnedReport {
+            skel_root: s.skel_root.clone(),
+            skeleton: s.skeleton.clone(),
+            animation: s.animation.clone(),
+            normalised_weights: s.normalised,
+            rigid_vertices: mesh.rigid_prior.as_deref().unwrap_or_default().iter().filter(|&&p| p >= 1.0).count(),
+        }),
         settings: mesh.settings,
         timings,
     };
-    let output = PrimOutput { path: path.to_owned(), times: mesh.times, points: mesh.poses, extents, normals };
+    let unbind_skeleton = mesh.skinned.is_some();
+    let output =
+        PrimOutput { path: path.to_owned(), times: mesh.times, points: mesh.poses, extents, normals, unbind_skeleton };
     Ok((output, report))
 }
 
@@ -562,6 +572,13 @@ struct MeshInput {
     /// The envelope of each pose: output = input + envelope · (relaxed − input).
     envelopes: Vec<f64>,
     normals: Vec<AuthoredNormals>,
+    /// The UsdSkel skinning when the mesh is skinned (`poses` are then its skinned points, see [`crate::skel`]).
+    skinned: Option<Skinned>,
+    /// For a skinned mesh, the per-vertex rigid prior from its skin weights (one entry per point: the largest
+    /// normalised joint weight, 1.0 for a vertex fully weighted to one joint, lower in blend zones, 0.5 halfway
+    /// between two joints); `None` for other meshes. Not used by the core yet: it is the input of the core's
+    /// rigidity measure, to be handed to it with the other per-run core data.
+    rigid_prior: Option<Vec<f64>>,
 }
 
 /// An authored normals attribute and, for `faceVarying`/`uniform` values that fit the topology, the smoothing
@@ -605,18 +622,31 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides, window
     settings.apply(overrides);
     settings.check(file, path)?;
     let topo = input.topology(&prim)?;
+    let skinned = Skinned::read(input, &prim)?;
     let (times, selected) = match window {
         Some(w) => (Some(w.to_vec()), vec![true; w.len()]),
         None => {
-            let all_times = input.sample_times(&prim, "points")?;
+            let all_times = match &skinned {
+                Some(s) => s.times.clone().unwrap_or_default(),
+                None => input.sample_times(&prim, "points")?,
+            };
             let times = (!all_times.is_empty()).then_some(all_times);
             let selected = select_frames(file, path, times.as_deref(), job.frames)?;
             (times, selected)
         }
     };
-    let poses = input.read_vec3(&prim, "points", times.as_deref())?;
+    let poses = match &skinned {
+        Some(s) => match times.as_deref() {
+            Some(ts) => ts.iter().map(|&t| s.pose(input, Some(t))).collect::<Result<Vec<_>>>()?,
+            None => vec![s.pose(input, None)?],
+        },
+        None => input.read_vec3(&prim, "points", times.as_deref())?,
+    };
     let point_count = poses[0].len();
-    let rest = layout::resolve(input, &prim, &topo, point_count, &settings)?;
+    let rest = match skinned.as_ref().and_then(|s| skinned_rest(input, path, s, &settings).transpose()) {
+        Some(rest) => rest?,
+        None => layout::resolve(input, &prim, &topo, point_count, &settings)?,
+    };
     let mut core = settings.core();
     let mut frame_masks = Vec::new();
     if !settings.mask_primvar.is_empty() {
@@ -646,7 +676,51 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides, window
     let envelopes = schema::envelopes(input, &prim, &settings, overrides.envelope.is_some(), times.as_deref())?;
     let normals = authored_normals(input, &prim, &topo)?;
     let rest_settings = settings.rest();
-    Ok(MeshInput { settings, topo, times, selected, poses, rest, core, rest_settings, frame_masks, envelopes, normals })
+    let rigid_prior = skinned.as_ref().map(|s| s.rigid_prior.clone());
+    Ok(MeshInput {
+        settings,
+        topo,
+        times,
+        selected,
+        poses,
+        rest,
+        core,
+        rest_settings,
+        frame_masks,
+        envelopes,
+        normals,
+        skinned,
+        rigid_prior,
+    })
+}
+
+/// The rest of a skinned mesh where it differs from [`layout::resolve`]'s: with no rest prim (the default layout
+/// `restPrim` unset) the bind pose, the mesh's own `points`; with layout `restTime` the skinned pose at that time
+/// (unauthored: the animation's first sample). `None`: as for any mesh.
+fn skinned_rest(input: &Input, path: &str, skinned: &Skinned, settings: &PrimSettings) -> Result<Option<Rest>> {
+    Ok(match settings.layout {
+        schema::Layout::RestPrim if settings.rest_prim.is_none() => Some(Rest::Fixed {
+            points: skinned.bind.clone(),
+            source: format!("{path}.points (the bind pose of the skinned mesh)"),
+        }),
+        schema::Layout::RestTime => {
+            let time = settings.rest_time.or_else(|| skinned.times.as_ref().and_then(|t| t.first().copied()));
+            Some(Rest::Fixed {
+                points: skinned.pose(input, time)?,
+                source: format!("{path} skinned by {} at {}", skinned.animation, crate::error::Time(time)),
+            })
+        }
+        _ => None,
+    })
+}
+
+/// The stage times a mesh is posed at: its animation's samples when UsdSkel skins it, else its `points` samples.
+fn pose_times(input: &Input, path: &str) -> Result<Vec<f64>> {
+    let prim = input.mesh(path)?;
+    match Skinned::read(input, &prim)? {
+        Some(s) => Ok(s.times.unwrap_or_default()),
+        None => input.sample_times(&prim, "points"),
+    }
 }
 
 /// Which samples `--frames START:END` selects (all without it; the single default value when there are no samples);

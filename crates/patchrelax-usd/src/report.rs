@@ -46,7 +46,23 @@ pub struct PrimReport {
     pub stats: Vec<FrameStats>,
     /// Authored normals attributes that were recomputed or blocked.
     pub normals: Vec<String>,
+    /// For a mesh skinned by UsdSkel: where its poses came from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skinned: Option<SkinnedReport>,
     pub timings: PrimTimings,
+}
+
+/// The UsdSkel binding of a skinned mesh ([`crate::skel`]).
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SkinnedReport {
+    pub skel_root: String,
+    pub skeleton: String,
+    pub animation: String,
+    /// Vertices whose joint weights did not sum to 1 and were normalised.
+    pub normalised_weights: usize,
+    /// Vertices fully weighted to one joint (rigid prior 1).
+    pub rigid_vertices: usize,
 }
 
 /// A mesh that could not be relaxed, and why (the one-line error).

@@ -35,6 +35,9 @@ pub struct PrimOutput {
     pub extents: Vec<[[f32; 3]; 2]>,
     /// Recomputed (or blocked) normals attributes.
     pub normals: Vec<NormalsOutput>,
+    /// The input is skinned by UsdSkel ([`crate::skel`]): author `rel skel:skeleton = None` so that consumers show
+    /// these points instead of skinning them again.
+    pub unbind_skeleton: bool,
 }
 
 /// One authored normals attribute to overwrite.
@@ -126,6 +129,9 @@ fn authoring(path: &str, e: impl std::fmt::Display) -> Error {
 fn author_prim(data: &mut sdf::Data, prim: PrimOutput) -> Result<()> {
     let path = sdf::Path::new(&prim.path).map_err(|e| authoring(&prim.path, e))?;
     sdf::PrimSpec::over(data, path.clone()).map_err(|e| authoring(&prim.path, e))?;
+    if prim.unbind_skeleton {
+        unbind_skeleton(data, &path)?;
+    }
     let times = prim.times;
     let to_value = |v: Vec<[f32; 3]>| Value::Vec3fVec(v.into_iter().map(gf::Vec3f::from).collect());
     author_attr(data, &path, "points", "point3f[]", None, times.as_deref(), prim.points.into_iter().map(to_value))?;
@@ -144,6 +150,17 @@ fn author_prim(data: &mut sdf::Data, prim: PrimOutput) -> Result<()> {
             author_attr(data, &path, &name, "int[]", None, None, std::iter::once(Value::ValueBlock))?;
         }
     }
+    Ok(())
+}
+
+/// Author `rel skel:skeleton = None` (an explicit empty target list) on `prim`: Pixar's `UsdSkelCache` (hence
+/// Hydra and `UsdSkel.BakeSkinning`) then no longer binds the mesh to a skeleton, while the rest of its `SkelRoot`
+/// stays skinned.
+pub(crate) fn unbind_skeleton(data: &mut sdf::Data, prim: &sdf::Path) -> Result<()> {
+    let path = prim.append_property(crate::skel::SKELETON_REL).map_err(|e| authoring(prim.as_str(), e))?;
+    sdf::RelationshipSpecMut::new(data, path.clone(), sdf::Variability::Varying, false)
+        .map_err(|e| authoring(path.as_str(), e))?
+        .set_target_paths(std::iter::empty());
     Ok(())
 }
 
@@ -306,11 +323,13 @@ mod tests {
             points: vec![vec![[0.0, 0.0, 0.0]], vec![[1.0, 0.0, 0.0]]],
             extents: vec![[[0.0; 3], [0.0; 3]], [[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]],
             normals: vec![],
+            unbind_skeleton: true,
         };
         let data = build(&meta, vec![prim], dictionary([])).unwrap();
         let text = openusd::usda::TextWriter::write_to_string(&data).unwrap();
         assert!(text.contains("upAxis = \"Y\"") && text.contains("timeCodesPerSecond = 30"), "{text}");
         assert!(text.contains("over \"A\"") && text.contains("over \"m\"") && !text.contains("def "), "{text}");
         assert!(text.contains("points.timeSamples") && text.contains("extent.timeSamples"), "{text}");
+        assert!(text.contains("rel skel:skeleton = None"), "{text}");
     }
 }
