@@ -53,3 +53,152 @@ def test_envelope_zero_gives_the_baked_skinning(cli, shot, tmp_path):
         assert sorted(got) == sa.stage_times()
         for t in sa.stage_times():
             np.testing.assert_array_equal(got[t], baked[m][t], err_msg=f"{m} at {t}")
+
+
+def bindings(stage):
+    """{mesh: skeleton} of every mesh UsdSkel.Cache skins on the stage."""
+    cache = UsdSkel.Cache()
+    out = {}
+    for prim in stage.Traverse():
+        if prim.IsA(UsdSkel.Root):
+            root = UsdSkel.Root(prim)
+            cache.Populate(root, Usd.PrimDefaultPredicate)
+            for b in cache.ComputeSkelBindings(root, Usd.PrimDefaultPredicate):
+                for q in b.GetSkinningTargets():
+                    out[str(q.GetPrim().GetPath())] = str(b.GetSkeleton().GetPrim().GetPath())
+    return out
+
+
+def file_digests(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.mark.parametrize("ext", ["usda", "usdc"])
+def test_the_composed_stage_shows_the_relaxed_points_not_skinned_again(cli, shot, out_dir, ext):
+    """The preview composes the relaxed layer over the shot: pxr's UsdSkel.Cache no longer skins the relaxed mesh
+    (its skel:skeleton is blocked), the composed points are the relaxed ones at every frame, BakeSkinning of the
+    preview leaves them alone, the mesh that was not relaxed stays skinned, and the inputs are untouched."""
+    before = file_digests(shot.parent)
+    out, preview, report = out_dir / f"arm.{ext}", out_dir / "preview.usda", out_dir / "r.json"
+    layer = relax(cli, shot, out, "--prim", ARM, "--iterations", "10", "--preview", preview, "--report", report)
+    assert file_digests(shot.parent) == before
+    rel = layer.GetRelationshipAtPath(ARM + ".skel:skeleton")
+    assert rel is not None and rel.targetPathList.isExplicit and list(rel.targetPathList.explicitItems) == []
+    assert bindings(Usd.Stage.Open(str(shot))) == {ARM: "/Shot/Limb/Skel", FORE: "/Shot/Limb/Skel"}
+    stage = Usd.Stage.Open(str(preview))
+    assert bindings(stage) == {FORE: "/Shot/Limb/Skel"}
+    relaxed = {t: as_np(v) for t, v in out_samples(layer, ARM).items()}
+    baked = sa.baked_points(shot, MESHES)
+    arm = UsdGeom.Mesh(stage.GetPrimAtPath(ARM))
+    moved = 0.0
+    for t in sa.stage_times():
+        np.testing.assert_array_equal(as_np(arm.GetPointsAttr().Get(t)), relaxed[t])
+        moved = max(moved, np.abs(relaxed[t] - baked[ARM][t]).max())
+        assert np.abs(relaxed[t] - baked[ARM][t]).max() < 0.2  # relaxed, not thrown elsewhere
+    assert moved > 1e-3  # and really relaxed
+    # A consumer that bakes the preview's skinning skins Fore and leaves the relaxed arm as it is.
+    rebaked = sa.baked_points(preview, MESHES)
+    for t in sa.stage_times():
+        np.testing.assert_array_equal(rebaked[ARM][t], relaxed[t])
+        np.testing.assert_array_equal(rebaked[FORE][t], baked[FORE][t])
+    rep = json.loads(report.read_text())["prims"][0]
+    assert rep["skinned"]["skeleton"] == "/Shot/Limb/Skel" and rep["skinned"]["animation"] == "/Shot/Limb/Anim"
+    assert "bind pose" in rep["rest"]
+    assert 0 < rep["skinned"]["rigidVertices"] < rep["points"]
+
+
+def test_a_relaxed_preview_is_not_skinned_again_when_relaxed_again(cli, shot, out_dir):
+    """Relaxing the preview of a skinned run reads the relaxed points (the mesh is no longer bound)."""
+    out, preview = out_dir / "a.usda", out_dir / "p.usda"
+    first = relax(cli, shot, out, "--prim", ARM, "--iterations", "5", "--preview", preview)
+    again = relax(cli, preview, out_dir / "b.usda", "--prim", ARM, "--envelope", "0", "--rest-time", "102")
+    a = {t: as_np(v) for t, v in out_samples(first, ARM).items()}
+    b = {t: as_np(v) for t, v in out_samples(again, ARM).items()}
+    assert sorted(a) == sorted(b)
+    for t in a:
+        np.testing.assert_array_equal(a[t], b[t])
+
+
+def edit_limb(shot, fn):
+    """Author `fn(stage)` into the limb asset (the layer the shot references)."""
+    stage = Usd.Stage.Open(str(shot.parent / "limb.usda"))
+    fn(stage)
+    stage.Save()
+
+
+def arm_binding(stage):
+    return UsdSkel.BindingAPI(stage.GetPrimAtPath("/Limb/Arm"))
+
+
+def test_weights_not_summing_to_one_are_normalised_as_usdskel_does(cli, tmp_path, out_dir):
+    """Weights scaled off 1 are normalised (UsdSkel.NormalizeWeights): the skinned input equals BakeSkinning of
+    the same asset with pxr-normalised weights; the report counts the vertices. (BakeSkinning of the raw weights
+    skins them as authored, which is not a pose.)"""
+    d = tmp_path / "asset"
+    d.mkdir()
+    shot = sa.author_shot(d / "shot.usda", sa.author_limb(d / "limb.usda", normalised=False))
+    fixed_dir = tmp_path / "fixed"
+    fixed_dir.mkdir()
+    fixed = sa.author_shot(fixed_dir / "shot.usda", sa.author_limb(fixed_dir / "limb.usda", normalised=False))
+    stage = Usd.Stage.Open(str(fixed_dir / "limb.usda"))
+    attr = arm_binding(stage).GetJointWeightsAttr()
+    weights = Vt.FloatArray(attr.Get())
+    assert UsdSkel.NormalizeWeights(weights, 4)
+    attr.Set(weights)
+    stage.Save()
+    report = out_dir / "r.json"
+    layer = relax(cli, shot, out_dir / "o.usda", "--prim", ARM, "--envelope", "0", "--report", report)
+    want = sa.baked_points(fixed, [ARM])[ARM]
+    raw = sa.baked_points(shot, [ARM])[ARM]
+    for t, v in out_samples(layer, ARM).items():
+        np.testing.assert_allclose(as_np(v), want[t], rtol=0, atol=1e-6)
+        assert np.abs(as_np(v) - raw[t]).max() > 0.1
+    skinned = json.loads(report.read_text())["prims"][0]["skinned"]
+    assert skinned["normalisedWeights"] > 0
+
+
+BAD = {
+    "joint index beyond the joints": (
+        lambda s: arm_binding(s).GetJointIndicesAttr().Set(
+            [7 if i == 41 else v for i, v in enumerate(arm_binding(s).GetJointIndicesAttr().Get())]),
+        [ARM + ".primvars:skel:jointIndices", "= 7", "vertex 10", "3 joints"],
+    ),
+    "mismatched elementSize": (
+        lambda s: arm_binding(s).GetJointIndicesAttr().SetMetadata("elementSize", 3),
+        [ARM + ".primvars:skel:jointIndices", "elementSize 3"],
+    ),
+    "weights and indices of different lengths": (
+        lambda s: arm_binding(s).GetJointWeightsAttr().Set(list(arm_binding(s).GetJointWeightsAttr().Get())[:-4]),
+        [ARM + ".primvars:skel:jointWeights"],
+    ),
+    "no animation source": (
+        lambda s: s.GetPrimAtPath("/Limb/Skel").GetRelationship("skel:animationSource").ClearTargets(True),
+        ["/Shot/Limb/Skel.skel:animationSource", "not authored"],
+    ),
+    "an animation source that does not exist": (
+        lambda s: s.GetPrimAtPath("/Limb/Skel").GetRelationship("skel:animationSource").SetTargets(["/Limb/Nope"]),
+        ["/Shot/Limb/Skel.skel:animationSource", "/Shot/Limb/Nope", "not a SkelAnimation"],
+    ),
+    "animation arrays of the wrong length": (
+        lambda s: UsdSkel.Animation(s.GetPrimAtPath("/Limb/Anim")).GetTranslationsAttr().Set(
+            Vt.Vec3fArray([Gf.Vec3f(0)] * 2), 3.0),
+        ["/Shot/Limb/Anim.translations", "2 values", "time 106"],
+    ),
+    "dual-quaternion skinning": (
+        lambda s: arm_binding(s).CreateSkinningMethodAttr("dualQuaternion"),
+        [ARM + ".primvars:skel:skinningMethod", "dual-quaternion"],
+    ),
+    "a transformed mesh": (
+        lambda s: UsdGeom.Xformable(s.GetPrimAtPath("/Limb/Arm")).AddTranslateOp().Set(Gf.Vec3d(1, 0, 0)),
+        [ARM + ".xformOpOrder", "skeleton space"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_bindings_fail_in_one_line_writing_nothing(cli, shot, out_dir, case):
+    edit, names = BAD[case]
+    edit_limb(shot, edit)
+    out = out_dir / "o.usda"
+    result = cli.run("relax", shot, "-o", out, "--prim", ARM, "--preview", out_dir / "p.usda")
+    assert_fails(result, out, "shot.usda", *names)
