@@ -202,3 +202,63 @@ def test_bad_bindings_fail_in_one_line_writing_nothing(cli, shot, out_dir, case)
     out = out_dir / "o.usda"
     result = cli.run("relax", shot, "-o", out, "--prim", ARM, "--preview", out_dir / "p.usda")
     assert_fails(result, out, "shot.usda", *names)
+
+
+def test_info_lists_skeletons_animations_and_bound_meshes(cli, shot):
+    r = cli.ok("info", shot)
+    assert "skinned by /Shot/Limb/Skel (SkelRoot /Shot/Limb), posed by /Shot/Limb/Anim at 5 time samples" in r.stdout
+    assert "/Shot/Limb/Skel  3 joints, animation /Shot/Limb/Anim" in r.stdout
+    assert "/Shot/Limb/Anim  3 joints, 1 blend shapes, 5 time samples: 102, 104, 106, 108, 110" in r.stdout
+    info = json.loads(cli.ok("info", "--json", shot).stdout)
+    assert info["skeletons"] == [{"path": "/Shot/Limb/Skel", "joints": 3, "animation": "/Shot/Limb/Anim"}]
+    assert info["animations"][0]["timeSamples"] == sa.stage_times()
+    skinned = {m["path"]: m["skinned"] for m in info["meshes"]}
+    assert skinned[ARM]["skeleton"] == "/Shot/Limb/Skel" and skinned[FORE]["timeSamples"] == sa.stage_times()
+
+
+def test_patchrelaxapi_on_a_skinned_mesh_selects_and_sets_it(cli, shot, out_dir):
+    """PatchRelaxAPI applied on the skinned mesh (in the shot) selects it with its settings, as on any mesh."""
+    stage = Usd.Stage.Open(str(shot))
+    prim = stage.GetPrimAtPath(ARM)
+    prim.AddAppliedSchema("PatchRelaxAPI")
+    prim.CreateAttribute("patchRelax:iterations", Sdf.ValueTypeNames.Int, custom=False).Set(3)
+    stage.Save()
+    report = out_dir / "r.json"
+    layer = relax(cli, shot, out_dir / "o.usda", "--report", report)
+    rep = json.loads(report.read_text())["prims"]
+    assert [p["path"] for p in rep] == [ARM] and rep[0]["settings"]["iterations"] == 3
+    assert sorted(out_samples(layer, ARM)) == sa.stage_times()
+    explicit = relax(cli, shot, out_dir / "e.usda", "--prim", ARM, "--iterations", "3")
+    for t, v in out_samples(explicit, ARM).items():
+        np.testing.assert_array_equal(as_np(v), as_np(out_samples(layer, ARM)[t]))
+
+
+@pytest.mark.parametrize("farm", [False, True])
+def test_chunked_and_farm_runs_of_a_skinned_mesh_equal_a_single_run(cli, shot, tmp_path, farm):
+    """Value clips cut the animation's samples; the top layer blocks skel:skeleton (clips carry values only), so the
+    preview shows the clips' relaxed points, equal to a single run's at every frame."""
+    flags = [*prims_flags(*MESHES), "--iterations", "4"]
+    single = relax(cli, shot, tmp_path / "single.usda", *flags)
+    out = tmp_path / "out"
+    out.mkdir()
+    top, preview = out / "top.usda", out / "view.usda"
+    if farm:
+        cli.ok("farm", "plan", shot, "-o", top, "--chunk-frames", 2, "--engine", "local", "--workers", 1, *flags)
+        root = Sdf.Layer.CreateNew(str(preview))
+        root.subLayerPaths = [str(top), str(shot)]
+        root.Save()
+    else:
+        cli.ok("relax", shot, "-o", top, "--chunk-frames", 2, "--preview", preview, *flags)
+    clips = sorted(p.name for p in (out / "top.clips").iterdir() if p.suffix == ".usdc")
+    assert len(clips) == 3, clips
+    layer = Sdf.Layer.FindOrOpen(str(top))
+    for m in MESHES:
+        rel = layer.GetRelationshipAtPath(m + ".skel:skeleton")
+        assert rel is not None and list(rel.targetPathList.explicitItems) == []
+    stage = Usd.Stage.Open(str(preview))
+    assert bindings(stage) == {}
+    for m in MESHES:
+        want = out_samples(single, m)
+        pts = UsdGeom.Mesh(stage.GetPrimAtPath(m)).GetPointsAttr()
+        for t in sa.stage_times():
+            assert as_np(pts.Get(t)).tobytes() == as_np(want[t]).tobytes(), (m, t)

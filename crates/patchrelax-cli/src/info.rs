@@ -88,6 +88,17 @@ fn mesh_text(m: &MeshInfo) -> String {
         Err(e) => format!("topology unreadable ({e})"),
     };
     s.push_str(&format!("      {points}, {faces}, {}\n", times_text(&m.times)));
+    match &m.skinned {
+        None => {}
+        Some(Err(e)) => s.push_str(&format!("      skinned, binding invalid: {e}\n")),
+        Some(Ok(k)) => s.push_str(&format!(
+            "      skinned by {} (SkelRoot {}), posed by {} at {}\n",
+            k.skeleton,
+            k.skel_root,
+            k.animation.as_deref().unwrap_or("no animation"),
+            times_text(&k.times)
+        )),
+    }
     if let Some(instance) = &m.instance {
         s.push_str(&format!("      under instance {instance}: cannot be relaxed in place\n"));
     }
@@ -150,6 +161,23 @@ fn to_text(info: &StageInfo) -> String {
     for m in &info.meshes {
         s.push_str(&mesh_text(m));
     }
+    if !info.skeletons.is_empty() || !info.animations.is_empty() {
+        s.push_str(&format!("skeletons: {}\n", info.skeletons.len()));
+        for k in &info.skeletons {
+            let anim = k.animation.as_deref().map_or("no animation source".to_owned(), |a| format!("animation {a}"));
+            s.push_str(&format!("  {}  {} joints, {anim}\n", k.path, k.joints));
+        }
+        s.push_str(&format!("animations: {}\n", info.animations.len()));
+        for a in &info.animations {
+            s.push_str(&format!(
+                "  {}  {} joints, {} blend shapes, {}\n",
+                a.path,
+                a.joints,
+                a.blend_shapes,
+                times_text(&a.times)
+            ));
+        }
+    }
     s
 }
 
@@ -168,6 +196,13 @@ fn to_json(info: &StageInfo) -> serde_json::Value {
                 "timeSamples": x.times,
                 "settings": x.settings.as_ref().and_then(|s| s.as_ref().ok()),
                 "settingsError": x.settings.as_ref().and_then(|s| s.as_ref().err()),
+                "skinned": x.skinned.as_ref().and_then(|s| s.as_ref().ok()).map(|k| serde_json::json!({
+                    "skelRoot": k.skel_root,
+                    "skeleton": k.skeleton,
+                    "animation": k.animation,
+                    "timeSamples": k.times,
+                })),
+                "skinnedError": x.skinned.as_ref().and_then(|s| s.as_ref().err()),
             })
         })
         .collect();
@@ -183,5 +218,11 @@ fn to_json(info: &StageInfo) -> serde_json::Value {
             "defaultPrim": m.default_prim,
         },
         "meshes": meshes,
+        "skeletons": info.skeletons.iter().map(|k| serde_json::json!({
+            "path": k.path, "joints": k.joints, "animation": k.animation,
+        })).collect::<Vec<_>>(),
+        "animations": info.animations.iter().map(|a| serde_json::json!({
+            "path": a.path, "joints": a.joints, "blendShapes": a.blend_shapes, "timeSamples": a.times,
+        })).collect::<Vec<_>>(),
     })
 }

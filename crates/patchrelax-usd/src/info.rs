@@ -1,6 +1,7 @@
 //! A summary of a stage for `patchrelax info`: its layer metadata and every Mesh with its point and face
 //! counts, the stage times of its `points` samples, and, for meshes applying `PatchRelaxAPI`, the settings a
-//! relax run would use (schema fallbacks applied).
+//! relax run would use (schema fallbacks applied); the UsdSkel skeletons and animations, and for each skinned mesh
+//! its skeleton, animation and the stage times it is posed at.
 
 use crate::error::Result;
 use crate::read::{self, Input, LayerMetadata};
@@ -13,6 +14,29 @@ pub struct StageInfo {
     pub file: String,
     pub metadata: LayerMetadata,
     pub meshes: Vec<MeshInfo>,
+    /// Every `Skeleton` prim.
+    pub skeletons: Vec<SkeletonInfo>,
+    /// Every `SkelAnimation` prim.
+    pub animations: Vec<AnimationInfo>,
+}
+
+/// One `Skeleton`.
+#[derive(Debug, Clone)]
+pub struct SkeletonInfo {
+    pub path: String,
+    pub joints: usize,
+    /// Its `skel:animationSource` (authored on it or inherited).
+    pub animation: Option<String>,
+}
+
+/// One `SkelAnimation`.
+#[derive(Debug, Clone)]
+pub struct AnimationInfo {
+    pub path: String,
+    pub joints: usize,
+    pub blend_shapes: usize,
+    /// Stage times of its samples.
+    pub times: Vec<f64>,
 }
 
 /// One Mesh.
@@ -29,6 +53,8 @@ pub struct MeshInfo {
     pub times: Vec<f64>,
     /// Settings when the mesh applies `PatchRelaxAPI` (`Err`: why they are invalid).
     pub settings: Option<std::result::Result<PrimSettings, String>>,
+    /// For a mesh UsdSkel skins: its skeleton, animation and pose times (`Err`: why the binding cannot be read).
+    pub skinned: Option<std::result::Result<crate::skel::Summary, String>>,
 }
 
 /// Summarise the stage at `path`.
@@ -44,7 +70,46 @@ fn info_contained(path: &Path) -> Result<StageInfo> {
     for e in entries {
         meshes.push(mesh_info(&input, e)?);
     }
-    Ok(StageInfo { file: input.file.clone(), metadata: input.layer_metadata()?, meshes })
+    let (skeletons, animations) = skel_prims(&input)?;
+    Ok(StageInfo { file: input.file.clone(), metadata: input.layer_metadata()?, meshes, skeletons, animations })
+}
+
+/// The stage's `Skeleton` and `SkelAnimation` prims.
+fn skel_prims(input: &Input) -> Result<(Vec<SkeletonInfo>, Vec<AnimationInfo>)> {
+    use openusd::schemas::skel::{SkelAnimation, Skeleton};
+    let mut paths = Vec::new();
+    input
+        .stage
+        .traverse(openusd::usd::PrimPredicate::DEFAULT, |p| paths.push(p.clone()))
+        .map_err(|e| input.prim_err("/", &e))?;
+    let (mut skeletons, mut animations) = (Vec::new(), Vec::new());
+    for path in paths {
+        let prim = input.stage.prim(path.clone());
+        let p = path.as_str();
+        match input.type_name(&prim)?.as_str() {
+            "Skeleton" => {
+                let joints = match Skeleton::get(&input.stage, path.clone()).map_err(|e| input.prim_err(p, &e))? {
+                    Some(s) => s.joints().map_err(|e| input.prim_err(p, &e))?.len(),
+                    None => 0,
+                };
+                let animation = crate::skel::animation_source(input, &path)?;
+                skeletons.push(SkeletonInfo { path: p.to_owned(), joints, animation });
+            }
+            "SkelAnimation" => {
+                let Some(a) = SkelAnimation::get(&input.stage, path.clone()).map_err(|e| input.prim_err(p, &e))? else {
+                    continue;
+                };
+                animations.push(AnimationInfo {
+                    path: p.to_owned(),
+                    joints: a.joints().map_err(|e| input.prim_err(p, &e))?.len(),
+                    blend_shapes: a.blend_shapes().map_err(|e| input.prim_err(p, &e))?.len(),
+                    times: crate::skel::animation_times(input, &prim)?,
+                });
+            }
+            _ => {}
+        }
+    }
+    Ok((skeletons, animations))
 }
 
 fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
@@ -55,5 +120,12 @@ fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
         input.read_vec3(&prim, "points", first).map(|p| p.first().map_or(0, Vec::len)).map_err(|e| e.to_string());
     let faces = input.topology(&prim).map(|t| t.counts.len()).map_err(|e| e.to_string());
     let settings = e.has_api.then(|| PrimSettings::read(input, &prim).map_err(|e| e.to_string()));
-    Ok(MeshInfo { path: e.path, has_api: e.has_api, instance: e.instance, points, faces, times, settings })
+    let skinned = match crate::skel::summary(input, &prim) {
+        Ok(s) => s.map(|s| {
+            // The summary names where the poses come from; reading the skinning checks the binding.
+            crate::skel::Skinned::read(input, &prim).map(|_| s).map_err(|e| e.to_string())
+        }),
+        Err(e) => Some(Err(e.to_string())),
+    };
+    Ok(MeshInfo { path: e.path, has_api: e.has_api, instance: e.instance, points, faces, times, settings, skinned })
 }

@@ -295,7 +295,7 @@ pub fn summary(input: &Input, prim: &usd::Prim) -> Result<Option<Summary>> {
     let (_, skeleton) = inherited(input, path, "skel:skeleton")?.unwrap_or((path.clone(), path.clone()));
     let animation = inherited(input, &skeleton, "skel:animationSource")?.map(|(_, a)| a);
     let times = match &animation {
-        Some(a) => anim_times(input, &input.stage.prim(a.clone()))?,
+        Some(a) => animation_times(input, &input.stage.prim(a.clone()))?,
         None => Vec::new(),
     };
     Ok(Some(Summary {
@@ -306,8 +306,13 @@ pub fn summary(input: &Input, prim: &usd::Prim) -> Result<Option<Summary>> {
     }))
 }
 
+/// The `skel:animationSource` of the Skeleton at `skeleton` (authored on it or inherited).
+pub fn animation_source(input: &Input, skeleton: &sdf::Path) -> Result<Option<String>> {
+    Ok(inherited(input, skeleton, "skel:animationSource")?.map(|(_, a)| a.as_str().to_owned()))
+}
+
 /// The union of the sample times of the animation's attributes (stage times).
-fn anim_times(input: &Input, anim: &usd::Prim) -> Result<Vec<f64>> {
+pub fn animation_times(input: &Input, anim: &usd::Prim) -> Result<Vec<f64>> {
     let mut times = Vec::new();
     for name in ["translations", "rotations", "scales", "blendShapeWeights"] {
         times.extend(input.sample_times(anim, name)?);
@@ -422,7 +427,7 @@ fn read_skinned(input: &Input, prim: &usd::Prim) -> Result<Skinned> {
             ),
         ));
     }
-    let times = anim_times(input, &anim_prim)?;
+    let times = animation_times(input, &anim_prim)?;
 
     // The binding.
     let subset = binding.joint_subset().map_err(|e| ctx(path, Box::new(e)))?;
