@@ -262,3 +262,25 @@ def test_chunked_and_farm_runs_of_a_skinned_mesh_equal_a_single_run(cli, shot, t
         pts = UsdGeom.Mesh(stage.GetPrimAtPath(m)).GetPointsAttr()
         for t in sa.stage_times():
             assert as_np(pts.Get(t)).tobytes() == as_np(want[t]).tobytes(), (m, t)
+
+
+def test_a_rigidly_deformed_mesh_gets_the_baked_rigid_transform(cli, shot, out_dir):
+    """Constant-interpolation influences (rigid deformation): BakeSkinning bakes a transform onto the mesh; the
+    points patchrelax reads are the bind points through it, to float precision (measured: 4.4e-7)."""
+    def rigid(stage):
+        b = UsdSkel.BindingAPI(stage.GetPrimAtPath("/Limb/Fore"))
+        b.CreateJointIndicesPrimvar(True, 2).Set([1, 0])
+        b.CreateJointWeightsPrimvar(True, 2).Set([0.7, 0.3])
+    edit_limb(shot, rigid)
+    layer = relax(cli, shot, out_dir / "o.usda", "--prim", FORE, "--envelope", "0")
+    stage = Usd.Stage.Open(str(shot))
+    stage.SetEditTarget(stage.GetSessionLayer())
+    assert UsdSkel.BakeSkinning(stage.Traverse(), Gf.Interval(sa.stage_times()[0], sa.stage_times()[-1]))
+    fore = stage.GetPrimAtPath(FORE)
+    bind = UsdGeom.Mesh(fore).GetPointsAttr().Get()
+    for t, v in out_samples(layer, FORE).items():
+        xf = UsdGeom.Xformable(fore).ComputeLocalToWorldTransform(t)
+        want = np.array([xf.Transform(Gf.Vec3d(*map(float, p))) for p in bind], dtype=np.float32)
+        np.testing.assert_allclose(as_np(v), want, rtol=0, atol=1e-6)
+        if t > sa.stage_times()[0]:
+            assert np.abs(as_np(v) - as_np(bind)).max() > 0.1
