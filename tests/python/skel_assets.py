@@ -8,10 +8,12 @@ SkelRoot by one mesh and authored on the other, and an offset-and-scale referenc
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
+REPO_DATA = Path(__file__).resolve().parents[1] / "data" / "skel"
 JOINTS = ["root", "root/elbow", "root/elbow/wrist"]
 ANIM_JOINTS = ["root/elbow/wrist", "root", "root/elbow"]  # another order: the animation is remapped by name
 ARM_JOINTS = ["root/elbow", "root", "root/elbow/wrist"]  # the arm's own skel:joints order

@@ -284,3 +284,54 @@ def test_a_rigidly_deformed_mesh_gets_the_baked_rigid_transform(cli, shot, out_d
         np.testing.assert_allclose(as_np(v), want, rtol=0, atol=1e-6)
         if t > sa.stage_times()[0]:
             assert np.abs(as_np(v) - as_np(bind)).max() > 0.1
+
+
+BLENDER = sa.REPO_DATA / "limb_blender.usda"
+CYLINDER = "/root/Rig/Tube/Cylinder"
+
+
+def test_blenders_usd_export_is_skinned_as_pxr_bakes_it_and_shows_relaxed(cli, tmp_path):
+    """An armature-rigged tube written by Blender 5.0.1's USD exporter (tests/data/skel/blender_limb.py; nobody here
+    wrote the exporter): the skinned input equals BakeSkinning bit for bit at its 6 frames, and the preview shows the
+    relaxed mesh, no longer bound."""
+    src = tmp_path / "limb_blender.usda"
+    src.write_bytes(BLENDER.read_bytes())
+    out = tmp_path / "out"
+    out.mkdir()
+    zero = relax(cli, src, out / "zero.usda", "--prim", CYLINDER, "--envelope", "0")
+    stage = Usd.Stage.Open(str(src))
+    stage.SetEditTarget(stage.GetSessionLayer())
+    assert UsdSkel.BakeSkinning(stage.Traverse(), Gf.Interval(1, 6))
+    baked = UsdGeom.Mesh(stage.GetPrimAtPath(CYLINDER)).GetPointsAttr()
+    got = out_samples(zero, CYLINDER)
+    assert sorted(got) == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    for t, v in got.items():
+        np.testing.assert_array_equal(as_np(v), as_np(baked.Get(t)), err_msg=f"time {t}")
+    preview = out / "view.usda"
+    layer = relax(cli, src, out / "relaxed.usdc", "--prim", CYLINDER, "--preview", preview)
+    view = Usd.Stage.Open(str(preview))
+    assert bindings(Usd.Stage.Open(str(src))) == {CYLINDER: "/root/Rig/Armature"}
+    assert bindings(view) == {}
+    mesh = UsdGeom.Mesh(view.GetPrimAtPath(CYLINDER))
+    edges = mesh_edges(mesh.GetFaceVertexCountsAttr().Get(), mesh.GetFaceVertexIndicesAttr().Get())
+    bind = as_np(UsdGeom.Mesh(stage.GetPrimAtPath(CYLINDER)).GetPointsAttr().Get())
+    for t, v in out_samples(layer, CYLINDER).items():
+        np.testing.assert_array_equal(as_np(mesh.GetPointsAttr().Get(t)), as_np(v))
+        if t > 1:  # frame 1 is the bind pose: nothing to relax
+            skinned, relaxed = stretch(as_np(baked.Get(t)), bind, edges), stretch(as_np(v), bind, edges)
+            print(f"frame {t:g}: edge stretch {skinned:.4f} skinned, {relaxed:.4f} relaxed")
+
+
+def mesh_edges(counts, indices):
+    edges, k = set(), 0
+    for c in counts:
+        face = indices[k:k + c]
+        k += c
+        edges.update(tuple(sorted((face[i], face[(i + 1) % c]))) for i in range(c))
+    return np.asarray(sorted(edges))
+
+
+def stretch(points, rest, edges):
+    """Mean relative change of the edge lengths from `rest`."""
+    length = lambda p: np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1)
+    return float(np.mean(np.abs(length(points) / length(rest) - 1)))

@@ -700,8 +700,10 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides, window
 fn skinned_rest(input: &Input, path: &str, skinned: &Skinned, settings: &PrimSettings) -> Result<Option<Rest>> {
     Ok(match settings.layout {
         schema::Layout::RestPrim if settings.rest_prim.is_none() => Some(Rest::Fixed {
-            points: skinned.bind.clone(),
-            source: format!("{path}.points (the bind pose of the skinned mesh)"),
+            points: skinned.bind_pose(),
+            source: format!(
+                "{path}.points through primvars:skel:geomBindTransform (the bind pose of the skinned mesh)"
+            ),
         }),
         schema::Layout::RestTime => {
             let time = settings.rest_time.or_else(|| skinned.times.as_ref().and_then(|t| t.first().copied()));

@@ -166,6 +166,13 @@ impl Skinned {
         read_skinned(input, prim).map(Some)
     }
 
+    /// The bind pose in the space of the posed points (skeleton space): the mesh's `points` through its
+    /// `geomBindTransform` — the rest of a skinned mesh, so that a bind transform that scales or turns the mesh does
+    /// not make every pose look stretched against it.
+    pub fn bind_pose(&self) -> Vec<[f32; 3]> {
+        self.bind.iter().map(|p| transform_f(&self.geom_bind, p)).collect()
+    }
+
     /// The posed points at stage time `time` (`None`: the default).
     pub fn pose(&self, input: &Input, time: Option<f64>) -> Result<Vec<[f32; 3]>> {
         let local = self.local_transforms(input, time)?;

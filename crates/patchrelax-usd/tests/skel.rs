@@ -79,3 +79,18 @@ fn the_rigid_prior_is_one_on_single_joint_vertices_and_lower_in_blend_zones() {
     let blended = arm.rigid_prior.iter().filter(|&&p| p < 0.9).count();
     assert!(blended >= 16, "{blended} blend-zone vertices");
 }
+
+#[test]
+fn the_rest_of_a_skinned_mesh_is_its_bind_pose_in_skeleton_space() {
+    let dir = Dir::new("bind");
+    let input = read::open(&dir.0.join("shot.usda")).unwrap();
+    let arm = Skinned::read(&input, &input.mesh(ARM).unwrap()).unwrap().unwrap();
+    // The arm's geomBindTransform translates by 0.25 along x; the first animation sample is the bind pose.
+    let bind = arm.bind_pose();
+    for (b, p) in bind.iter().zip(&arm.bind) {
+        assert_eq!(*b, [p[0] + 0.25, p[1], p[2]]);
+    }
+    let first = arm.pose(&input, Some(TIMES[0])).unwrap();
+    let far = first.iter().zip(&bind).map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max));
+    assert!(far.fold(0.0, f32::max) < 1e-5);
+}
