@@ -157,6 +157,11 @@ def test_weights_not_summing_to_one_are_normalised_as_usdskel_does(cli, tmp_path
     assert skinned["normalisedWeights"] > 0
 
 
+def animate(attr, value):
+    for t in (1.0, 2.0):
+        attr.Set(value * t, t)
+
+
 BAD = {
     "joint index beyond the joints": (
         lambda s: arm_binding(s).GetJointIndicesAttr().Set(
@@ -188,9 +193,9 @@ BAD = {
         lambda s: arm_binding(s).CreateSkinningMethodAttr("dualQuaternion"),
         [ARM + ".primvars:skel:skinningMethod", "dual-quaternion"],
     ),
-    "a transformed mesh": (
-        lambda s: UsdGeom.Xformable(s.GetPrimAtPath("/Limb/Arm")).AddTranslateOp().Set(Gf.Vec3d(1, 0, 0)),
-        [ARM + ".xformOpOrder", "skeleton space"],
+    "an animated mesh transform": (
+        lambda s: animate(UsdGeom.Xformable(s.GetPrimAtPath("/Limb/Arm")).AddTranslateOp(), Gf.Vec3d(1, 0, 0)),
+        [ARM + ".xformOp:translate", "animated"],
     ),
 }
 
@@ -335,3 +340,23 @@ def stretch(points, rest, edges):
     """Mean relative change of the edge lengths from `rest`."""
     length = lambda p: np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1)
     return float(np.mean(np.abs(length(points) / length(rest) - 1)))
+
+
+def test_transformed_meshes_and_skeletons_are_skinned_into_the_mesh_space(cli, shot, out_dir):
+    """A mesh and a skeleton with their own (different) transforms below the SkelRoot: the skinned points are moved
+    from skeleton space into the mesh's space, as BakeSkinning does (float precision: 1e-5 on points up to 6)."""
+    def transforms(stage):
+        arm = UsdGeom.Xformable(stage.GetPrimAtPath("/Limb/Arm"))
+        arm.AddTranslateOp().Set(Gf.Vec3d(1.0, -0.5, 0.25))
+        arm.AddRotateXYZOp().Set(Gf.Vec3f(10, 20, 30))
+        arm.AddScaleOp(opSuffix="s").Set(Gf.Vec3f(1.5, 1.5, 1.5))
+        skel = UsdGeom.Xformable(stage.GetPrimAtPath("/Limb/Skel"))
+        skel.AddOrientOp().Set(Gf.Quatf(0.9238795, 0, 0.3826834, 0))
+        skel.AddTranslateOp(opSuffix="t").Set(Gf.Vec3d(0, 1, 0))
+        skel.AddTransformOp(opSuffix="m", isInverseOp=False).Set(Gf.Matrix4d().SetScale(Gf.Vec3d(2, 1, 1)))
+    edit_limb(shot, transforms)
+    layer = relax(cli, shot, out_dir / "o.usda", *prims_flags(*MESHES), "--envelope", "0")
+    baked = sa.baked_points(shot, MESHES)
+    for m in MESHES:
+        for t, v in out_samples(layer, m).items():
+            np.testing.assert_allclose(as_np(v), baked[m][t], rtol=0, atol=1e-5, err_msg=f"{m} at {t}")

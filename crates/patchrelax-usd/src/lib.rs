@@ -10,6 +10,7 @@
 //! | [`samples`] | reading `points` one time sample at a time from large crate layers read hollow |
 //! | [`schema`] | `PatchRelaxAPI` settings with the schema's fallbacks, command-line overrides |
 //! | [`skel`] | UsdSkel input: a skinned mesh's posed points per animation sample, its rigid prior from the weights |
+//! | [`xform`] | local transforms from `xformOpOrder`, placing skinned points in the mesh's space |
 //! | [`layout`] | the rest layout: rest prim, rest time, rest attribute, current frame; the mask primvar |
 //! | [`derived`] | `extent` and normals recomputed from the relaxed points |
 //! | [`write`] | the output layer |
@@ -44,6 +45,7 @@ pub mod scene;
 pub mod schema;
 pub mod skel;
 pub mod write;
+pub mod xform;
 
 /// The openusd version this crate is built on, for callers authoring their own scenes.
 pub use openusd;

@@ -29,8 +29,9 @@
 //! "dualQuaternion"`: openusd 0.6.0 has no DQS), joint indices outside the joints, influence arrays that do not fit
 //! `elementSize × points`, a missing or untyped animation, animation arrays of the wrong length, a joint hierarchy
 //! whose parents do not precede their children, blend shapes with inbetweens, time-sampled bind points, and a mesh
-//! or skeleton transformed differently below their common ancestor (skinned points are in skeleton space; openusd
-//! 0.6.0 cannot compute the transforms that would map them back).
+//! or skeleton with an animated transform below their common ancestor. Skinned points are in skeleton space; like
+//! `BakeSkinning`, they are moved into the mesh's space through the static transforms between the two
+//! ([`crate::xform`]).
 //!
 //! Besides the poses, each skinned mesh carries its **rigid prior** ([`Skinned::rigid_prior`]): per vertex, the
 //! largest of its normalised joint weights (after merging repeated joints) — 1 where a vertex follows one joint
@@ -46,10 +47,7 @@ use std::collections::HashMap;
 /// The relationship binding a skinned prim to its skeleton (blocked on the relaxed meshes of the output layer).
 pub const SKELETON_REL: &str = "skel:skeleton";
 
-/// A row-major 4×4 matrix as USD stores it (row vectors: `p' = p · M`).
-type M4 = [f64; 16];
-
-const IDENTITY: M4 = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+use crate::xform::{IDENTITY, M4, mul};
 
 /// The skinning of one mesh, read once; [`Skinned::pose`] computes its points at a stage time.
 #[derive(Debug, Clone)]
@@ -83,6 +81,8 @@ pub struct Skinned {
     geom_bind: M4,
     shapes: Vec<Shape>,
     anim_shape_count: usize,
+    /// From skeleton space into the mesh's space (`None`: the same space).
+    to_mesh: Option<M4>,
 }
 
 #[derive(Debug, Clone)]
@@ -170,7 +170,16 @@ impl Skinned {
     /// `geomBindTransform` — the rest of a skinned mesh, so that a bind transform that scales or turns the mesh does
     /// not make every pose look stretched against it.
     pub fn bind_pose(&self) -> Vec<[f32; 3]> {
-        self.bind.iter().map(|p| transform_f(&self.geom_bind, p)).collect()
+        let mut points: Vec<[f32; 3]> = self.bind.iter().map(|p| transform_f(&self.geom_bind, p)).collect();
+        self.place_in_mesh_space(&mut points);
+        points
+    }
+
+    /// Skeleton-space points into the mesh's space, where the output is authored (as `UsdSkel.BakeSkinning` does).
+    fn place_in_mesh_space(&self, points: &mut [[f32; 3]]) {
+        if let Some(m) = &self.to_mesh {
+            points.iter_mut().for_each(|p| *p = transform_f(m, p));
+        }
     }
 
     /// The posed points at stage time `time` (`None`: the default).
@@ -206,6 +215,14 @@ impl Skinned {
         if n == 0 {
             return Ok(points);
         }
+        self.skin(&mesh, &mut points);
+        self.place_in_mesh_space(&mut points);
+        Ok(points)
+    }
+
+    /// Linear blend skinning of `points` in place with the mesh-order skinning transforms.
+    fn skin(&self, mesh: &[M4], points: &mut [[f32; 3]]) {
+        let n = self.influences;
         for (v, p) in points.iter_mut().enumerate() {
             let at = transform_f(&self.geom_bind, p);
             let mut acc = [0.0f32; 3];
@@ -219,7 +236,6 @@ impl Skinned {
             }
             *p = acc;
         }
-        Ok(points)
     }
 
     /// Joint-local transforms in the skeleton's order at `time`.
@@ -375,7 +391,7 @@ fn read_skinned(input: &Input, prim: &usd::Prim) -> Result<Skinned> {
     let inverse_bind = bind.iter().map(|m| m.inverse().map_or(IDENTITY, |i| i.0)).collect();
     let rest: Vec<M4> =
         skeleton.rest_transforms().map_err(|e| ctx(&skel_name, Box::new(e)))?.iter().map(|m| m.0).collect();
-    check_transforms(input, prim.path(), &skel_path)?;
+    let to_mesh = crate::xform::between(input, &skel_path, prim.path())?;
 
     // The animation.
     let Some((anim_at, anim_path)) = inherited(input, &skel_path, "skel:animationSource")? else {
@@ -594,6 +610,7 @@ fn read_skinned(input: &Input, prim: &usd::Prim) -> Result<Skinned> {
         geom_bind,
         shapes,
         anim_shape_count: anim_shapes.len(),
+        to_mesh,
     })
 }
 
@@ -619,38 +636,6 @@ fn read_bind(input: &Input, prim: &usd::Prim) -> Result<Vec<[f32; 3]>> {
     crate::read::vec3_array(value).map_err(|found| {
         Error::attribute(&input.file, path, "points", format!("expected an array of 3-vectors, found {found}"))
     })
-}
-
-/// Refuse a mesh and skeleton whose transforms differ: any prim below their common ancestor, down to and including
-/// each of them, that authors `xformOpOrder`.
-fn check_transforms(input: &Input, mesh: &sdf::Path, skeleton: &sdf::Path) -> Result<()> {
-    let common: Vec<sdf::Path> = mesh.ancestors_below_root().filter(|p| skeleton.has_prefix(p)).collect();
-    for end in [mesh, skeleton] {
-        for p in end.ancestors_below_root() {
-            if common.contains(&p) {
-                break;
-            }
-            let attr = input.stage.prim(p.clone()).attribute("xformOpOrder");
-            let value = crate::read::static_value(&attr).map_err(|e| input.attr_err(p.as_str(), "xformOpOrder", &e))?;
-            if let Some(Value::TokenVec(ops)) = value
-                && !ops.is_empty()
-            {
-                return Err(Error::attribute(
-                    &input.file,
-                    p.as_str(),
-                    "xformOpOrder",
-                    format!(
-                        "transforms {} apart from {}: skinned points are in skeleton space, and openusd 0.6.0 \
-                         cannot compute the transforms that map them into the mesh's space; move the transform \
-                         above both (e.g. onto the SkelRoot)",
-                        if p == *mesh || mesh.has_prefix(&p) { mesh.as_str() } else { skeleton.as_str() },
-                        if p == *mesh || mesh.has_prefix(&p) { skeleton.as_str() } else { mesh.as_str() },
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(())
 }
 
 /// Normalise each run of `n` weights to sum 1, as `UsdSkelNormalizeWeights` does (a run summing below float
@@ -686,18 +671,6 @@ fn rigid_prior(indices: &[i32], weights: &[f32], n: usize, varying: usize, point
             .fold(0.0, f64::max)
     };
     if varying == 0 { vec![one(0); points] } else { (0..varying).map(one).collect() }
-}
-
-/// `a · b` with Pixar's summation order (`GfMatrix4d::operator*`).
-fn mul(a: &M4, b: &M4) -> M4 {
-    let mut out = [0.0; 16];
-    for i in 0..4 {
-        for j in 0..4 {
-            out[i * 4 + j] =
-                a[i * 4] * b[j] + a[i * 4 + 1] * b[4 + j] + a[i * 4 + 2] * b[8 + j] + a[i * 4 + 3] * b[12 + j];
-        }
-    }
-    out
 }
 
 /// A float point through an affine double matrix, as `GfMatrix4d::Transform(GfVec3f)` (double sums, float result).
