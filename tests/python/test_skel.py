@@ -360,3 +360,23 @@ def test_transformed_meshes_and_skeletons_are_skinned_into_the_mesh_space(cli, s
     for m in MESHES:
         for t, v in out_samples(layer, m).items():
             np.testing.assert_allclose(as_np(v), baked[m][t], rtol=0, atol=1e-5, err_msg=f"{m} at {t}")
+
+
+def test_inbetween_shapes_blend_as_usdskel_does(cli, shot, out_dir):
+    """Two inbetweens (weights -0.3 and 0.4) on the arm's blend shape, driven at 0, 0.3, 0.6, 0.9, 1.2: below,
+    between and beyond the breakpoints; the skinned input equals BakeSkinning's bit for bit."""
+    def inbetweens(stage):
+        shape = UsdSkel.BlendShape(stage.GetPrimAtPath("/Limb/Arm/bulge"))
+        offsets = np.asarray(shape.GetOffsetsAttr().Get())
+        for name, w, scale in (("pinch", -0.3, (0.0, -1.0, 0.5)), ("mid", 0.4, (0.3, 2.0, -1.0))):
+            b = shape.CreateInbetween(name)
+            b.SetWeight(w)
+            b.SetOffsets(Vt.Vec3fArray.FromNumpy((offsets * np.asarray(scale, dtype=np.float32)[None, :]) + 0.01))
+    edit_limb(shot, inbetweens)
+    layer = relax(cli, shot, out_dir / "o.usda", "--prim", ARM, "--envelope", "0")
+    baked = sa.baked_points(shot, [ARM])[ARM]
+    plain = sa.skinned_points(shot, ARM, sa.stage_times())
+    for t, v in out_samples(layer, ARM).items():
+        np.testing.assert_array_equal(as_np(v), baked[t], err_msg=f"time {t}")
+        if t > sa.stage_times()[0]:
+            assert np.abs(baked[t] - plain[t]).max() > 0.01  # the shapes act

@@ -13,7 +13,8 @@
 //!    is `inverse(bindTransform) · skelSpaceTransform`, mapped by name into the mesh's `skel:joints` order when it
 //!    authors one (joints missing there: identity);
 //! 3. the blend shapes (`skel:blendShapes` / `skel:blendShapeTargets`, weights from the animation's
-//!    `blendShapeWeights` mapped by name) add `weight · offsets` to the bind points (sparse `pointIndices` too);
+//!    `blendShapeWeights` mapped by name) add `weight · offsets` to the bind points (sparse `pointIndices` too;
+//!    with inbetweens, piecewise linear between them, the zero shape at 0 and the offsets at 1);
 //! 4. linear blend skinning: `p = Σ wᵢ · skinᵢ(geomBindTransform(p))` over the `elementSize` influences of each
 //!    vertex (`constant` interpolation: the one set of influences for every vertex, a rigid deformation).
 //!
@@ -28,7 +29,7 @@
 //! Refused, naming the prim and the attribute: dual-quaternion skinning (`primvars:skel:skinningMethod =
 //! "dualQuaternion"`: openusd 0.6.0 has no DQS), joint indices outside the joints, influence arrays that do not fit
 //! `elementSize × points`, a missing or untyped animation, animation arrays of the wrong length, a joint hierarchy
-//! whose parents do not precede their children, blend shapes with inbetweens, time-sampled bind points, and a mesh
+//! whose parents do not precede their children, inbetweens without a weight, time-sampled bind points, and a mesh
 //! or skeleton with an animated transform below their common ancestor. Skinned points are in skeleton space; like
 //! `BakeSkinning`, they are moved into the mesh's space through the static transforms between the two
 //! ([`crate::xform`]).
@@ -92,6 +93,33 @@ struct Shape {
     offsets: Vec<[f32; 3]>,
     /// Sparse: the vertex of each offset; `None`: dense.
     points: Option<Vec<usize>>,
+    /// Inbetween shapes: (weight, offsets in the layout of `offsets`), by ascending weight.
+    inbetweens: Vec<(f32, Vec<[f32; 3]>)>,
+}
+
+impl Shape {
+    /// The sub-shapes to add at weight `w` with their weights (`None`: the primary `offsets`, else an inbetween), as
+    /// `UsdSkelBlendShapeQuery` resolves them: piecewise linear between the breakpoints — the inbetweens, the
+    /// zero shape at 0 and the primary at 1 — extrapolated from the first or last segment outside them.
+    fn sub_shapes(&self, w: f32) -> Vec<(Option<usize>, f32)> {
+        if self.inbetweens.is_empty() {
+            return vec![(None, w)];
+        }
+        // Breakpoints: (weight, sub-shape) with the zero shape as Some(usize::MAX).
+        let mut points: Vec<(f32, Option<usize>)> =
+            self.inbetweens.iter().enumerate().map(|(i, b)| (b.0, Some(i))).collect();
+        points.push((0.0, Some(usize::MAX)));
+        points.push((1.0, None));
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let last = points.len() - 2;
+        let k = points.windows(2).position(|s| w < s[1].0).unwrap_or(last).min(last);
+        let ((w0, s0), (w1, s1)) = (points[k], points[k + 1]);
+        let t = (w - w0) / (w1 - w0);
+        [(s0, 1.0 - t), (s1, t)]
+            .into_iter()
+            .filter(|(s, _)| *s != Some(usize::MAX))
+            .collect()
+    }
 }
 
 /// Whether the mesh applies `SkelBindingAPI` (the condition for UsdSkel to skin it).
@@ -204,10 +232,19 @@ impl Skinned {
                 if w == 0.0 {
                     continue;
                 }
-                let add = |p: &mut [f32; 3], o: &[f32; 3]| (0..3).for_each(|k| p[k] += o[k] * w);
-                match &s.points {
-                    Some(ix) => ix.iter().zip(&s.offsets).for_each(|(&v, o)| add(&mut points[v], o)),
-                    None => points.iter_mut().zip(&s.offsets).for_each(|(p, o)| add(p, o)),
+                for (sub, w) in s.sub_shapes(w) {
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let offsets = match sub {
+                        None => &s.offsets,
+                        Some(i) => &s.inbetweens[i].1,
+                    };
+                    let add = |p: &mut [f32; 3], o: &[f32; 3]| (0..3).for_each(|k| p[k] += o[k] * w);
+                    match &s.points {
+                        Some(ix) => ix.iter().zip(offsets).for_each(|(&v, o)| add(&mut points[v], o)),
+                        None => points.iter_mut().zip(offsets).for_each(|(p, o)| add(p, o)),
+                    }
                 }
             }
         }
@@ -538,13 +575,6 @@ fn read_skinned(input: &Input, prim: &usd::Prim) -> Result<Skinned> {
         let shape = shape.ok_or_else(|| {
             bad("skel:blendShapeTargets", format!("targets {tname}, which is not a BlendShape (or does not exist)"))
         })?;
-        if !shape.inbetweens().map_err(|e| ctx(tname, Box::new(e)))?.is_empty() {
-            return Err(Error::prim(
-                file,
-                tname,
-                "blend shapes with inbetweens are not supported yet; bake the skinning first (UsdSkel.BakeSkinning)",
-            ));
-        }
         let offsets: Vec<[f32; 3]> =
             shape.offsets().map_err(|e| ctx(tname, Box::new(e)))?.into_iter().map(|v| [v.x, v.y, v.z]).collect();
         let point_indices = shape.point_indices().map_err(|e| ctx(tname, Box::new(e)))?;
@@ -586,7 +616,32 @@ fn read_skinned(input: &Input, prim: &usd::Prim) -> Result<Skinned> {
             }
             Some(ix)
         };
-        shapes.push(Shape { weight: anim_shape_index.get(name).copied(), offsets, points });
+        let mut inbetweens = Vec::new();
+        for b in shape.inbetweens().map_err(|e| ctx(tname, Box::new(e)))? {
+            let attr = format!("inbetweens:{}", b.name);
+            let w = b.weight.ok_or_else(|| {
+                Error::attribute(file, tname, &attr, "has no weight metadata (UsdSkel needs it to place the shape)")
+            })?;
+            if !w.is_finite() || w == 0.0 || w == 1.0 {
+                return Err(Error::attribute(
+                    file,
+                    tname,
+                    &attr,
+                    format!("weight {w}: an inbetween needs a finite weight other than 0 (the rest) and 1 (offsets)"),
+                ));
+            }
+            if b.offsets.len() != offsets.len() {
+                return Err(Error::attribute(
+                    file,
+                    tname,
+                    &attr,
+                    format!("has {} offsets but the shape's offsets has {}", b.offsets.len(), offsets.len()),
+                ));
+            }
+            inbetweens.push((w, b.offsets.into_iter().map(|v| [v.x, v.y, v.z]).collect()));
+        }
+        inbetweens.sort_by(|a: &(f32, Vec<[f32; 3]>), b| a.0.total_cmp(&b.0));
+        shapes.push(Shape { weight: anim_shape_index.get(name).copied(), offsets, points, inbetweens });
     }
 
     Ok(Skinned {
