@@ -636,10 +636,7 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides, window
         }
     };
     let poses = match &skinned {
-        Some(s) => match times.as_deref() {
-            Some(ts) => ts.iter().map(|&t| s.pose(input, Some(t))).collect::<Result<Vec<_>>>()?,
-            None => vec![s.pose(input, None)?],
-        },
+        Some(s) => s.poses(input, times.as_deref())?,
         None => input.read_vec3(&prim, "points", times.as_deref())?,
     };
     let point_count = poses[0].len();

@@ -86,6 +86,14 @@ pub struct Skinned {
     to_mesh: Option<M4>,
 }
 
+/// The animation's attribute queries for one run of [`Skinned::poses`] (not `Sync`: never kept in [`Skinned`]).
+struct Queries {
+    translations: usd::AttributeQuery,
+    rotations: usd::AttributeQuery,
+    scales: usd::AttributeQuery,
+    weights: Option<usd::AttributeQuery>,
+}
+
 #[derive(Debug, Clone)]
 struct Shape {
     /// Index of its weight in the animation's `blendShapes` order.
@@ -115,10 +123,7 @@ impl Shape {
         let k = points.windows(2).position(|s| w < s[1].0).unwrap_or(last).min(last);
         let ((w0, s0), (w1, s1)) = (points[k], points[k + 1]);
         let t = (w - w0) / (w1 - w0);
-        [(s0, 1.0 - t), (s1, t)]
-            .into_iter()
-            .filter(|(s, _)| *s != Some(usize::MAX))
-            .collect()
+        [(s0, 1.0 - t), (s1, t)].into_iter().filter(|(s, _)| *s != Some(usize::MAX)).collect()
     }
 }
 
@@ -198,6 +203,9 @@ impl Skinned {
     /// `geomBindTransform` — the rest of a skinned mesh, so that a bind transform that scales or turns the mesh does
     /// not make every pose look stretched against it.
     pub fn bind_pose(&self) -> Vec<[f32; 3]> {
+        if self.influences == 0 {
+            return self.bind.clone(); // blend shapes only: not skinned, the points stay in the mesh's space
+        }
         let mut points: Vec<[f32; 3]> = self.bind.iter().map(|p| transform_f(&self.geom_bind, p)).collect();
         self.place_in_mesh_space(&mut points);
         points
@@ -212,7 +220,30 @@ impl Skinned {
 
     /// The posed points at stage time `time` (`None`: the default).
     pub fn pose(&self, input: &Input, time: Option<f64>) -> Result<Vec<[f32; 3]>> {
-        let local = self.local_transforms(input, time)?;
+        Ok(self.poses(input, time.as_ref().map(std::slice::from_ref))?.swap_remove(0))
+    }
+
+    /// The posed points at each of `times` (`None`: one pose at the default). The animation's attributes are read
+    /// through one query each (openusd decodes a whole sample map per plain timed read).
+    pub fn poses(&self, input: &Input, times: Option<&[f64]>) -> Result<Vec<Vec<[f32; 3]>>> {
+        let prim = input.stage.prim(self.animation.as_str());
+        let weights = prim.attribute("blendShapeWeights");
+        let has_weights =
+            weights.type_name().map_err(|e| input.attr_err(&self.animation, "blendShapeWeights", &e))?.is_some();
+        let queries = Queries {
+            translations: prim.attribute("translations").query(),
+            rotations: prim.attribute("rotations").query(),
+            scales: prim.attribute("scales").query(),
+            weights: has_weights.then(|| weights.query()),
+        };
+        match times {
+            None => Ok(vec![self.pose_with(input, &queries, None)?]),
+            Some(ts) => ts.iter().map(|&t| self.pose_with(input, &queries, Some(t))).collect(),
+        }
+    }
+
+    fn pose_with(&self, input: &Input, queries: &Queries, time: Option<f64>) -> Result<Vec<[f32; 3]>> {
+        let local = self.local_transforms(input, queries, time)?;
         // Skeleton space: local · parent's skeleton-space transform (parents precede children).
         let mut skel: Vec<M4> = Vec::with_capacity(local.len());
         for (i, m) in local.iter().enumerate() {
@@ -226,7 +257,7 @@ impl Skinned {
         let mesh: Vec<M4> = self.mesh_joint.iter().map(|j| j.map_or(IDENTITY, |j| skinning[j])).collect();
         let mut points = self.bind.clone();
         if !self.shapes.is_empty() {
-            let weights = self.shape_weights(input, time)?;
+            let weights = self.shape_weights(input, queries, time)?;
             for s in &self.shapes {
                 let w = s.weight.map_or(0.0, |k| weights[k]);
                 if w == 0.0 {
@@ -276,15 +307,15 @@ impl Skinned {
     }
 
     /// Joint-local transforms in the skeleton's order at `time`.
-    fn local_transforms(&self, input: &Input, time: Option<f64>) -> Result<Vec<M4>> {
+    fn local_transforms(&self, input: &Input, queries: &Queries, time: Option<f64>) -> Result<Vec<M4>> {
         let mut out = self.rest.clone();
         if self.anim_joint_count == 0 {
             return Ok(out);
         }
         let n = self.anim_joint_count;
-        let t = self.read_array(input, "translations", time, n, vec3s)?;
-        let r = self.read_array(input, "rotations", time, n, quats)?;
-        let s = self.read_array(input, "scales", time, n, vec3s)?;
+        let t = self.read_array(input, &queries.translations, "translations", time, n, vec3s)?;
+        let r = self.read_array(input, &queries.rotations, "rotations", time, n, quats)?;
+        let s = self.read_array(input, &queries.scales, "scales", time, n, vec3s)?;
         out.resize(self.parents.len(), IDENTITY);
         for (j, slot) in self.anim_joint.iter().enumerate() {
             if let Some(k) = *slot {
@@ -295,12 +326,9 @@ impl Skinned {
     }
 
     /// Blend shape weights in the animation's `blendShapes` order at `time` (unauthored: zeros).
-    fn shape_weights(&self, input: &Input, time: Option<f64>) -> Result<Vec<f32>> {
-        let attr = input.stage.prim(self.animation.as_str()).attribute("blendShapeWeights");
-        if attr.type_name().map_err(|e| input.attr_err(&self.animation, "blendShapeWeights", &e))?.is_none() {
-            return Ok(vec![0.0; self.anim_shape_count]);
-        }
-        self.read_array(input, "blendShapeWeights", time, self.anim_shape_count, |v| {
+    fn shape_weights(&self, input: &Input, queries: &Queries, time: Option<f64>) -> Result<Vec<f32>> {
+        let Some(query) = &queries.weights else { return Ok(vec![0.0; self.anim_shape_count]) };
+        self.read_array(input, query, "blendShapeWeights", time, self.anim_shape_count, |v| {
             crate::read::scalar_array(v).map(|a| a.into_iter().map(|x| x as f32).collect())
         })
     }
@@ -308,16 +336,14 @@ impl Skinned {
     fn read_array<T>(
         &self,
         input: &Input,
+        query: &usd::AttributeQuery,
         name: &str,
         time: Option<f64>,
         n: usize,
         decode: impl Fn(&Value) -> Option<Vec<T>>,
     ) -> Result<Vec<T>> {
         let anim = self.animation.as_str();
-        let value = input
-            .stage
-            .prim(anim)
-            .attribute(name)
+        let value = query
             .get_at::<Value>(time.map(usd::TimeCode::new))
             .map_err(|e| input.attr_err(anim, name, &e))?
             .filter(|v| !v.is_value_block())
