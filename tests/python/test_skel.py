@@ -187,7 +187,7 @@ BAD = {
     "animation arrays of the wrong length": (
         lambda s: UsdSkel.Animation(s.GetPrimAtPath("/Limb/Anim")).GetTranslationsAttr().Set(
             Vt.Vec3fArray([Gf.Vec3f(0)] * 2), 3.0),
-        ["/Shot/Limb/Anim.translations", "2 values", "time 106"],
+        ["/Shot/Limb/Anim.translations", "2 values", "time 106", "3 joints"],
     ),
     "dual-quaternion skinning": (
         lambda s: arm_binding(s).CreateSkinningMethodAttr("dualQuaternion"),

@@ -343,6 +343,7 @@ impl Skinned {
         decode: impl Fn(&Value) -> Option<Vec<T>>,
     ) -> Result<Vec<T>> {
         let anim = self.animation.as_str();
+        let what = if name == "blendShapeWeights" { "blend shapes" } else { "joints" };
         let value = query
             .get_at::<Value>(time.map(usd::TimeCode::new))
             .map_err(|e| input.attr_err(anim, name, &e))?
@@ -352,7 +353,7 @@ impl Skinned {
                     &input.file,
                     anim,
                     name,
-                    format!("has no value at {} (the animation poses {n} joints)", Time(time)),
+                    format!("has no value at {} (the animation has {n} {what})", Time(time)),
                 )
             })?;
         let values = decode(&value).ok_or_else(|| {
@@ -363,7 +364,7 @@ impl Skinned {
                 &input.file,
                 anim,
                 name,
-                format!("has {} values at {} but the animation has {n} entries", values.len(), Time(time)),
+                format!("has {} values at {} but the animation has {n} {what}", values.len(), Time(time)),
             ));
         }
         Ok(values)
