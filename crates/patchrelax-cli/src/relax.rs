@@ -38,6 +38,11 @@ recipe (JSON: the input, prims and settings of this command) instead of a baked 
 file-format plugin relaxes the points when it opens the recipe, so edits to the input show up on the next open.
 The job is run once first, so a recipe that would fail is refused and nothing is written.
 
+A mesh bound to a UsdSkel skeleton (SkelBindingAPI under a SkelRoot) is read posed by the skeleton's animation at
+each of its samples, as UsdSkel skins it; its rest is the bind pose (its points) unless a rest is given
+(--rest-time T: the skinned pose at T), and the output blocks its skel:skeleton so the relaxed points are shown
+instead of being skinned again.
+
 With --chunk-frames N the output is chunked: every N stage time samples are relaxed, written and dropped in
 turn, each chunk into a value clip (.usdc; USD interpolates across the seams), and -o names the .usda top layer whose clips metadata composes them (paths relative to it; USD and
 usdview read it natively; the composed values equal a single run's at every time). An existing clip folder is
