@@ -380,3 +380,20 @@ def test_inbetween_shapes_blend_as_usdskel_does(cli, shot, out_dir):
         np.testing.assert_array_equal(as_np(v), baked[t], err_msg=f"time {t}")
         if t > sa.stage_times()[0]:
             assert np.abs(baked[t] - plain[t]).max() > 0.01  # the shapes act
+
+
+def test_frames_outside_the_range_are_the_skinned_points(cli, shot, out_dir):
+    """With --frames, the other samples are written as UsdSkel skins them (the block turns skinning off at every
+    time), so the composed stage shows the skinned pose there and the relaxed one inside the range."""
+    report = out_dir / "r.json"
+    layer = relax(cli, shot, out_dir / "o.usda", "--prim", ARM, "--frames", "104:106", "--report", report)
+    baked = sa.baked_points(shot, [ARM])[ARM]
+    got = out_samples(layer, ARM)
+    assert sorted(got) == sa.stage_times()
+    for t, v in got.items():
+        if 104 <= t <= 106:
+            assert np.abs(as_np(v) - baked[t]).max() > 1e-4
+        else:
+            np.testing.assert_array_equal(as_np(v), baked[t])
+    rep = json.loads(report.read_text())["prims"][0]
+    assert rep["frames"] == [104.0, 106.0] and rep["copiedFrames"] == [102.0, 108.0, 110.0]
