@@ -1,7 +1,7 @@
 //! # patchrelax-scenes — the talk's figures as reproducible comparisons
 //!
 //! Deterministic scenario generators for the four claims of de Goes et al. 2018 (Figs. 1–4), a comparison of the
-//! method against the ALGORITHM.md §11 baselines on each, and side-by-side rendered panels.
+//! method against the docs/method.md §11 baselines on each, and side-by-side rendered panels.
 //!
 //! | file | what |
 //! |---|---|

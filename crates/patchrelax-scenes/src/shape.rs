@@ -37,7 +37,7 @@ pub fn shape_runs(scenario: &Scenario) -> Vec<(String, RestSettings, Settings)> 
 /// the iteration then converges to the filtered layout itself, i.e. to Taubin's spacing (the prefilter *is*
 /// `pre` Taubin pairs), from the noisy input. Smoothing with the filtered weights (α 0) is closer to the sheet but
 /// keeps 16 % more span variation (edge_flows: 0.0114 vs 0.0098); its fixed point is not the filtered layout,
-/// since span-aware weights reproduce a star exactly only when its opposite spokes are collinear (ALGORITHM.md §9).
+/// since span-aware weights reproduce a star exactly only when its opposite spokes are collinear (docs/method.md §9).
 pub fn transfer_label(pre: u32) -> String {
     format!("patchrelax pre{pre} a1")
 }

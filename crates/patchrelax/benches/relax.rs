@@ -1,4 +1,4 @@
-//! Throughput of the relaxation core against the uniform-Laplacian baseline (ALGORITHM.md §8, §11).
+//! Throughput of the relaxation core against the uniform-Laplacian baseline (docs/method.md §8, §11).
 //!
 //! Meshes: a 100k-vertex quad torus (400 × 250, seeded noise) and a 1M-vertex quad grid (1000 × 1000, seeded noise).
 //! Measured separately: setup (`Stencils::from_polygons` + `Rest::new`, which compiles the plan), and the

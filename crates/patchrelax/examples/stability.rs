@@ -1,4 +1,4 @@
-//! Reproduce the stability table of ALGORITHM.md §13: pose = rest + Gaussian noise (σ = 0.05 mean edge), α = 1,
+//! Reproduce the stability table of docs/method.md §13: pose = rest + Gaussian noise (σ = 0.05 mean edge), α = 1,
 //! K iterations; prints max |x − rest| / mean edge per mesh, rotation mode, boundary handling and surface blend.
 //!
 //! `cargo run --release -p patchrelax --example stability -- [K] [literal|default]`; `STEP=τ`, `SIGMA=noise`

@@ -1,4 +1,4 @@
-//! Decal maps: the length-preserving, angle-normalised polar chart of a vertex star (ALGORITHM.md §3).
+//! Decal maps: the length-preserving, angle-normalised polar chart of a vertex star (docs/method.md §3).
 //!
 //! Spoke `k` lands at `u_k = ‖e_k‖ (cos φ_k, sin φ_k)`, with `φ_0 = 0` and consecutive angles proportional to the 3D
 //! gap angles, scaled so they sum to 2π (interior) or π (boundary, a half-disk). Zero-length spokes (A26/A7) sit at

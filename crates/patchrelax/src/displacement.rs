@@ -1,4 +1,4 @@
-//! The per-vertex update: 3D displacement `d_i = v_i − α R_i v̂_i` (ALGORITHM.md §6) and its blend with the
+//! The per-vertex update: 3D displacement `d_i = v_i − α R_i v̂_i` (docs/method.md §6) and its blend with the
 //! surface-constrained target (§7, A15). The §13 stabilisations it can take (rotation smoothing, the tangent surface
 //! mode) live in `stabilise`; this file is the talk's method plus the hooks that select them.
 //!

@@ -1,4 +1,4 @@
-//! Orthonormal vertex frames and the rotation `R_i` carrying rest directions to pose directions (ALGORITHM.md §5).
+//! Orthonormal vertex frames and the rotation `R_i` carrying rest directions to pose directions (docs/method.md §5).
 //!
 //! `frames` mode: `F = [t b n]` from the wedge-sum normal and the anchor spoke's tangent projection, `R = F F̂ᵀ`.
 //! `fit` mode: the rotation closest to the spoke cross-covariance `C = Σ e_k ê_kᵀ + ℓ² n n̂ᵀ` (Kabsch), computed

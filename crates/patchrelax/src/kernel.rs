@@ -1,4 +1,4 @@
-//! Block kernels of one iteration (ALGORITHM.md §5–§6, the §13 rotation smoothing and the tangent surface mode):
+//! Block kernels of one iteration (docs/method.md §5–§6, the §13 rotation smoothing and the tangent surface mode):
 //! the same per-vertex formulas as the reference code, evaluated on [`LANES`] vertices of one valence at a time.
 //!
 //! Positions are f64 and so is the star arithmetic (`R`; the §10 invariants are tested to 1e-13, which f32 cannot

@@ -1,7 +1,7 @@
 //! # patchrelax — Patch-based Surface Relaxation
 //!
 //! A pure-Rust implementation of de Goes, Sheffler, Comet, Martinez, Kutt, *Patch-based Surface Relaxation*
-//! (SIGGRAPH 2018 Talks), following the project's specification `ALGORITHM.md`. No USD, no I/O: plain data in,
+//! (SIGGRAPH 2018 Talks), following the method as written down in `docs/method.md`. No USD, no I/O: plain data in,
 //! plain data out, f64 inside.
 //!
 //! | file | part of the method |

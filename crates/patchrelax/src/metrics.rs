@@ -1,5 +1,5 @@
 //! Measurements of a point set against a reference on the same topology, for tests, the demo, comparison tables and
-//! reports (the quantities behind ALGORITHM.md §10's invariants and §11's comparisons).
+//! reports (the quantities behind docs/method.md §10's invariants and §11's comparisons).
 //!
 //! * [`edge_length_error`]: per edge `|l / l_ref − 1|` — mean, rms, max (zero-length reference edges skipped).
 //! * [`inverted_faces`]: faces whose Newell normal points against the reference face's (`n · n_ref < 0`).

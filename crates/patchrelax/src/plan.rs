@@ -1,4 +1,4 @@
-//! The compiled per-vertex plan of a rest (ALGORITHM.md §8 precompute, in the form the fast kernels read).
+//! The compiled per-vertex plan of a rest (docs/method.md §8 precompute, in the form the fast kernels read).
 //!
 //! `Rest::new` sorts every vertex into one of two paths:
 //! - **blocks**: interior, non-frozen stars with a rest chart and frame and a valence in

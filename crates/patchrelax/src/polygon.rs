@@ -1,4 +1,4 @@
-//! USD-style polygon lists (`faceVertexCounts` + `faceVertexIndices`, ALGORITHM.md §1): a panic-free walk over the
+//! USD-style polygon lists (`faceVertexCounts` + `faceVertexIndices`, docs/method.md §1): a panic-free walk over the
 //! faces and the Newell normal of a polygon — the one definition of each, used by the core (the A11 normal
 //! fallback, metrics), the USD crate's derived normals, the renderer and the scenes.
 

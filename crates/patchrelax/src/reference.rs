@@ -1,4 +1,4 @@
-//! The reference implementation of the relaxation loop (ALGORITHM.md §8): the scalar f64 code the fast block
+//! The reference implementation of the relaxation loop (docs/method.md §8): the scalar f64 code the fast block
 //! kernels are tested against. Jacobi iterations, double-buffered, parallel over vertices with rayon; each vertex
 //! measures its star every iteration and runs the per-vertex functions of `displacement` (§5–§7, §13).
 //!

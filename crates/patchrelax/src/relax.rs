@@ -1,4 +1,4 @@
-//! The relaxation loop (ALGORITHM.md §8): Jacobi iterations, double-buffered, parallel over vertices with rayon.
+//! The relaxation loop (docs/method.md §8): Jacobi iterations, double-buffered, parallel over vertices with rayon.
 //!
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22). The vertices of the rest's compiled

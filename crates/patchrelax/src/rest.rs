@@ -1,4 +1,4 @@
-//! Rest ("baseline patch layout") data precomputed once per rest shape (ALGORITHM.md §8 precompute, A16).
+//! Rest ("baseline patch layout") data precomputed once per rest shape (docs/method.md §8 precompute, A16).
 //!
 //! Per vertex: the span-aware weights of the rest chart (§4), the anchor spoke (A9, §13), the rest offset
 //! `v̂ = Σ w ê` stored in the rest frame's coordinates so each iteration only builds the pose frame (§5–§6), the rest

@@ -1,4 +1,4 @@
-//! Parameters of the relaxation (ALGORITHM.md §1, §12) and their validation.
+//! Parameters of the relaxation (docs/method.md §1, §12) and their validation.
 
 use crate::error::{Error, Result};
 
@@ -81,7 +81,7 @@ pub struct RestSettings {
 }
 
 impl RestSettings {
-    /// The rest part of the method exactly as ALGORITHM.md §3–§8 states it (first-spoke anchor, half-disk weights).
+    /// The rest part of the method exactly as docs/method.md §3–§8 has it (first-spoke anchor, half-disk weights).
     pub fn literal() -> Self {
         RestSettings { anchor: Anchor::First, boundary_weights: BoundaryWeights::HalfDisk, ..RestSettings::default() }
     }
@@ -226,7 +226,7 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// The per-run part of the method exactly as ALGORITHM.md §3–§8 states it (reference behaviour, not
+    /// The per-run part of the method exactly as docs/method.md §3–§8 states it (reference behaviour, not
     /// stabilised); use it with a rest built with [`RestSettings::literal`].
     pub fn literal() -> Self {
         Settings {

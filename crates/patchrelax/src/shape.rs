@@ -1,7 +1,7 @@
 //! Shape-preserving modeling mode (issue 12): span-aware λ|μ smoothing. Each iteration is the method's Jacobi step
 //! with `τ` followed by the same step with the inflating `μ = 1 / (k_PB − 1/τ) < 0` (Taubin 1995's pass-band
 //! relation), so the span-aware operator becomes a low-pass filter that removes noise but not the shape: the
-//! shrinking of plain smoothing (ALGORITHM.md §6 at α = 0) is undone by the inflating half to first order. Every
+//! shrinking of plain smoothing (docs/method.md §6 at α = 0) is undone by the inflating half to first order. Every
 //! other part of the step (weights, mask, pins, the surface blend β with the tangent planes of the sub-step's input,
 //! and α) is the usual one, run through [`crate::relax`]'s dispatch (block kernels or reference).
 //!

@@ -1,4 +1,4 @@
-//! Ordered stencils: the edge star of every vertex (ALGORITHM.md §2).
+//! Ordered stencils: the edge star of every vertex (docs/method.md §2).
 //!
 //! Built once per topology from USD-style polygons (`faceVertexCounts`, `faceVertexIndices`) and reused for every
 //! frame and every rest. Each vertex gets its neighbours in winding order (the "ring"), a boundary flag and a frozen

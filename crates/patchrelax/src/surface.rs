@@ -1,4 +1,4 @@
-//! Surface-constrained (volume control) update: lifting a 2D chart target back onto the star (ALGORITHM.md §7, A14).
+//! Surface-constrained (volume control) update: lifting a 2D chart target back onto the star (docs/method.md §7, A14).
 //!
 //! The target `p` (relative to the vertex, in the pose chart) is located in its angular wedge and interpolated
 //! barycentrically on the triangle (centre, j_k, j_{k+1}), so the lifted point lies on the star's surface.

@@ -1,4 +1,4 @@
-//! Span-aware weights `w_k ∝ |c̲_k| (f̄_k − f̲_k)` computed on the rest decal map (ALGORITHM.md §4, A1–A4).
+//! Span-aware weights `w_k ∝ |c̲_k| (f̄_k − f̲_k)` computed on the rest decal map (docs/method.md §4, A1–A4).
 //!
 //! For spoke `k` the other chart points are measured in the edge frame (tangent along `û_k`, normal rotated +90°):
 //! circulation `c_m = û_m·t`, flux `f_m = û_m·ν`, with the extremes clamped by the origin (the centre vertex).

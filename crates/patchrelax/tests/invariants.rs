@@ -1,4 +1,4 @@
-//! The invariants of ALGORITHM.md §10, end to end through `Stencils`, `Rest` and `relax`.
+//! The invariants of docs/method.md §10, end to end through `Stencils`, `Rest` and `relax`.
 
 mod common;
 

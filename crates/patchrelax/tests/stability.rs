@@ -1,4 +1,4 @@
-//! ALGORITHM.md §13 as a test: pose = rest + Gaussian noise (σ = 0.05 mean edge), α = 1, K = 400 iterations.
+//! docs/method.md §13 as a test: pose = rest + Gaussian noise (σ = 0.05 mean edge), α = 1, K = 400 iterations.
 //! With the default settings no run may end above its starting error, on every mesh × rotation × boundary × β row of
 //! the table, and every row must make real progress (the RMS error of the movable vertices at least halves; ⅘ in
 //! pure surface mode); the literal method (kept selectable) is shown to diverge on the same data.

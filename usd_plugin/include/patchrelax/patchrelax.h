@@ -27,7 +27,7 @@ public:
     explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
-/// Rotation estimate R_i (ALGORITHM.md §5).
+/// Rotation estimate R_i (docs/method.md §5).
 enum class RotationMode : std::uint8_t {
     Frames = 0,  ///< R_i = F_i F̂_iᵀ from orthonormal frames (default).
     Fit = 1,     ///< Best-fit rotation of the pose spokes onto the rest spokes.
@@ -39,7 +39,7 @@ enum class Acceleration : std::uint8_t {
     Nesterov = 1,  ///< Momentum with restart: fewer iterations for the same result; drifts faster where more hurt.
 };
 
-/// Weights of boundary stars (ALGORITHM.md §4).
+/// Weights of boundary stars (docs/method.md §4, §13.2).
 enum class BoundaryWeights : std::uint8_t {
     Curled = 0,    ///< Mirrored chart where the boundary curls, half-disk elsewhere (default).
     Mirrored = 1,  ///< The half-disk chart mirrored across the boundary everywhere.

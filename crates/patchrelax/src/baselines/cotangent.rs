@@ -1,4 +1,4 @@
-//! Explicit, normalised cotangent smoothing (ALGORITHM.md §11; the cotangent weights of Pinkall & Polthier 1993 /
+//! Explicit, normalised cotangent smoothing (docs/method.md §11; the cotangent weights of Pinkall & Polthier 1993 /
 //! Desbrun et al. 1999, used here in an explicit step).
 //!
 //! `x_i ← x_i + λ Σ_j c_ij (x_j − x_i) / Σ_j c_ij`, with `c_ij = cot α_ij + cot β_ij` over the angles opposite edge

@@ -1,5 +1,5 @@
 //! Delta Mush (Mancewicz, Derksen, Rijpkema, Wilson 2014, "Delta Mush: smoothing deformations while preserving
-//! detail"), exactly as ALGORITHM.md §11 describes it.
+//! detail"), exactly as docs/method.md §11 describes it.
 //!
 //! 1. **Bind** on the rest `x̂`: `ŝ = Smooth^{K_s}(x̂)` (uniform Laplacian, [`SmoothParams`]); for each vertex a frame
 //!    `Ĝ_i = [t b n]` on the smoothed rest; store `δ_i = Ĝ_iᵀ (x̂_i − ŝ_i)`, the detail lost by smoothing, in local

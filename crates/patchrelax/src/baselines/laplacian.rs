@@ -1,4 +1,4 @@
-//! Uniform Laplacian ("umbrella") smoothing, the simplest baseline of ALGORITHM.md §11.
+//! Uniform Laplacian ("umbrella") smoothing, the simplest baseline of docs/method.md §11.
 //!
 //! `x ← x + λ L_u x` with `L_u x_i = (1/n_i) Σ_j (x_j − x_i)` over the edge neighbours of `i`, `K` Jacobi iterations.
 //! Parameters ([`SmoothParams`]): `iterations` K (default 20), `lambda` λ (default ½), `pin_boundary` (default false).

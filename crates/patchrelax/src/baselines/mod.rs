@@ -1,4 +1,4 @@
-//! Baselines the method is compared against (ALGORITHM.md §11), on the same [`Stencils`] as the method.
+//! Baselines the method is compared against (docs/method.md §11), on the same [`Stencils`] as the method.
 //!
 //! | file | baseline |
 //! |---|---|

@@ -1,4 +1,4 @@
-//! Taubin λ|μ smoothing (Taubin 1995, "A signal processing approach to fair surface design"; ALGORITHM.md §11).
+//! Taubin λ|μ smoothing (Taubin 1995, "A signal processing approach to fair surface design"; docs/method.md §11).
 //!
 //! One iteration is a shrinking step `x ← x + λ L_u x` followed by an inflating step `x ← x + μ L_u x`, each a full
 //! Jacobi sweep with the uniform Laplacian `L_u x_i = (1/n_i) Σ_j (x_j − x_i)`. With `λ > 0` and `μ < −λ` the pair is
