@@ -10,20 +10,27 @@ const DOC: &str = "docs/method.md";
 /// The name of the outside specification, assembled so that this file does not contain it.
 const OUTSIDE: &str = concat!("ALGO", "RITHM", ".md");
 /// File types that carry citations: sources, headers, docs, test harness, manifests, scripts (also extensionless).
-const SCANNED: &[&str] = &["rs", "md", "h", "hpp", "cpp", "cc", "py", "toml", "txt", "sh"];
+const SCANNED: &[&str] = &["rs", "md", "h", "hpp", "cpp", "cc", "py", "toml", "txt", "sh", "yml", "yaml", "usda"];
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("..")
 }
 
-/// Every scanned file under `dir`, skipping build output, virtual environments and hidden directories.
+/// Whether a directory holds no project files: git data, build output, caches, a Python virtual environment.
+fn skipped(dir: &Path, name: &str) -> bool {
+    matches!(name, ".git" | "target" | "node_modules" | "__pycache__")
+        || name.ends_with("_cache")
+        || dir.join("pyvenv.cfg").exists()
+}
+
+/// Every scanned file under `dir` (hidden project directories such as `.ci` included).
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
     let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("cannot list {}: {e}", dir.display()));
     for entry in entries {
         let path = entry.expect("directory entry").path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
         if path.is_dir() {
-            if !(name.starts_with('.') || name == "target" || name == "node_modules" || name == "__pycache__") {
+            if !skipped(&path, name) {
                 collect(&path, out);
             }
         } else if path.extension().and_then(|e| e.to_str()).is_none_or(|e| SCANNED.contains(&e)) {
