@@ -1,6 +1,7 @@
 //! Citations of the method stay inside the repository: no file names the specification the project started from
-//! (it lives outside the repository), and every section (`§N`), item (`§N.M`) or choice (`AN`) cited after
-//! `docs/method.md` on a line, or anywhere in docs/method.md itself, exists in docs/method.md.
+//! (it lives outside the repository), and every citation of the method resolves in docs/method.md: a section
+//! (`§N`) or item (`§N.M`) anywhere in the workspace (the project's `§` always means the method's sections), and a
+//! choice (`AN`) after `docs/method.md` on a line or anywhere in docs/method.md itself.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -136,7 +137,8 @@ fn parser_finds_sections_items_and_choices() {
     assert_eq!(d.sections, BTreeSet::from([3, 12]));
     assert_eq!(d.items, BTreeSet::from([(3, 1), (3, 2)]));
     assert_eq!(d.choices, BTreeSet::from([7]));
-    let cited = citations("(§3, §3.2, §7 step 5, A7, A1–A4; AVX2 and MA5 are not choices)");
+    // Built at run time so that the workspace scan does not read these as citations.
+    let cited = citations(&"(S3, S3.2, S7 step 5, A7, A1–A4; AVX2 and MA5 are not choices)".replace('S', "§"));
     assert_eq!(
         cited,
         [
@@ -168,15 +170,18 @@ fn every_citation_of_the_method_resolves_inside_the_repository() {
     for path in &files {
         let Ok(text) = std::fs::read_to_string(path) else { continue };
         let shown = path.strip_prefix(&root).unwrap_or(path).display().to_string();
-        let is_doc = shown == DOC;
+        let is_doc = *path == doc_path;
         for (number, line) in text.lines().enumerate() {
             if line.contains(OUTSIDE) {
                 problems.push(format!("{shown}:{}: cites {OUTSIDE}, which is not in the repository", number + 1));
             }
-            // The part of the line that cites the method: all of it in the document itself, else what follows the
-            // first mention of the document.
-            let cited = if is_doc { Some(line) } else { line.find(DOC).map(|at| &line[at + DOC.len()..]) };
-            for c in cited.map(citations).unwrap_or_default() {
+            // Choices are only recognised where the line cites the method: all of it in the document itself, else
+            // what follows the first mention of the document.
+            let choices = if is_doc { Some(line) } else { line.find(DOC).map(|at| &line[at + DOC.len()..]) };
+            let sections = citations(line).into_iter().filter(|c| !matches!(c, Citation::Choice(_)));
+            let choices =
+                choices.map(citations).unwrap_or_default().into_iter().filter(|c| matches!(c, Citation::Choice(_)));
+            for c in sections.chain(choices) {
                 checked += 1;
                 if !exists(&d, &c) {
                     problems.push(format!("{shown}:{}: cites {c}, which {DOC} does not have", number + 1));
