@@ -27,7 +27,7 @@ public:
     explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
-/// Rotation estimate R_i (ALGORITHM.md §5).
+/// Rotation estimate R_i (docs/method.md §5).
 enum class RotationMode : std::uint8_t {
     Frames = 0,  ///< R_i = F_i F̂_iᵀ from orthonormal frames (default).
     Fit = 1,     ///< Best-fit rotation of the pose spokes onto the rest spokes.
@@ -45,7 +45,7 @@ enum class MaskMode : std::uint8_t {
     Step = 1,   ///< The mask scales each iteration's step (a fractional value mostly slows the iteration).
 };
 
-/// Weights of boundary stars (ALGORITHM.md §4).
+/// Weights of boundary stars (docs/method.md §4, §13.2).
 enum class BoundaryWeights : std::uint8_t {
     Curled = 0,    ///< Mirrored chart where the boundary curls, half-disk elsewhere (default).
     Mirrored = 1,  ///< The half-disk chart mirrored across the boundary everywhere.
