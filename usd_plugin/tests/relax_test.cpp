@@ -99,8 +99,8 @@ const char* boolean(bool b) { return b ? "true" : "false"; }
 // (literal: off / half-disk), which the literal case below spells out.
 std::string issue12_json(const patchrelax::Settings& s) {
     static const char* weights[] = {"curled", "mirrored", "halfdisk"};
-    std::string j = std::string(",\"acceleration\":\"") +
-                    (s.acceleration == patchrelax::Acceleration::Nesterov ? "nesterov" : "off") + "\"" +
+    static const char* accelerations[] = {"off", "nesterov", "auto"};
+    std::string j = std::string(",\"acceleration\":\"") + accelerations[static_cast<int>(s.acceleration)] + "\"" +
                     ",\"passBand\":" + num(s.pass_band, 17) + ",\"layoutPrefilter\":" +
                     std::to_string(s.layout_prefilter);
     if (s.max_face_turn != 0.0) j += ",\"maxFaceTurn\":" + num(s.max_face_turn, 17);
@@ -112,6 +112,11 @@ std::string issue12_json(const patchrelax::Settings& s) {
     j += std::string(",\"rotationSmoothing\":") + boolean(s.rotation_smoothing.value_or(!lit));
     j += std::string(",\"weldSeams\":") + boolean(s.weld_seams.value_or(!lit));
     j += std::string(",\"divergenceGuard\":") + boolean(s.divergence_guard.value_or(!lit));
+    static const char* transfers[] = {"spokes", "offset"};
+    j += std::string(",\"transfer\":\"") +
+         transfers[static_cast<int>(s.transfer.value_or(lit ? patchrelax::Transfer::Offset : patchrelax::Transfer::Spokes))] +
+         "\"";
+    j += std::string(",\"holdRigid\":") + boolean(s.hold_rigid.value_or(!lit));
     return j;
 }
 

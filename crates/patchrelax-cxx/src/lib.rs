@@ -9,7 +9,8 @@
 pub mod recipe;
 
 use patchrelax::{
-    Acceleration, BoundaryWeights, Error, MaskMode, Rest, RestSettings, RotationMode, Settings, Stats, Stencils, relax,
+    Acceleration, BoundaryWeights, Error, MaskMode, Rest, RestSettings, RotationMode, Settings, Stats, Stencils,
+    Transfer, relax,
 };
 
 #[cxx::bridge(namespace = "patchrelax::ffi")]
@@ -29,7 +30,7 @@ mod ffi {
         /// defaults.
         literal: bool,
         // --- issue 12 (beyond the talk) ---
-        /// 0 = off, 1 = nesterov.
+        /// 0 = off, 1 = nesterov, 2 = auto (nesterov when alpha > 0, the default).
         acceleration: u8,
         /// What the mask means: 0 = blend (the fraction of the effect), 1 = step (scales each iteration's step).
         mask_mode: u8,
@@ -45,6 +46,10 @@ mod ffi {
         rotation_smoothing: u8,
         weld_seams: u8,
         divergence_guard: u8,
+        /// 0 = spokes, 1 = offset, 255 = the mode's default (spokes; offset with `literal`).
+        transfer: u8,
+        /// 0 = off, 1 = on, 255 = the mode's default (on; off with `literal`).
+        hold_rigid: u8,
     }
 
     /// What one relaxation did (mirror of `patchrelax::Stats`).
@@ -172,8 +177,8 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
     let acceleration = required(
         "acceleration",
         s.acceleration,
-        &[Acceleration::Off, Acceleration::Nesterov],
-        "must be 0 (off) or 1 (nesterov)",
+        &[Acceleration::Off, Acceleration::Nesterov, Acceleration::Auto],
+        "must be 0 (off), 1 (nesterov) or 2 (auto)",
     )?;
     let mask_mode =
         required("maskMode", s.mask_mode, &[MaskMode::Blend, MaskMode::Step], "must be 0 (blend) or 1 (step)")?;
@@ -187,6 +192,9 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
     let rotation_smoothing = switch("rotationSmoothing", s.rotation_smoothing)?;
     let weld_seams = switch("weldSeams", s.weld_seams)?;
     let divergence_guard = switch("divergenceGuard", s.divergence_guard)?;
+    let hold_rigid = switch("holdRigid", s.hold_rigid)?;
+    let transfer =
+        code("transfer", s.transfer, &[Transfer::Spokes, Transfer::Offset], "must be 0 (spokes), 1 (offset) or unset")?;
     let base_rest = if s.literal { RestSettings::literal() } else { RestSettings::default() };
     let rest = RestSettings {
         rotation_mode,
@@ -211,6 +219,8 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
         rotation_smoothing: rotation_smoothing.unwrap_or(base.rotation_smoothing),
         weld_seams: weld_seams.unwrap_or(base.weld_seams),
         divergence_guard: divergence_guard.unwrap_or(base.divergence_guard),
+        transfer: transfer.unwrap_or(base.transfer),
+        hold_rigid: hold_rigid.unwrap_or(base.hold_rigid),
         ..base
     };
     Ok((rest, run))
@@ -267,6 +277,8 @@ mod tests {
             rotation_smoothing: MODE_DEFAULT,
             weld_seams: MODE_DEFAULT,
             divergence_guard: MODE_DEFAULT,
+            transfer: MODE_DEFAULT,
+            hold_rigid: MODE_DEFAULT,
         }
     }
 

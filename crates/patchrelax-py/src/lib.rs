@@ -77,6 +77,8 @@ fn apply_settings(r: &mut RestSettings, s: &mut Settings, kwargs: Option<&Bound<
             "acceleration" => s.acceleration = named(&key, &value)?,
             "max_face_turn" => s.max_face_turn = value.extract()?,
             "pass_band" => s.pass_band = value.extract()?,
+            "transfer" => s.transfer = named(&key, &value)?,
+            "hold_rigid" => s.hold_rigid = value.extract()?,
             other => return Err(PyTypeError::new_err(format!("unknown setting {other:?}"))),
         }
     }
@@ -212,7 +214,8 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 /// pin_boundary, rotation_mode ('frames'|'fit'), anchor ('tangential'|'first'), surface_mode ('tangent'|'lift'),
 /// boundary_weights ('curled'|'mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None),
 /// mask_mode ('blend'|'step'), rotation_smoothing, weld_seams, divergence_guard (bools), acceleration
-/// ('off'|'nesterov'), max_face_turn (degrees or None), pass_band (float), layout_prefilter (int).
+/// ('auto'|'off'|'nesterov'), max_face_turn (degrees or None), pass_band (float), layout_prefilter (int), transfer
+/// ('spokes'|'offset'), hold_rigid (bool).
 ///
 /// One Relaxer may be used from several threads: calls run one at a time (each with the GIL released), so
 /// threads relaxing different frames with one relaxer get the same answers as one thread would.
@@ -305,6 +308,8 @@ impl Relaxer {
         d.set_item("acceleration", s.acceleration.name())?;
         d.set_item("max_face_turn", s.max_face_turn)?;
         d.set_item("pass_band", s.pass_band)?;
+        d.set_item("transfer", s.transfer.name())?;
+        d.set_item("hold_rigid", s.hold_rigid)?;
         Ok(d)
     }
 

@@ -10,7 +10,7 @@
 //!
 //! | attribute | type | fallback |
 //! |---|---|---|
-//! | `patchRelax:iterations` | int | 100 (the cap: the tolerance stops a frame at its limit) |
+//! | `patchRelax:iterations` | int | 200 (the cap: the tolerance stops a frame at its limit; 20 in modeling) |
 //! | `patchRelax:alpha` | double | 1 |
 //! | `patchRelax:surfaceBlend` | double | 0 |
 //! | `patchRelax:step` | double | 0.5 |
@@ -25,7 +25,7 @@
 //! | `patchRelax:maskMode` | token `blend`/`step` | `blend` (output = input + mask · (relaxed − input)) |
 //! | `patchRelax:tolerance` | double | 0.001 (0 = off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
-//! | `patchRelax:acceleration` | token `off`/`nesterov` | `off` |
+//! | `patchRelax:acceleration` | token `auto`/`off`/`nesterov` | `auto` (Nesterov when alpha > 0) |
 //! | `patchRelax:maxFaceTurn` | double, degrees in (0, 180] | 0 (off: no fold-free limit) |
 //! | `patchRelax:passBand` | double in [0, 1) | 0 (off: plain smoothing) |
 //! | `patchRelax:layoutPrefilter` | int | 0 (off) |
@@ -116,7 +116,7 @@ pub struct PrimSettings {
     /// false: the stabilised production defaults.
     pub literal: bool,
     // Faster convergence and fold-free steps (issue 12).
-    /// `patchRelax:acceleration` / `--acceleration`: the core's `Settings::acceleration` (default off).
+    /// `patchRelax:acceleration` / `--acceleration`: the core's `Settings::acceleration` (default auto).
     pub acceleration: Acceleration,
     /// `patchRelax:maxFaceTurn` / `--max-face-turn DEG`: the core's `Settings::max_face_turn`; `None` (the
     /// schema's 0): off.
@@ -146,6 +146,41 @@ pub struct PrimSettings {
     /// `patchRelax:holdRigid` / `--hold-rigid` (`patchrelax::Settings::hold_rigid`); `None`: on (off with
     /// `--literal`).
     pub hold_rigid: Option<bool>,
+    /// Which of the mode-dependent settings were neither authored nor overridden (see [`MODELING`]).
+    #[serde(skip)]
+    pub unset: Unset,
+}
+
+/// Settings whose fallback depends on the mode: still at their schema fallback, neither authored nor overridden.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unset {
+    pub iterations: bool,
+    pub tolerance: bool,
+    pub pass_band: bool,
+    pub layout_prefilter: bool,
+}
+
+impl Default for Unset {
+    fn default() -> Self {
+        Unset { iterations: true, tolerance: true, pass_band: true, layout_prefilter: true }
+    }
+}
+
+/// The fallbacks of modeling mode (layout `current`, each frame its own rest), where the schema's (rigging: run each
+/// frame to its limit) do not apply: the iteration count is the amount of smoothing, so `iterations` 20 and no
+/// tolerance stop; at alpha 0 the shape-preserving pass band 0.05 and a layout prefilter of 20 Taubin pairs, which
+/// keep the volume within 1 % and tie Taubin on distance (noisy Suzanne: 0.070 vs 0.068; docs/modeling.md).
+/// Authored or overridden values win; `passBand 0` and `layoutPrefilter 0` switch them off.
+pub const MODELING: ModelingFallbacks =
+    ModelingFallbacks { iterations: 20, tolerance: 0.0, pass_band: 0.05, layout_prefilter: 20 };
+
+/// See [`MODELING`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelingFallbacks {
+    pub iterations: u32,
+    pub tolerance: f64,
+    pub pass_band: f64,
+    pub layout_prefilter: u32,
 }
 
 impl Default for PrimSettings {
@@ -168,7 +203,7 @@ impl Default for PrimSettings {
             envelope: 1.0,
             tolerance: patchrelax::settings::DEFAULT_TOLERANCE,
             literal: false,
-            acceleration: Acceleration::Off,
+            acceleration: Acceleration::Auto,
             max_face_turn: None,
             pass_band: 0.0,
             layout_prefilter: 0,
@@ -178,6 +213,7 @@ impl Default for PrimSettings {
             divergence_guard: None,
             transfer: None,
             hold_rigid: None,
+            unset: Unset::default(),
         }
     }
 }
@@ -231,7 +267,29 @@ impl PrimSettings {
     /// Read the authored settings of `prim` (fallbacks for what is not authored). Works on any prim: a mesh
     /// passed with `--prim` need not apply the schema.
     pub fn read(input: &Input, prim: &usd::Prim) -> Result<Self> {
-        Self::read_except(input, prim, &Overrides::default())
+        let mut s = Self::read_except(input, prim, &Overrides::default())?;
+        s.settle_mode_fallbacks();
+        Ok(s)
+    }
+
+    /// Give the settings that were neither authored nor overridden the fallback of the mode the layout selects:
+    /// [`MODELING`] for layout `current`, the schema's otherwise.
+    pub fn settle_mode_fallbacks(&mut self) {
+        let modeling = self.layout == Layout::Current;
+        let smoothing = modeling && self.alpha == 0.0;
+        let u = self.unset;
+        if u.iterations {
+            self.iterations = if modeling { MODELING.iterations } else { patchrelax::settings::DEFAULT_ITERATIONS };
+        }
+        if u.tolerance {
+            self.tolerance = if modeling { MODELING.tolerance } else { patchrelax::settings::DEFAULT_TOLERANCE };
+        }
+        if u.pass_band {
+            self.pass_band = if smoothing { MODELING.pass_band } else { 0.0 };
+        }
+        if u.layout_prefilter {
+            self.layout_prefilter = if smoothing { MODELING.layout_prefilter } else { 0 };
+        }
     }
 
     /// Like [`PrimSettings::read`], but the settings `overrides` replace are not read at all, so a bad authored
@@ -245,6 +303,7 @@ impl PrimSettings {
             && let Some(v) = reader.int("iterations", "iteration count")?
         {
             s.iterations = v;
+            s.unset.iterations = false;
         }
         if o.alpha.is_none()
             && let Some(v) = reader.double("alpha")?
@@ -320,6 +379,7 @@ impl PrimSettings {
             && let Some(v) = reader.double("tolerance")?
         {
             s.tolerance = v;
+            s.unset.tolerance = false;
         }
         s.read_beyond_talk(&reader, o)?;
         if o.rest.is_some() {
@@ -362,12 +422,14 @@ impl PrimSettings {
             && let Some(v) = reader.double("passBand")?
         {
             self.pass_band = v;
+            self.unset.pass_band = false;
             reader.in_range("passBand", &patchrelax::Settings { pass_band: v, ..patchrelax::Settings::default() })?;
         }
         if o.layout_prefilter.is_none()
             && let Some(v) = reader.int("layoutPrefilter", "number of smoothing pairs")?
         {
             self.layout_prefilter = v;
+            self.unset.layout_prefilter = false;
         }
         // The talk's method has none of the stabilisation fixes: --literal does not read their attributes.
         if o.literal == Some(true) {
@@ -402,6 +464,7 @@ impl PrimSettings {
     pub fn apply(&mut self, o: &Overrides) {
         if let Some(v) = o.iterations {
             self.iterations = v;
+            self.unset.iterations = false;
         }
         if let Some(v) = o.alpha {
             self.alpha = v;
@@ -432,6 +495,7 @@ impl PrimSettings {
         }
         if let Some(v) = o.tolerance {
             self.tolerance = v;
+            self.unset.tolerance = false;
         }
         if let Some(v) = o.literal {
             self.literal = v;
@@ -445,9 +509,11 @@ impl PrimSettings {
         }
         if let Some(v) = o.pass_band {
             self.pass_band = v;
+            self.unset.pass_band = false;
         }
         if let Some(v) = o.layout_prefilter {
             self.layout_prefilter = v;
+            self.unset.layout_prefilter = false;
         }
         if let Some(v) = o.boundary_weights {
             self.boundary_weights = Some(v);
@@ -484,6 +550,7 @@ impl PrimSettings {
             }
             Some(RestOverride::Current) => self.layout = Layout::Current,
         }
+        self.settle_mode_fallbacks();
     }
 
     /// Refuse settings that would silently do nothing, before any work is done (the messages say what is wrong in

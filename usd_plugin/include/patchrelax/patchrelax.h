@@ -35,8 +35,15 @@ enum class RotationMode : std::uint8_t {
 
 /// Acceleration of the Jacobi iterations (issue 12).
 enum class Acceleration : std::uint8_t {
-    Off = 0,       ///< Plain iterations (default).
-    Nesterov = 1,  ///< Momentum with restart: fewer iterations for the same result; drifts faster where more hurt.
+    Off = 0,       ///< Plain iterations.
+    Nesterov = 1,  ///< Momentum with restart: fewer iterations to the same limit.
+    Auto = 2,      ///< Nesterov when alpha > 0 (the iteration has a limit), plain at alpha 0 (default).
+};
+
+/// How the rest layout is carried onto the pose (docs/method.md §15).
+enum class Transfer : std::uint8_t {
+    Spokes = 0,  ///< Each rest spoke by the mean rotation of its two ends: bent joints keep their edge lengths (default).
+    Offset = 1,  ///< The whole rest offset by one rotation, R v-hat (the talk's; literal).
 };
 
 /// What a mask value means.
@@ -55,18 +62,18 @@ enum class BoundaryWeights : std::uint8_t {
 /// Settings of one relaxation; the defaults are the core's production defaults (Settings::default()). The names
 /// are the core's (the CLI's flags, the recipe keys and the PatchRelaxAPI attributes in snake_case).
 struct Settings {
-    std::uint32_t iterations = 20;  ///< Jacobi iterations K.
+    std::uint32_t iterations = 200;  ///< Jacobi iterations K: the cap when a tolerance is set.
     double alpha = 1.0;             ///< 0 = span-aware smoothing, 1 = transfer the rest layout.
     double surface_blend = 0.0;     ///< β in [0, 1]: share of the surface-constrained update.
     double step = 0.5;              ///< τ in (0, 0.9] (at 1 the iteration diverges).
     bool pin_boundary = false;      ///< Keep boundary vertices in place.
     RotationMode rotation_mode = RotationMode::Frames;
-    double tolerance = -1.0;        ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
+    double tolerance = 0.001;       ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
     std::vector<double> mask;       ///< Per-vertex fraction of the effect in [0, 1] (mask_mode); empty = no mask.
     MaskMode mask_mode = MaskMode::Blend;
     bool literal = false;           ///< The talk's method exactly (no stability fixes); for reference only.
     // --- beyond the talk (issue 12) ---
-    Acceleration acceleration = Acceleration::Off;
+    Acceleration acceleration = Acceleration::Auto;
     double max_face_turn = 0.0;     ///< Fold-free steps: no face turns more than this (degrees, (0, 180]); 0 = off.
     double pass_band = 0.0;         ///< Shape-preserving smoothing (alpha 0): Taubin's pass-band in [0, 1); 0 = off.
     std::uint32_t layout_prefilter = 0;  ///< Taubin pairs applied to the rest before its weights; 0 = off.
@@ -75,6 +82,9 @@ struct Settings {
     std::optional<bool> rotation_smoothing;  ///< Carry the rest offset with the neighbours' mean rotation.
     std::optional<bool> weld_seams;          ///< Coincident rest boundary vertices (unwelded seams) move as one.
     std::optional<bool> divergence_guard;    ///< Stop a diverging run at its last good iterate (Stats::diverged).
+    // Rigging mode: unset = the mode's default (spokes / on; offset / off with `literal`).
+    std::optional<Transfer> transfer;        ///< How the rest layout is carried onto the pose.
+    std::optional<bool> hold_rigid;          ///< Hold the parts of the pose that are a rigid motion of the rest.
 };
 
 /// What one relaxation did.
@@ -177,6 +187,8 @@ private:
         f.rotation_smoothing = optional_bool(s.rotation_smoothing);
         f.weld_seams = optional_bool(s.weld_seams);
         f.divergence_guard = optional_bool(s.divergence_guard);
+        f.transfer = s.transfer ? static_cast<std::uint8_t>(*s.transfer) : kModeDefault;
+        f.hold_rigid = optional_bool(s.hold_rigid);
         return f;
     }
     static Stats convert(const ffi::FfiStats& f) {
