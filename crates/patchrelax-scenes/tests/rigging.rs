@@ -1,0 +1,106 @@
+//! Rigging mode (docs/rigging.md), asserted with margin on the skinned limb at its docs size (clean and with cache
+//! noise; the small limb, 12 segments round, is too coarse for its twist: 36 faces end inverted there): the
+//! defaults run each frame to a limit that keeps the pose; at that limit the joint's edge error is well below the
+//! best of Delta Mush and Corrective Smooth at any K in 10–200, the rigid parts stay where the rig put them, no more
+//! faces are inverted than in the input, and a cap of 1000 iterations gives the default's result.
+
+use glam::DVec3;
+use patchrelax::baselines::{CorrectiveSmooth, CorrectiveSmoothParams, DeltaMush, DeltaMushParams, SmoothType};
+use patchrelax::metrics::inverted_faces;
+use patchrelax::{Rest, Settings, Stats, Stencils, relax};
+use patchrelax_scenes::limb::limb;
+use patchrelax_scenes::{DEFAULT_SEED, Scenario, Size};
+
+struct Measured {
+    joint: f64,
+    rigid: f64,
+    inverted: usize,
+}
+
+fn measure(sc: &Scenario, st: &Stencils, x: &[DVec3]) -> Measured {
+    let regions = sc.regions.as_ref().unwrap();
+    Measured {
+        joint: regions.joint_edge_error(st, x, &sc.rest),
+        rigid: regions.rigid_moved(x, &sc.pose, st.mean_edge_length(&sc.rest)),
+        inverted: inverted_faces(st, x, sc.orientation()).unwrap(),
+    }
+}
+
+/// The lowest joint edge error of Delta Mush and Corrective Smooth (simple and length-weighted) at K in 10–200.
+fn best_peer(sc: &Scenario, st: &Stencils) -> f64 {
+    let mut best = f64::INFINITY;
+    for k in [10, 20, 50, 100, 200] {
+        let mush = DeltaMushParams { smoothing_iterations: k, lambda: 0.5, pin_boundary: false, scale: 1.0 };
+        let mut outputs = vec![DeltaMush::bind(st, &sc.rest, &mush).unwrap().deform(st, &sc.pose).unwrap()];
+        for smooth_type in [SmoothType::Simple, SmoothType::LengthWeighted] {
+            let p = CorrectiveSmoothParams { iterations: k, lambda: 0.5, smooth_type, pin_boundary: false, scale: 1.0 };
+            outputs.push(CorrectiveSmooth::bind(st, &sc.rest, &p).unwrap().deform(st, &sc.pose).unwrap());
+        }
+        for x in &outputs {
+            best = best.min(measure(sc, st, x).joint);
+        }
+    }
+    best
+}
+
+fn relaxed(sc: &Scenario, st: &Stencils, s: &Settings) -> (Vec<DVec3>, Stats) {
+    let rest = Rest::new(st, &sc.rest, &sc.rest_settings).unwrap();
+    let mut x = sc.pose.clone();
+    let stats = relax(st, &rest, &mut x, s).unwrap();
+    (x, stats)
+}
+
+#[test]
+fn the_defaults_beat_every_peer_at_the_joint_and_keep_the_rigid_parts() {
+    for noise in [false, true] {
+        let sc = limb(Size::Large, DEFAULT_SEED, noise);
+        let st = sc.stencils();
+        let (input, peer) = (measure(&sc, &st, &sc.pose), best_peer(&sc, &st));
+        let (x, stats) = relaxed(&sc, &st, &Settings::default());
+        let m = measure(&sc, &st, &x);
+        let what = format!(
+            "{}: joint {:.4} (input {:.4}, best peer {peer:.4}), rigid {:.4} (input {:.4}), inverted {} (input {}), {stats:?}",
+            sc.name, m.joint, input.joint, m.rigid, input.rigid, m.inverted, input.inverted
+        );
+        assert!(stats.converged && !stats.diverged, "{what}");
+        assert!(m.joint < 0.8 * peer, "{what}");
+        assert!(m.rigid < 0.01, "{what}");
+        assert!(m.inverted <= input.inverted, "{what}");
+    }
+}
+
+#[test]
+fn more_iterations_never_hurt_and_the_default_reaches_the_limit() {
+    let sc = limb(Size::Large, DEFAULT_SEED, false);
+    let st = sc.stencils();
+    let default = measure(&sc, &st, &relaxed(&sc, &st, &Settings::default()).0);
+    let long = Settings { iterations: 1000, ..Settings::default() };
+    let (x, _) = relaxed(&sc, &st, &long);
+    let at_1000 = measure(&sc, &st, &x);
+    assert!((at_1000.joint - default.joint).abs() <= 0.02 * default.joint, "{} vs {}", at_1000.joint, default.joint);
+    // Every iteration run, no tolerance: the joint error never grows back and the rigid parts never move.
+    let mut last = f64::INFINITY;
+    for k in [20, 50, 100, 200, 400] {
+        let s = Settings { iterations: k, tolerance: None, ..Settings::default() };
+        let m = measure(&sc, &st, &relaxed(&sc, &st, &s).0);
+        assert!(m.joint <= 1.02 * last, "K {k}: joint {} after {last}", m.joint);
+        assert!(m.rigid < 0.01, "K {k}: rigid parts moved {}", m.rigid);
+        last = m.joint;
+    }
+}
+
+#[test]
+fn without_the_hold_the_limb_unbends() {
+    // The talk's fixed point is the rest: with the hold off the rigid parts drift as K grows (what the hold fixes).
+    let sc = limb(Size::Large, DEFAULT_SEED, false);
+    let st = sc.stencils();
+    let s = Settings { iterations: 400, tolerance: None, hold_rigid: false, ..Settings::default() };
+    let loose = measure(&sc, &st, &relaxed(&sc, &st, &s).0);
+    let held = measure(&sc, &st, &relaxed(&sc, &st, &Settings { hold_rigid: true, ..s }).0);
+    assert!(
+        loose.rigid > 10.0 * held.rigid.max(0.005),
+        "rigid parts moved {} without the hold, {} with",
+        loose.rigid,
+        held.rigid
+    );
+}
