@@ -58,6 +58,21 @@ fn main() {
         }
         println!("  best peer: {} joint {:.4} (0.8x = {:.4})", best.1, best.0, 0.8 * best.0);
         let rest = Rest::new(&st, &sc.rest, &sc.rest_settings).unwrap();
+        // The previous defaults: the talk's transfer, no hold, plain iterations, every iteration run.
+        for k in [20, 200] {
+            let s = Settings {
+                iterations: k,
+                tolerance: None,
+                transfer: patchrelax::Transfer::Offset,
+                hold_rigid: false,
+                acceleration: patchrelax::Acceleration::Off,
+                ..Settings::default()
+            };
+            let mut x = sc.pose.clone();
+            relax(&st, &rest, &mut x, &s).unwrap();
+            let (j, r, i) = measure(sc, &st, &x);
+            println!("  offset transfer, no hold, plain, K {k:4}: joint {j:.4}, rigid {r:.4}, inverted {i}");
+        }
         for cap in [20, 50, 100, patchrelax::settings::DEFAULT_ITERATIONS, 1000] {
             let s = Settings { iterations: cap, ..Settings::default() };
             let mut x = sc.pose.clone();
