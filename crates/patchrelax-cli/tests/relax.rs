@@ -75,10 +75,13 @@ fn flags_override_schema_and_choose_rest() {
         "--iterations",
         "2",
     ]);
-    let s0 = patchrelax::Settings { alpha: 0.0, ..s };
+    // Modeling mode's fallbacks (`schema::MODELING`): no tolerance stop, the pass band and the layout prefilter.
+    let m = patchrelax_usd::schema::MODELING;
+    let s0 = patchrelax::Settings { alpha: 0.0, tolerance: None, pass_band: m.pass_band, ..s };
+    let r0 = patchrelax::RestSettings { layout_prefilter: m.layout_prefilter, ..Default::default() };
     for (t, points) in samples(&out, "/Root/grid", "points") {
         let pose = grid_pose(&rest, t as u32);
-        assert_eq!(points, core(&pose, &pose, &s0));
+        assert_eq!(points, core_with(&pose, &pose, &r0, &s0));
     }
 }
 
@@ -170,7 +173,16 @@ fn default_points_written_as_default() {
     let attr = stage.prim("/M").attribute("points");
     assert!(attr.time_sample_times().unwrap().is_empty());
     let pose = grid_pose(&rest, 3);
-    let want = core(&pose, &pose, &patchrelax::Settings { alpha: 0.0, ..Default::default() });
+    let m = patchrelax_usd::schema::MODELING;
+    let s = patchrelax::Settings {
+        alpha: 0.0,
+        iterations: m.iterations,
+        tolerance: None,
+        pass_band: m.pass_band,
+        ..Default::default()
+    };
+    let r = patchrelax::RestSettings { layout_prefilter: m.layout_prefilter, ..Default::default() };
+    let want = core_with(&pose, &pose, &r, &s);
     assert_eq!(attr.get::<Vec<[f32; 3]>>().unwrap().unwrap(), want);
 }
 
@@ -272,7 +284,8 @@ fn acceleration_and_max_face_turn_reach_the_core_and_a_bad_turn_is_refused() {
     let src = write(&grid_scene(&[]), &dir, "in.usda");
     let out = dir.path("out.usda");
     let report = dir.path("report.json");
-    let flags = ["--iterations", "6", "--acceleration", "nesterov", "--max-face-turn", "60", "--report"];
+    let flags =
+        ["--iterations", "6", "--tolerance", "0", "--acceleration", "nesterov", "--max-face-turn", "60", "--report"];
     let mut args = vec!["relax", src.to_str().unwrap(), "-o", out.to_str().unwrap()];
     args.extend(flags);
     args.push(report.to_str().unwrap());
@@ -281,11 +294,13 @@ fn acceleration_and_max_face_turn_reach_the_core_and_a_bad_turn_is_refused() {
     let want = patchrelax::Settings {
         acceleration: patchrelax::Acceleration::Nesterov,
         max_face_turn: Some(60.0),
+        tolerance: None,
         ..settings(6)
     };
+    let plain = patchrelax::Settings { acceleration: patchrelax::Acceleration::Off, tolerance: None, ..settings(6) };
     for (t, points) in samples(&out, "/Root/grid", "points") {
         assert_eq!(points, core(&rest, &grid_pose(&rest, t as u32), &want), "time {t}");
-        assert_ne!(points, core(&rest, &grid_pose(&rest, t as u32), &settings(6)), "time {t}: flags ignored");
+        assert_ne!(points, core(&rest, &grid_pose(&rest, t as u32), &plain), "time {t}: flags ignored");
     }
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     let prim = &json["prims"][0];

@@ -212,7 +212,8 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
         tolerance: (s.tolerance >= 0.0 || s.tolerance.is_nan()).then_some(s.tolerance),
         mask: (!mask.is_empty()).then(|| mask.to_vec()),
         mask_mode,
-        acceleration,
+        // `auto` is the mode's default: plain iterations for the talk's method.
+        acceleration: if s.literal && acceleration == Acceleration::Auto { Acceleration::Off } else { acceleration },
         // 0 is "off"; anything else (negative, NaN) reaches the core's range check.
         max_face_turn: (s.max_face_turn != 0.0).then_some(s.max_face_turn),
         pass_band: s.pass_band,

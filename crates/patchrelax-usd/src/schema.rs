@@ -275,13 +275,22 @@ impl PrimSettings {
     /// Give the settings that were neither authored nor overridden the fallback of the mode the layout selects:
     /// [`MODELING`] for layout `current`, the schema's otherwise.
     pub fn settle_mode_fallbacks(&mut self) {
+        // The talk's method (`--literal`) has no stopping rule: 20 iterations (§1's K), every one run.
+        if self.literal {
+            if self.unset.iterations {
+                self.iterations = patchrelax::Settings::literal().iterations;
+            }
+            if self.unset.tolerance {
+                self.tolerance = 0.0;
+            }
+        }
         let modeling = self.layout == Layout::Current;
         let smoothing = modeling && self.alpha == 0.0;
         let u = self.unset;
-        if u.iterations {
+        if u.iterations && !self.literal {
             self.iterations = if modeling { MODELING.iterations } else { patchrelax::settings::DEFAULT_ITERATIONS };
         }
-        if u.tolerance {
+        if u.tolerance && !self.literal {
             self.tolerance = if modeling { MODELING.tolerance } else { patchrelax::settings::DEFAULT_TOLERANCE };
         }
         if u.pass_band {
@@ -580,7 +589,11 @@ impl PrimSettings {
             pin_boundary: self.pin_boundary,
             // 0 is the schema's "off"; negative values reach the core's range check.
             tolerance: (self.tolerance != 0.0).then_some(self.tolerance),
-            acceleration: self.acceleration,
+            // `auto` is the mode's default: plain iterations for the talk's method.
+            acceleration: match (self.acceleration, self.literal) {
+                (Acceleration::Auto, true) => Acceleration::Off,
+                (a, _) => a,
+            },
             max_face_turn: self.max_face_turn,
             pass_band: self.pass_band,
             mask_mode: self.mask_mode,
