@@ -259,17 +259,18 @@ mod tests {
         (counts, indices, rest)
     }
 
+    /// The C++ header's defaults (patchrelax.h `Settings`) with `rotation_mode`.
     fn settings(rotation_mode: u8) -> ffi::FfiSettings {
         ffi::FfiSettings {
-            iterations: 20,
+            iterations: 200,
             alpha: 1.0,
             surface_blend: 0.0,
             step: 0.5,
             pin_boundary: false,
             rotation_mode,
-            tolerance: -1.0,
+            tolerance: 0.001,
             literal: false,
-            acceleration: 0,
+            acceleration: 2,
             mask_mode: 0,
             max_face_turn: 0.0,
             pass_band: 0.0,
@@ -304,7 +305,8 @@ mod tests {
     #[test]
     fn unset_options_are_the_modes_defaults_and_set_ones_reach_the_core() {
         assert_eq!(to_settings(&settings(0), &[]).unwrap(), (RestSettings::default(), Settings::default()));
-        let literal = ffi::FfiSettings { literal: true, ..settings(0) };
+        // The talk's method with its iteration rule (20 iterations, every one run): `auto` is plain there.
+        let literal = ffi::FfiSettings { literal: true, iterations: 20, tolerance: -1.0, ..settings(0) };
         assert_eq!(to_settings(&literal, &[]).unwrap(), (RestSettings::literal(), Settings::literal()));
         let all = ffi::FfiSettings {
             acceleration: 1,
@@ -326,7 +328,7 @@ mod tests {
         assert_eq!((s.rotation_smoothing, s.weld_seams, s.divergence_guard), (false, false, true));
         assert_eq!(s.surface_mode, Settings::literal().surface_mode);
         for bad in
-            [ffi::FfiSettings { acceleration: 2, ..settings(0) }, ffi::FfiSettings { weld_seams: 2, ..settings(0) }]
+            [ffi::FfiSettings { acceleration: 3, ..settings(0) }, ffi::FfiSettings { weld_seams: 2, ..settings(0) }]
         {
             assert!(to_settings(&bad, &[]).is_err());
         }

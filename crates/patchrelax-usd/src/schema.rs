@@ -902,7 +902,7 @@ mod tests {
             (
                 r#"uniform token patchRelax:acceleration = "chebyshev""#,
                 "patchRelax:acceleration",
-                "unknown acceleration \"chebyshev\" (allowed: \"off\", \"nesterov\")",
+                "unknown acceleration \"chebyshev\" (allowed: \"auto\", \"off\", \"nesterov\")",
             ),
             (
                 "uniform double patchRelax:maxFaceTurn = -45",
