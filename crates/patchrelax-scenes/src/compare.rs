@@ -50,6 +50,10 @@ pub struct MethodResult {
     pub truth_distance: Option<f64>,
     /// Max distance moved from the input, in mean rest edge lengths.
     pub max_displacement: f64,
+    /// Skinned scenes (`Scenario::regions`): mean `|l / l_rest − 1|` over the joint's edges.
+    pub joint_edge_error: Option<f64>,
+    /// Skinned scenes: mean distance of the rigid vertices from where the rig put them, in mean rest edge lengths.
+    pub rigid_moved: Option<f64>,
     /// Wall time in milliseconds, including any precompute (rest charts, Delta Mush bind).
     pub wall_ms: f64,
     /// Why the method produced no output (its row then measures the input).
@@ -205,6 +209,8 @@ fn measure(
             .as_deref()
             .map(|gt| distances(&points, gt, unit).sum::<f64>() / points.len().max(1) as f64),
         max_displacement: distances(&points, &scenario.pose, unit).fold(0.0, f64::max),
+        joint_edge_error: scenario.regions.as_ref().map(|r| r.joint_edge_error(stencils, &points, &scenario.rest)),
+        rigid_moved: scenario.regions.as_ref().map(|r| r.rigid_moved(&points, &scenario.pose, unit)),
         wall_ms,
         error,
         points,

@@ -239,6 +239,15 @@ fn guide(t: &ComparisonTable) -> String {
             s.push_str(&verdict(t, "distance to the sphere", |r| r.truth_distance));
             s.push_str("(The default row is the talk's Fig. 4 run, α 0 β 0.8.)");
         }
+        "limb" => {
+            s.push_str(&verdict(t, "joint edge error", |r| r.joint_edge_error));
+            s.push_str(&verdict(t, "rigid parts moved", |r| r.rigid_moved));
+            s.push_str(&verdict(t, "inverted faces", |r| Some(r.inverted_faces as f64)));
+            s.push_str(
+                "(The default row runs the defaults to their limit; the peers run the scenario's 20 iterations, near \
+                 their best joint error: docs/rigging.md compares every K in 10-200.)",
+            );
+        }
         _ => {}
     }
     if t.scenario != "volume" {
@@ -330,7 +339,7 @@ mod tests {
         }
         assert_eq!(
             page.panels.iter().map(|(f, _)| f.as_str()).collect::<Vec<_>>(),
-            ["img/edge_flows.png", "img/clumping.png", "img/articulation.png", "img/volume.png"]
+            ["img/edge_flows.png", "img/clumping.png", "img/articulation.png", "img/volume.png", "img/limb.png"]
         );
         assert!(!page.markdown.contains("NaN"), "a number the guide quotes is missing");
     }

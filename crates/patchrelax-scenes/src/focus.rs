@@ -23,6 +23,8 @@ pub fn focus(scenario: &Scenario) -> Option<Focus> {
         // The joint sits at the origin (articulation.rs), the second bone runs along +y; the tube's radius is at most
         // 0.45 · 1.12, so this ball holds the bend, the torn outside (+x, −y) and the folded inside.
         "articulation" => Some(Focus { name: "elbow", center: [0.1, -0.1, 0.0], radius: 0.75, view: scenario.view }),
+        // The limb's elbow pivots at the origin (limb.rs); the forearm turns towards +y.
+        "limb" => Some(Focus { name: "elbow", center: [0.0, 0.15, 0.0], radius: 0.7, view: scenario.view }),
         // The densest columns run along x = −1 (edge_flows.rs: the sheet spans x in [−1, 1], y in [−0.6, 0.6]).
         "edge_flows" => {
             Some(Focus { name: "dense border", center: [-0.72, 0.0, 0.0], radius: 0.4, view: scenario.view })

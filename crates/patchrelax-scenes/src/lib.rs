@@ -51,12 +51,13 @@ pub use panel::{comparison_panel, write_panel, write_panels};
 pub use scenario::{DEFAULT_SEED, Regions, Scenario, Size};
 pub use volume::volume;
 
-/// The four scenarios, in figure order, with [`DEFAULT_SEED`].
+/// The talk's four scenarios, in figure order, and the skinned limb (rigging mode), with [`DEFAULT_SEED`].
 pub fn all_scenarios(size: Size) -> Vec<Scenario> {
     vec![
         edge_flows(size, DEFAULT_SEED),
         clumping(size, DEFAULT_SEED),
         articulation(size, DEFAULT_SEED),
         volume(size, DEFAULT_SEED),
+        limb(size, DEFAULT_SEED, false),
     ]
 }

@@ -88,7 +88,9 @@ pub fn limb(size: Size, seed: u64, noise: bool) -> Scenario {
 pub fn limb_posed(size: Size, seed: u64, noise: bool, elbow_degrees: f64, twist_degrees: f64) -> Scenario {
     let rings = size.pick(33, 81);
     let segments = size.pick(12, 24);
-    let iterations = size.pick(40, 60);
+    // The peers' iterations: near their best joint error (10-20, measured); the method runs its defaults to its
+    // limit (the cap of 200 is its `settings.iterations`).
+    let iterations = 20;
     let phase = (seed % 1000) as f64 * 1e-3;
     // Ring positions: denser at the elbow and the wrist.
     let ring_x = |k: usize| {
@@ -122,7 +124,7 @@ pub fn limb_posed(size: Size, seed: u64, noise: bool, elbow_degrees: f64, twist_
         clean.clone()
     };
     let regions = Regions::from_skin(&stencils, &skin);
-    let settings = Settings { iterations, alpha: 1.0, ..Settings::default() };
+    let settings = Settings::default();
     Scenario {
         name: if noise { "limb_noisy" } else { "limb" }.into(),
         description: format!(

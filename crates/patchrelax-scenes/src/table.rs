@@ -15,8 +15,10 @@ struct Column {
     exact: bool,
 }
 
-const COLUMNS: [Column; 7] = [
+const COLUMNS: [Column; 9] = [
     Column { label: "edge err", score: |r| Some(r.edge_error), exact: false },
+    Column { label: "joint err", score: |r| r.joint_edge_error, exact: false },
+    Column { label: "rigid moved", score: |r| r.rigid_moved, exact: false },
     Column { label: "inverted", score: |r| Some(r.inverted_faces as f64), exact: true },
     Column { label: "|vol change|", score: |r| r.volume_change.map(f64::abs), exact: false },
     Column { label: "span var", score: |r| Some(r.span_variation), exact: false },
@@ -72,6 +74,8 @@ impl ComparisonTable {
             "method",
             "edge err",
             "edge max",
+            "joint err",
+            "rigid moved",
             "inverted",
             "vol change",
             "span var",
@@ -81,7 +85,7 @@ impl ComparisonTable {
             "ms",
         ];
         let opt = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |v| format!("{v:.d$}"));
-        let body: Vec<[String; 10]> = self
+        let body: Vec<[String; 12]> = self
             .rows
             .iter()
             .map(|r| {
@@ -89,6 +93,8 @@ impl ComparisonTable {
                     if r.error.is_some() { format!("{} (failed)", r.method) } else { r.method.clone() },
                     format!("{:.4}", r.edge_error),
                     format!("{:.3}", r.edge_error_max),
+                    opt(r.joint_edge_error, 4),
+                    opt(r.rigid_moved, 4),
                     r.inverted_faces.to_string(),
                     r.volume_change.map_or("-".to_string(), |v| format!("{:+.2}%", 100.0 * v)),
                     format!("{:.4}", r.span_variation),

@@ -28,7 +28,7 @@ fn generators_are_deterministic_and_seeded() {
         a.stencils();
         assert!(generate(Size::Large, 5).rest.len() > a.rest.len());
     }
-    assert_eq!(all_scenarios(Size::Small).len(), 4);
+    assert_eq!(all_scenarios(Size::Small).len(), 5);
 }
 
 #[test]
