@@ -46,6 +46,8 @@ SETTINGS = {
     "rotationSmoothing": Sdf.ValueTypeNames.Bool,
     "weldSeams": Sdf.ValueTypeNames.Bool,
     "divergenceGuard": Sdf.ValueTypeNames.Bool,
+    "transfer": Sdf.ValueTypeNames.Token,
+    "holdRigid": Sdf.ValueTypeNames.Bool,
 }
 
 # Real third-party meshes shipped with the repository (credits and licences in tests/data/README.md).
@@ -282,7 +284,7 @@ class Cli:
     def core(self, counts, indices, rest, pose, **settings):
         """The core relaxation of one pose through `patchrelax core` (float32 points in and out)."""
         full = {
-            "iterations": 20, "alpha": 1.0, "surfaceBlend": 0.0, "step": 0.5,
+            "iterations": 200, "alpha": 1.0, "surfaceBlend": 0.0, "step": 0.5,
             "pinBoundary": False, "rotationMode": "frames", "mask": None,
         }
         full.update(settings)

@@ -66,9 +66,23 @@ def expected_points(cli, prim, time, rest=None, layout=None, mask=None, **overri
     if rest is None:
         rest = rest_points(prim, layout or setting(prim, "layout"))
     settings = {n: setting(prim, n) for n in CORE_SETTINGS}
+    settings.update(modeling_fallbacks(prim, layout or setting(prim, "layout"), {**settings, **overrides}))
     settings.update(overrides)
     return cli.core(mesh.GetFaceVertexCountsAttr().Get(), mesh.GetFaceVertexIndicesAttr().Get(),
                     pose if rest is None else rest, pose, mask=mask, **settings)
+
+
+# Modeling mode's fallbacks (crates/patchrelax-usd/src/schema.rs MODELING) for what is neither authored nor a flag.
+MODELING_FALLBACKS = {"iterations": 20, "tolerance": None, "passBand": 0.05, "layoutPrefilter": 20}
+
+
+def modeling_fallbacks(prim, layout, settings):
+    """The settings layout "current" changes: its fallbacks where `prim` authors nothing (pass band and prefilter
+    only at alpha 0)."""
+    if layout != "current":
+        return {}
+    names = ["iterations", "tolerance"] + (["passBand", "layoutPrefilter"] if settings.get("alpha") == 0.0 else [])
+    return {n: MODELING_FALLBACKS[n] for n in names if not prim.GetAttribute(f"patchRelax:{n}").HasAuthoredValue()}
 
 
 def assert_points_equal(got, want):

@@ -12,7 +12,7 @@ SCHEMAS = REPO / "schemas"
 
 # The documented fallbacks; the Rust processor hard-codes the same values.
 FALLBACKS = {
-    "iterations": 20,
+    "iterations": 200,
     "alpha": 1.0,
     "surfaceBlend": 0.0,
     "step": 0.5,
@@ -24,9 +24,9 @@ FALLBACKS = {
     "maskPrimvar": "",
     "maskMode": "blend",
     "pinSubset": "",
-    "tolerance": 0.0,
-    # issue 12: the core's defaults
-    "acceleration": "off",
+    "tolerance": 0.001,
+    # beyond the talk: the core's defaults
+    "acceleration": "auto",
     "maxFaceTurn": 0.0,  # off
     "passBand": 0.0,  # off
     "layoutPrefilter": 0,  # off
@@ -34,6 +34,8 @@ FALLBACKS = {
     "rotationSmoothing": True,
     "weldSeams": True,
     "divergenceGuard": True,
+    "transfer": "spokes",
+    "holdRigid": True,
 }
 
 
@@ -93,7 +95,8 @@ def test_allowed_tokens(stage):
     assert list(prim.GetAttribute("patchRelax:layout").GetMetadata("allowedTokens")) == [
         "current", "restPrim", "restTime", "restAttr"]
     assert list(prim.GetAttribute("patchRelax:acceleration").GetMetadata("allowedTokens")) == [
-        "off", "nesterov"]
+        "auto", "off", "nesterov"]
+    assert list(prim.GetAttribute("patchRelax:transfer").GetMetadata("allowedTokens")) == ["spokes", "offset"]
     assert list(prim.GetAttribute("patchRelax:boundaryWeights").GetMetadata("allowedTokens")) == [
         "curled", "mirrored", "halfdisk"]
     assert list(prim.GetAttribute("patchRelax:maskMode").GetMetadata("allowedTokens")) == ["blend", "step"]
@@ -142,15 +145,21 @@ def test_generated_schema_matches_source():
 # same, whether the attribute changes this scene's result). The scene: a noisy, bent 5x5 grid restored to the
 # rest in primvars:rest (alpha 1), or smoothed in modeling mode (alpha 0, for the pass band and the prefilter).
 ISSUE12 = {
-    "acceleration": ("nesterov", ["--acceleration", "nesterov"], {"acceleration": "nesterov"}, True),
+    # The default is auto (Nesterov at alpha 1): authoring "off" changes the result.
+    "acceleration": ("off", ["--acceleration", "off"], {"acceleration": "off"}, True),
     "maxFaceTurn": (45.0, ["--max-face-turn", "45"], {"maxFaceTurn": 45.0}, True),
-    "passBand": (0.1, ["--pass-band", "0.1"], {"passBand": 0.1}, True),
-    "layoutPrefilter": (3, ["--layout-prefilter", "3"], {"layoutPrefilter": 3}, True),
+    # Modeling mode: the other modeling fallbacks (schema.rs MODELING) apply to what is not authored.
+    "passBand": (0.1, ["--pass-band", "0.1"], {"passBand": 0.1, "layoutPrefilter": 20, "tolerance": None}, True),
+    "layoutPrefilter": (3, ["--layout-prefilter", "3"], {"layoutPrefilter": 3, "passBand": 0.05, "tolerance": None},
+                        True),
     "boundaryWeights": ("mirrored", ["--boundary-weights", "mirrored"], {"boundaryWeights": "mirrored"}, True),
     "rotationSmoothing": (False, ["--rotation-smoothing", "false"], {"rotationSmoothing": False}, True),
     # No seams and no divergence on this grid: the result cannot show them, the report must.
     "weldSeams": (False, ["--weld-seams", "false"], {"weldSeams": False}, False),
     "divergenceGuard": (False, ["--divergence-guard", "false"], {"divergenceGuard": False}, False),
+    "transfer": ("offset", ["--transfer", "offset"], {"transfer": "offset"}, True),
+    # Shaken hard everywhere: no patch of this pose is rigid, so the hold holds nothing here.
+    "holdRigid": (False, ["--hold-rigid", "false"], {"holdRigid": False}, False),
 }
 MODELING = {"passBand", "layoutPrefilter"}
 
@@ -209,10 +218,10 @@ def test_issue12_attribute_gives_the_points_of_its_flag(cli, tmp_path, name):
 
 
 @pytest.mark.parametrize("name, bad, words", [
-    ("acceleration", "chebyshev", ['unknown acceleration "chebyshev"', '"off", "nesterov"']),
+    ("acceleration", "chebyshev", ['unknown acceleration "chebyshev"', '"auto", "off", "nesterov"']),
     ("boundaryWeights", "halfDisk", ['unknown boundary weights "halfDisk"', '"halfdisk"']),
     ("maxFaceTurn", -45.0, ["-45 must lie in (0, 180] degrees"]),
-    ("passBand", 1.0, ["1 must lie in [0, 1)"]),
+    ("passBand", 1.0, ["1 must lie in [0, 0.1]"]),
     ("layoutPrefilter", -2, ["-2 is not a valid number of smoothing pairs"]),
 ])
 def test_issue12_bad_attribute_is_refused_naming_prim_and_attribute(cli, tmp_path, name, bad, words):
@@ -249,5 +258,6 @@ def test_literal_flag_does_not_read_the_stabilisation_attributes(cli, tmp_path):
     counts, indices = grid_topology()
     for t, pose in samples.items():
         want = cli.core(counts, indices, rest, pose, iterations=12, anchor="first", surfaceMode="lift",
-                        boundaryWeights="halfdisk", weldSeams=False, divergenceGuard=False, rotationSmoothing=True)
+                        boundaryWeights="halfdisk", weldSeams=False, divergenceGuard=False, rotationSmoothing=True,
+                        transfer="offset", holdRigid=False, acceleration="off", tolerance=None)
         np.testing.assert_allclose(got[t], want, rtol=1e-6, atol=1e-6 * float(np.abs(want).max()))

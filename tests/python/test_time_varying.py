@@ -137,7 +137,8 @@ def test_flags_override_bad_schema_values(cli, tmp_path, out_dir):
 
 @pytest.mark.parametrize("how", ["schema", "flag"])
 def test_tolerance_stops_early_and_the_report_says_when(cli, tmp_path, out_dir, how):
-    src = settings_scene(tmp_path, iterations=400, **({"tolerance": 1e-3} if how == "schema" else {}))
+    # Plain smoothing settles; the modeling fallback's pass band keeps stepping (λ|μ pairs), so it is switched off.
+    src = settings_scene(tmp_path, iterations=400, passBand=0.0, **({"tolerance": 1e-3} if how == "schema" else {}))
     report = out_dir / "r.json"
     flags = ["--tolerance", "1e-3"] if how == "flag" else []
     layer = relax(cli, src, out_dir / "o.usda", "--report", report, *flags)

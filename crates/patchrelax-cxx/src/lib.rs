@@ -36,7 +36,7 @@ mod ffi {
         mask_mode: u8,
         /// Fold-free steps in degrees, (0, 180]; 0 = off.
         max_face_turn: f64,
-        /// Pass-band of shape-preserving smoothing, [0, 1); 0 = off.
+        /// Pass-band of shape-preserving smoothing, [0, 0.1]; 0 = off.
         pass_band: f64,
         /// Taubin pairs applied to the rest before its precompute; 0 = off.
         layout_prefilter: u32,

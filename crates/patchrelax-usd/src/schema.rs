@@ -27,7 +27,7 @@
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 //! | `patchRelax:acceleration` | token `auto`/`off`/`nesterov` | `auto` (Nesterov when alpha > 0) |
 //! | `patchRelax:maxFaceTurn` | double, degrees in (0, 180] | 0 (off: no fold-free limit) |
-//! | `patchRelax:passBand` | double in [0, 1) | 0 (off: plain smoothing) |
+//! | `patchRelax:passBand` | double in [0, 0.1] | 0 (off: plain smoothing) |
 //! | `patchRelax:layoutPrefilter` | int | 0 (off) |
 //! | `patchRelax:boundaryWeights` | token `curled`/`mirrored`/`halfdisk` | `curled` |
 //! | `patchRelax:rotationSmoothing` | bool | true |
@@ -914,8 +914,8 @@ mod tests {
                 "patchRelax:maxFaceTurn",
                 "200 must lie in (0, 180] degrees",
             ),
-            ("uniform double patchRelax:passBand = 1", "patchRelax:passBand", "1 must lie in [0, 1)"),
-            ("uniform double patchRelax:passBand = -0.1", "patchRelax:passBand", "-0.1 must lie in [0, 1)"),
+            ("uniform double patchRelax:passBand = 1", "patchRelax:passBand", "1 must lie in [0, 0.1]"),
+            ("uniform double patchRelax:passBand = -0.1", "patchRelax:passBand", "-0.1 must lie in [0, 0.1]"),
             (
                 "uniform int patchRelax:layoutPrefilter = -3",
                 "patchRelax:layoutPrefilter",

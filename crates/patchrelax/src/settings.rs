@@ -249,7 +249,7 @@ pub struct Settings {
     /// the input's inverted-face count.
     pub max_face_turn: Option<f64>,
     // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
-    /// Pass-band `k_PB ∈ [0, 1)` of span-aware λ|μ smoothing (default 0 = off): when > 0 each iteration is the
+    /// Pass-band `k_PB ∈ [0, MAX_PASS_BAND]` of span-aware λ|μ smoothing (default 0 = off): when > 0 each iteration is the
     /// step with `τ` followed by the same step with the inflating `μ = 1 / (k_PB − 1/τ)`, which keeps the volume and
     /// detail that plain smoothing (α = 0) melts away. 0.1 is Taubin's usual value.
     pub pass_band: f64,
@@ -290,6 +290,12 @@ pub struct Attachment {
 pub const DEFAULT_ITERATIONS: u32 = 200;
 /// Default stopping tolerance, in mean rest edge lengths of the longest single-vertex step.
 pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+
+/// Largest accepted pass band. A λ|μ pair amplifies the modes inside the pass band slightly (Taubin's filter is
+/// above 1 there), so long runs grow the shape: Suzanne's bounding box after 1000 pairs is 1.015× at 0.05, 1.19× at
+/// 0.1, 2.7× at 0.2, and at 0.9 it grew 110× in 100 (the range was [0, 1) before). Taubin's usual values are
+/// 0.01–0.1.
+pub const MAX_PASS_BAND: f64 = 0.1;
 
 /// Largest accepted step `τ`. At τ = 1 the Jacobi step replaces each vertex by its target, which leaves the
 /// highest-frequency mode of the weighted Laplacian (the checkerboard of a quad mesh, Jacobi eigenvalue −1) undamped;
@@ -362,8 +368,8 @@ impl Settings {
         if self.step <= 0.0 || self.step > MAX_STEP {
             return Err(Error::BadSetting { name: "step", value: self.step, reason: "must lie in (0, 0.9]" });
         }
-        if !(0.0..1.0).contains(&self.pass_band) {
-            return Err(Error::BadSetting { name: "passBand", value: self.pass_band, reason: "must lie in [0, 1)" });
+        if !(0.0..=MAX_PASS_BAND).contains(&self.pass_band) {
+            return Err(Error::BadSetting { name: "passBand", value: self.pass_band, reason: "must lie in [0, 0.1]" });
         }
         if let Some(t) = self.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0)) {
             return Err(Error::BadSetting { name: "tolerance", value: t, reason: "must be finite and >= 0" });

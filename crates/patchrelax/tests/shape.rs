@@ -127,3 +127,29 @@ fn pass_band_outside_its_range_is_refused() {
         assert_eq!(x, m.noisy);
     }
 }
+
+/// Every accepted pass band is stable for long runs: at the largest, 0.1, Suzanne's bounding box stays within 25 %
+/// after 1000 λ|μ pairs (measured 1.19×) and within 3 % at 0.05 (1.015×); larger values, which grew it 110× in 100
+/// pairs at 0.9, are refused.
+#[test]
+fn every_accepted_pass_band_is_bounded_at_k_1000() {
+    let n = noisy_suzanne();
+    let diagonal = |x: &[DVec3]| {
+        let (lo, hi) = x.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
+        (hi - lo).length()
+    };
+    let start = diagonal(&n.noisy);
+    let rest =
+        Rest::new(&n.stencils, &n.noisy, &RestSettings { layout_prefilter: 20, ..RestSettings::default() }).unwrap();
+    for (pass_band, bound) in [(0.05, 1.03), (patchrelax::settings::MAX_PASS_BAND, 1.25)] {
+        let mut x = n.noisy.clone();
+        let s = Settings { iterations: 1000, alpha: 0.0, pass_band, tolerance: None, ..Settings::default() };
+        relax(&n.stencils, &rest, &mut x, &s).unwrap();
+        let growth = diagonal(&x) / start;
+        assert!(growth < bound && growth > 0.9, "pass band {pass_band}: bounding box {growth}x after 1000 pairs");
+    }
+    let refused = Settings { pass_band: 0.11, ..Settings::default() }.validate(0).unwrap_err().to_string();
+    assert!(refused.contains("[0, 0.1]"), "{refused}");
+}

@@ -75,7 +75,7 @@ struct Settings {
     // --- beyond the talk (issue 12) ---
     Acceleration acceleration = Acceleration::Auto;
     double max_face_turn = 0.0;     ///< Fold-free steps: no face turns more than this (degrees, (0, 180]); 0 = off.
-    double pass_band = 0.0;         ///< Shape-preserving smoothing (alpha 0): Taubin's pass-band in [0, 1); 0 = off.
+    double pass_band = 0.0;         ///< Shape-preserving smoothing (alpha 0): Taubin's pass-band in [0, 0.1]; 0 = off.
     std::uint32_t layout_prefilter = 0;  ///< Taubin pairs applied to the rest before its weights; 0 = off.
     // Stabilisation fixes: unset = the mode's default (on / curled; off / half-disk with `literal`).
     std::optional<BoundaryWeights> boundary_weights;
