@@ -209,3 +209,22 @@ def test_new_options_are_keywords_with_the_core_names(mesh):
         patchrelax.Relaxer(counts, indices, rest, acceleration="fast")
     with pytest.raises(ValueError, match="passBand"):
         relaxer.relax(pose, pass_band=1.5)
+
+
+def test_literal_keyword_is_the_talks_method(mesh):
+    """`literal=True` starts from the talk's method, as the CLI's --literal and C++'s `literal`; other keywords apply
+    on top of it."""
+    counts, indices, rest, pose = mesh
+    s = patchrelax.Relaxer(counts, indices, rest, literal=True).settings
+    assert (s["transfer"], s["hold_rigid"], s["acceleration"], s["iterations"], s["tolerance"]) == (
+        "offset", False, "off", 20, None)
+    assert (s["anchor"], s["surface_mode"], s["boundary_weights"], s["rotation_smoothing"]) == (
+        "first", "lift", "halfdisk", False)
+    on_top = patchrelax.Relaxer(counts, indices, rest, literal=True, rotation_smoothing=True).settings
+    assert on_top["rotation_smoothing"] and on_top["anchor"] == "first"
+    defaults = patchrelax.Relaxer(counts, indices, rest).settings
+    assert (defaults["transfer"], defaults["hold_rigid"], defaults["acceleration"]) == ("spokes", True, "auto")
+    literal = patchrelax.Relaxer(counts, indices, rest, literal=True)
+    assert np.max(np.abs(literal.relax(pose) - patchrelax.Relaxer(counts, indices, rest).relax(pose))) > 1e-6
+    with pytest.raises(TypeError, match="literal"):
+        literal.relax(pose, literal=False)

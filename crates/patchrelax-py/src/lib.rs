@@ -53,7 +53,12 @@ fn named<T: Named>(key: &str, value: &Bound<'_, PyAny>) -> PyResult<T> {
 
 /// Apply keyword settings onto the rest settings `r` and the per-run settings `s`. Names are the core's in
 /// snake_case; enums are the core's lower-case names.
-fn apply_settings(r: &mut RestSettings, s: &mut Settings, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+fn apply_settings(
+    r: &mut RestSettings,
+    s: &mut Settings,
+    kwargs: Option<&Bound<'_, PyDict>>,
+    per_call: bool,
+) -> PyResult<()> {
     let Some(kwargs) = kwargs else { return Ok(()) };
     for (key, value) in kwargs.iter() {
         let key: String = key.extract()?;
@@ -78,6 +83,8 @@ fn apply_settings(r: &mut RestSettings, s: &mut Settings, kwargs: Option<&Bound<
             "max_face_turn" => s.max_face_turn = value.extract()?,
             "pass_band" => s.pass_band = value.extract()?,
             "transfer" => s.transfer = named(&key, &value)?,
+            // Read by `Relaxer(...)` before the other keywords; a per-call `literal` is refused.
+            "literal" if !per_call => {}
             "hold_rigid" => s.hold_rigid = value.extract()?,
             other => return Err(PyTypeError::new_err(format!("unknown setting {other:?}"))),
         }
@@ -215,7 +222,7 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 /// boundary_weights ('curled'|'mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None),
 /// mask_mode ('blend'|'step'), rotation_smoothing, weld_seams, divergence_guard (bools), acceleration
 /// ('auto'|'off'|'nesterov'), max_face_turn (degrees or None), pass_band (float), layout_prefilter (int), transfer
-/// ('spokes'|'offset'), hold_rigid (bool).
+/// ('spokes'|'offset'), hold_rigid (bool); `literal=True` (constructor only) starts from the talk's method.
 ///
 /// One Relaxer may be used from several threads: calls run one at a time (each with the GIL released), so
 /// threads relaxing different frames with one relaxer get the same answers as one thread would.
@@ -239,8 +246,18 @@ impl Relaxer {
         rest: &Bound<'_, PyAny>,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let (mut r, mut s) = (RestSettings::default(), Settings::default());
-        apply_settings(&mut r, &mut s, settings)?;
+        // `literal=True` starts from the talk's method (as the CLI's --literal and C++'s `literal`); the other
+        // keywords then apply on top of it, in any order.
+        let literal = match settings.map(|d| d.get_item("literal")).transpose()?.flatten() {
+            Some(v) => v.extract::<bool>()?,
+            None => false,
+        };
+        let (mut r, mut s) = if literal {
+            (RestSettings::literal(), Settings::literal())
+        } else {
+            (RestSettings::default(), Settings::default())
+        };
+        apply_settings(&mut r, &mut s, settings, false)?;
         let rest_points = rest_points(rest)?;
         let counts = int32_array("counts", counts)?;
         let indices = int32_array("indices", indices)?;
@@ -267,7 +284,7 @@ impl Relaxer {
         overrides: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (mut rest_settings, mut settings) = (self.rest_settings, self.settings.clone());
-        apply_settings(&mut rest_settings, &mut settings, overrides)?;
+        apply_settings(&mut rest_settings, &mut settings, overrides, true)?;
         if let Ok(a) = points.extract::<PyReadonlyArray2<'py, f32>>() {
             let out = self.run(py, triples(&a)?, rest_settings, &settings)?;
             return Ok(out.into_pyarray(py).into_any());
