@@ -42,7 +42,8 @@ def test_one_relaxer_many_frames_and_modes(mesh, reference):
             got = relaxer.relax(frame, **settings)
             assert np.max(np.abs(got - want)) <= 1e-6, (k, name)
     assert relaxer.settings["rotation_mode"] == "frames"  # per-call overrides do not stick
-    assert relaxer.stats["iterations"] == 20
+    stats = relaxer.stats  # the defaults: a frame stops at the tolerance, the cap is 200
+    assert stats["converged"] and 1 < stats["iterations"] <= 200, stats
 
 
 def test_input_untouched_and_layouts(mesh):
@@ -157,9 +158,9 @@ def test_one_relaxer_from_several_threads(mesh):
     from concurrent.futures import ThreadPoolExecutor
 
     counts, indices, rest, pose = mesh
-    relaxer = patchrelax.Relaxer(counts, indices, rest, iterations=200)
+    relaxer = patchrelax.Relaxer(counts, indices, rest, iterations=200, tolerance=None)
     frames = [pose + np.float32(0.01 * k) * rest[:, [1, 2, 0]] for k in range(8)]
-    want = [patchrelax.Relaxer(counts, indices, rest, iterations=200).relax(f) for f in frames]
+    want = [patchrelax.Relaxer(counts, indices, rest, iterations=200, tolerance=None).relax(f) for f in frames]
     with ThreadPoolExecutor(max_workers=4) as pool:
         got = list(pool.map(relaxer.relax, frames * 3))
     for k, g in enumerate(got):
@@ -180,7 +181,8 @@ def test_ctrl_c_interrupts_a_long_relax():
     a = (jj[:-1, :-1] * n + ii[:-1, :-1]).ravel()
     indices = np.stack([a, a + 1, a + n + 1, a + n], axis=1).ravel().astype(np.int32)
     pose = rest + np.random.default_rng(3).normal(0, 0.1, rest.shape).astype(np.float32)
-    relaxer = patchrelax.Relaxer(counts, indices, rest)
+    # Every iteration runs (no tolerance stop), so the run's length is known.
+    relaxer = patchrelax.Relaxer(counts, indices, rest, tolerance=None)
     start = time.monotonic()
     relaxer.relax(pose, iterations=20)
     per_iteration = (time.monotonic() - start) / 20
@@ -199,9 +201,9 @@ def test_ctrl_c_interrupts_a_long_relax():
 def test_new_options_are_keywords_with_the_core_names(mesh):
     """Issue 10's and 12's settings reach the core by keyword, show in `settings`, and bad values are refused."""
     counts, indices, rest, pose = mesh
-    relaxer = patchrelax.Relaxer(counts, indices, rest, acceleration="nesterov", max_face_turn=45.0, pass_band=0.0)
+    relaxer = patchrelax.Relaxer(counts, indices, rest, acceleration="off", max_face_turn=45.0, pass_band=0.0)
     s = relaxer.settings
-    assert (s["acceleration"], s["max_face_turn"], s["weld_seams"], s["divergence_guard"]) == ("nesterov", 45.0, True, True)
+    assert (s["acceleration"], s["max_face_turn"], s["weld_seams"], s["divergence_guard"]) == ("off", 45.0, True, True)
     assert "diverged" in (relaxer.relax(pose), relaxer.stats)[1]
     plain = patchrelax.Relaxer(counts, indices, rest).relax(pose)
     assert np.max(np.abs(relaxer.relax(pose) - plain)) > 1e-6  # the options change the result

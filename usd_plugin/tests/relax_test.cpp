@@ -100,7 +100,10 @@ const char* boolean(bool b) { return b ? "true" : "false"; }
 std::string issue12_json(const patchrelax::Settings& s) {
     static const char* weights[] = {"curled", "mirrored", "halfdisk"};
     static const char* accelerations[] = {"off", "nesterov", "auto"};
-    std::string j = std::string(",\"acceleration\":\"") + accelerations[static_cast<int>(s.acceleration)] + "\"" +
+    // `auto` is the mode's default: plain iterations for the talk's method.
+    const bool plain = s.literal && s.acceleration == patchrelax::Acceleration::Auto;
+    std::string j = std::string(",\"acceleration\":\"") +
+                    (plain ? "off" : accelerations[static_cast<int>(s.acceleration)]) + "\"" +
                     ",\"passBand\":" + num(s.pass_band, 17) + ",\"layoutPrefilter\":" +
                     std::to_string(s.layout_prefilter);
     if (s.max_face_turn != 0.0) j += ",\"maxFaceTurn\":" + num(s.max_face_turn, 17);
@@ -134,6 +137,7 @@ std::string case_json(const Mesh& m, const patchrelax::Settings& s) {
            (s.pin_boundary ? "true" : "false") + ",\"rotationMode\":\"" +
            (s.rotation_mode == patchrelax::RotationMode::Fit ? "fit" : "frames") + "\",\"mask\":" + mask +
            ",\"maskMode\":\"" + (s.mask_mode == patchrelax::MaskMode::Step ? "step" : "blend") + "\"" +
+           ",\"tolerance\":" + (s.tolerance >= 0.0 ? num(s.tolerance, 17) : std::string("null")) +
            (s.literal ? ",\"anchor\":\"first\",\"surfaceMode\":\"lift\"" : "") + issue12_json(s) + "}}";
 }
 
@@ -255,7 +259,8 @@ int main(int argc, char** argv) {
         std::vector<float> f32 = mesh.pose;
         patchrelax::Stats stats = relaxer.relax(f32, settings);
         if (perturb) f32[3 * (n / 2) + 1] += 1e-5f;
-        check(stats.iterations == settings.iterations, name + ": ran every iteration");
+        check(stats.iterations == settings.iterations || (settings.tolerance >= 0.0 && stats.converged),
+              name + ": ran every iteration (or met the tolerance)");
         check(max_diff(f32, want) <= 1e-6, name + ": float result equals the core's (max diff " +
                                                 num(max_diff(f32, want), 3) + ")");
         check(max_diff(mesh.pose, want) > 1e-3, name + ": relaxation moved the points");
@@ -281,7 +286,8 @@ int main(int argc, char** argv) {
         set(s);
         singles.emplace_back(what, base, s);
     };
-    single("acceleration", defaults, [](auto& s) { s.acceleration = patchrelax::Acceleration::Nesterov; });
+    single("acceleration", defaults, [](auto& s) { s.acceleration = patchrelax::Acceleration::Off; });
+    single("transfer", defaults, [](auto& s) { s.transfer = patchrelax::Transfer::Offset; });
     single("max_face_turn", defaults, [](auto& s) { s.max_face_turn = 2.0; });
     single("boundary_weights", defaults, [](auto& s) { s.boundary_weights = patchrelax::BoundaryWeights::HalfDisk; });
     single("rotation_smoothing", defaults, [](auto& s) { s.rotation_smoothing = false; });
@@ -322,7 +328,7 @@ int main(int argc, char** argv) {
           "negative max_face_turn throws the core's message");
     patchrelax::Settings bad_band;
     bad_band.pass_band = 1.0;
-    check(error_of([&] { relaxer.relax(pose, bad_band); }) == "setting passBand = 1 is invalid: must lie in [0, 1)",
+    check(error_of([&] { relaxer.relax(pose, bad_band); }) == "setting passBand = 1 is invalid: must lie in [0, 0.1]",
           "pass_band 1 throws the core's message");
     check(error_of([&] { patchrelax::Relaxer bad({4}, {0, 1, 2}, mesh.rest); }) ==
               "faceVertexCounts sum to 4 but faceVertexIndices has 3 entries",
