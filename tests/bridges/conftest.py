@@ -76,7 +76,7 @@ SETTINGS = {
     "smoothing": {"alpha": 0.0, "iterations": 30},
     # The mask's meaning (blend is the default, "fit+mask+pin" above): the step meaning by keyword.
     "step mask": {"iterations": 15, "mask_mode": "step", "mask": [0.0 if v % 7 == 0 else 0.5 for v in range(49)]},
-    # Issue 12's options and issue 10's switches, reached by keyword and checked against the core.
+    # The options beyond the talk and the stabilisation switches, reached by keyword and checked against the core.
     "options": {"acceleration": "nesterov", "max_face_turn": 60.0, "iterations": 30, "weld_seams": False},
     "shape": {"alpha": 0.0, "pass_band": 0.05, "layout_prefilter": 5, "iterations": 10, "divergence_guard": False},
 }

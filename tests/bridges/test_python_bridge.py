@@ -199,7 +199,7 @@ def test_ctrl_c_interrupts_a_long_relax():
 
 
 def test_new_options_are_keywords_with_the_core_names(mesh):
-    """Issue 10's and 12's settings reach the core by keyword, show in `settings`, and bad values are refused."""
+    """The stabilisation switches and the options beyond the talk reach the core by keyword, show in `settings`, and bad values are refused."""
     counts, indices, rest, pose = mesh
     relaxer = patchrelax.Relaxer(counts, indices, rest, acceleration="off", max_face_turn=45.0, pass_band=0.0)
     s = relaxer.settings

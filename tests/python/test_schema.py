@@ -139,7 +139,7 @@ def test_generated_schema_matches_source():
             assert prop.GetInfo("allowedTokens") == other.GetInfo("allowedTokens"), name
 
 
-# ---------------------------------------------------------------- issue 12 options: the attribute = its flag
+# ---------------------------------------------------------------- options beyond the talk: the attribute = its flag
 
 # Schema attribute -> (authored value, the `relax` flags that say the same, the `core` settings that say the
 # same, whether the attribute changes this scene's result). The scene: a noisy, bent 5x5 grid restored to the
@@ -242,7 +242,7 @@ def test_issue12_bad_attribute_is_refused_naming_prim_and_attribute(cli, tmp_pat
 
 def test_literal_flag_does_not_read_the_stabilisation_attributes(cli, tmp_path):
     """--literal is the talk's method: authored boundaryWeights/rotationSmoothing/weldSeams/divergenceGuard are
-    not read (the literal values apply), the other issue 12 attributes are."""
+    not read (the literal values apply), the other attributes beyond the talk are."""
     stab = {"boundaryWeights": "mirrored", "rotationSmoothing": True, "weldSeams": True, "divergenceGuard": True}
     src, rest, samples = issue12_scene(tmp_path / "a.usda", False, maxFaceTurn=60.0, **stab)
     plain, _, _ = issue12_scene(tmp_path / "b.usda", False)

@@ -1,7 +1,7 @@
 //! relax_test.cpp — C++ test of the patchrelax bridge: relaxes small meshes through patchrelax::Relaxer (float
 //! and double buffers) and checks the points against the Rust core's answer to 1e-6, computed by a reference
 //! command with the `patchrelax core` JSON contract (crates/patchrelax-cxx/examples/reference.rs or the CLI).
-//! Also checks relaxer reuse across frames, that each setting beyond the talk (issue 12: acceleration, fold-free
+//! Also checks relaxer reuse across frames, that each setting beyond the talk (acceleration, fold-free
 //! steps, pass band, layout prefilter, boundary weights, the stabilisation switches) reaches the core, and that
 //! errors arrive as patchrelax::Error with the core's message.
 //!
@@ -95,7 +95,7 @@ std::string points(const std::vector<float>& xyz) {
 
 const char* boolean(bool b) { return b ? "true" : "false"; }
 
-// The settings of issue 12 in the core's JSON names; a stabilisation switch left unset is the mode's default
+// The settings beyond the talk in the core's JSON names; a stabilisation switch left unset is the mode's default
 // (literal: off / half-disk), which the literal case below spells out.
 std::string issue12_json(const patchrelax::Settings& s) {
     static const char* weights[] = {"curled", "mirrored", "halfdisk"};
@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
     patchrelax::Settings literal;
     literal.literal = true;
     literal.surface_blend = 0.5;
-    // Issue 12's options: faster convergence and fold-free steps on the pose, every stabilisation switch set
+    // The options beyond the talk: faster convergence and fold-free steps on the pose, every stabilisation switch set
     // against its default; shape-preserving smoothing (alpha 0) with a prefiltered layout; the literal method with
     // one stabilisation fix named on top of it.
     patchrelax::Settings fold_free;
@@ -275,7 +275,7 @@ int main(int argc, char** argv) {
         check(max_diff(raw, want) <= 1e-6 || perturb, name + ": pointer+count overload equals the core's");
     }
 
-    // Each issue 12 option on its own changes the result against its baseline, so none is dropped on its way to
+    // Each option beyond the talk on its own changes the result against its baseline, so none is dropped on its way to
     // the core (the cases above check the combined settings against the reference). weld_seams and
     // divergence_guard cannot show on this grid (no unwelded seams, no divergence): the Rust bridge test covers them.
     patchrelax::Settings smoothing;

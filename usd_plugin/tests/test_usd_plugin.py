@@ -2,7 +2,7 @@
 against the split 26.8 packages, its NEEDED entries rewritten to usd-core's libusd_ms by scripts/test-usd-plugin
 (a rehearsal of a real Usd host such as usdview, which would build the plugin against its own USD). A preview stage
 sublayering a recipe over the shot, with a layer offset, composes through UsdGeom.Mesh the points `patchrelax
-relax` writes, bit for bit, at every stage time; PatchRelaxAPI settings (the talk's and issue 12's) change the
+relax` writes, bit for bit, at every stage time; PatchRelaxAPI settings (the talk's and those beyond it) change the
 result as they change the CLI's;
 `relax --live` writes a recipe whose preview composes the baked result; bad recipes are composition errors naming
 the recipe and the reason, the stage composes without them, and the host keeps working.
@@ -77,7 +77,7 @@ TUNED = {
         ("patchRelax:iterations", Sdf.ValueTypeNames.Int, 6),
         ("patchRelax:surfaceBlend", Sdf.ValueTypeNames.Double, 0.7),
     ],
-    # Beyond the talk (issue 12): the recipe runs the same schema reader, so the plugin honours them too.
+    # Beyond the talk: the recipe runs the same schema reader, so the plugin honours them too.
     "issue12": [
         ("patchRelax:acceleration", Sdf.ValueTypeNames.Token, "nesterov"),
         ("patchRelax:maxFaceTurn", Sdf.ValueTypeNames.Double, 45.0),

@@ -141,7 +141,7 @@ fn mesh_text(m: &MeshInfo) -> String {
             if let Some(e) = &m.rest_error {
                 s.push_str(&format!("      rest refused (relax would fail): {e}\n"));
             }
-            // Beyond the talk (issue 12): the effective values (the stabilisation switches' default is on).
+            // Beyond the talk: the effective values (the stabilisation switches' default is on).
             let (core, rest) = (p.core(), p.rest());
             let off_or = |v: f64| if v == 0.0 { "off".to_owned() } else { num(v) };
             s.push_str(&format!(

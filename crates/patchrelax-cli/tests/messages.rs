@@ -38,7 +38,7 @@ fn negative_values_reach_the_range_checks() {
     refused(&["--envelope", "nan"], 2, &["--envelope", "NaN", "outside [0, 1]"]);
 }
 
-/// τ = 1 diverges (issue 10 item 6): refused with the stable range instead of relaxing into a blown-up mesh.
+/// τ = 1 diverges: refused with the stable range instead of relaxing into a blown-up mesh.
 #[test]
 fn the_unstable_full_step_is_refused() {
     refused(&["--step", "1"], 1, &["step", "(0, 0.9]", "/Root/grid"]);

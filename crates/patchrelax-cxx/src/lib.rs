@@ -29,7 +29,7 @@ mod ffi {
         /// The method exactly as the talk describes it (`patchrelax::Settings::literal()`) instead of the stabilised
         /// defaults.
         literal: bool,
-        // --- issue 12 (beyond the talk) ---
+        // --- beyond the talk ---
         /// 0 = off, 1 = nesterov, 2 = auto (nesterov when alpha > 0, the default).
         acceleration: u8,
         /// What the mask means: 0 = blend (the fraction of the effect), 1 = step (scales each iteration's step).

@@ -1,4 +1,4 @@
-//! Convergence probe (issue 12): the method's edge error and inverted faces per iteration count on one scenario,
+//! Convergence probe: the method's edge error and inverted faces per iteration count on one scenario,
 //! with and without acceleration and the fold guard.
 //! `cargo run --release -p patchrelax-scenes --example convergence -- [clumping|articulation|edge_flows|volume] [small|large]`
 

@@ -1,4 +1,4 @@
-//! Defaults against the literal method (issue 12, "no accuracy lost to stability"): every scenario, a twisted noisy
+//! Defaults against the literal method ("no accuracy lost to stability"): every scenario, a twisted noisy
 //! sphere and the §13 meshes of tests/data/ with rest noise; prints the mean edge error and the distance to the
 //! reference for the defaults, the literal method and each single stabilisation switched off.
 //! `cargo run --release -p patchrelax-scenes --example literal`.

@@ -1,4 +1,4 @@
-//! Measures the shape-preserving modeling mode (`Settings::pass_band`, issue 12) against Taubin on `edge_flows`,
+//! Measures the shape-preserving modeling mode (`Settings::pass_band`) against Taubin on `edge_flows`,
 //! `volume` and a noisy Suzanne (tests/data/suzanne_cc1.usda with normal + tangential noise, rest = the noisy mesh):
 //! `cargo run --release -p patchrelax-scenes --example modeling [PASS_BAND ...]`.
 

@@ -53,7 +53,7 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
         &Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube"),
         &skin,
     );
-    // Issue 12: fold-free steps (no face turns more than 45° from the input) keep the inverted faces at the input's
+    // Fold-free steps (no face turns more than 45° from the input) keep the inverted faces at the input's
     // count where the plain method pleats the inside of the elbow (docs size: 12 vs 52, measured).
     // The edges the hard step stretches across the inside corner then stay long (edge max 14.0 vs 1.15 without it:
     // shortening them needs the extra skin to fold), so it is a variant, not the main run.

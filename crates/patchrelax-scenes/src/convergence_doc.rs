@@ -1,4 +1,4 @@
-//! The convergence section of `docs/comparison.md` (issue 12, beyond the talk): the method's edge error per
+//! The convergence section of `docs/comparison.md` (beyond the talk): the method's edge error per
 //! iteration count with and without Nesterov acceleration (`crate::accelerate` in the core) and with the fold guard's
 //! cones (`max_face_turn`), and the iterations a tolerance takes per scenario. Measured on every run of
 //! `patchrelax compare --doc` (`scripts/gen-comparison`).
@@ -24,7 +24,7 @@ fn measured(scenario: &Scenario, change: impl Fn(&mut Settings)) -> (f64, f64, u
 pub fn convergence_section() -> String {
     let ks = [10u32, 20, 25, 30, 40, 60, 100, 200];
     let mut md = String::from(
-        "## Convergence and fold-free steps (issue 12)\n\n\
+        "## Convergence and fold-free steps\n\n\
          `Settings::acceleration` / `relax --acceleration nesterov` (default off) runs the Jacobi iteration with \
          Nesterov momentum and a gradient restart; `Settings::max_face_turn` / `relax --max-face-turn DEG` (default \
          off) lets no face turn more than DEG degrees from its input orientation. Edge error of the method (mean, \

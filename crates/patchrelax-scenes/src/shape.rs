@@ -1,4 +1,4 @@
-//! The rows of the shape-preserving modeling mode (issue 12) in the comparison: span-aware smoothing scenarios
+//! The rows of the shape-preserving modeling mode in the comparison: span-aware smoothing scenarios
 //! (α = 0) also run with `Settings::pass_band` (span-aware λ|μ smoothing) and, where the rest is the noisy input
 //! itself (modeling mode), with `RestSettings::layout_prefilter` (weights from a Taubin-filtered copy of the rest),
 //! smoothing with it (α 0) and transferring it (α 1).

@@ -3,7 +3,7 @@
 //! is span-aware smoothing (α = 0) with surface blend β = 0.8, where shrinkage shows; the variants report β = 0 and
 //! the rigging mode α = 1 with both blends. The claim: the surface blend keeps the volume that smoothing loses.
 //!
-//! Issue 12: at the scenario's K = 40 the rigging run (α 1, rest = the sphere) is still converging (edge error
+//! At the scenario's K = 40 the rigging run (α 1, rest = the sphere) is still converging (edge error
 //! 0.038 at K 40, 0.012 at K 160, 0.002 at K 400, β 0), which is why it trailed Delta Mush (0.034); the row
 //! [`ACCELERATED`] runs the same 40 iterations with Nesterov acceleration and the surface blend 0.8 (measured:
 //! edge error 0.013, volume +0.03 %, 0 inverted, distance 0.21 against Delta Mush's 0.034 / −1.2 % / 0.26).

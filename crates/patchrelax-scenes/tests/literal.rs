@@ -1,4 +1,4 @@
-//! Defaults against the literal method (issue 12, "no accuracy lost to stability"; measured by
+//! Defaults against the literal method ("no accuracy lost to stability"; measured by
 //! `examples/literal.rs`, `docs/comparison.md`). Mirrored boundary weights everywhere made the free cloth border of
 //! `clumping` converge slower than the literal half-disk weights (K = 100: 0.108 vs 0.089); the default
 //! `BoundaryWeights::Curled` mirrors only curled boundary stars and matches the literal method there.

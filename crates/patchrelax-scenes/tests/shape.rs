@@ -1,4 +1,4 @@
-//! The shape-preserving modeling mode's rows (issue 12, `shape.rs`) against Taubin on the two smoothing scenarios,
+//! The shape-preserving modeling mode's rows (`shape.rs`) against Taubin on the two smoothing scenarios,
 //! at the size `docs/comparison.md` reports: each asserted direction is one that held when measured, with margin.
 
 use patchrelax_scenes::compare::{METHOD, TAUBIN};

@@ -115,13 +115,13 @@ pub struct PrimSettings {
     /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
     /// false: the stabilised production defaults.
     pub literal: bool,
-    // Faster convergence and fold-free steps (issue 12).
+    // Faster convergence and fold-free steps.
     /// `patchRelax:acceleration` / `--acceleration`: the core's `Settings::acceleration` (default auto).
     pub acceleration: Acceleration,
     /// `patchRelax:maxFaceTurn` / `--max-face-turn DEG`: the core's `Settings::max_face_turn`; `None` (the
     /// schema's 0): off.
     pub max_face_turn: Option<f64>,
-    // --- shape-preserving modeling mode (issue 12) ---
+    // --- shape-preserving modeling mode ---
     /// `patchRelax:passBand` / `--pass-band K`: span-aware λ|μ smoothing with Taubin's pass-band `k_PB`
     /// (`patchrelax::Settings::pass_band`); 0: off.
     pub pass_band: f64,
@@ -248,10 +248,10 @@ pub struct Overrides {
     pub tolerance: Option<f64>,
     pub rest: Option<RestOverride>,
     pub literal: Option<bool>,
-    // Faster convergence and fold-free steps (issue 12).
+    // Faster convergence and fold-free steps.
     pub acceleration: Option<Acceleration>,
     pub max_face_turn: Option<f64>,
-    // --- shape-preserving modeling mode (issue 12) ---
+    // --- shape-preserving modeling mode ---
     pub pass_band: Option<f64>,
     pub layout_prefilter: Option<u32>,
     pub boundary_weights: Option<BoundaryWeights>,
@@ -411,7 +411,7 @@ impl PrimSettings {
         Ok(s)
     }
 
-    /// The options of issue 12 (acceleration, fold-free steps, shape-preserving smoothing, the stabilisation
+    /// The options beyond the talk (acceleration, fold-free steps, shape-preserving smoothing, the stabilisation
     /// switches), each range-checked here with the core's rule so the error names the attribute.
     fn read_beyond_talk(&mut self, reader: &Reader, o: &Overrides) -> Result<()> {
         if o.acceleration.is_none()

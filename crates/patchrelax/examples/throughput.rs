@@ -54,7 +54,7 @@ fn main() {
             ("3d-literal", RestSettings::literal(), Settings { iterations: k, ..Settings::literal() }),
             ("3d-fit", fit, Settings { iterations: k, ..Settings::default() }),
             ("surface0.8", RestSettings::default(), Settings { iterations: k, surface_blend: 0.8, ..Settings::default() }),
-            // Issue 12: the per-iteration cost of the momentum pass and of the fold guard (same iteration count).
+            // The per-iteration cost of the momentum pass and of the fold guard (same iteration count).
             (
                 "3d-nesterov",
                 RestSettings::default(),

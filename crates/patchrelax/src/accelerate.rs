@@ -1,4 +1,4 @@
-//! Faster convergence of the Jacobi loop (issue 12, beyond the talk; §8 is a fixed-point iteration
+//! Faster convergence of the Jacobi loop (beyond the talk; §8 is a fixed-point iteration
 //! `x_{k+1} = G(x_k)`): Nesterov momentum with adaptive restart, and the step that ends each iteration of the loop
 //! (the fold guard of [`crate::fold`], then the momentum).
 //!

@@ -1,4 +1,4 @@
-//! Fold-free steps (issue 12, beyond the talk): a guard on each Jacobi iteration (§8) so that no face turns more
+//! Fold-free steps (beyond the talk): a guard on each Jacobi iteration (§8) so that no face turns more
 //! than `θ_max` (`Settings::max_face_turn`) from the orientation it had in the input pose; at 90° no face turns
 //! against it.
 //!

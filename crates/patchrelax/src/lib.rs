@@ -21,10 +21,10 @@
 //! | [`relax`](mod@relax) | §8 Jacobi loop (block kernels, exact path for the other vertices) |
 //! | [`reference`](mod@reference) | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
-//! | [`accelerate`] | beyond the talk (issue 12): Nesterov momentum with restart on the §8 fixed-point iteration |
-//! | [`fold`] | beyond the talk (issue 12): fold-free steps, no face turns against its input orientation |
+//! | [`accelerate`] | beyond the talk: Nesterov momentum with restart on the §8 fixed-point iteration |
+//! | [`fold`] | beyond the talk: fold-free steps, no face turns against its input orientation |
 //! | [`hold`] | rigging mode (beyond the talk): rigid parts of the pose held, so the iteration has a limit that keeps the pose |
-//! | [`shape`] | shape-preserving modeling mode: span-aware λ\|μ smoothing (`pass_band`, issue 12) |
+//! | [`shape`] | shape-preserving modeling mode: span-aware λ\|μ smoothing (`pass_band`) |
 //! | [`stabilise`] | §13 the stabilisations of the defaults (tangential anchor, mirrored boundary weights, rotation smoothing, tangent surface mode), each with the row it fixes |
 //!
 //! ```

@@ -41,7 +41,7 @@ pub struct Rest {
     pub(crate) offset2d: Vec<DVec2>,
     pub(crate) flags: Vec<u8>,
     pub(crate) boundary_rule: BoundaryWeights,
-    /// λ|μ pairs the rest points were filtered with before the precompute (issue 12, `shape.rs`).
+    /// λ|μ pairs the rest points were filtered with before the precompute (`shape.rs`).
     pub(crate) layout_prefilter: u32,
     /// Literal half-disk weights of boundary stars whose transfer weights are mirrored (per vertex: start in
     /// `half_disk`, or `u32::MAX` when the star uses one set of weights).

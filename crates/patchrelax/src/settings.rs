@@ -55,7 +55,7 @@ pub enum BoundaryWeights {
     /// Mirrored weights only on *curled* boundary stars, whose half-disk rest offset `|v̂|` is more than
     /// [`crate::stabilise::boundary::CURL`] of their mean spoke (the eye rims that drift, §13: ≈ 0.45); half-disk
     /// weights elsewhere, e.g. on a flat border, where `v̂ ≈ 0` gives the drift nothing to act on and the half-disk
-    /// weights converge faster (issue 12: clumping K = 100 edge error 0.108 → 0.090, the literal method's).
+    /// weights converge faster (clumping K = 100 edge error 0.108 → 0.090, the literal method's).
     #[default]
     Curled,
 }
@@ -72,7 +72,7 @@ pub struct RestSettings {
     pub anchor: Anchor,
     /// Boundary star weights (default curled; literal: half-disk).
     pub boundary_weights: BoundaryWeights,
-    // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
+    // --- shape-preserving modeling mode (`shape.rs`) ---
     /// Layout prefilter (default 0 = off): the number of Taubin λ|μ pairs (uniform Laplacian, λ ½, μ −0.53,
     /// boundary vertices kept) the rest points are filtered with before the weights, frames and offsets are
     /// computed. In modeling mode the rest is the noisy input itself and span-aware weights would keep its jitter as
@@ -248,7 +248,7 @@ pub struct Settings {
     /// create (a bent joint), not poses with folds to remove (clumped cloth). 45 keeps the articulation scenario at
     /// the input's inverted-face count.
     pub max_face_turn: Option<f64>,
-    // --- shape-preserving modeling mode (issue 12, `shape.rs`) ---
+    // --- shape-preserving modeling mode (`shape.rs`) ---
     /// Pass-band `k_PB ∈ [0, MAX_PASS_BAND]` of span-aware λ|μ smoothing (default 0 = off): when > 0 each iteration is the
     /// step with `τ` followed by the same step with the inflating `μ = 1 / (k_PB − 1/τ)`, which keeps the volume and
     /// detail that plain smoothing (α = 0) melts away. 0.1 is Taubin's usual value.

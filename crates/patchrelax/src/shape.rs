@@ -1,4 +1,4 @@
-//! Shape-preserving modeling mode (issue 12): span-aware λ|μ smoothing. Each iteration is the method's Jacobi step
+//! Shape-preserving modeling mode: span-aware λ|μ smoothing. Each iteration is the method's Jacobi step
 //! with `τ` followed by the same step with the inflating `μ = 1 / (k_PB − 1/τ) < 0` (Taubin 1995's pass-band
 //! relation), so the span-aware operator becomes a low-pass filter that removes noise but not the shape: the
 //! shrinking of plain smoothing (docs/method.md §6 at α = 0) is undone by the inflating half to first order. Every

@@ -1,4 +1,4 @@
-//! The block kernels against the reference implementation (issue 8): for every mode, `relax` (plan, block kernels
+//! The block kernels against the reference implementation: for every mode, `relax` (plan, block kernels
 //! and exact path) and `reference::relax` (the scalar per-vertex code) agree to ≤ 1e-6 mean edge lengths after 20
 //! iterations, on generated meshes (closed quads, open quads with graded spans, triangles, mixed valences), a real
 //! mesh and random polygon meshes. Each case also checks that the block kernels did the work (a test of a fast path
@@ -56,7 +56,7 @@ fn modes() -> Vec<(&'static str, Config)> {
     out.push(("no smoothing", d.with(Settings { rotation_smoothing: false, iterations: 20, ..Settings::default() })));
     out.push(("lift", d.with(Settings { surface_mode: SurfaceMode::Lift, surface_blend: 0.5, ..Settings::default() })));
     out.push(("step", d.with(Settings { step: 0.8, ..Settings::default() })));
-    // Issue 12: the iteration end (fold guard, momentum) is shared by both loops.
+    // The iteration end (fold guard, momentum) is shared by both loops.
     let nesterov = Settings { acceleration: Acceleration::Nesterov, ..Settings::default() };
     out.push(("nesterov", d.with(nesterov.clone())));
     out.push(("fold-free", d.with(Settings { max_face_turn: Some(45.0), ..Settings::default() })));

@@ -1,4 +1,4 @@
-//! Issue 12 in the core: Nesterov acceleration reaches the plain loop's result in far fewer iterations and lands on
+//! Nesterov acceleration reaches the plain loop's result in far fewer iterations and lands on
 //! the same fixed point; the fold guard keeps every face within its cone of the input orientation; both keep pinned
 //! and masked-out vertices where they are and do not depend on the thread count.
 

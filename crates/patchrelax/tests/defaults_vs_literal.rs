@@ -1,4 +1,4 @@
-//! Issue 12, "no accuracy lost to stability": where the literal method converges, the stabilised defaults must not
+//! No accuracy lost to stability: where the literal method converges, the stabilised defaults must not
 //! end behind it. The case that showed a gap: a twisted noisy UV sphere (rest = the sphere), where the strict
 //! most-tangential anchor ended 9 % behind the literal first spoke at K = 100 (`stabilise::anchor`).
 

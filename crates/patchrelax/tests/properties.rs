@@ -1,5 +1,5 @@
 //! Property tests over random polygon meshes and random points: weights are finite, non-negative and sum to 1;
-//! the relaxation never panics and never produces a non-finite point (docs/method.md §10.3, issue 2).
+//! the relaxation never panics and never produces a non-finite point (docs/method.md §10.3).
 
 use glam::DVec3;
 use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, SurfaceMode, relax};

@@ -1,4 +1,4 @@
-//! Real third-party meshes (the repository's `tests/data/`) deformed and relaxed back toward their rest (issue 2): a
+//! Real third-party meshes (the repository's `tests/data/`) deformed and relaxed back toward their rest: a
 //! twisted Suzanne and a twisted OpenSubdiv pawn, both with noise, recover their rest edge lengths with the defaults.
 
 mod common;

@@ -1,4 +1,4 @@
-//! The shape-preserving modeling mode (issue 12) on a real mesh: Blender's Suzanne (level-1 Catmull-Clark, from
+//! The shape-preserving modeling mode on a real mesh: Blender's Suzanne (level-1 Catmull-Clark, from
 //! `tests/data/`) with normal and tangential noise, rest = the noisy mesh, α = 0. `Settings::pass_band` keeps the
 //! volume that plain span-aware smoothing melts; `RestSettings::layout_prefilter` stops the weights from keeping
 //! the noise as spacing; the block kernels agree with the reference on both.

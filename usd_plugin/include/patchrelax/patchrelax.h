@@ -33,7 +33,7 @@ enum class RotationMode : std::uint8_t {
     Fit = 1,     ///< Best-fit rotation of the pose spokes onto the rest spokes.
 };
 
-/// Acceleration of the Jacobi iterations (issue 12).
+/// Acceleration of the Jacobi iterations.
 enum class Acceleration : std::uint8_t {
     Off = 0,       ///< Plain iterations.
     Nesterov = 1,  ///< Momentum with restart: fewer iterations to the same limit.
@@ -72,7 +72,7 @@ struct Settings {
     std::vector<double> mask;       ///< Per-vertex fraction of the effect in [0, 1] (mask_mode); empty = no mask.
     MaskMode mask_mode = MaskMode::Blend;
     bool literal = false;           ///< The talk's method exactly (no stability fixes); for reference only.
-    // --- beyond the talk (issue 12) ---
+    // --- beyond the talk ---
     Acceleration acceleration = Acceleration::Auto;
     double max_face_turn = 0.0;     ///< Fold-free steps: no face turns more than this (degrees, (0, 180]); 0 = off.
     double pass_band = 0.0;         ///< Shape-preserving smoothing (alpha 0): Taubin's pass-band in [0, 0.1]; 0 = off.

@@ -6,7 +6,7 @@
 //! Why "first near-best" and not "the best": on a smooth mesh every spoke is tangential to within a few per cent and
 //! the strict maximum is decided by the curvature of each spoke's chord, i.e. by mesh anisotropy, not by noise. That
 //! choice gained nothing there and cost accuracy: on a twisted noisy UV sphere (90°, σ 0.1, K 100) the strict rule
-//! ends at edge error 0.0170 against the literal first spoke's 0.0155 (issue 12); the near-best rule gives 0.0156
+//! ends at edge error 0.0170 against the literal first spoke's 0.0155; the near-best rule gives 0.0156
 //! and keeps the sharp-feature fix (suzanne_cc0 and the rest of the §13 table).
 
 use crate::decal::EPS;

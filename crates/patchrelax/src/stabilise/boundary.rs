@@ -8,7 +8,7 @@
 //! `BoundaryWeights::Curled` (the default) mirrors only the stars that need it: the drift is the rest-offset
 //! forcing `α R v̂` acting on a weakly coupled loop, so a boundary star whose half-disk offset `v̂` is ~0 (a flat or
 //! straight border, where the 1D span weights reproduce the boundary spacing) gives it nothing to act on, and there
-//! the half-disk weights converge faster (issue 12; measured by `crates/patchrelax-scenes/examples/literal.rs`).
+//! the half-disk weights converge faster (measured by `crates/patchrelax-scenes/examples/literal.rs`).
 
 use crate::weights::span_weights;
 use glam::{DVec2, DVec3};

@@ -3,7 +3,7 @@
 //! drifts with K; instead the surface share moves each vertex within the tangent plane it had in the input pose and
 //! keeps a `(1 − β)` share of the 3D restoring force along the normal.
 //!
-//! Long runs (issue 10 item 6): this step-damped rule `x ← x + τ (I − β n₀n₀ᵀ) d` has the 3D mode's fixed point,
+//! Long runs: this step-damped rule `x ← x + τ (I − β n₀n₀ᵀ) d` has the 3D mode's fixed point,
 //! but `d` is not a symmetric operator (per-star weights, mirrored boundaries, pose rotations) and the damping can
 //! push a soft mode out of the unit circle: on the pawn's open base (free boundary, β 0.7–0.9) an axial stretch grew
 //! by ≈ 0.5 % per iteration, from 1e-4 noise as from 0.05, to 0.94 mean edges at K = 1000 and 9 at 4000. Mapping the
