@@ -34,8 +34,8 @@ pub(crate) struct Advance {
     pub restarts: u32,
     /// Longest single-vertex step squared of the previous iteration.
     last2: f64,
-    /// `Settings::attachment` as applied: weights (times the mask, 0 on pinned boundaries), targets, passes.
-    hold: Option<(Vec<f64>, Vec<DVec3>, u32)>,
+    /// `Settings::attachment` as applied: weights (times the mask, 0 on pinned boundaries) and targets.
+    hold: Option<(Vec<f64>, Vec<DVec3>)>,
 }
 
 impl Advance {
@@ -54,7 +54,7 @@ impl Advance {
                         if s.pin_boundary && stencils.is_boundary(i) { 0.0 } else { a.weights[i] * m }
                     })
                     .collect();
-                (weights, a.targets.iter().map(|t| DVec3::from_array(*t)).collect(), a.low_pass)
+                (weights, a.targets.iter().map(|t| DVec3::from_array(*t)).collect())
             }),
         }
     }
@@ -70,7 +70,7 @@ impl Advance {
         longest2: f64,
     ) -> f64 {
         let longest2 = match &self.hold {
-            Some((weights, targets, passes)) => attach(stencils, x, y, weights, targets, *passes),
+            Some((weights, targets)) => attach(x, y, weights, targets),
             None => longest2,
         };
         let longest2 = match self.guard.as_mut() {
@@ -133,43 +133,18 @@ impl Advance {
     }
 }
 
-/// The attachment step `y_i ← y_i + a_i S(t − y)_i` (`Settings::attachment`); returns the iteration's longest step
+/// The attachment step `y_i ← y_i + a_i (t_i − y_i)` (`Settings::attachment`); returns the iteration's longest step
 /// squared measured afterwards (from `x`), so a vertex the attachment holds back does not count as moving.
-fn attach(stencils: &Stencils, x: &[DVec3], y: &mut [DVec3], weights: &[f64], targets: &[DVec3], passes: u32) -> f64 {
-    let mut diff: Vec<DVec3> = y
-        .par_iter()
-        .zip(targets.par_iter().zip(weights))
-        .with_min_len(CHUNK)
-        .map(|(y, (t, a))| if *a > 0.0 { *t - *y } else { DVec3::ZERO })
-        .collect();
-    for _ in 0..passes {
-        diff = (0..diff.len())
-            .into_par_iter()
-            .with_min_len(CHUNK)
-            .map(|i| {
-                if weights[i] == 0.0 {
-                    return DVec3::ZERO;
-                }
-                let (mut sum, mut count) = (DVec3::ZERO, 0u32);
-                for &j in stencils.ring(i) {
-                    if weights[j as usize] > 0.0 {
-                        sum += diff[j as usize];
-                        count += 1;
-                    }
-                }
-                if count == 0 { diff[i] } else { 0.5 * diff[i] + 0.5 * sum / count as f64 }
-            })
-            .collect();
-    }
+fn attach(x: &[DVec3], y: &mut [DVec3], weights: &[f64], targets: &[DVec3]) -> f64 {
     let partial: Vec<f64> = y
         .par_chunks_mut(CHUNK)
         .zip(x.par_chunks(CHUNK))
-        .zip(weights.par_chunks(CHUNK).zip(diff.par_chunks(CHUNK)))
-        .map(|((y, x), (a, d))| {
+        .zip(weights.par_chunks(CHUNK).zip(targets.par_chunks(CHUNK)))
+        .map(|((y, x), (a, t))| {
             let mut longest2: f64 = 0.0;
-            for ((y, x), (a, d)) in y.iter_mut().zip(x).zip(a.iter().zip(d)) {
+            for ((y, x), (a, t)) in y.iter_mut().zip(x).zip(a.iter().zip(t)) {
                 if *a > 0.0 {
-                    *y += *a * *d;
+                    *y += *a * (*t - *y);
                 }
                 longest2 = longest2.max((*y - *x).length_squared());
             }

@@ -35,9 +35,8 @@ pub const TARGET_RINGS: usize = 8;
 /// the relaxation average the targets' noise over a whole rigid part; measured, it does not (noisy limb: 0.020 →
 /// 0.018 at 0.3) and the clean limb's rigid parts drift (0.001 at 0.3, 0.035 at 0.03), so a rigid vertex is held.
 pub const HOLD_STRENGTH: f64 = 1.0;
-/// Smoothing passes of the held difference: the held vertices keep the low-frequency part of the pose (where the rig
-/// put them) and the relaxation removes the rest (noise).
-pub const HOLD_LOW_PASS: u32 = 5;
+// Tried and left out: attaching only the low-frequency part of the difference to the pose (smoothed 3-10 times over
+// the held vertices) kept 40 % of a noisy limb's noise on its rigid parts (0.038 against 0.009 for these targets).
 /// Taubin λ|μ pairs (boundary kept) both copies are filtered with before the residuals are measured: cache noise is
 /// high-frequency and a joint's distortion is not, so the filter tells them apart.
 pub const RIGIDITY_PREFILTER: u32 = 5;
@@ -94,8 +93,6 @@ pub struct HoldParams {
     pub target_rings: usize,
     /// [`HOLD_STRENGTH`].
     pub strength: f64,
-    /// [`HOLD_LOW_PASS`]; `None`: the patch-fit targets instead of the pose.
-    pub low_pass: Option<u32>,
 }
 
 impl Default for HoldParams {
@@ -109,7 +106,6 @@ impl Default for HoldParams {
             prefilter: RIGIDITY_PREFILTER,
             target_rings: TARGET_RINGS,
             strength: HOLD_STRENGTH,
-            low_pass: None,
         }
     }
 }
@@ -169,10 +165,7 @@ pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &
     for (i, w) in weights.iter_mut().enumerate() {
         *w = if stencils.is_frozen(i) { 0.0 } else { *w * p.strength };
     }
-    match p.low_pass {
-        Some(low_pass) => Attachment { weights, targets: pose.iter().map(|t| t.to_array()).collect(), low_pass },
-        None => Attachment { weights, targets: targets.iter().map(|t| t.to_array()).collect(), low_pass: 0 },
-    }
+    Attachment { weights, targets: targets.iter().map(|t| t.to_array()).collect() }
 }
 
 /// Scratch space of [`gather_patch`], reused across vertices: a stamp per vertex (the vertices with the current

@@ -262,7 +262,7 @@ pub struct Settings {
     /// with them as boundary conditions. Active with α > 0 when the pose differs from the rest and no
     /// [`Settings::attachment`] is given.
     pub hold_rigid: bool,
-    /// Explicit attachment (default none): after each iteration `y_i ← y_i + a_i S(t − y)_i` ([`Attachment`]).
+    /// Explicit attachment (default none): after each iteration `y_i ← y_i + a_i (t_i − y_i)` ([`Attachment`]).
     /// `relax` fills it from [`Settings::hold_rigid`] when it is `None`; a host may give its own (soft pins). Not
     /// serialised.
     #[serde(skip)]
@@ -270,18 +270,13 @@ pub struct Settings {
 }
 
 /// Per-vertex attachment of the iteration to target points (`Settings::attachment`): after each iteration
-/// `y_i ← y_i + a_i S(t − y)_i`, where `S` smooths the difference field `low_pass` times over the attached
-/// vertices (each pass `v_i ← ½ v_i + ½ mean of v_j` over the attached neighbours `j`). With `low_pass` 0 an
-/// attached vertex (`a_i = 1`) is at its target after every iteration; with more passes only the low-frequency part
-/// of the difference is held, so the relaxation can still remove noise from the attached vertices.
+/// `y_i ← y_i + a_i (t_i − y_i)`, so a vertex with `a_i = 1` is at its target after every iteration.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Attachment {
     /// `a_i ∈ [0, 1]`.
     pub weights: Vec<f64>,
     /// `t_i`.
     pub targets: Vec<[f64; 3]>,
-    /// Smoothing passes `S` of the difference field (0: none).
-    pub low_pass: u32,
 }
 
 /// Default iteration cap `K`: with the rigid hold and the spoke transfer the iteration has a limit, which the
