@@ -12,6 +12,7 @@ use crate::displacement::Pass;
 use crate::frame::{fit_rotation, star_normal, wedge_normal};
 use crate::rest::{Rest, face_normal_sum};
 use crate::settings::Settings;
+use crate::stabilise::smoothing::NO_ROTATION;
 use crate::stabilise::tangent::transfer_update;
 use crate::star::Star;
 use crate::stencil::Stencils;
@@ -84,11 +85,9 @@ pub(crate) fn smooth_rotations(stencils: &Stencils, rest: &Rest, own: &[DQuat], 
     use rayon::prelude::*;
     out.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, q)| {
         *q = crate::stabilise::smoothing::smoothed_rotation(stencils, own, i, rest.transfer_weights(stencils, i))
-            .unwrap_or(NO_ROTATION_Q);
+            .unwrap_or(NO_ROTATION);
     });
 }
-
-const NO_ROTATION_Q: DQuat = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
 
 /// `Σ_k w'_k ½(R_i ⊕ R_{j_k}) ê_k` with the transfer weights `w'` (a neighbour without a rotation lends `R_i`).
 #[inline]
