@@ -1,6 +1,5 @@
 //! Rigging mode (docs/rigging.md), asserted with margin on the skinned limb at its docs size (clean and with cache
-//! noise; the small limb, 12 segments round, is too coarse for its twist: 36 faces end inverted there): the
-//! defaults run each frame to a limit that keeps the pose; at that limit the joint's edge error is well below the
+//! noise) and on the coarse small limb, whose hand is only two rings long: the defaults run each frame to a limit that keeps the pose; at that limit the joint's edge error is well below the
 //! best of Delta Mush and Corrective Smooth at any K in 10–200, the rigid parts stay where the rig put them, no more
 //! faces are inverted than in the input, and a cap of 1000 iterations gives the default's result.
 
@@ -103,4 +102,32 @@ fn without_the_hold_the_limb_unbends() {
         loose.rigid,
         held.rigid
     );
+}
+
+#[test]
+fn a_short_end_keeps_the_rigs_twist_on_a_coarse_limb() {
+    // The small limb's hand is two rings long: every 3-ring patch of the filtered copies reaches into the twisted
+    // wrist, so without the unfiltered measure the hand was free and untwisted toward the rest by about 90° (36
+    // faces turned against the rig's 0, clean; 50 with cache noise). Its end ring must stay near where the rig put it.
+    for noise in [false, true] {
+        let sc = limb(Size::Small, DEFAULT_SEED, noise);
+        let st = sc.stencils();
+        let input = measure(&sc, &st, &sc.pose);
+        let (x, stats) = relaxed(&sc, &st, &Settings::default());
+        let m = measure(&sc, &st, &x);
+        let clean = sc.regions.as_ref().unwrap().clean_pose.as_deref().unwrap_or(&sc.pose);
+        let unit = st.mean_edge_length(&sc.rest);
+        let end = (0..sc.rest.len()).filter(|&i| sc.rest[i].x > 1.99).collect::<Vec<_>>();
+        let moved = end.iter().map(|&i| (x[i] - clean[i]).length()).sum::<f64>() / (end.len() as f64 * unit);
+        let what = format!(
+            "{}: hand end moved {moved:.4} mean edges, joint {:.4} (input {:.4}), inverted {} (input {}), {stats:?}",
+            sc.name, m.joint, input.joint, m.inverted, input.inverted
+        );
+        // Clean: 0.01 measured; with cache noise (0.1 mean edges RMS) 0.33, as the unfiltered measure sees the noisy
+        // hand only partly rigid (2.0 when it was free).
+        assert!(!end.is_empty() && moved < if noise { 0.6 } else { 0.1 }, "{what}");
+        assert!(m.inverted <= input.inverted + 2, "{what}");
+        assert!(m.joint < 0.7 * input.joint, "{what}");
+        assert!(stats.converged, "{what}");
+    }
 }

@@ -28,12 +28,16 @@ mod tests {
         let start = cpu_seconds();
         let t = std::time::Instant::now();
         let mut x = 1u64;
-        while t.elapsed().as_millis() < 60 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        // Spin until 60 ms of CPU time are counted (a loaded machine gives this thread less than its wall time), or
+        // give up after 10 s of wall time.
+        while cpu_seconds() - start < 0.06 && t.elapsed().as_secs() < 10 {
+            for _ in 0..10_000 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            }
         }
         std::hint::black_box(x);
         let busy = cpu_seconds() - start;
-        assert!(busy > 0.02, "60 ms of spinning counted as {busy} s");
+        assert!(busy > 0.02, "{:?} of spinning counted as {busy} s", t.elapsed());
         let before = cpu_seconds();
         std::thread::sleep(std::time::Duration::from_millis(60));
         let idle = cpu_seconds() - before;

@@ -6,7 +6,10 @@
 //! attached to that rigid motion of its rest position, `t_i = R_i (x̂_i − ĉ_i) + c_i`, which is where the rig put it
 //! (with cache noise: its denoised position, the fit averaging the noise over the patch). A large residual (a joint)
 //! leaves the vertex free, with a smooth transition between: `a_i = 1 − smoothstep(r₀, r₁, r_i)`, eroded by
-//! [`HOLD_EROSION`] rings (so the free zone reaches past the joint) and smoothed [`HOLD_SMOOTHING`] times.
+//! [`HOLD_EROSION`] rings (so the free zone reaches past the joint) and smoothed [`HOLD_SMOOTHING`] times. Far from
+//! every part this measure holds, a second residual over smaller patches of lightly filtered copies may hold a short
+//! end the first cannot see ([`RAW_RINGS`]). A held vertex's target is fitted over the rigid part around it only
+//! (grown through vertices with some rigidity), so the two sides of a hard weight step do not average.
 //!
 //! Every iteration then ends with `y_i ← y_i + a_i (t_i − y_i)` (`accelerate::Advance`): held parts are boundary
 //! conditions of the joints between them, and the iteration has a limit that keeps the pose.
@@ -40,6 +43,14 @@ pub const HOLD_STRENGTH: f64 = 1.0;
 /// Taubin λ|μ pairs (boundary kept) both copies are filtered with before the residuals are measured: cache noise is
 /// high-frequency and a joint's distortion is not, so the filter tells them apart.
 pub const RIGIDITY_PREFILTER: u32 = 5;
+/// Rings of a second residual, measured on copies filtered by one Taubin pair only (0: none; unfiltered, cache noise
+/// hid a noisy coarse hand), for the parts the 5-pair measure cannot see: a short end whose filtered patches reach into the joint next to it (the small limb's hand, two rings
+/// long, was free and untwisted by 90°: 36 faces turned against the rig's 0; held by this measure, 2).
+pub const RAW_RINGS: usize = 2;
+/// Rings from the nearest vertex the 5-pair measure holds beyond which the second residual may hold a vertex.
+/// Near a held part the filtered measure decides, so the free zone of a hard weight step keeps the width the filter
+/// gives it (the second residual is near zero right up to the step).
+pub const RAW_DISTANCE: usize = 6;
 /// Smoothing passes of the held weights (each the mean over the vertex and its ring).
 pub const HOLD_SMOOTHING: usize = 2;
 
@@ -93,6 +104,8 @@ pub struct HoldParams {
     pub target_rings: usize,
     /// [`HOLD_STRENGTH`].
     pub strength: f64,
+    /// [`RAW_RINGS`].
+    pub raw_rings: usize,
 }
 
 impl Default for HoldParams {
@@ -106,6 +119,7 @@ impl Default for HoldParams {
             prefilter: RIGIDITY_PREFILTER,
             target_rings: TARGET_RINGS,
             strength: HOLD_STRENGTH,
+            raw_rings: RAW_RINGS,
         }
     }
 }
@@ -132,7 +146,58 @@ pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &
             },
         )
         .collect();
-    let rigidity: Vec<f64> = residuals.iter().map(|&r| 1.0 - smoothstep(p.rigid, p.deformed, r)).collect();
+    let mut rigidity: Vec<f64> = residuals.iter().map(|&r| 1.0 - smoothstep(p.rigid, p.deformed, r)).collect();
+    if p.raw_rings > 0 {
+        let (rest_1, pose_1) = (
+            crate::shape::prefiltered_layout(stencils, rest.to_vec(), 1),
+            crate::shape::prefiltered_layout(stencils, pose.to_vec(), 1),
+        );
+        let raw: Vec<f64> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map_init(
+                || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
+                |scratch, i| {
+                    gather_patch(stencils, i, p.raw_rings, scratch);
+                    patch_fit(&rest_1, &pose_1, &scratch.patch, None).0
+                },
+            )
+            .collect();
+        let raw: Vec<f64> = raw.iter().map(|&r| 1.0 - smoothstep(p.rigid, p.deformed, r)).collect();
+        // A part rigid on the lightly filtered copies but far from anything the 5-pair measure holds (a short end, a
+        // coarse hand whose filtered patches reach into the wrist) would be free and drift to the rest: there the
+        // larger of the two rigidities decides. Cache noise makes the second residual large, so it holds nothing
+        // the filter would not.
+        let mut survives = rigidity.clone();
+        for _ in 0..p.erosion {
+            survives = erode(stencils, &survives);
+        }
+        // Ring distance to the nearest vertex the filtered measure holds.
+        let mut distance = vec![usize::MAX; n];
+        let mut frontier: Vec<usize> = (0..n).filter(|&i| survives[i] >= 0.5).collect();
+        for &i in &frontier {
+            distance[i] = 0;
+        }
+        let mut d = 0;
+        while !frontier.is_empty() && d <= RAW_DISTANCE {
+            d += 1;
+            let mut next = Vec::new();
+            for &i in &frontier {
+                for &j in stencils.ring(i) {
+                    if distance[j as usize] == usize::MAX {
+                        distance[j as usize] = d;
+                        next.push(j as usize);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        for i in 0..n {
+            if distance[i] > RAW_DISTANCE {
+                rigidity[i] = rigidity[i].max(raw[i]);
+            }
+        }
+    }
     // Targets of the vertices that may be held (the eroded weights only shrink), from a fit over the larger patch
     // weighted by each patch vertex's rigidity, so the joint does not pull on it.
     let targets: Vec<DVec3> = (0..n)
@@ -144,15 +209,14 @@ pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &
                 if rigidity[i] == 0.0 {
                     return pose[i];
                 }
-                gather_patch(stencils, i, p.target_rings, scratch);
+                gather_patch_within(stencils, i, p.target_rings, Some(&rigidity), scratch);
                 patch_fit(rest, pose, &scratch.patch, Some(&rigidity)).1
             },
         )
         .collect();
     let mut weights = rigidity;
     for _ in 0..p.erosion {
-        weights =
-            (0..n).map(|i| stencils.ring(i).iter().fold(weights[i], |m, &j| m.min(weights[j as usize]))).collect();
+        weights = erode(stencils, &weights);
     }
     for _ in 0..p.smoothing {
         weights = (0..n)
@@ -168,6 +232,11 @@ pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &
     Attachment { weights, targets: targets.iter().map(|t| t.to_array()).collect() }
 }
 
+/// Each weight replaced by the smallest over the vertex and its ring.
+fn erode(stencils: &Stencils, weights: &[f64]) -> Vec<f64> {
+    (0..weights.len()).map(|i| stencils.ring(i).iter().fold(weights[i], |m, &j| m.min(weights[j as usize]))).collect()
+}
+
 /// Scratch space of [`gather_patch`], reused across vertices: a stamp per vertex (the vertices with the current
 /// stamp are in the patch) and the patch.
 struct Scratch {
@@ -178,6 +247,12 @@ struct Scratch {
 
 /// The vertices within `rings` edges of vertex `i` (`i` first) into `scratch.patch`.
 fn gather_patch(stencils: &Stencils, i: usize, rings: usize, scratch: &mut Scratch) {
+    gather_patch_within(stencils, i, rings, None, scratch)
+}
+
+/// [`gather_patch`] grown only through vertices whose `rigidity` is above 0 (all with `None`): the rigid part
+/// around `i`, which stops at a joint even where the part on its other side is rigid too.
+fn gather_patch_within(stencils: &Stencils, i: usize, rings: usize, rigidity: Option<&[f64]>, scratch: &mut Scratch) {
     let Scratch { mark, patch, stamp } = scratch;
     *stamp = stamp.wrapping_add(1);
     if *stamp == 0 {
@@ -193,7 +268,7 @@ fn gather_patch(stencils: &Stencils, i: usize, rings: usize, scratch: &mut Scrat
         let end = patch.len();
         for k in start..end {
             for &j in stencils.ring(patch[k] as usize) {
-                if mark[j as usize] != stamp {
+                if mark[j as usize] != stamp && rigidity.is_none_or(|r| r[j as usize] > 0.0) {
                     mark[j as usize] = stamp;
                     patch.push(j);
                 }
