@@ -52,6 +52,9 @@ pub fn run(args: DemoArgs) -> CliResult {
         ..Job::default()
     };
     let report = run_job(&job)?;
+    for line in crate::relax::warnings(&report) {
+        eprintln!("{line}");
+    }
     let relaxed = read_back(&job.output)?;
     println!("{}", table(&topo, &rest, &poses, &relaxed)?);
     println!("{}", summary(&report));
@@ -113,7 +116,7 @@ fn build(path: &Path) -> CliResult<(Topology, Vec<[f32; 3]>, Vec<(f64, Vec<[f32;
     s.property_field(TUBE, "normals", "interpolation", Value::token("vertex")).map_err(e)?;
     s.mesh(REST, &counts, &indices, Some(&rest), &[]).map_err(e)?;
     s.attr(REST, "visibility", "token", Value::token("invisible"), false).map_err(e)?;
-    let settings = [("iterations", Value::Int(20)), ("layout", Value::token("restPrim"))];
+    let settings = [("layout", Value::token("restPrim"))];
     s.patch_relax(TUBE, &settings, Some(REST)).map_err(e)?;
     s.write(path).map_err(e)?;
     Ok((topo, rest, poses))

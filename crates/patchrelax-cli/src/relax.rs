@@ -455,16 +455,8 @@ pub fn run(args: RelaxArgs) -> CliResult {
     } else {
         println!("{}", summary(&report));
     }
-    for prim in &report.prims {
-        if let Some(line) = diverged_warning(prim) {
-            eprintln!("{line}");
-        }
-        if let Some(line) = capped_warning(prim) {
-            eprintln!("{line}");
-        }
-        if let Some(line) = motion_warning(prim) {
-            eprintln!("{line}");
-        }
+    for line in warnings(&report) {
+        eprintln!("{line}");
     }
     if report.failed.is_empty() {
         return Ok(());
@@ -493,6 +485,12 @@ pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<Str
         prim.stats.len(),
         first.stats.iterations
     ))
+}
+
+/// The warnings of a finished run, prim by prim: diverged frames, frames that reached the cap, blocked motion.
+pub fn warnings(report: &patchrelax_usd::report::Report) -> Vec<String> {
+    let per_prim = |prim| [diverged_warning(prim), capped_warning(prim), motion_warning(prim)];
+    report.prims.iter().flat_map(per_prim).flatten().collect()
 }
 
 /// The warning for a prim whose frames ran to the iteration cap without meeting the tolerance (a tolerance is set,
