@@ -131,3 +131,40 @@ fn a_short_end_keeps_the_rigs_twist_on_a_coarse_limb() {
         assert!(stats.converged, "{what}");
     }
 }
+
+#[test]
+fn at_a_hard_weight_step_the_forced_stretch_is_spread_as_evenly_as_geometry_allows() {
+    // The articulation scene (a hard weight step, rotation about the tube's axis) opens the outside of the elbow: with
+    // the parts three rings from the step where the rig put them (what "rigid" measures), every line of edges along
+    // the tube between the last held ring on each side must cover the held ends' distance. Its length-weighted
+    // stretch is at least the excess of that distance over its rest length, whatever a relaxation does: this bound
+    // (0.72 of the rest length) is why no method meets both the joint target and the rigid one there (the best peer
+    // reaches joint 0.30 by moving the "rigid" parts 0.32 mean edges). The defaults sit at the bound (0.67: their
+    // held rings next to the free zone give a little, rigid moved 0.020).
+    let sc = patchrelax_scenes::articulation(Size::Large, DEFAULT_SEED);
+    let st = sc.stencils();
+    let regions = sc.regions.as_ref().unwrap();
+    let segments = 24;
+    let rings = sc.rest.len() / segments;
+    let free: Vec<usize> = (0..rings).filter(|&k| !regions.rigid[k * segments]).collect();
+    let (lo, hi) = (free[0] - 1, free[free.len() - 1] + 1);
+    assert!(free.iter().all(|&k| k > lo && k < hi) && hi - lo == free.len() + 1, "one free zone: {free:?}");
+    let (x, stats) = relaxed(&sc, &st, &Settings::default());
+    let (mut excess, mut rest_length, mut stretch) = (0.0, 0.0, 0.0);
+    for s in 0..segments {
+        let at = |k: usize| k * segments + s;
+        let l0: f64 = (lo..hi).map(|k| (sc.rest[at(k + 1)] - sc.rest[at(k)]).length()).sum();
+        excess += ((sc.pose[at(hi)] - sc.pose[at(lo)]).length() - l0).max(0.0);
+        rest_length += l0;
+        stretch += (lo..hi)
+            .map(|k| ((x[at(k + 1)] - x[at(k)]).length() - (sc.rest[at(k + 1)] - sc.rest[at(k)]).length()).abs())
+            .sum::<f64>();
+    }
+    let (bound, got) = (excess / rest_length, stretch / rest_length);
+    let m = measure(&sc, &st, &x);
+    let what = format!("stretch {got:.4} against the bound {bound:.4}; rigid moved {:.4}; {stats:?}", m.rigid);
+    eprintln!("{what}");
+    assert!(bound > 0.6, "{what}");
+    assert!(got < 1.05 * bound, "{what}");
+    assert!(m.rigid < 0.03, "{what}");
+}
