@@ -1,6 +1,7 @@
 //! `patchrelax compare SHOT --prim P [--rest-prim R] [--frames A:B]`: the user's own mesh as comparison scenarios,
 //! one per frame, so the method and the baselines (Laplacian, cotangent, Taubin, Delta Mush, Corrective Smooth) run
-//! on the same input with matched iterations: the mesh's points at each frame are the pose, the rest is `R` (else
+//! on the same input (the baselines with the method's iteration count when it is fixed, else with
+//! [`PEER_ITERATIONS`]): the mesh's points at each frame are the pose, the rest is `R` (else
 //! the rest its PatchRelaxAPI settings name), and the method's settings are the mesh's schema settings. Without
 //! `--frames` the frame farthest from the rest is compared (at most `MAX_FRAMES` with `--frames`).
 
@@ -11,6 +12,11 @@ use patchrelax_scenes::Scenario;
 use patchrelax_usd::layout::{self, Rest};
 use patchrelax_usd::{Layout, PrimSettings, read};
 use std::path::Path;
+
+/// The baselines' iteration count when the method's is only a cap (a tolerance is set, the defaults): Delta Mush and
+/// Corrective Smooth are filters whose result keeps changing with K, near their best joint error at 10–20 on the
+/// skinned limb (docs/rigging.md), and run at the default cap of 200 they drift far from the pose.
+pub const PEER_ITERATIONS: u32 = 20;
 
 /// The most frames one `compare SHOT` run compares (each is a full table and, with `--png`, a panel).
 pub const MAX_FRAMES: usize = 48;
@@ -108,7 +114,11 @@ fn read_scenarios(
                 rest_settings: settings.rest(),
                 settings: core.clone(),
                 variants: Vec::new(),
-                iterations: core.iterations,
+                iterations: if core.tolerance.is_some() {
+                    core.iterations.min(PEER_ITERATIONS)
+                } else {
+                    core.iterations
+                },
                 up_axis,
                 view: Default::default(),
                 regions: None,

@@ -238,6 +238,22 @@ fn compare_runs_the_baselines_on_a_mesh_of_the_users_shot() {
         assert!(got < row("input")["edgeError"].as_f64().unwrap());
         assert!(png.join(format!("grid_{t}.png")).is_file());
     }
+    // With the default cap (a tolerance on) the baselines run a fixed 20 iterations, not the cap of 200.
+    let capped = write(&grid_scene(&[]), &dir, "capped.usda");
+    ok(&[
+        "compare",
+        capped.to_str().unwrap(),
+        "--prim",
+        "/Root/grid",
+        "--rest-prim",
+        "/Root/rest",
+        "--frames",
+        "2:2",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["tables"][0]["iterations"], 20, "{doc}");
     // Frames outside the samples, and --prim without a shot, are refused.
     let out = run(&["compare", src.to_str().unwrap(), "--prim", "/Root/grid", "--frames", "7:9"]);
     assert_eq!(out.status.code(), Some(1));
