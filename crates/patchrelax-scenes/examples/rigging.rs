@@ -1,12 +1,14 @@
-//! Measures the rigging mode (docs/rigging.md): on the skinned limb (clean and with cache noise), the elbow alone and
-//! the articulation scenario, the joint edge error and how far the rigid parts moved, for the peers at every K in
-//! 10–200 and for the defaults at several caps: `cargo run --release -p patchrelax-scenes --example rigging`.
+//! Measures the rigging mode (docs/rigging.md): on the skinned limb (clean and with cache noise), the elbow alone,
+//! the articulation scenario and the demo's tube (clean and with cache noise), the joint edge error and how far the
+//! rigid parts moved, for the peers at every K in 10–200 and for the defaults at several caps:
+//! `cargo run --release -p patchrelax-scenes --example rigging`.
 
 use glam::DVec3;
 use patchrelax::baselines::{CorrectiveSmooth, CorrectiveSmoothParams, DeltaMush, DeltaMushParams, SmoothType};
 use patchrelax::metrics::inverted_faces;
 use patchrelax::{Rest, Settings, Stencils, relax};
 use patchrelax_scenes::limb::{limb, limb_posed};
+use patchrelax_scenes::tube::tube;
 use patchrelax_scenes::{DEFAULT_SEED, Scenario, Size, articulation};
 
 /// Joint edge error, rigid vertices moved (mean edges) and inverted faces of `x`.
@@ -39,6 +41,8 @@ fn main() {
         limb(Size::Large, DEFAULT_SEED, true),
         limb_posed(Size::Large, DEFAULT_SEED, false, 125.0, 0.0),
         articulation(Size::Large, DEFAULT_SEED),
+        tube(Size::Large, DEFAULT_SEED, false),
+        tube(Size::Large, DEFAULT_SEED, true),
     ];
     for sc in &scenes {
         let st = sc.stencils();

@@ -9,6 +9,7 @@
 //! | [`edge_flows`](mod@edge_flows) | Fig. 1: graded edge loops kept by span-aware smoothing (modeling mode) |
 //! | [`clumping`](mod@clumping) | Fig. 2: clumped, inverted cloth restored to its rest spacing |
 //! | [`articulation`](mod@articulation) | Fig. 3: a skinned elbow with a hard weight step |
+//! | [`tube`](mod@tube) | the demo's skinned tube as a rigging scene (joint and rigid regions) |
 //! | [`volume`](mod@volume) | Fig. 4: a clumped sphere, surface blend 0.8 vs 0 |
 //! | [`shape`](mod@shape) | the shape-preserving modeling mode's rows (pass-band λ\|μ, layout prefilter) |
 //! | [`compare`](mod@compare) | run every method, measure, [`ComparisonTable`] |
@@ -39,6 +40,7 @@ pub mod rng;
 pub mod scenario;
 pub mod shape;
 pub mod table;
+pub mod tube;
 pub mod volume;
 
 pub use articulation::articulation;

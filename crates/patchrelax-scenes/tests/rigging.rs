@@ -1,5 +1,5 @@
 //! Rigging mode (docs/rigging.md), asserted with margin on the skinned limb at its docs size (clean and with cache
-//! noise) and on the coarse small limb, whose hand is only two rings long: the defaults run each frame to a limit that keeps the pose; at that limit the joint's edge error is well below the
+//! noise), on the demo's tube (likewise) and on the coarse small limb, whose hand is only two rings long: the defaults run each frame to a limit that keeps the pose; at that limit the joint's edge error is well below the
 //! best of Delta Mush and Corrective Smooth at any K in 10–200, the rigid parts stay where the rig put them, no more
 //! faces are inverted than in the input, and a cap of 1000 iterations gives the default's result.
 
@@ -8,6 +8,7 @@ use patchrelax::baselines::{CorrectiveSmooth, CorrectiveSmoothParams, DeltaMush,
 use patchrelax::metrics::inverted_faces;
 use patchrelax::{Rest, Settings, Stats, Stencils, relax};
 use patchrelax_scenes::limb::limb;
+use patchrelax_scenes::tube::tube;
 use patchrelax_scenes::{DEFAULT_SEED, Scenario, Size};
 
 struct Measured {
@@ -51,21 +52,30 @@ fn relaxed(sc: &Scenario, st: &Stencils, s: &Settings) -> (Vec<DVec3>, Stats) {
 
 #[test]
 fn the_defaults_beat_every_peer_at_the_joint_and_keep_the_rigid_parts() {
+    // The limb and the demo's tube, each clean and with cache noise (measured: joint 0.66x / 0.63x / 0.71x / 0.71x
+    // the best peer; rigid 0 / 0.0092 / 0 / 0.0098).
     for noise in [false, true] {
-        let sc = limb(Size::Large, DEFAULT_SEED, noise);
-        let st = sc.stencils();
-        let (input, peer) = (measure(&sc, &st, &sc.pose), best_peer(&sc, &st));
-        let (x, stats) = relaxed(&sc, &st, &Settings::default());
-        let m = measure(&sc, &st, &x);
-        let what = format!(
-            "{}: joint {:.4} (input {:.4}, best peer {peer:.4}), rigid {:.4} (input {:.4}), inverted {} (input {}), {stats:?}",
-            sc.name, m.joint, input.joint, m.rigid, input.rigid, m.inverted, input.inverted
-        );
-        assert!(stats.converged && !stats.diverged, "{what}");
-        assert!(m.joint < 0.8 * peer, "{what}");
-        assert!(m.rigid < 0.01, "{what}");
-        assert!(m.inverted <= input.inverted, "{what}");
+        for sc in [limb(Size::Large, DEFAULT_SEED, noise), tube(Size::Large, DEFAULT_SEED, noise)] {
+            check_against_peers(&sc);
+        }
     }
+}
+
+/// The rigging targets on `sc`: converged, joint below 0.8x the best peer, rigid parts within 0.01 mean edges of
+/// where the rig put them, no more inverted faces than the input.
+fn check_against_peers(sc: &Scenario) {
+    let st = sc.stencils();
+    let (input, peer) = (measure(sc, &st, &sc.pose), best_peer(sc, &st));
+    let (x, stats) = relaxed(sc, &st, &Settings::default());
+    let m = measure(sc, &st, &x);
+    let what = format!(
+        "{}: joint {:.4} (input {:.4}, best peer {peer:.4}), rigid {:.4} (input {:.4}), inverted {} (input {}), {stats:?}",
+        sc.name, m.joint, input.joint, m.rigid, input.rigid, m.inverted, input.inverted
+    );
+    assert!(stats.converged && !stats.diverged, "{what}");
+    assert!(m.joint < 0.8 * peer, "{what}");
+    assert!(m.rigid < 0.01, "{what}");
+    assert!(m.inverted <= input.inverted, "{what}");
 }
 
 #[test]

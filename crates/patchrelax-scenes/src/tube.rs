@@ -1,0 +1,85 @@
+//! The skinned tube of `patchrelax demo` as a rigging scene: a round open tube (32 segments, 49 loops graded toward
+//! the middle, length 6, radius 0.5) bent 60° about its middle and twisted 15° by two-bone linear-blend skinning
+//! with a wide smooth blend (±1 around the joint). Rest = the straight tube, α = 1. Like the limb it knows its skin
+//! weights, so it says which edges lie in the joint and which vertices are rigid; with `noise` the pose carries cache
+//! noise of 0.1 mean rest edges (RMS) and the clean pose is kept. Inversions are counted against the clean pose,
+//! which folds nowhere at this bend.
+
+use crate::mesh::grid_topology;
+use crate::rng::SplitMix64;
+use crate::scenario::{Regions, Scenario, Size};
+use glam::{DMat3, DVec3};
+use patchrelax::{RestSettings, Settings, Stencils};
+use patchrelax_render::{UpAxis, ViewDir};
+
+/// Bend of the demo's last frame, in degrees; the twist is a quarter of it.
+pub const BEND_DEGREES: f64 = 60.0;
+/// RMS cache noise of the noisy variant, in mean rest edge lengths.
+pub const CACHE_NOISE: f64 = 0.1;
+
+const SEGMENTS: usize = 32;
+const LOOPS: usize = 49;
+const LENGTH: f64 = 6.0;
+const RADIUS: f64 = 0.5;
+const BLEND: f64 = 1.0;
+
+/// The demo's tube at its last frame (`size` is accepted for symmetry with the other scenes; the demo has one size),
+/// `seed` drawing the noise.
+pub fn tube(_size: Size, seed: u64, noise: bool) -> Scenario {
+    let joint = 0.5 * LENGTH;
+    let rest: Vec<DVec3> = (0..LOOPS * SEGMENTS)
+        .map(|v| {
+            let s = 2.0 * (v / SEGMENTS) as f64 / (LOOPS - 1) as f64 - 1.0;
+            let x = 0.5 * LENGTH * (1.0 + s.signum() * s.abs().powf(1.3));
+            let a = std::f64::consts::TAU * (v % SEGMENTS) as f64 / SEGMENTS as f64;
+            DVec3::new(x, RADIUS * a.cos(), RADIUS * a.sin())
+        })
+        .collect();
+    let bend = BEND_DEGREES.to_radians();
+    let bone = DMat3::from_rotation_z(bend) * DMat3::from_rotation_x(0.25 * bend);
+    let pivot = DVec3::new(joint, 0.0, 0.0);
+    let weight = |x: f64| {
+        let t = ((x - joint + BLEND) / (2.0 * BLEND)).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
+    let clean: Vec<DVec3> = rest
+        .iter()
+        .map(|&p| {
+            let w = weight(p.x);
+            (1.0 - w) * p + w * (bone * (p - pivot) + pivot)
+        })
+        .collect();
+    let skin: Vec<[f64; 2]> = rest.iter().map(|p| [1.0 - weight(p.x), weight(p.x)]).collect();
+    let topology = grid_topology(SEGMENTS, LOOPS, true);
+    let stencils = Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube");
+    let pose = if noise {
+        let mut rng = SplitMix64::new(seed ^ 0x7b3);
+        let sigma = CACHE_NOISE * stencils.mean_edge_length(&rest) / 3f64.sqrt();
+        clean.iter().map(|p| *p + DVec3::new(rng.gaussian(), rng.gaussian(), rng.gaussian()) * sigma).collect()
+    } else {
+        clean.clone()
+    };
+    let regions = Regions::from_skin(&stencils, &skin).with_clean_pose(clean.clone());
+    Scenario {
+        name: if noise { "tube_noisy" } else { "tube" }.into(),
+        description: format!(
+            "the demo's open tube ({LOOPS} loops) by 2-bone LBS: bend {BEND_DEGREES} deg, twist {} deg{}; rest = \
+             straight tube, alpha 1",
+            0.25 * BEND_DEGREES,
+            if noise { ", cache noise 0.1 mean edges" } else { "" }
+        ),
+        counts: topology.counts,
+        indices: topology.indices,
+        rest,
+        pose,
+        ground_truth: None,
+        orientation_reference: Some(clean),
+        rest_settings: RestSettings::default(),
+        settings: Settings::default(),
+        variants: Vec::new(),
+        iterations: 20,
+        up_axis: UpAxis::Y,
+        view: ViewDir::Orbit { azimuth_deg: 0.0, elevation_deg: 35.0 },
+        regions: Some(regions),
+    }
+}
