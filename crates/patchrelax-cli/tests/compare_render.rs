@@ -6,7 +6,7 @@ use common::*;
 use patchrelax_scenes::panel::{PANEL_HEIGHT, PANEL_WIDTH};
 use patchrelax_usd::openusd::sdf::Value;
 
-const SCENARIOS: [&str; 5] = ["edge_flows", "clumping", "articulation", "volume", "limb"];
+const SCENARIOS: [&str; 6] = ["edge_flows", "clumping", "articulation", "volume", "limb", "tube"];
 
 /// Decode a PNG (RGBA, or a palette PNG expanded): (width, height, RGBA bytes).
 fn decode(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
@@ -77,7 +77,7 @@ fn compare_writes_one_panel_per_scenario() {
     let mut names: Vec<String> =
         std::fs::read_dir(&panels).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
-    assert_eq!(names, ["articulation.png", "clumping.png", "edge_flows.png", "limb.png", "volume.png"]);
+    assert_eq!(names, ["articulation.png", "clumping.png", "edge_flows.png", "limb.png", "tube.png", "volume.png"]);
     for name in &names {
         let (w, h, _) = decode(&panels.join(name));
         assert_eq!((w, h), (PANEL_WIDTH, PANEL_HEIGHT), "{name}");

@@ -239,7 +239,7 @@ fn guide(t: &ComparisonTable) -> String {
             s.push_str(&verdict(t, "distance to the sphere", |r| r.truth_distance));
             s.push_str("(The default row is the talk's Fig. 4 run, α 0 β 0.8.)");
         }
-        "limb" => {
+        "limb" | "tube" => {
             s.push_str(&verdict(t, "joint edge error", |r| r.joint_edge_error));
             s.push_str(&verdict(t, "rigid parts moved", |r| r.rigid_moved));
             s.push_str(&verdict(t, "inverted faces", |r| Some(r.inverted_faces as f64)));
@@ -339,7 +339,14 @@ mod tests {
         }
         assert_eq!(
             page.panels.iter().map(|(f, _)| f.as_str()).collect::<Vec<_>>(),
-            ["img/edge_flows.png", "img/clumping.png", "img/articulation.png", "img/volume.png", "img/limb.png"]
+            [
+                "img/edge_flows.png",
+                "img/clumping.png",
+                "img/articulation.png",
+                "img/volume.png",
+                "img/limb.png",
+                "img/tube.png"
+            ]
         );
         assert!(!page.markdown.contains("NaN"), "a number the guide quotes is missing");
     }

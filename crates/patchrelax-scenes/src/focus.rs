@@ -25,6 +25,8 @@ pub fn focus(scenario: &Scenario) -> Option<Focus> {
         "articulation" => Some(Focus { name: "elbow", center: [0.1, -0.1, 0.0], radius: 0.75, view: scenario.view }),
         // The limb's elbow pivots at the origin (limb.rs); the forearm turns towards +y.
         "limb" => Some(Focus { name: "elbow", center: [0.0, 0.15, 0.0], radius: 0.7, view: scenario.view }),
+        // The tube's joint pivots at x = 3 (tube.rs, radius 0.5, blend ±1); the second bone turns towards +y.
+        "tube" => Some(Focus { name: "joint", center: [3.0, 0.3, 0.0], radius: 1.3, view: scenario.view }),
         // The densest columns run along x = −1 (edge_flows.rs: the sheet spans x in [−1, 1], y in [−0.6, 0.6]).
         "edge_flows" => {
             Some(Focus { name: "dense border", center: [-0.72, 0.0, 0.0], radius: 0.4, view: scenario.view })

@@ -53,7 +53,8 @@ pub use panel::{comparison_panel, write_panel, write_panels};
 pub use scenario::{DEFAULT_SEED, Regions, Scenario, Size};
 pub use volume::volume;
 
-/// The talk's four scenarios, in figure order, and the skinned limb (rigging mode), with [`DEFAULT_SEED`].
+/// The talk's four scenarios, in figure order, the skinned limb and the demo's tube (rigging mode), with
+/// [`DEFAULT_SEED`].
 pub fn all_scenarios(size: Size) -> Vec<Scenario> {
     vec![
         edge_flows(size, DEFAULT_SEED),
@@ -61,5 +62,6 @@ pub fn all_scenarios(size: Size) -> Vec<Scenario> {
         articulation(size, DEFAULT_SEED),
         volume(size, DEFAULT_SEED),
         limb(size, DEFAULT_SEED, false),
+        tube::tube(size, DEFAULT_SEED, false),
     ]
 }
