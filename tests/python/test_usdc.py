@@ -2,7 +2,7 @@
 
 openusd 0.6.0's crate writer has two defects (vector fields typed as arrays; int arrays of 4-15 elements written
 compressed, which Pixar reads as raw bytes) that patchrelax repairs and verifies
-(crates/patchrelax-usd/src/crate_repair.rs). openusd reads its own output back fine either way, so only a pxr
+(crates/patchrelax-usd/src/usdc/repair.rs). openusd reads its own output back fine either way, so only a pxr
 read catches them: every check here reads with pxr.
 
 `usd_convert` (crates/patchrelax-usd/examples/usd_convert.rs) writes any layer with the same writers `relax`

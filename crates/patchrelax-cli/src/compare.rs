@@ -11,7 +11,7 @@ use patchrelax_render::encode_png_indexed;
 use patchrelax_scenes::compare::{BASELINES, INPUT, METHOD, MethodResult};
 use patchrelax_scenes::doc::comparison_page_with;
 use patchrelax_scenes::{ComparisonTable, Scenario, Size, all_scenarios, compare, write_panel};
-use patchrelax_usd::atomic::{Destinations, Staged, commit_all};
+use patchrelax_usd::output::atomic::{Destinations, Staged, commit_all};
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\

@@ -8,8 +8,9 @@ use crate::CliResult;
 use glam::DVec3;
 use patchrelax_render::UpAxis;
 use patchrelax_scenes::Scenario;
-use patchrelax_usd::layout::{self, Rest};
-use patchrelax_usd::{Layout, PrimSettings, read};
+use patchrelax_usd::input::layout::{self, RestLayout};
+use patchrelax_usd::input::read;
+use patchrelax_usd::{Layout, PrimSettings};
 use std::path::Path;
 
 /// The most frames one `compare SHOT` run compares (each is a full table and, with `--png`, a panel).
@@ -23,7 +24,7 @@ pub fn scenarios(
     frames: Option<(f64, f64)>,
 ) -> CliResult<Vec<Scenario>> {
     let file = path.display().to_string();
-    let result = patchrelax_usd::guard::contain(&file, || read_scenarios(path, prim_path, rest_prim, frames));
+    let result = patchrelax_usd::panics::contain(&file, || read_scenarios(path, prim_path, rest_prim, frames));
     result.map_err(|e| e.to_string())
 }
 
@@ -71,8 +72,8 @@ fn read_scenarios(
     let mut out: Vec<(Option<f64>, Vec<DVec3>, Vec<DVec3>)> = Vec::new();
     for (i, pose) in poses.iter().enumerate() {
         let rest_points = match &rest {
-            Rest::Fixed { points, .. } => widen(points),
-            Rest::Current => widen(pose),
+            RestLayout::Fixed { points, .. } => widen(points),
+            RestLayout::Current => widen(pose),
         };
         out.push((selected.get(i).copied(), rest_points, widen(pose)));
     }

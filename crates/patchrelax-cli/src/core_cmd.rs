@@ -6,7 +6,7 @@
 use crate::CliResult;
 use clap::Args;
 use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
-use patchrelax_usd::atomic::{Destinations, Staged};
+use patchrelax_usd::output::atomic::{Destinations, Staged};
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\

@@ -10,10 +10,10 @@ use clap::Args;
 use patchrelax::Stencils;
 use patchrelax::metrics::Metrics;
 use patchrelax_usd::Job;
+use patchrelax_usd::authoring::Scene;
+use patchrelax_usd::input::read::Topology;
 use patchrelax_usd::openusd::sdf::Value;
 use patchrelax_usd::openusd::usd;
-use patchrelax_usd::read::Topology;
-use patchrelax_usd::scene::Scene;
 use std::path::{Path, PathBuf};
 
 const EXAMPLES: &str = "\
@@ -91,7 +91,16 @@ fn build(path: &Path) -> CliResult<(Topology, Vec<[f32; 3]>, Vec<(f64, Vec<[f32;
     let topo = Topology { counts: counts.clone(), indices: indices.clone(), left_handed: false };
     let normals: Vec<(f64, Vec<[f32; 3]>)> = poses
         .iter()
-        .map(|(t, p)| (*t, patchrelax_usd::derived::normals(&topo, p, patchrelax_usd::derived::Interpolation::Vertex)))
+        .map(|(t, p)| {
+            (
+                *t,
+                patchrelax_usd::output::derived::normals(
+                    &topo,
+                    p,
+                    patchrelax_usd::output::derived::Interpolation::Vertex,
+                ),
+            )
+        })
         .collect();
 
     let e = |e: patchrelax_usd::Error| e.to_string();

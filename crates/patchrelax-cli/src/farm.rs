@@ -1,4 +1,4 @@
-//! `patchrelax farm`: a chunked shot ([`patchrelax_usd::clips`]) as a farm job. `plan` writes a job folder of
+//! `patchrelax farm`: a chunked shot ([`patchrelax_usd::output::clips`]) as a farm job. `plan` writes a job folder of
 //! plain files (one shell script per chunk, each a `patchrelax relax … --frames A:B --clip` into its value clip,
 //! a Slurm array script and a dependent assemble script) and, with `--engine local`, runs it here on a number of
 //! workers; `assemble` checks every clip and writes the top layer.
@@ -6,9 +6,9 @@
 use crate::CliResult;
 use crate::relax::RelaxArgs;
 use clap::{Args, Subcommand, ValueEnum};
-use patchrelax_usd::atomic::{Staged, StagedFolder};
-use patchrelax_usd::clips::{self, ClipPlan};
-use patchrelax_usd::process::shell_words;
+use patchrelax_usd::job::shell_words;
+use patchrelax_usd::output::atomic::{Staged, StagedFolder};
+use patchrelax_usd::output::clips::{self, ClipPlan};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
@@ -96,11 +96,11 @@ pub fn run(cmd: FarmCommand) -> CliResult {
 /// The job folder of a top layer: `DIR/STEM.farm`.
 fn job_folder(output: &Path) -> PathBuf {
     let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    patchrelax_usd::atomic::folder(output).join(format!("{stem}.farm"))
+    patchrelax_usd::output::atomic::folder(output).join(format!("{stem}.farm"))
 }
 
 fn absolute(p: &Path) -> PathBuf {
-    patchrelax_usd::atomic::absolute(p)
+    patchrelax_usd::output::atomic::absolute(p)
 }
 
 fn plan(args: PlanArgs) -> CliResult {
@@ -124,7 +124,7 @@ fn plan(args: PlanArgs) -> CliResult {
     }
     // The output's folder is created (the job and clip folders go next to the top layer); removed again when
     // the plan is refused.
-    let out_folder = patchrelax_usd::atomic::folder(&r.output);
+    let out_folder = patchrelax_usd::output::atomic::folder(&r.output);
     // The folders this creates, deepest first (to remove, empty, if the plan is refused).
     let created: Vec<PathBuf> = out_folder
         .ancestors()
@@ -141,7 +141,7 @@ fn plan(args: PlanArgs) -> CliResult {
         if let Some(p) = &mut job.preview {
             *p = absolute(p);
         }
-        let plan = patchrelax_usd::process::plan_chunks(&job).map_err(|e| e.to_string())?;
+        let plan = patchrelax_usd::job::plan_chunks(&job).map_err(|e| e.to_string())?;
         Ok((job, plan))
     })();
     let (job, mut plan) = match planned {
@@ -245,7 +245,7 @@ fn plan(args: PlanArgs) -> CliResult {
     )?;
     let staged_plan = clips::stage_plan(&plan, &tmp.join("plan.json")).map_err(|e| e.to_string())?;
     staged_plan.commit().map_err(|e| e.to_string())?;
-    patchrelax_usd::atomic::commit_together(vec![(staged_clips, r.force), (staged_jobs, r.force)], vec![])
+    patchrelax_usd::output::atomic::commit_together(vec![(staged_clips, r.force), (staged_jobs, r.force)], vec![])
         .map_err(|e| e.to_string())?;
     // A top layer from the replaced plan names its clips, which are gone: assemble writes the new one.
     if job.output.is_file() {

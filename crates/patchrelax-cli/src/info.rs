@@ -4,7 +4,7 @@
 use crate::CliResult;
 use clap::Args;
 use patchrelax_usd::info::{MeshInfo, StageInfo};
-use patchrelax_usd::read::LayerMetadata;
+use patchrelax_usd::input::read::LayerMetadata;
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\

@@ -85,8 +85,8 @@ fn main() -> ExitCode {
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     // Panics become the usual one-line error (reader panics on crafted files are already caught closer to the
     // read and name the file; this is the last line).
-    patchrelax_usd::guard::quiet_panics();
-    let result = patchrelax_usd::guard::caught(|| match cli.command {
+    patchrelax_usd::panics::quiet_panics();
+    let result = patchrelax_usd::panics::caught(|| match cli.command {
         Command::Relax(args) => relax::run(*args),
         Command::Info(args) => info::run(args),
         Command::Core(args) => core_cmd::run(args),
@@ -98,7 +98,7 @@ fn main() -> ExitCode {
     })
     .unwrap_or_else(|e| Err(format!("internal error: {e}")));
     // A signal being handled ends the process with its own status, never 0.
-    patchrelax_usd::atomic::settle();
+    patchrelax_usd::output::atomic::settle();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {

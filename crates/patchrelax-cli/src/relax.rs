@@ -480,7 +480,7 @@ pub fn run(args: RelaxArgs) -> CliResult {
 }
 
 /// The warning for a prim whose relaxation the divergence guard stopped at some frames (`Stats::diverged`).
-pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+pub fn diverged_warning(prim: &patchrelax_usd::output::report::PrimReport) -> Option<String> {
     let diverged: Vec<_> = prim.stats.iter().filter(|f| f.stats.diverged).collect();
     let first = diverged.first()?;
     let time = first.time.map_or("the default time".to_string(), |t| format!("time {t}"));
@@ -497,7 +497,7 @@ pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<Str
 
 /// The warning for a prim whose frames ran to the iteration cap without meeting the tolerance (a tolerance is set,
 /// the frame neither converged nor diverged), naming the frames.
-pub fn capped_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+pub fn capped_warning(prim: &patchrelax_usd::output::report::PrimReport) -> Option<String> {
     if prim.settings.tolerance == 0.0 {
         return None;
     }
@@ -523,8 +523,8 @@ fn num_time(t: f64) -> String {
 }
 
 /// The warning for a prim whose authored `velocities`/`accelerations` the output blocks.
-pub fn motion_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
-    let blocked: Vec<_> = patchrelax_usd::process::MOTION
+pub fn motion_warning(prim: &patchrelax_usd::output::report::PrimReport) -> Option<String> {
+    let blocked: Vec<_> = patchrelax_usd::job::MOTION
         .into_iter()
         .filter(|m| prim.normals.iter().any(|n| n.starts_with(&format!("{m} "))))
         .collect();

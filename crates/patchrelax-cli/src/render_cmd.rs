@@ -11,10 +11,10 @@ use patchrelax_render::{
     Camera, MAX_DIMENSION, MeshRef, RenderOptions, Tile, UpAxis, ViewDir, edge_length_log_ratio, encode_png,
     layout_size, render, shared_range, side_by_side,
 };
-use patchrelax_usd::atomic::{Destinations, Staged};
 use patchrelax_usd::error::{Error, Time};
-use patchrelax_usd::layout::{self, Rest};
-use patchrelax_usd::read::{self, Input};
+use patchrelax_usd::input::layout::{self, RestLayout};
+use patchrelax_usd::input::read::{self, Input};
+use patchrelax_usd::output::atomic::{Destinations, Staged};
 use patchrelax_usd::{Layout, PrimSettings};
 use std::path::{Path, PathBuf};
 
@@ -213,8 +213,8 @@ fn read_mesh(
     let rest = match settings {
         None => None,
         Some(s) => match layout::resolve(&input, &prim, &topo, points.len(), &s)? {
-            Rest::Fixed { points, source } => Some((widen(&points), source)),
-            Rest::Current => None,
+            RestLayout::Fixed { points, source } => Some((widen(&points), source)),
+            RestLayout::Current => None,
         },
     };
     let focus = match focus_prim {
@@ -358,7 +358,7 @@ pub fn run(args: RenderArgs) -> CliResult {
         let prim = &args.prim[if args.prim.len() == 1 { 0 } else { i }];
         let file = path.display().to_string();
         let focus = if i == 0 { focus_prim } else { None };
-        let d = patchrelax_usd::guard::contain(&file, || read_mesh(path, prim, &args, focus, &dests))
+        let d = patchrelax_usd::panics::contain(&file, || read_mesh(path, prim, &args, focus, &dests))
             .map_err(|e| e.to_string())?;
         drawn.push(d);
     }

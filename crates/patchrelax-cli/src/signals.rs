@@ -27,7 +27,7 @@ pub fn install() {
                 let mut sig: libc::c_int = 0;
                 if libc::sigwait(&set, &mut sig) == 0 {
                     let stopped = stop_children(sig);
-                    let removed = patchrelax_usd::atomic::remove_temporaries();
+                    let removed = patchrelax_usd::output::atomic::remove_temporaries();
                     let name = if sig == libc::SIGINT { "SIGINT" } else { "SIGTERM" };
                     let mut what = match removed {
                         0 => String::new(),
@@ -40,7 +40,7 @@ pub fn install() {
                             if stopped == 1 { "" } else { "es" }
                         ));
                     }
-                    let outcome = if patchrelax_usd::atomic::outputs_written() {
+                    let outcome = if patchrelax_usd::output::atomic::outputs_written() {
                         "the outputs had all been written already"
                     } else {
                         "no output written"

@@ -106,12 +106,12 @@ fn compare_doc_writes_the_page_and_one_panel_per_scenario() {
 
 /// A Z-up scene: the test grid standing upright in the x–z plane (facing the default 3/4 view), rest at the
 /// default value, noisy poses at times 1..=3, and a rest prim.
-fn upright_scene() -> patchrelax_usd::scene::Scene {
+fn upright_scene() -> patchrelax_usd::authoring::Scene {
     let (counts, indices) = grid_topology(5);
     let upright = |p: &[[f32; 3]]| -> Vec<[f32; 3]> { p.iter().map(|q| [q[0], q[2], q[1]]).collect() };
     let rest = grid_rest(5);
     let samples: Vec<(f64, Vec<[f32; 3]>)> = (1..=3).map(|k| (k as f64, upright(&grid_pose(&rest, k)))).collect();
-    let mut s = patchrelax_usd::scene::Scene::new();
+    let mut s = patchrelax_usd::authoring::Scene::new();
     s.metadata("upAxis", Value::token("Z"));
     s.def("/Root", "Xform").unwrap();
     s.mesh("/Root/grid", &counts, &indices, Some(&upright(&rest)), &samples).unwrap();

@@ -5,8 +5,8 @@
 mod common;
 
 use common::*;
+use patchrelax_usd::authoring::Scene;
 use patchrelax_usd::openusd::sdf::Value;
-use patchrelax_usd::scene::Scene;
 
 fn settings(iterations: u32) -> patchrelax::Settings {
     patchrelax::Settings { iterations, ..patchrelax::Settings::default() }

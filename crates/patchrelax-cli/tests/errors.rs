@@ -4,8 +4,8 @@
 mod common;
 
 use common::*;
+use patchrelax_usd::authoring::Scene;
 use patchrelax_usd::openusd::sdf::Value;
-use patchrelax_usd::scene::Scene;
 use std::path::Path;
 
 /// `relax SRC -o DIR/out/o.usda EXTRA…` into a fresh, empty output folder; checks the failure contract.

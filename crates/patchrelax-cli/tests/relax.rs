@@ -154,7 +154,7 @@ fn default_points_written_as_default() {
     let dir = TempDir::new("default");
     let (counts, indices) = grid_topology(5);
     let rest = grid_rest(5);
-    let mut scene = patchrelax_usd::scene::Scene::new();
+    let mut scene = patchrelax_usd::authoring::Scene::new();
     scene.mesh("/M", &counts, &indices, Some(&grid_pose(&rest, 3)), &[]).unwrap();
     let src = write(&scene, &dir, "in.usda");
     let out = dir.path("out.usda");

@@ -23,11 +23,11 @@ fn crop(rgba: &[u8], width: u32, x: u32, y: u32, w: u32, h: u32) -> Vec<u8> {
 }
 
 /// The grid scene with its poses at times `first..first + 3`, plus a small `/Root/marker` mesh near one corner.
-fn scene(first: f64) -> patchrelax_usd::scene::Scene {
+fn scene(first: f64) -> patchrelax_usd::authoring::Scene {
     let (counts, indices) = grid_topology(5);
     let rest = grid_rest(5);
     let samples: Vec<(f64, Vec<[f32; 3]>)> = (0..3).map(|k| (first + k as f64, grid_pose(&rest, k + 1))).collect();
-    let mut s = patchrelax_usd::scene::Scene::new();
+    let mut s = patchrelax_usd::authoring::Scene::new();
     s.def("/Root", "Xform").unwrap();
     s.mesh("/Root/grid", &counts, &indices, Some(&rest), &samples).unwrap();
     s.mesh("/Root/rest", &counts, &indices, Some(&rest), &[]).unwrap();

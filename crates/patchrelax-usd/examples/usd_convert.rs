@@ -30,7 +30,7 @@ fn convert(input: &str, output: &Path) -> Result<(), String> {
         let read = patchrelax_usd::openusd::usdc::read_file(input).map_err(|e| format!("{input}: {e:#}"))?;
         copy(read.as_ref()).map_err(|e| format!("{input}: {e}"))?
     };
-    patchrelax_usd::write::stage_layer(&data, output).and_then(|s| s.commit()).map_err(|e| e.to_string())
+    patchrelax_usd::output::write::stage_layer(&data, output).and_then(|s| s.commit()).map_err(|e| e.to_string())
 }
 
 fn copy(from: &dyn AbstractData) -> Result<sdf::Data, String> {

@@ -4,7 +4,7 @@
 //! its skeleton, animation and the stage times it is posed at.
 
 use crate::error::Result;
-use crate::read::{self, Input, LayerMetadata};
+use crate::input::read::{self, Input, LayerMetadata};
 use crate::schema::PrimSettings;
 use std::path::Path;
 
@@ -57,12 +57,12 @@ pub struct MeshInfo {
     /// missing target, ...), checked as `relax` checks it; `None` when it is usable or there are no settings.
     pub rest_error: Option<String>,
     /// For a mesh UsdSkel skins: its skeleton, animation and pose times (`Err`: why the binding cannot be read).
-    pub skinned: Option<std::result::Result<crate::skel::Summary, String>>,
+    pub skinned: Option<std::result::Result<crate::input::skel::Summary, String>>,
 }
 
 /// Summarise the stage at `path`.
 pub fn info(path: &Path) -> Result<StageInfo> {
-    crate::guard::contain(&path.display().to_string(), || info_contained(path))
+    crate::panics::contain(&path.display().to_string(), || info_contained(path))
 }
 
 fn info_contained(path: &Path) -> Result<StageInfo> {
@@ -95,7 +95,7 @@ fn skel_prims(input: &Input) -> Result<(Vec<SkeletonInfo>, Vec<AnimationInfo>)> 
                     Some(s) => s.joints().map_err(|e| input.prim_err(p, &e))?.len(),
                     None => 0,
                 };
-                let animation = crate::skel::animation_source(input, &path)?;
+                let animation = crate::input::skel::animation_source(input, &path)?;
                 skeletons.push(SkeletonInfo { path: p.to_owned(), joints, animation });
             }
             "SkelAnimation" => {
@@ -106,7 +106,7 @@ fn skel_prims(input: &Input) -> Result<(Vec<SkeletonInfo>, Vec<AnimationInfo>)> 
                     path: p.to_owned(),
                     joints: a.joints().map_err(|e| input.prim_err(p, &e))?.len(),
                     blend_shapes: a.blend_shapes().map_err(|e| input.prim_err(p, &e))?.len(),
-                    times: crate::skel::animation_times(input, &prim)?,
+                    times: crate::input::skel::animation_times(input, &prim)?,
                 });
             }
             _ => {}
@@ -127,14 +127,14 @@ fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
     let settings = e.has_api.then(|| PrimSettings::read(input, &prim).map_err(|e| e.to_string()));
     let rest_error = match (&settings, &topology, &points) {
         (Some(Ok(s)), Ok(topo), Ok(n)) => {
-            crate::layout::resolve(input, &prim, topo, *n, s).err().map(|e| e.to_string())
+            crate::input::layout::resolve(input, &prim, topo, *n, s).err().map(|e| e.to_string())
         }
         _ => None,
     };
-    let skinned = match crate::skel::summary(input, &prim) {
+    let skinned = match crate::input::skel::summary(input, &prim) {
         Ok(s) => s.map(|s| {
             // The summary names where the poses come from; reading the skinning checks the binding.
-            crate::skel::Skinned::read(input, &prim).map(|_| s).map_err(|e| e.to_string())
+            crate::input::skel::Skinned::read(input, &prim).map(|_| s).map_err(|e| e.to_string())
         }),
         Err(e) => Some(Err(e.to_string())),
     };

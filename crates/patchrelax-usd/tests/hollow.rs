@@ -3,11 +3,11 @@
 //! sublayer offset and a reference with offset and scale; and the positioned check of a crate file refuses what
 //! the in-memory check refuses, with the same reason.
 
-use patchrelax_usd::guard::{check_crate, check_crate_file};
+use patchrelax_usd::authoring::Scene;
+use patchrelax_usd::input::read::{Input, open_with};
 use patchrelax_usd::openusd::sdf::{self, Value};
 use patchrelax_usd::openusd::usd;
-use patchrelax_usd::read::{Input, open_with};
-use patchrelax_usd::scene::Scene;
+use patchrelax_usd::usdc::guard::{check_usdc, check_usdc_file};
 use std::path::{Path, PathBuf};
 
 struct Dir(PathBuf);
@@ -163,7 +163,7 @@ fn positioned_check_refuses_what_the_in_memory_check_refuses() {
     let seed = std::fs::read(dir.0.join("big.usdc")).unwrap();
     let file = dir.0.join("m.usdc");
     let f = std::fs::File::open(dir.0.join("big.usdc")).unwrap();
-    let holes = check_crate_file(&f, seed.len() as u64, 0).unwrap();
+    let holes = check_usdc_file(&f, seed.len() as u64, 0).unwrap();
     assert!(!holes.ranges.is_empty());
     let mut rng = Rng(7);
     let mut refused = 0;
@@ -184,8 +184,8 @@ fn positioned_check_refuses_what_the_in_memory_check_refuses() {
         bytes[at..at + 8].copy_from_slice(&value.to_le_bytes());
         std::fs::write(&file, &bytes).unwrap();
         let f = std::fs::File::open(&file).unwrap();
-        let in_memory = check_crate(&bytes);
-        let positioned = check_crate_file(&f, bytes.len() as u64, 0).map(drop);
+        let in_memory = check_usdc(&bytes);
+        let positioned = check_usdc_file(&f, bytes.len() as u64, 0).map(drop);
         assert_eq!(positioned, in_memory, "patch {value:#x} at byte {at}");
         refused += in_memory.is_err() as usize;
     }
@@ -198,7 +198,7 @@ fn crafted_sample_count_in_a_hollow_layer_is_refused() {
     let root = scene(&dir.0);
     let big = dir.0.join("big.usdc");
     let f = std::fs::File::open(&big).unwrap();
-    let holes = check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap();
+    let holes = check_usdc_file(&f, f.metadata().unwrap().len(), 0).unwrap();
     // The 9 points and 3 velocities samples are left out, the restShape samples are not.
     assert_eq!(holes.specs, vec!["/M.points".to_owned(), "/M.velocities".to_owned()]);
     assert_eq!(holes.ranges.len(), 12);
@@ -237,7 +237,7 @@ fn a_hollow_sample_with_the_wrong_point_count_is_named() {
     assert!(!dir.0.join("out.usda").exists());
     // The samples (distinct from the default) are left out of the layer's hollow read.
     let f = std::fs::File::open(&input).unwrap();
-    assert_eq!(check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap().specs, ["/M.points"]);
+    assert_eq!(check_usdc_file(&f, f.metadata().unwrap().len(), 0).unwrap().specs, ["/M.points"]);
     println!("{err}");
 }
 
@@ -280,7 +280,7 @@ fn time_sampled_normals_are_read_hollow_and_keep_their_smoothing_groups() {
     };
     let input = write("big.usdc", &hard);
     let f = std::fs::File::open(&input).unwrap();
-    let specs = check_crate_file(&f, f.metadata().unwrap().len(), 0).unwrap().specs;
+    let specs = check_usdc_file(&f, f.metadata().unwrap().len(), 0).unwrap().specs;
     assert!(specs.contains(&"/M.normals".to_owned()), "normals samples not left out: {specs:?}");
     let (full, hollow) = (relax(&input, None, "full.usda"), relax(&input, Some(0), "hollow.usda"));
     assert_eq!(full.len(), 4);

@@ -3,8 +3,8 @@
 //! processor derives from the skin weights. The asset is `tests/data/skel/` (written by
 //! `tests/python/skel_assets.py` with Pixar's USD; `tests/python/test_skel.py` checks its skinning against pxr).
 
-use patchrelax_usd::read;
-use patchrelax_usd::skel::Skinned;
+use patchrelax_usd::input::read;
+use patchrelax_usd::input::skel::Skinned;
 use std::path::{Path, PathBuf};
 
 struct Dir(PathBuf);

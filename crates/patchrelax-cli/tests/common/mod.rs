@@ -4,9 +4,9 @@
 
 #![allow(dead_code)]
 
+use patchrelax_usd::authoring::Scene;
 use patchrelax_usd::openusd::sdf::Value;
 use patchrelax_usd::openusd::usd;
-use patchrelax_usd::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -19,10 +19,10 @@
 //! exists, opens and holds every expected time sample; a missing or bad chunk is named and nothing is written.
 //! [`ClipPlan`] is the plan a chunked run or a farm job follows (`plan.json` of `patchrelax farm plan`).
 
-use crate::atomic::{self, Staged};
 use crate::error::{Error, Result};
-use crate::read::{self, LayerMetadata};
-use crate::write::{self, new_layer};
+use crate::input::read::{self, LayerMetadata};
+use crate::output::atomic::{self, Staged};
+use crate::output::write::{self, new_layer};
 use openusd::gf;
 use openusd::sdf::{self, AbstractData, FieldKey, Value};
 use std::collections::HashMap;
@@ -165,7 +165,7 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
             return Err(bad("is missing (rerun its task)".into()));
         }
         let clip = read::open(&path).map_err(|e| bad(format!("cannot be read ({e})")))?;
-        let clip_check = crate::guard::contain(&name, || -> Result<()> {
+        let clip_check = crate::panics::contain(&name, || -> Result<()> {
             for (i, prim) in plan.prims.iter().enumerate() {
                 let expected = clip_times(&prim.times, chunk.first, chunk.last);
                 if expected.is_empty() {
@@ -173,7 +173,7 @@ pub fn assemble(plan: &ClipPlan, folder: &Path, custom: Option<Value>) -> Result
                 }
                 let p = clip.prim(&prim.path).map_err(|e| Error::Usage(format!("{e}")))?;
                 let found = prim_decls(&clip, &p)?;
-                let rel = p.relationship(crate::skel::SKELETON_REL);
+                let rel = p.relationship(crate::input::skel::SKELETON_REL);
                 unbind[i] |= rel.has_authored_targets().map_err(|e| clip.attr_err(&prim.path, "skel:skeleton", &e))?;
                 for d in found.iter().filter(|d| !d.blocked) {
                     let got = clip.sample_times(&p, &d.name)?;
@@ -262,11 +262,11 @@ pub fn assemble_plan(plan: &ClipPlan) -> Result<()> {
     if !folder.is_dir() {
         return Err(Error::output(&folder, "the clip folder is missing: run the plan's tasks first"));
     }
-    let mut staged = crate::guard::contain(&plan.output.display().to_string(), || assemble(plan, &folder, None))?;
+    let mut staged = crate::panics::contain(&plan.output.display().to_string(), || assemble(plan, &folder, None))?;
     if let (Some(preview), Some(chunk)) = (&plan.preview, plan.chunks.first()) {
         // The clips carry the input's layer metadata: the preview gets it without opening the input.
         let meta = read::open(&folder.join(&chunk.file))?.layer_metadata()?;
-        staged.push(crate::preview::stage_preview(&meta, preview, &plan.output, &plan.input)?);
+        staged.push(crate::output::preview::stage_preview(&meta, preview, &plan.output, &plan.input)?);
     }
     atomic::commit_all(staged)
 }
@@ -318,7 +318,7 @@ fn with_provenance(custom: Option<Value>, plan: &ClipPlan) -> Value {
         if plan.command_line.is_empty() {
             ours.remove("commandLine");
         } else {
-            ours.insert("commandLine".into(), Value::String(crate::process::shell_words(&plan.command_line)));
+            ours.insert("commandLine".into(), Value::String(crate::job::shell_words(&plan.command_line)));
         }
     }
     Value::Dictionary(all)
@@ -356,7 +356,7 @@ fn prim_decls(clip: &read::Input, prim: &openusd::usd::Prim) -> Result<Vec<AttrD
     let path = prim.path().as_str();
     let mut out = Vec::new();
     let names = ["points", "extent", "normals", "normals:indices", "primvars:normals", "primvars:normals:indices"];
-    for name in names.into_iter().chain(crate::process::MOTION) {
+    for name in names.into_iter().chain(crate::job::MOTION) {
         let attr = prim.attribute(name);
         let Some(type_name) = attr.type_name().map_err(|e| clip.attr_err(path, name, &e))? else { continue };
         let interpolation = attr

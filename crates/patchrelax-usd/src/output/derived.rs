@@ -14,7 +14,7 @@
 //!
 //! This is bookkeeping, not relaxation: the core's relax never sees normals.
 
-use crate::read::Topology;
+use crate::input::read::Topology;
 pub use patchrelax::normals::{Interpolation, SmoothingGroups, extent};
 
 /// Normals of `points` on `topo` for `interp`, without authored structure (see the module documentation).

@@ -2,7 +2,7 @@
 //!
 //! - `points` time samples at the same stage times as the input (or a default when the input had none),
 //! - `extent` recomputed per sample,
-//! - authored normals recomputed per sample (see [`crate::derived`]), authored `velocities`/`accelerations` blocked,
+//! - authored normals recomputed per sample (see [`crate::output::derived`]), authored `velocities`/`accelerations` blocked,
 //!
 //! the input's layer metadata (`timeCodesPerSecond`, `framesPerSecond`, `startTimeCode`, `endTimeCode`, `upAxis`,
 //! `metersPerUnit`, `defaultPrim`) and a `customLayerData["patchRelax"]` dictionary with the tool version and the
@@ -11,12 +11,12 @@
 //! The layer is built as plain `sdf::Data`; each attribute's whole `timeSamples` map is set once (per-sample
 //! authoring rewrites the map every call). The format follows the destination's extension: `.usdc` and `.usd`
 //! are written as crate files through openusd's crate writer and the verified repair of its two defects
-//! ([`crate::crate_repair`]), `.usda` as text through openusd's usda writer. `.usdz` is refused.
+//! ([`crate::usdc::repair`]), `.usda` as text through openusd's usda writer. `.usdz` is refused.
 
-use crate::atomic::Staged;
-use crate::derived::Interpolation;
 use crate::error::{Error, Result, chain};
-use crate::read::LayerMetadata;
+use crate::input::read::LayerMetadata;
+use crate::output::atomic::Staged;
+use crate::output::derived::Interpolation;
 use openusd::gf;
 use openusd::sdf::{self, AbstractData, FieldKey, SpecType, Value};
 use std::collections::HashMap;
@@ -35,7 +35,7 @@ pub struct PrimOutput {
     pub extents: Vec<[[f32; 3]; 2]>,
     /// Recomputed (or blocked) normals attributes.
     pub normals: Vec<NormalsOutput>,
-    /// The input is skinned by UsdSkel ([`crate::skel`]): author `rel skel:skeleton = None` so that consumers show
+    /// The input is skinned by UsdSkel ([`crate::input::skel`]): author `rel skel:skeleton = None` so that consumers show
     /// these points instead of skinning them again.
     pub unbind_skeleton: bool,
 }
@@ -157,7 +157,7 @@ fn author_prim(data: &mut sdf::Data, prim: PrimOutput) -> Result<()> {
 /// Hydra and `UsdSkel.BakeSkinning`) then no longer binds the mesh to a skeleton, while the rest of its `SkelRoot`
 /// stays skinned.
 pub(crate) fn unbind_skeleton(data: &mut sdf::Data, prim: &sdf::Path) -> Result<()> {
-    let path = prim.append_property(crate::skel::SKELETON_REL).map_err(|e| authoring(prim.as_str(), e))?;
+    let path = prim.append_property(crate::input::skel::SKELETON_REL).map_err(|e| authoring(prim.as_str(), e))?;
     sdf::RelationshipSpecMut::new(data, path.clone(), sdf::Variability::Varying, false)
         .map_err(|e| authoring(path.as_str(), e))?
         .set_target_paths(std::iter::empty());
@@ -198,7 +198,7 @@ fn author_attr(
 /// [`check_format`]). A crate layer whose repair cannot be verified is refused: nothing is written.
 pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
     if check_format(dest)? == Format::Crate {
-        let bytes = crate::crate_repair::write(data).map_err(|reason| {
+        let bytes = crate::usdc::repair::write(data).map_err(|reason| {
             Error::output(dest, format!("refusing to write a .usdc layer Pixar's USD could misread: {reason}"))
         })?;
         return Staged::write(dest, |w| w.write_all(&bytes));
@@ -206,7 +206,7 @@ pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
     let mut failure = None;
     let (view, marker) = for_text(data);
     let staged = Staged::write(dest, |w| {
-        let mut adapter = crate::text_strings::HeaderFix::new(IoAdapter(w), marker);
+        let mut adapter = crate::usda::strings::HeaderFix::new(IoAdapter(w), marker);
         openusd::usda::TextWriter::write(&view, &mut adapter).map_err(|e| {
             failure = Some(chain(&e));
             std::io::Error::other("usda writer failed")
@@ -223,18 +223,18 @@ pub fn stage_layer(data: &sdf::Data, dest: &Path) -> Result<Staged> {
 /// A layer as usda text, in memory: the bytes [`stage_layer`] writes to a `.usda` destination.
 pub fn to_usda(data: &sdf::Data) -> Result<String> {
     let (view, marker) = for_text(data);
-    let mut w = crate::text_strings::HeaderFix::new(Vec::new(), marker);
+    let mut w = crate::usda::strings::HeaderFix::new(Vec::new(), marker);
     let internal = |e: String| Error::Usage(format!("internal error writing the layer as usda: {e}"));
     openusd::usda::TextWriter::write(&view, &mut w).map_err(|e| internal(chain(&e)))?;
     let bytes = w.finish().map_err(|e| internal(e.to_string()))?;
     String::from_utf8(bytes).map_err(|e| internal(e.to_string()))
 }
 
-/// `data` with its `customLayerData` prepared for the usda writer ([`crate::text_strings::to_text`]), without
+/// `data` with its `customLayerData` prepared for the usda writer ([`crate::usda::strings::to_text`]), without
 /// copying the layer, and the `-0.0` marker used.
 fn for_text(data: &sdf::Data) -> (TextView<'_>, Option<String>) {
     let prepared =
-        data.get_field(&sdf::Path::abs_root(), "customLayerData").ok().map(|v| crate::text_strings::to_text(&v));
+        data.get_field(&sdf::Path::abs_root(), "customLayerData").ok().map(|v| crate::usda::strings::to_text(&v));
     let (custom, marker) = prepared.map_or((None, None), |(v, m)| (Some(v), m));
     (TextView { data, custom }, marker)
 }

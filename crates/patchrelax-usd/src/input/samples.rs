@@ -1,34 +1,24 @@
-//! Reading the input's posed `points` one time sample at a time, so a long shot is never held whole.
+//! Routing the input's posed `points` reads to their time samples, one at a time, so a long shot is never held
+//! whole.
 //!
 //! openusd decodes an attribute's whole `timeSamples` map (every frame's array) when it is first read, and reads a
 //! whole crate layer into memory. So the guarded resolver reads a large crate layer **hollow**
-//! ([`crate::guard::read_hollow`]): the payloads of its `points` (and normals and motion vectors, [`HOLLOWED`])
-//! samples are left out (zero pages, not resident) and decode as empty arrays, and the layer is recorded in
-//! [`Hollowed`]. When openusd
-//! then resolves such an attribute to an empty array, [`Route`] finds the opinion it came from — the strongest `timeSamples` opinion in
-//! the prim's spec stack (root layer stack first, as openusd resolves), with its layer offset folded to the stage —
-//! checks that the stage's sample times are exactly that opinion's retimed times, and reads the one or two
-//! samples the time needs from the file with [`CrateSamples`] (openusd's own crate decoder over the file, seeking
-//! to one value), evaluated as openusd does (held or linear, in layer time).
+//! ([`crate::usdc::guard::read_hollow`]): the payloads of its `points` (and normals and motion vectors,
+//! [`crate::usdc::guard::HOLLOWED`]) samples are left out (zero pages, not resident) and decode as empty arrays, and
+//! the layer is recorded in [`Hollowed`]. When openusd then resolves such an attribute to an empty array,
+//! [`Router`] finds the opinion it came from — the strongest `timeSamples` opinion in the prim's spec stack (root
+//! layer stack first, as openusd resolves), with its layer offset folded to the stage — checks that the stage's
+//! sample times are exactly that opinion's retimed times, and reads the one or two samples the time needs from the
+//! file with [`UsdcSamples`] (openusd's own crate decoder over the file, seeking to one value), evaluated as
+//! openusd does (held or linear, in layer time).
 
-use crate::crate_bytes::Source;
 use crate::error::chain;
+use crate::usdc::samples::{SampleTable, UsdcSamples};
 use openusd::sdf::{self, Value};
 use openusd::usd;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
-
-/// The attributes whose samples a hollow read leaves out: the posed points, the authored normals (only their
-/// earliest sample is read, for the smoothing groups; the output recomputes them), and the motion vectors a cache
-/// exporter writes for motion blur (`velocities`, `accelerations`: per-vertex 3-vectors at every frame, which the
-/// processor never reads but which would otherwise stay resident with the layer and grow with the shot).
-pub const HOLLOWED: [&str; 5] = ["points", "normals", "primvars:normals", "velocities", "accelerations"];
-
-/// Whether the attribute (or attribute spec) at `path` is one of [`HOLLOWED`].
-pub fn is_hollowed(path: &str) -> bool {
-    path.rsplit_once('.').is_some_and(|(_, name)| HOLLOWED.contains(&name))
-}
 
 /// Crate layers opened hollow: canonical file path → the attribute specs (layer namespace) left out.
 #[derive(Clone, Default)]
@@ -54,120 +44,6 @@ impl Hollowed {
     }
 }
 
-/// One crate file opened for single-value reads: openusd's structural read (tokens, paths, specs, fields) over the
-/// file (or a buffer holding one), which then seeks to the values asked for.
-pub struct CrateSamples<'a, R = std::io::BufReader<std::fs::File>> {
-    crate_file: openusd::usdc::CrateFile<R>,
-    bytes: Backing<'a>,
-    /// Spec path (layer namespace) → its fieldset index, so each [`CrateSamples::table`] is one look-up.
-    fieldsets: HashMap<String, usize>,
-}
-
-/// Where a [`CrateSamples`] reads its bytes at positions.
-enum Backing<'a> {
-    File(std::fs::File, u64),
-    Buffer(&'a [u8]),
-}
-
-/// An attribute's samples in a crate file: layer times and the value reps of each sample.
-#[derive(Debug, Clone)]
-pub struct SampleTable {
-    /// Layer times, ascending.
-    pub times: Vec<f64>,
-    /// The value rep of each sample.
-    pub reps: Vec<u64>,
-}
-
-impl CrateSamples<'static> {
-    /// Open `file` (already checked by the guard). Reads its structural sections only.
-    pub fn open(file: &Path) -> Result<Self, String> {
-        let raw = std::fs::File::open(file).map_err(|e| e.to_string())?;
-        let len = raw.metadata().map_err(|e| e.to_string())?.len();
-        let reader = std::io::BufReader::new(raw.try_clone().map_err(|e| e.to_string())?);
-        let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
-        Ok(CrateSamples::new(crate_file, Backing::File(raw, len)))
-    }
-}
-
-impl<'a> CrateSamples<'a, std::io::Cursor<&'a [u8]>> {
-    /// A crate file held in `bytes` (one just written, read back a value at a time by its check).
-    pub fn in_memory(bytes: &'a [u8]) -> Result<Self, String> {
-        let reader = std::io::Cursor::new(bytes);
-        let crate_file = crate::guard::caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
-        Ok(CrateSamples::new(crate_file, Backing::Buffer(bytes)))
-    }
-}
-
-impl<'a, R: std::io::Read + std::io::Seek> CrateSamples<'a, R> {
-    fn new(crate_file: openusd::usdc::CrateFile<R>, bytes: Backing<'a>) -> Self {
-        let mut fieldsets = HashMap::with_capacity(crate_file.specs.len());
-        for s in &crate_file.specs {
-            if let Some(p) = crate_file.paths.get(s.path_index) {
-                // The first spec of a path wins, as a scan would find it.
-                fieldsets.entry(p.as_str().to_owned()).or_insert(s.fieldset_index);
-            }
-        }
-        CrateSamples { crate_file, bytes, fieldsets }
-    }
-
-    /// The file's bytes, read at positions.
-    fn source(&self) -> Source<'_> {
-        match &self.bytes {
-            Backing::File(f, len) => Source::File(f, *len),
-            Backing::Buffer(b) => Source::Bytes(b),
-        }
-    }
-
-    /// The `timeSamples` of attribute spec `spec` (layer namespace): times and value reps, without any value.
-    pub fn table(&mut self, spec: &str) -> Result<SampleTable, String> {
-        let f = &self.crate_file;
-        let mut i = *self.fieldsets.get(spec).ok_or_else(|| format!("no spec {spec}"))?;
-        let mut rep = None;
-        while let Some(Some(field)) = f.fieldsets.get(i) {
-            let field = &f.fields[*field];
-            if f.tokens.get(field.token_index).map(String::as_str) == Some("timeSamples") {
-                rep = Some(field.value_rep.0);
-            }
-            i += 1;
-        }
-        let rep = rep.ok_or_else(|| format!("{spec} has no timeSamples"))?;
-        let times_at = self.source().jump(rep & ((1 << 48) - 1))?;
-        let times = match self.value(self.source().u64(times_at)?)? {
-            Value::DoubleVec(t) => t,
-            other => return Err(format!("time samples times are {}", crate::read::type_of(&other))),
-        };
-        let values_at = self.source().jump(times_at + 8)?;
-        let n = self.source().u64(values_at)?;
-        if n != times.len() as u64 {
-            return Err(format!("{} times but {n} values", times.len()));
-        }
-        let reps = (0..n).map(|k| self.source().u64(values_at + 8 + 8 * k)).collect::<Result<Vec<_>, _>>()?;
-        Ok(SampleTable { times, reps })
-    }
-
-    /// Decode the value `rep` (a rep of this file, checked by the guard). A 3-vector array's count is checked
-    /// against the file again first, in case the file changed since it was checked.
-    pub fn value(&mut self, rep: u64) -> Result<Value, String> {
-        let (ty, p) = ((rep >> 48) & 0xFF, rep & ((1 << 48) - 1));
-        if rep >> 63 == 1 && rep & (1 << 62) == 0 && (23..=25).contains(&ty) && p != 0 {
-            let v = self.crate_file.version();
-            let (pos, count) = match (v.major, v.minor) {
-                (0, 7..) => (p + 8, self.source().u64(p)?),
-                (0, 5..=6) => (p + 4, self.source().u64(p)? & 0xFFFF_FFFF),
-                _ => (p + 8, self.source().u64(p + 4)? & 0xFFFF_FFFF),
-            };
-            let size = [24, 12, 6][(ty - 23) as usize];
-            if count.checked_mul(size).is_none_or(|n| n > self.source().len().saturating_sub(pos)) {
-                return Err(format!("the array at byte {p} claims {count} elements, more than the file holds"));
-            }
-        }
-        // openusd's value-rep type is not nameable outside it: copy one and set its bits.
-        let mut value_rep = self.crate_file.fields.first().ok_or("the file has no fields")?.value_rep;
-        value_rep.0 = rep;
-        crate::guard::caught(|| self.crate_file.value(value_rep))?.map_err(|e| chain(&e))
-    }
-}
-
 /// Where the value of one hollowed attribute comes from: its samples in a crate file and the offset from layer
 /// time to stage time.
 pub struct Route {
@@ -179,7 +55,7 @@ pub struct Route {
 /// Open crate files and resolved routes of one stage's hollowed attributes.
 #[derive(Default)]
 pub struct Router {
-    files: HashMap<PathBuf, CrateSamples<'static>>,
+    files: HashMap<PathBuf, UsdcSamples<'static>>,
     /// Attribute path → its route (`None`: not read from a hollowed layer, or not verifiably).
     routes: HashMap<String, Option<Route>>,
 }
@@ -202,7 +78,7 @@ impl Router {
         let Some(route) = self.routes.get(&key).and_then(Option::as_ref) else { return Ok(None) };
         let file = match self.files.get_mut(&route.file) {
             Some(f) => f,
-            None => self.files.entry(route.file.clone()).or_insert(CrateSamples::open(&route.file)?),
+            None => self.files.entry(route.file.clone()).or_insert(UsdcSamples::open(&route.file)?),
         };
         evaluate(file, &route.table, route.offset.inverse().apply(time), stage.interpolation_type())
     }
@@ -217,7 +93,7 @@ impl Router {
         let Some((layer, spec, offset)) = strongest_samples(stage, attr)? else { return Ok(None) };
         let Some(file) = hollowed.file_of(&layer, &spec) else { return Ok(None) };
         if !self.files.contains_key(&file) {
-            self.files.insert(file.clone(), CrateSamples::open(&file)?);
+            self.files.insert(file.clone(), UsdcSamples::open(&file)?);
         }
         let table = match self.files.get_mut(&file) {
             Some(f) => f.table(&spec)?,
@@ -270,14 +146,14 @@ fn strongest_samples(
 /// openusd's evaluation of a sample list at layer time `time` (`usd::interp::evaluate`), reading only the
 /// samples it needs. `None` for a blocked sample.
 fn evaluate(
-    file: &mut CrateSamples<'_>,
+    file: &mut UsdcSamples<'_>,
     table: &SampleTable,
     time: f64,
     mode: usd::InterpolationType,
 ) -> Result<Option<Value>, String> {
     let times = &table.times;
     let Some((&first, &last)) = times.first().zip(times.last()) else { return Ok(None) };
-    let at = |file: &mut CrateSamples<'_>, i: usize| file.value(table.reps[i]).map(clean);
+    let at = |file: &mut UsdcSamples<'_>, i: usize| file.value(table.reps[i]).map(clean);
     if time <= first {
         return at(file, 0);
     }

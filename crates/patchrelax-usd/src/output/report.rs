@@ -1,8 +1,8 @@
 //! What a relax job did, per prim and in total: the `--report FILE.json` document and the source of the
 //! command's summary line. Field names are camelCase in JSON.
 
-use crate::atomic::Staged;
 use crate::error::{Error, Result};
+use crate::output::atomic::Staged;
 use crate::schema::PrimSettings;
 use patchrelax::Stats;
 use std::path::Path;
@@ -54,7 +54,7 @@ pub struct PrimReport {
     pub timings: PrimTimings,
 }
 
-/// The UsdSkel binding of a skinned mesh ([`crate::skel`]).
+/// The UsdSkel binding of a skinned mesh ([`crate::input::skel`]).
 #[derive(Debug, Clone, serde::Serialize)]
 #[serde(rename_all = "camelCase")]
 pub struct SkinnedReport {

@@ -32,14 +32,14 @@
 //! whose parents do not precede their children, inbetweens without a weight, time-sampled bind points, and a mesh
 //! or skeleton with an animated transform below their common ancestor. Skinned points are in skeleton space; like
 //! `BakeSkinning`, they are moved into the mesh's space through the static transforms between the two
-//! ([`crate::xform`]).
+//! ([`crate::input::xform`]).
 //!
 //! Besides the poses, each skinned mesh carries its **rigid prior** ([`Skinned::rigid_prior`]): per vertex, the
 //! largest of its normalised joint weights (after merging repeated joints) — 1 where a vertex follows one joint
 //! rigidly, lower in blend zones (0.5 halfway between two joints).
 
 use crate::error::{Error, Result, Time};
-use crate::read::Input;
+use crate::input::read::Input;
 use openusd::schemas::skel::{self, BlendShape, SkelAnimation, SkelBindingAPI, Skeleton, SkinningMethod};
 use openusd::sdf::{self, Value};
 use openusd::usd;
@@ -48,7 +48,7 @@ use std::collections::HashMap;
 /// The relationship binding a skinned prim to its skeleton (blocked on the relaxed meshes of the output layer).
 pub const SKELETON_REL: &str = "skel:skeleton";
 
-use crate::xform::{IDENTITY, M4, mul};
+use crate::input::xform::{IDENTITY, M4, mul};
 
 /// The skinning of one mesh, read once; [`Skinned::pose`] computes its points at a stage time.
 #[derive(Debug, Clone)]
@@ -329,7 +329,7 @@ impl Skinned {
     fn shape_weights(&self, input: &Input, queries: &Queries, time: Option<f64>) -> Result<Vec<f32>> {
         let Some(query) = &queries.weights else { return Ok(vec![0.0; self.anim_shape_count]) };
         self.read_array(input, query, "blendShapeWeights", time, self.anim_shape_count, |v| {
-            crate::read::scalar_array(v).map(|a| a.into_iter().map(|x| x as f32).collect())
+            crate::input::read::scalar_array(v).map(|a| a.into_iter().map(|x| x as f32).collect())
         })
     }
 
@@ -357,7 +357,12 @@ impl Skinned {
                 )
             })?;
         let values = decode(&value).ok_or_else(|| {
-            Error::attribute(&input.file, anim, name, format!("unexpected type {}", crate::read::type_of(&value)))
+            Error::attribute(
+                &input.file,
+                anim,
+                name,
+                format!("unexpected type {}", crate::input::read::type_of(&value)),
+            )
         })?;
         if values.len() != n {
             return Err(Error::attribute(
@@ -455,7 +460,7 @@ fn read_skinned(input: &Input, prim: &usd::Prim) -> Result<Skinned> {
     let inverse_bind = bind.iter().map(|m| m.inverse().map_or(IDENTITY, |i| i.0)).collect();
     let rest: Vec<M4> =
         skeleton.rest_transforms().map_err(|e| ctx(&skel_name, Box::new(e)))?.iter().map(|m| m.0).collect();
-    let to_mesh = crate::xform::between(input, &skel_path, prim.path())?;
+    let to_mesh = crate::input::xform::between(input, &skel_path, prim.path())?;
 
     // The animation.
     let Some((anim_at, anim_path)) = inherited(input, &skel_path, "skel:animationSource")? else {
@@ -715,7 +720,7 @@ fn read_bind(input: &Input, prim: &usd::Prim) -> Result<Vec<[f32; 3]>> {
     let value = input.static_value(&prim.attribute("points"))?.ok_or_else(|| {
         Error::attribute(&input.file, path, "points", "has no value (the bind pose of the skinned mesh)")
     })?;
-    crate::read::vec3_array(value).map_err(|found| {
+    crate::input::read::vec3_array(value).map_err(|found| {
         Error::attribute(&input.file, path, "points", format!("expected an array of 3-vectors, found {found}"))
     })
 }
@@ -800,7 +805,7 @@ fn make_transform(t: [f32; 3], q: [f32; 4], s: [f32; 3]) -> M4 {
 }
 
 fn vec3s(v: &Value) -> Option<Vec<[f32; 3]>> {
-    crate::read::vec3_array(v.clone()).ok()
+    crate::input::read::vec3_array(v.clone()).ok()
 }
 
 /// Quaternions as `[real, i, j, k]` floats.

@@ -12,14 +12,14 @@
 //! Rest and pose must have the same point count; this module checks it so the message names the rest source.
 
 use crate::error::{Error, Result, Time};
-use crate::read::{Input, Topology, default_or_earliest, int_array, type_of, vec3_array};
+use crate::input::read::{Input, Topology, default_or_earliest, int_array, type_of, vec3_array};
 use crate::schema::{Layout, PrimSettings};
 use openusd::sdf::Value;
 use openusd::usd;
 
 /// The resolved rest of one mesh.
 #[derive(Debug, Clone)]
-pub enum Rest {
+pub enum RestLayout {
     /// One rest for every frame.
     Fixed {
         /// The rest points.
@@ -31,12 +31,12 @@ pub enum Rest {
     Current,
 }
 
-impl Rest {
+impl RestLayout {
     /// A one-line description for reports.
     pub fn describe(&self) -> String {
         match self {
-            Rest::Fixed { source, .. } => source.clone(),
-            Rest::Current => "the current frame".to_owned(),
+            RestLayout::Fixed { source, .. } => source.clone(),
+            RestLayout::Current => "the current frame".to_owned(),
         }
     }
 }
@@ -48,10 +48,10 @@ pub fn resolve(
     topo: &Topology,
     point_count: usize,
     settings: &PrimSettings,
-) -> Result<Rest> {
+) -> Result<RestLayout> {
     let path = mesh.path().as_str();
     let (points, source) = match settings.layout {
-        Layout::Current => return Ok(Rest::Current),
+        Layout::Current => return Ok(RestLayout::Current),
         Layout::RestPrim => {
             let target = settings.rest_prim.as_deref().ok_or_else(|| {
                 Error::prim(
@@ -120,7 +120,7 @@ pub fn resolve(
             format!("rest ({source}) has {} points but the mesh has {point_count}", points.len()),
         ));
     }
-    Ok(Rest::Fixed { points, source })
+    Ok(RestLayout::Fixed { points, source })
 }
 
 /// Whether a prim authors polygon topology.
@@ -293,7 +293,7 @@ pub fn read_mask(
     let value = value
         .filter(|v| !v.is_value_block())
         .ok_or_else(|| Error::attribute(&input.file, path, &name, format!("has no value{at}")))?;
-    let values = crate::read::scalar_array(&value).ok_or_else(|| {
+    let values = crate::input::read::scalar_array(&value).ok_or_else(|| {
         Error::attribute(&input.file, path, &name, format!("expected float[] or double[], found {}", type_of(&value)))
     })?;
     let values = match primvar_indices(input, mesh, &name, time)? {

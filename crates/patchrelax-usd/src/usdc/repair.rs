@@ -3,7 +3,7 @@
 //!
 //! openusd 0.6.0's `CrateWriter` produces crate files that openusd reads back but Pixar's USD does not read
 //! correctly (both found against pxr 26.11, both fixed in openusd 0.8.0, which needs Rust 1.96; see
-//! the project notes `USD-NOTES.md` in the shared folder). **Remove this file when the crate can be upgraded.**
+//! `docs/formats.md`). **Remove this file when the crate can be upgraded.**
 //!
 //! - **Defect (a): vector fields written as arrays.** `sdf::Value` has one variant for token lists and one for
 //!   string lists, and the writer's field loop does not know the field's name, so the spec-children and ordering
@@ -30,14 +30,18 @@
 //! With no short compressed array left, openusd's reader and Pixar's agree on every int array, so this read back
 //! stands for Pixar's. Any failure refuses the write.
 
-use crate::crate_bytes::Source;
-use crate::samples::CrateSamples;
+use super::R;
+use super::bytes::Source;
+use super::samples::UsdcSamples;
+use super::types::{
+    ARRAY_BIT, COMPRESSED_BIT, DICTIONARY, INLINED_BIT, INT64, PAYLOAD, REFERENCE_LIST_OP, STRING, STRING_VECTOR,
+    TIME_SAMPLES, TOKEN, TOKEN_VECTOR, is_int_array, ty, with_type,
+};
+use crate::panics::caught;
 use openusd::sdf::{self, AbstractData};
 use openusd::usdc::{CrateData, CrateFile, CrateWriter};
 use std::collections::{HashMap, HashSet};
 use std::io::Cursor;
-
-type R<T = ()> = Result<T, String>;
 
 /// Fields Pixar types as `TokenVector`.
 const TOKEN_VECTOR_FIELDS: [&str; 6] =
@@ -48,39 +52,9 @@ const STRING_VECTOR_FIELDS: [&str; 1] = ["subLayers"];
 /// Pixar's `Usd_CrateFile::MinCompressedArraySize`: int arrays shorter than this are never compressed.
 const PIXAR_MIN_COMPRESSED: u64 = 16;
 
-// Crate value type codes (Pixar's `Usd_CrateFile::TypeEnum`).
-const TY_INT: u64 = 3;
-const TY_INT64_LAST: u64 = 6; // 3 int, 4 uint, 5 int64, 6 uint64
-const TY_STRING: u64 = 10;
-const TY_TOKEN: u64 = 11;
-const TY_DICTIONARY: u64 = 31;
-const TY_REFERENCE_LIST_OP: u64 = 35;
-const TY_TOKEN_VECTOR: u64 = 41;
-const TY_TIME_SAMPLES: u64 = 46;
-const TY_STRING_VECTOR: u64 = 50;
-
-// Value rep bits.
-const ARRAY_BIT: u64 = 1 << 63;
-const INLINED_BIT: u64 = 1 << 62;
-const COMPRESSED_BIT: u64 = 1 << 61;
-const PAYLOAD: u64 = (1 << 48) - 1;
-const TYPE_MASK: u64 = 0xFF << 48;
-
 /// Bootstrap header: magic, version, table-of-contents offset, reserved.
 const BOOTSTRAP_LEN: usize = 32;
 const TOC_OFFSET_AT: usize = 16;
-
-fn ty(rep: u64) -> u64 {
-    (rep >> 48) & 0xFF
-}
-
-fn with_type(rep: u64, t: u64) -> u64 {
-    (rep & !TYPE_MASK) | (t << 48)
-}
-
-fn is_int_array(rep: u64) -> bool {
-    rep & ARRAY_BIT != 0 && (TY_INT..=TY_INT64_LAST).contains(&ty(rep))
-}
 
 /// Write `data` as a crate file Pixar reads: openusd's writer, the repair, then [`verify`]. Returns the bytes
 /// to write, or why none may be written.
@@ -94,7 +68,7 @@ pub fn write(data: &sdf::Data) -> R<Vec<u8>> {
 }
 
 fn open(bytes: &[u8]) -> R<CrateFile<Cursor<&[u8]>>> {
-    crate::guard::caught(|| CrateFile::open(Cursor::new(bytes)))
+    caught(|| CrateFile::open(Cursor::new(bytes)))
         .map_err(|e| format!("cannot read the written crate back: {e}"))?
         .map_err(|e| format!("cannot read the written crate back: {e:#}"))
 }
@@ -117,7 +91,7 @@ fn nested_slots(b: &[u8], rep: u64) -> R<Vec<u64>> {
     }
     let p = rep & PAYLOAD;
     match ty(rep) {
-        TY_TIME_SAMPLES => {
+        TIME_SAMPLES => {
             // [i64 → times rep] … [times rep][i64 → values] … [u64 count][count reps]
             let times_rep = jump(b, p)?;
             let values = jump(b, times_rep + 8)?;
@@ -127,7 +101,7 @@ fn nested_slots(b: &[u8], rep: u64) -> R<Vec<u64>> {
             }
             Ok((0..count).map(|k| values + 8 + 8 * k).collect())
         }
-        TY_DICTIONARY => {
+        DICTIONARY => {
             // [u64 count] then per entry: [u32 key][i64 → rep] … [rep]
             let count = le_u64(b, p)?;
             if count > b.len() as u64 / 12 {
@@ -143,7 +117,7 @@ fn nested_slots(b: &[u8], rep: u64) -> R<Vec<u64>> {
             Ok(slots)
         }
         // A reference's customData is a dictionary inlined in the list op; the output never has references.
-        TY_REFERENCE_LIST_OP => Err("references are not supported by the .usdc repair".to_owned()),
+        REFERENCE_LIST_OP => Err("references are not supported by the .usdc repair".to_owned()),
         _ => Ok(Vec::new()),
     }
 }
@@ -159,7 +133,7 @@ struct Repair {
 impl Repair {
     /// The repaired form of `rep` (defect (b)), after repairing the reps nested in it in place.
     fn value(&mut self, rep: u64, depth: usize) -> R<u64> {
-        if depth > crate::guard::MAX_DEPTH {
+        if depth > super::guard::MAX_DEPTH {
             return Err("values nested too deeply".to_owned());
         }
         if let Some(&new) = self.done.get(&rep) {
@@ -185,7 +159,7 @@ impl Repair {
 
     /// Store the compressed int array `rep` (of `count` elements) raw at the end of the heap; its new rep.
     fn store_uncompressed(&mut self, rep: u64, count: u64) -> R<u64> {
-        let wide = ty(rep) >= 5; // int64, uint64
+        let wide = ty(rep) >= INT64; // int64, uint64
         let values = decode_ints(&self.heap, (rep & PAYLOAD) + 8, count as usize, wide)?;
         let offset = self.heap.len() as u64;
         if offset > PAYLOAD {
@@ -277,10 +251,10 @@ pub fn repair(mut src: Vec<u8>) -> R<Vec<u8>> {
     for (name, rep) in &fields {
         // Defect (a): the vector type on the children / ordering / sublayer fields.
         let array = rep & ARRAY_BIT != 0;
-        let rep = if array && ty(*rep) == TY_TOKEN && TOKEN_VECTOR_FIELDS.contains(&name.as_str()) {
-            with_type(rep & !ARRAY_BIT, TY_TOKEN_VECTOR)
-        } else if array && ty(*rep) == TY_STRING && STRING_VECTOR_FIELDS.contains(&name.as_str()) {
-            with_type(rep & !ARRAY_BIT, TY_STRING_VECTOR)
+        let rep = if array && ty(*rep) == TOKEN && TOKEN_VECTOR_FIELDS.contains(&name.as_str()) {
+            with_type(rep & !ARRAY_BIT, TOKEN_VECTOR)
+        } else if array && ty(*rep) == STRING && STRING_VECTOR_FIELDS.contains(&name.as_str()) {
+            with_type(rep & !ARRAY_BIT, STRING_VECTOR)
         } else {
             *rep
         };
@@ -330,14 +304,13 @@ pub fn repair(mut src: Vec<u8>) -> R<Vec<u8>> {
 /// Check a repaired crate: sizes sound, Pixar's rules for both defects hold on every reachable value rep, and
 /// openusd reads back exactly `expected` (same specs, spec types, fields and values).
 pub fn verify(bytes: &[u8], expected: &dyn AbstractData) -> R {
-    crate::guard::check_crate(bytes)?;
+    super::guard::check_usdc(bytes)?;
     check_pixar_rules(bytes)?;
-    let read = crate::guard::caught(|| CrateData::open(Cursor::new(bytes), true))
+    let read = caught(|| CrateData::open(Cursor::new(bytes), true))
         .map_err(|e| format!("cannot read the written crate back: {e}"))?
         .map_err(|e| format!("cannot read the written crate back: {e:#}"))?;
-    let mut samples = CrateSamples::in_memory(bytes).map_err(|e| format!("cannot read the written crate back: {e}"))?;
-    crate::guard::caught(|| compare(&read, &mut samples, expected))
-        .map_err(|e| format!("reading the crate back failed: {e}"))?
+    let mut samples = UsdcSamples::in_memory(bytes).map_err(|e| format!("cannot read the written crate back: {e}"))?;
+    caught(|| compare(&read, &mut samples, expected)).map_err(|e| format!("reading the crate back failed: {e}"))?
 }
 
 /// Defect (a): the vector fields have the vector types. Defect (b): no int array of fewer than 16 elements is
@@ -350,9 +323,9 @@ fn check_pixar_rules(bytes: &[u8]) -> R {
         let name = file.tokens.get(f.token_index).map(String::as_str).unwrap_or_default();
         let rep = f.value_rep.0;
         let want = if TOKEN_VECTOR_FIELDS.contains(&name) {
-            Some(TY_TOKEN_VECTOR)
+            Some(TOKEN_VECTOR)
         } else if STRING_VECTOR_FIELDS.contains(&name) {
-            Some(TY_STRING_VECTOR)
+            Some(STRING_VECTOR)
         } else {
             None
         };
@@ -364,7 +337,7 @@ fn check_pixar_rules(bytes: &[u8]) -> R {
         todo.push((rep, 0));
     }
     while let Some((rep, depth)) = todo.pop() {
-        if depth > crate::guard::MAX_DEPTH || !seen.insert(rep) {
+        if depth > super::guard::MAX_DEPTH || !seen.insert(rep) {
             continue;
         }
         if is_int_array(rep) && rep & COMPRESSED_BIT != 0 && rep & INLINED_BIT == 0 {
@@ -385,7 +358,7 @@ fn check_pixar_rules(bytes: &[u8]) -> R {
 /// `read` (with `samples`, the same bytes read a value at a time) holds exactly what `expected` does. A
 /// `timeSamples` field is compared one sample at a time: openusd decodes such a field whole, which for a long shot
 /// written unchunked would be another copy of every frame.
-fn compare(read: &dyn AbstractData, samples: &mut CrateSamples<'_, Cursor<&[u8]>>, expected: &dyn AbstractData) -> R {
+fn compare(read: &dyn AbstractData, samples: &mut UsdcSamples<'_, Cursor<&[u8]>>, expected: &dyn AbstractData) -> R {
     let mut want = expected.spec_paths();
     let mut got = read.spec_paths();
     want.sort();
@@ -588,7 +561,7 @@ over "Over"
         std::fs::create_dir_all(&dir).unwrap();
         let mut data = layer(QUAD);
         data.set_field(&sdf::Path::abs_root(), "customLayerData", Value::ValueVec(vec![Value::Int(1)]));
-        let err = crate::write::stage_layer(&data, &dir.join("o.usdc")).unwrap_err().to_string();
+        let err = crate::output::write::stage_layer(&data, &dir.join("o.usdc")).unwrap_err().to_string();
         assert!(err.contains("o.usdc") && !err.contains('\n'), "{err}");
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -215,14 +215,14 @@ impl Scene {
         if ext.eq_ignore_ascii_case("usda") {
             let text = openusd::usda::TextWriter::write_to_string(&self.data).map_err(|e| fail(&e))?;
             let text = bracket_single_api_schemas(&text);
-            return crate::atomic::Staged::write(dest, |w| w.write_all(text.as_bytes()))?.commit();
+            return crate::output::atomic::Staged::write(dest, |w| w.write_all(text.as_bytes()))?.commit();
         }
         if !(ext.eq_ignore_ascii_case("usdc") || ext.eq_ignore_ascii_case("usd")) {
             return Err(Error::output(dest, format!("unknown layer extension {ext:?}")));
         }
         // The output's crate writer: openusd's, repaired and read back, so Pixar's USD opens the file too.
-        let bytes = crate::crate_repair::write(&self.data).map_err(|e| fail(&e))?;
-        crate::atomic::Staged::write(dest, |w| w.write_all(&bytes))?.commit()
+        let bytes = crate::usdc::repair::write(&self.data).map_err(|e| fail(&e))?;
+        crate::output::atomic::Staged::write(dest, |w| w.write_all(&bytes))?.commit()
     }
 }
 

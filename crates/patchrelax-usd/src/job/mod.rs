@@ -1,29 +1,29 @@
 //! The relax job: stage in, new layer out.
 //!
 //! For each selected mesh: settings (schema + overrides) → topology → [`patchrelax::Stencils`] (once) → posed
-//! points at every stage time sample → rest ([`crate::layout`]) → [`patchrelax::Rest`] (once, or per frame in
+//! points at every stage time sample → rest ([`crate::input::layout`]) → [`patchrelax::Rest`] (once, or per frame in
 //! `current` layout) → [`patchrelax::relax`] per frame, frames in parallel with rayon → extent and normals →
-//! [`crate::write`]. Every destination is checked before any work and written through a temporary file, so a
+//! [`crate::output::write`]. Every destination is checked before any work and written through a temporary file, so a
 //! failure leaves no output behind.
 //!
 //! With `--frames START:END` only samples in that closed range are relaxed; the other samples are copied
 //! unchanged into the output layer, because a stronger layer with samples hides every weaker sample. A mesh
 //! whose `points` have no samples (only a default) is relaxed whatever the range.
 //!
-//! Chunked runs ([`Job::chunk_frames`], see [`crate::clips`]) cut the samples into chunks and run the same steps
+//! Chunked runs ([`Job::chunk_frames`], see [`crate::output::clips`]) cut the samples into chunks and run the same steps
 //! per chunk on that chunk's samples only (read, relax, derive, write its value clip, drop), then write the top
 //! layer; [`Job::clip`] writes a single chunk's clip (a farm task).
 
-use crate::atomic::{self, Staged};
-use crate::clips;
-use crate::derived::{self, Interpolation, SmoothingGroups};
 use crate::error::{Error, Result};
-use crate::layout::{self, Rest};
-use crate::read::{self, Input, LayerMetadata};
-use crate::report::{FrameStats, PrimFailure, PrimReport, PrimTimings, Report, SkinnedReport, Timings, Totals};
+use crate::input::layout::{self, RestLayout};
+use crate::input::read::{self, Input, LayerMetadata};
+use crate::input::skel::Skinned;
+use crate::output::atomic::{self, Staged};
+use crate::output::clips;
+use crate::output::derived::{self, Interpolation, SmoothingGroups};
+use crate::output::report::{FrameStats, PrimFailure, PrimReport, PrimTimings, Report, SkinnedReport, Timings, Totals};
+use crate::output::write::{self, NormalsOutput, PrimOutput};
 use crate::schema::{self, Overrides, PrimSettings, RestOverride};
-use crate::skel::Skinned;
-use crate::write::{self, NormalsOutput, PrimOutput};
 use openusd::sdf::{self, Value};
 use openusd::usd;
 use patchrelax::{Stats, Stencils};
@@ -57,7 +57,7 @@ pub struct Job {
     /// The command that made the job, as the caller gives it (recorded in the output's `customLayerData`; empty:
     /// not recorded).
     pub command_line: Vec<String>,
-    /// Chunked output ([`crate::clips`]): this many stage time samples per value clip, written into the clip
+    /// Chunked output ([`crate::output::clips`]): this many stage time samples per value clip, written into the clip
     /// folder next to `output` (which is then the `.usda` top layer naming the clips).
     pub chunk_frames: Option<usize>,
     /// Write one value clip: only the samples in `frames` (the unit of work of a farm task; `farm assemble` writes
@@ -88,7 +88,7 @@ pub fn run(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Report> {
     let start = Instant::now();
     let dests = check_destinations(job)?;
     // openusd reads values lazily: a reader panic anywhere in the job is reported as an error of the input.
-    let result = crate::guard::contain(&job.input.display().to_string(), || run_contained(job, dests, progress));
+    let result = crate::panics::contain(&job.input.display().to_string(), || run_contained(job, dests, progress));
     match (result, &job.report) {
         (Err(e), Some(path)) => {
             let mut report = make_report(job, Vec::new(), Vec::new(), Timings::default());
@@ -161,7 +161,12 @@ fn run_contained(job: &Job, dests: atomic::Destinations, progress: &(dyn Fn(Prog
     };
     let t = Instant::now();
     if let Some(preview) = &job.preview {
-        staged.push(crate::preview::stage_preview(&preview_metadata(&meta, &prims), preview, &job.output, &job.input)?);
+        staged.push(crate::output::preview::stage_preview(
+            &preview_metadata(&meta, &prims),
+            preview,
+            &job.output,
+            &job.input,
+        )?);
     }
     timings.write = write_time + t.elapsed().as_secs_f64();
 
@@ -180,7 +185,7 @@ fn run_contained(job: &Job, dests: atomic::Destinations, progress: &(dyn Fn(Prog
 /// `job.report` are not written, nor checked), for hosts that take it without a file — the USD file-format plugin
 /// (`usd_plugin/`, through `patchrelax-cxx`) and [`crate::recipe`]. Not for chunked jobs (value clips are files).
 pub fn relax_in_memory(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<InMemory> {
-    crate::guard::contain(&job.input.display().to_string(), || build_layer(job, None, progress, Instant::now()))
+    crate::panics::contain(&job.input.display().to_string(), || build_layer(job, None, progress, Instant::now()))
 }
 
 /// [`relax_in_memory`] for a command that writes `dests` (each checked against every layer the stage composes).
@@ -189,7 +194,7 @@ pub(crate) fn relax_for(
     dests: &atomic::Destinations,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<InMemory> {
-    crate::guard::contain(&job.input.display().to_string(), || build_layer(job, Some(dests), progress, Instant::now()))
+    crate::panics::contain(&job.input.display().to_string(), || build_layer(job, Some(dests), progress, Instant::now()))
 }
 
 /// A job's result in memory: the output layer, the input's layer metadata (for a preview) and the report.
@@ -387,7 +392,7 @@ fn plan(input: &Input, targets: &[String], job: &Job, n: usize) -> Result<clips:
 
 /// Plan the chunks of `job` (its `chunk_frames`) without relaxing anything: for `patchrelax farm plan`.
 pub fn plan_chunks(job: &Job) -> Result<clips::ClipPlan> {
-    crate::guard::contain(&job.input.display().to_string(), || {
+    crate::panics::contain(&job.input.display().to_string(), || {
         let n = job.chunk_frames.unwrap_or(0);
         clips::check_request(&job.output, n)?;
         let dests = check_destinations(job)?;
@@ -620,7 +625,7 @@ struct MeshInput {
     /// Which of them `--frames` selects.
     selected: Vec<bool>,
     poses: Vec<Vec<[f32; 3]>>,
-    rest: Rest,
+    rest: RestLayout,
     /// Per-run core settings (with the mask primvar read) and the rest settings.
     core: patchrelax::Settings,
     rest_settings: patchrelax::RestSettings,
@@ -630,7 +635,7 @@ struct MeshInput {
     /// The envelope of each pose: output = input + envelope · (relaxed − input).
     envelopes: Vec<f64>,
     normals: Vec<AuthoredNormals>,
-    /// The UsdSkel skinning when the mesh is skinned (`poses` are then its skinned points, see [`crate::skel`]).
+    /// The UsdSkel skinning when the mesh is skinned (`poses` are then its skinned points, see [`crate::input::skel`]).
     skinned: Option<Skinned>,
     /// For a skinned mesh, the per-vertex rigid prior from its skin weights (one entry per point: the largest
     /// normalised joint weight, 1.0 for a vertex fully weighted to one joint, lower in blend zones, 0.5 halfway
@@ -640,7 +645,7 @@ struct MeshInput {
 }
 
 /// An authored normals attribute and, for `faceVarying`/`uniform` values that fit the topology, the smoothing
-/// groups its values define (kept by the recomputed normals, see [`crate::derived`]).
+/// groups its values define (kept by the recomputed normals, see [`crate::output::derived`]).
 struct AuthoredNormals {
     output: NormalsOutput,
     groups: Option<SmoothingGroups>,
@@ -753,9 +758,9 @@ fn read_mesh(input: &Input, path: &str, job: &Job, overrides: &Overrides, window
 /// The rest of a skinned mesh where it differs from [`layout::resolve`]'s: with no rest prim (the default layout
 /// `restPrim` unset) the bind pose, the mesh's own `points`; with layout `restTime` the skinned pose at that time
 /// (unauthored: the animation's first sample). `None`: as for any mesh.
-fn skinned_rest(input: &Input, path: &str, skinned: &Skinned, settings: &PrimSettings) -> Result<Option<Rest>> {
+fn skinned_rest(input: &Input, path: &str, skinned: &Skinned, settings: &PrimSettings) -> Result<Option<RestLayout>> {
     Ok(match settings.layout {
-        schema::Layout::RestPrim if settings.rest_prim.is_none() => Some(Rest::Fixed {
+        schema::Layout::RestPrim if settings.rest_prim.is_none() => Some(RestLayout::Fixed {
             points: skinned.bind_pose(),
             source: format!(
                 "{path}.points through primvars:skel:geomBindTransform (the bind pose of the skinned mesh)"
@@ -763,7 +768,7 @@ fn skinned_rest(input: &Input, path: &str, skinned: &Skinned, settings: &PrimSet
         }),
         schema::Layout::RestTime => {
             let time = settings.rest_time.or_else(|| skinned.times.as_ref().and_then(|t| t.first().copied()));
-            Some(Rest::Fixed {
+            Some(RestLayout::Fixed {
                 points: skinned.pose(input, time)?,
                 source: format!("{path} skinned by {} at {}", skinned.animation, crate::error::Time(time)),
             })
@@ -814,11 +819,11 @@ fn prepare(file: &str, path: &str, mesh: &MeshInput) -> Result<Prepared> {
         .map_err(|e| Error::core(file, path, " (topology)", e))?;
     mesh.core.validate(point_count).map_err(|e| Error::core(file, path, "", e))?;
     let rest = match &mesh.rest {
-        Rest::Fixed { points, source } => Some(
+        RestLayout::Fixed { points, source } => Some(
             patchrelax::Rest::new(&stencils, points, &mesh.rest_settings)
                 .map_err(|e| Error::core(file, path, format!(" (rest {source})"), e))?,
         ),
-        Rest::Current => None,
+        RestLayout::Current => None,
     };
     Ok(Prepared { stencils, rest })
 }

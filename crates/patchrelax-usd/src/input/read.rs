@@ -6,13 +6,13 @@
 //! authored at 1 in an asset referenced with offset 10 and scale 2 is read, and later written, at 12. Samples are
 //! read through an [`usd::AttributeQuery`] (one value-source resolution per attribute, not one per time).
 //!
-//! Crate layers of at least [`HOLLOW_ABOVE`] bytes are read **hollow** (see [`crate::samples`]): openusd never
+//! Crate layers of at least [`HOLLOW_ABOVE`] bytes are read **hollow** (see [`crate::input::samples`]): openusd never
 //! holds their `points` samples, and each sample is read from the file when asked for, so the memory of a job
 //! does not grow with the length of the shot.
 
 use crate::error::{Error, Result, chain};
-use crate::guard::GuardedResolver;
-use crate::samples::{Hollowed, Router};
+use crate::input::resolver::GuardedResolver;
+use crate::input::samples::{Hollowed, Router};
 use openusd::sdf::{self, Value};
 use openusd::usd;
 use std::path::{Path, PathBuf};
@@ -52,7 +52,7 @@ pub fn open_with(path: &Path, hollow_above: Option<u64>) -> Result<Input> {
         _ => fail(format!("cannot read: {e}")),
     })?;
     if !meta.is_file() {
-        return Err(fail(crate::guard::not_regular(&meta).into()));
+        return Err(fail(crate::input::resolver::not_regular(&meta).into()));
     }
     // Read one byte: some files open but cannot be read (permissions, a write-only /proc file).
     std::io::Read::read(&mut std::fs::File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?, &mut [0u8; 1])
@@ -79,7 +79,7 @@ pub fn open_with(path: &Path, hollow_above: Option<u64>) -> Result<Input> {
 /// Open the stage with `resolver`; a panic is a one-line error.
 fn open_stage(file: &str, name: &str, resolver: GuardedResolver) -> Result<usd::Stage> {
     let fail = |reason: String| Error::Open { file: file.to_owned(), reason };
-    crate::guard::contain(file, || {
+    crate::panics::contain(file, || {
         usd::Stage::builder()
             .resolver(resolver)
             .open(name)
@@ -387,8 +387,8 @@ impl Input {
         let (Some(v), Some(time)) = (&value, time) else { return Ok(value) };
         // Only the samples of the attributes named in `samples::HOLLOWED` are left out of a hollow read.
         if self.hollowed.is_empty()
-            || !crate::samples::is_hollowed(attr.path().as_str())
-            || !crate::samples::is_empty_vec3(v)
+            || !crate::usdc::guard::is_hollowed(attr.path().as_str())
+            || !crate::input::samples::is_empty_vec3(v)
         {
             return Ok(value);
         }
@@ -397,7 +397,7 @@ impl Input {
             attr.path().as_str().rsplit('.').next().unwrap_or_default().to_owned(),
         );
         let routed =
-            crate::guard::caught(|| self.router.borrow_mut().value_at(&self.stage, &self.hollowed, attr, time));
+            crate::panics::caught(|| self.router.borrow_mut().value_at(&self.stage, &self.hollowed, attr, time));
         match routed {
             Ok(Ok(Some(v))) => Ok(Some(v)),
             Ok(Ok(None)) => {
@@ -436,7 +436,7 @@ impl Input {
     }
 
     /// The root layer's `customLayerData` (a dictionary), if it has one.
-    /// From a text root layer, its strings are as Pixar's USD reads them (see [`crate::text_strings`]).
+    /// From a text root layer, its strings are as Pixar's USD reads them (see [`crate::usda::strings`]).
     pub fn custom_layer_data(&self) -> Result<Option<Value>> {
         let value = self.stage.stage_metadata("customLayerData").map_err(|e| Error::Open {
             file: self.file.clone(),
@@ -444,7 +444,7 @@ impl Input {
         })?;
         Ok(match (value, text_header(&self.path)) {
             (Some(v), Some(header)) => {
-                Some(crate::text_strings::from_text(v, &crate::text_strings::declared_string_arrays(&header)))
+                Some(crate::usda::strings::from_text(v, &crate::usda::strings::declared_string_arrays(&header)))
             }
             (v, _) => v,
         })

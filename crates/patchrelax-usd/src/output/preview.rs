@@ -4,10 +4,10 @@
 //!
 //! The sublayers get no offsets: the output layer's samples are already at stage times.
 
-use crate::atomic::{Staged, absolute, folder};
 use crate::error::{Error, Result};
-use crate::read::LayerMetadata;
-use crate::write::{new_layer, stage_layer};
+use crate::input::read::LayerMetadata;
+use crate::output::atomic::{Staged, absolute, folder};
+use crate::output::write::{new_layer, stage_layer};
 use openusd::sdf::{AbstractData, FieldKey, Path as SdfPath, Value};
 use std::path::{Component, Path, PathBuf};
 

@@ -1,4 +1,4 @@
-//! Local transforms from `xformOpOrder` (openusd 0.6.0 computes none), for what [`crate::skel`] needs: the
+//! Local transforms from `xformOpOrder` (openusd 0.6.0 computes none), for what [`crate::input::skel`] needs: the
 //! transform from a skeleton's space into a skinned mesh's space, both below their common ancestor.
 //!
 //! Ops as `UsdGeomXformOp` defines them: `translate`, `scale`, `rotateX|Y|Z`, the six `rotateXYZ`… orders (angles
@@ -8,7 +8,7 @@
 //! default, or a single time sample); `!resetXformStack!` and animated ops are refused by the caller's message.
 
 use crate::error::{Error, Result};
-use crate::read::Input;
+use crate::input::read::Input;
 use openusd::sdf::{self, Value};
 
 /// A row-major 4×4 matrix (row vectors: `p' = p · M`).
@@ -74,7 +74,8 @@ pub fn local(input: &Input, path: &sdf::Path) -> Result<Option<M4>> {
     let prim = input.stage.prim(path.clone());
     let p = path.as_str();
     let bad = |attr: &str, reason: String| Error::attribute(&input.file, p, attr, reason);
-    let order = crate::read::static_value(&prim.attribute("xformOpOrder")).map_err(|e| bad("xformOpOrder", e))?;
+    let order =
+        crate::input::read::static_value(&prim.attribute("xformOpOrder")).map_err(|e| bad("xformOpOrder", e))?;
     let ops: Vec<String> = match order {
         Some(Value::TokenVec(v)) => v.into_iter().map(|t| t.as_str().to_owned()).collect(),
         _ => return Ok(None),
@@ -100,13 +101,13 @@ pub fn local(input: &Input, path: &sdf::Path) -> Result<Option<M4>> {
                     .into(),
             ));
         }
-        let value = crate::read::static_value(&attr)
+        let value = crate::input::read::static_value(&attr)
             .map_err(|e| bad(name, e))?
             .ok_or_else(|| bad(name, "is listed in xformOpOrder but has no value".into()))?;
         let kind = name.strip_prefix("xformOp:").unwrap_or(name);
         let kind = kind.split(':').next().unwrap_or(kind);
         let mut op_m = op_matrix(kind, &value).ok_or_else(|| {
-            bad(name, format!("unsupported op or value type {} for {kind}", crate::read::type_of(&value)))
+            bad(name, format!("unsupported op or value type {} for {kind}", crate::input::read::type_of(&value)))
         })?;
         if invert {
             op_m = inverse(&op_m).ok_or_else(|| bad(name, "!invert! of a singular op".into()))?;
