@@ -371,3 +371,123 @@ pub fn subset_vertices(
         other => Err(bad(format!("elementType \"{other}\" cannot be pinned (use a face or point subset)"))),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::test_stage::{TestDir, quad_layer};
+
+    /// `/Root/m` (a unit quad with two `points` samples, z = 1 at time 1 and z = 2 at time 2, an indexed rest
+    /// primvar and a mask) beside `/Root/rest` (the same quad at z = 5) and `/Root/tri` (a triangle).
+    const MESH: &str = "
+        point3f[] points.timeSamples = {
+            1: [(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)],
+            2: [(0, 0, 2), (1, 0, 2), (1, 1, 2), (0, 1, 2)],
+        }
+        point3f[] primvars:rest = [(0, 0, 7), (1, 1, 7)] (interpolation = \"vertex\")
+        int[] primvars:rest:indices = [0, 0, 1, 1]
+        float[] primvars:mask = [0, 0.5, 1, 1] (interpolation = \"vertex\")
+        float[] primvars:wide = [0, 2, 1, 1] (interpolation = \"vertex\")
+        float[] primvars:side = [1] (interpolation = \"constant\")
+    }
+    def Mesh \"rest\"
+    {
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        point3f[] points = [(0, 0, 5), (1, 0, 5), (1, 1, 5), (0, 1, 5)]
+    }
+    def Mesh \"tri\"
+    {
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]";
+
+    fn stage(tag: &str) -> (TestDir, Input) {
+        let dir = TestDir::new(tag);
+        let path = dir.usda("in.usda", &quad_layer("", MESH));
+        let input = dir.open(&path);
+        (dir, input)
+    }
+
+    fn resolve_with(input: &Input, settings: PrimSettings) -> Result<RestLayout> {
+        let prim = input.mesh("/Root/m").unwrap();
+        let topo = input.topology(&prim).unwrap();
+        resolve(input, &prim, &topo, 4, &settings)
+    }
+
+    fn fixed(rest: RestLayout) -> (Vec<f32>, String) {
+        match rest {
+            RestLayout::Fixed { points, source } => (points.iter().map(|p| p[2]).collect(), source),
+            RestLayout::Current => panic!("expected a fixed rest"),
+        }
+    }
+
+    #[test]
+    fn each_layout_reads_its_own_source() {
+        let (_dir, input) = stage("layout-sources");
+        let rest_prim =
+            PrimSettings { layout: Layout::RestPrim, rest_prim: Some("/Root/rest".into()), ..Default::default() };
+        assert_eq!(
+            fixed(resolve_with(&input, rest_prim).unwrap()),
+            (vec![5.0; 4], "/Root/rest.points at the default time".into())
+        );
+
+        let at_two = PrimSettings { layout: Layout::RestTime, rest_time: Some(2.0), ..Default::default() };
+        assert_eq!(fixed(resolve_with(&input, at_two).unwrap()).0, [2.0; 4]);
+        let earliest = PrimSettings { layout: Layout::RestTime, rest_time: None, ..Default::default() };
+        assert_eq!(fixed(resolve_with(&input, earliest).unwrap()), (vec![1.0; 4], "/Root/m.points at time 1".into()));
+
+        // The indexed primvar is expanded: indices [0, 0, 1, 1] of two values.
+        let attr = PrimSettings { layout: Layout::RestAttr, rest_attr: "primvars:rest".into(), ..Default::default() };
+        let RestLayout::Fixed { points, .. } = resolve_with(&input, attr).unwrap() else { panic!() };
+        assert_eq!(points, [[0.0, 0.0, 7.0], [0.0, 0.0, 7.0], [1.0, 1.0, 7.0], [1.0, 1.0, 7.0]]);
+
+        let current = PrimSettings { layout: Layout::Current, ..Default::default() };
+        assert!(matches!(resolve_with(&input, current).unwrap(), RestLayout::Current));
+    }
+
+    #[test]
+    fn a_rest_that_cannot_serve_is_refused_naming_why() {
+        let (_dir, input) = stage("layout-refused");
+        let err = |s: PrimSettings| resolve_with(&input, s).unwrap_err().to_string();
+        let none = err(PrimSettings { layout: Layout::RestPrim, rest_prim: None, ..Default::default() });
+        assert!(none.contains("/Root/m") && none.contains("no rest prim"), "{none}");
+        let tri =
+            err(PrimSettings { layout: Layout::RestPrim, rest_prim: Some("/Root/tri".into()), ..Default::default() });
+        assert!(tri.contains("rest prim /Root/tri has a different topology (1 faces, 3 face-vertex indices"), "{tri}");
+        let group =
+            err(PrimSettings { layout: Layout::RestPrim, rest_prim: Some("/Root".into()), ..Default::default() });
+        assert!(group.contains("rest prim /Root is a Xform without points"), "{group}");
+        let missing =
+            err(PrimSettings { layout: Layout::RestAttr, rest_attr: "primvars:pref".into(), ..Default::default() });
+        assert!(missing.contains("no attribute primvars:pref"), "{missing}");
+        let constant =
+            err(PrimSettings { layout: Layout::RestAttr, rest_attr: "primvars:side".into(), ..Default::default() });
+        assert!(constant.contains("primvars:side") && constant.contains("constant interpolation"), "{constant}");
+        let prim = input.mesh("/Root/m").unwrap();
+        let topo = input.topology(&prim).unwrap();
+        let rest_prim =
+            PrimSettings { layout: Layout::RestPrim, rest_prim: Some("/Root/rest".into()), ..Default::default() };
+        let count = resolve(&input, &prim, &topo, 5, &rest_prim).unwrap_err().to_string();
+        assert!(
+            count.contains("rest (/Root/rest.points at the default time) has 4 points but the mesh has 5"),
+            "{count}"
+        );
+    }
+
+    #[test]
+    fn the_mask_is_found_by_its_short_name_and_checked_to_lie_in_zero_one() {
+        let (_dir, input) = stage("layout-mask");
+        let prim = input.mesh("/Root/m").unwrap();
+        let name = mask_attribute(&input, &prim, "mask").unwrap();
+        assert_eq!(name, "primvars:mask");
+        assert!(!mask_is_animated(&input, &prim, &name).unwrap());
+        assert_eq!(read_mask(&input, &prim, &name, 4, None).unwrap(), [0.0, 0.5, 1.0, 1.0]);
+        let short = read_mask(&input, &prim, &name, 3, None).unwrap_err().to_string();
+        assert!(short.contains("has 4 values but the mesh has 3 points"), "{short}");
+        let wide = read_mask(&input, &prim, "primvars:wide", 4, None).unwrap_err().to_string();
+        assert!(wide.contains("value 2 at vertex 1 is outside [0, 1]"), "{wide}");
+        let absent = mask_attribute(&input, &prim, "weights").unwrap_err().to_string();
+        assert!(absent.contains("mask primvar weights does not exist"), "{absent}");
+    }
+}

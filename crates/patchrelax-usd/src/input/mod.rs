@@ -15,3 +15,6 @@ pub mod resolver;
 pub mod samples;
 pub mod skel;
 pub mod xform;
+
+#[cfg(test)]
+pub(crate) mod test_stage;

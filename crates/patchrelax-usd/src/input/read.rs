@@ -626,3 +626,90 @@ fn arc_chain_limit(error: &openusd::pcp::Error) -> Option<String> {
         chain.composing
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::test_stage::{TestDir, quad_layer};
+
+    #[test]
+    fn samples_are_read_at_stage_times_through_a_sublayer_offset() {
+        let dir = TestDir::new("read-offset");
+        let samples = "point3f[] points.timeSamples = {\n 1: [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)],\n \
+                       2: [(0, 0, 2), (1, 0, 2), (1, 1, 2), (0, 1, 2)],\n }";
+        dir.usda("anim.usda", &quad_layer("", samples));
+        let root = dir.usda("root.usda", "(\n subLayers = [@./anim.usda@ (offset = 10)]\n)");
+        let input = dir.open(&root);
+        let prim = input.mesh("/Root/m").unwrap();
+        assert_eq!(input.sample_times(&prim, "points").unwrap(), [11.0, 12.0], "layer time 1 and 2, offset 10");
+        let poses = input.read_vec3(&prim, "points", Some(&[11.0, 12.0])).unwrap();
+        assert_eq!(poses[0][2], [1.0, 1.0, 0.0]);
+        assert_eq!(poses[1][2], [1.0, 1.0, 2.0]);
+        let topo = input.topology(&prim).unwrap();
+        assert_eq!((topo.counts, topo.indices, topo.left_handed), (vec![4], vec![0, 1, 2, 3], false));
+        let names: Vec<String> =
+            input.layer_files().iter().filter_map(|f| Some(f.file_name()?.to_str()?.to_owned())).collect();
+        assert!(names.contains(&"root.usda".into()) && names.contains(&"anim.usda".into()), "{names:?}");
+    }
+
+    #[test]
+    fn a_points_default_reads_as_one_pose() {
+        let dir = TestDir::new("read-default");
+        let input = dir.open(&dir.usda("in.usda", &quad_layer("", "uniform token orientation = \"leftHanded\"")));
+        let prim = input.mesh("/Root/m").unwrap();
+        assert!(input.sample_times(&prim, "points").unwrap().is_empty());
+        let poses = input.read_vec3(&prim, "points", None).unwrap();
+        assert_eq!(poses, [vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]]);
+        assert!(input.topology(&prim).unwrap().left_handed);
+    }
+
+    #[test]
+    fn meshes_are_listed_with_whether_they_apply_the_schema() {
+        let dir = TestDir::new("read-meshes");
+        let text = "def Mesh \"a\" (prepend apiSchemas = [\"PatchRelaxAPI\"])\n{\n}\ndef Xform \"g\"\n{\n    def Mesh \
+                    \"b\"\n    {\n    }\n}";
+        let input = dir.open(&dir.usda("in.usda", text));
+        let found: Vec<(String, bool)> = input.meshes().unwrap().into_iter().map(|m| (m.path, m.has_api)).collect();
+        assert_eq!(found, [("/a".to_owned(), true), ("/g/b".to_owned(), false)]);
+    }
+
+    #[test]
+    fn a_prim_that_is_not_a_mesh_is_refused_naming_it_and_its_type() {
+        let dir = TestDir::new("read-not-mesh");
+        let input = dir.open(&dir.usda("in.usda", &quad_layer("", "")));
+        let msg = input.mesh("/Root").err().unwrap().to_string();
+        assert!(msg.contains("in.usda") && msg.contains("/Root") && msg.contains("of type Xform, not a Mesh"), "{msg}");
+        let msg = input.mesh("/Root/nothing").err().unwrap().to_string();
+        assert!(msg.contains("/Root/nothing"), "{msg}");
+    }
+
+    #[test]
+    fn a_points_attribute_of_another_type_is_refused_naming_the_type() {
+        let dir = TestDir::new("read-type");
+        let text = "def Mesh \"m\"\n{\n    int[] faceVertexCounts = [3]\n    int[] faceVertexIndices = [0, 1, 2]\n    \
+                    float[] points = [1, 2, 3]\n}";
+        let input = dir.open(&dir.usda("in.usda", text));
+        let prim = input.mesh("/m").unwrap();
+        let msg = input.read_vec3(&prim, "points", None).unwrap_err().to_string();
+        assert!(msg.contains("/m.points") && msg.contains("expected an array of 3-vectors"), "{msg}");
+    }
+
+    #[test]
+    fn layer_metadata_holds_what_the_root_layer_authors() {
+        let dir = TestDir::new("read-metadata");
+        let meta = " startTimeCode = 1001\n endTimeCode = 1010\n upAxis = \"Z\"\n metersPerUnit = 0.01";
+        let input = dir.open(&dir.usda("in.usda", &quad_layer(meta, "")));
+        let m = input.layer_metadata().unwrap();
+        assert_eq!((m.start_time_code, m.end_time_code), (Some(1001.0), Some(1010.0)));
+        assert_eq!((m.up_axis.as_deref(), m.meters_per_unit), (Some("Z"), Some(0.01)));
+        assert_eq!((m.frames_per_second, m.default_prim), (None, None), "not authored: not copied");
+    }
+
+    #[test]
+    fn value_conversions_keep_integers_that_fit_and_name_other_types() {
+        assert_eq!(int_array(&Value::Int64Vec(vec![0, 7])), Some(vec![0, 7]));
+        assert_eq!(int_array(&Value::Int64Vec(vec![1 << 40])), None, "does not fit an int");
+        assert_eq!(scalar_array(&Value::FloatVec(vec![0.5])), Some(vec![0.5]));
+        assert!(vec3_array(Value::FloatVec(vec![0.5])).is_err());
+    }
+}

@@ -204,3 +204,86 @@ pub fn is_empty_vec3(value: &Value) -> bool {
         _ => false,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::authoring::Scene;
+    use crate::input::read::Input;
+    use crate::input::test_stage::TestDir;
+
+    /// A crate file with a triangle `/M` whose `points` are sampled at layer times 1 (z = 0) and 3 (z = 4).
+    fn crate_file(dir: &TestDir) -> PathBuf {
+        let tri = |z: f32| vec![[0.0, 0.0, z], [1.0, 0.0, z], [1.0, 1.0, z]];
+        let mut scene = Scene::new();
+        scene.mesh("/M", &[3], &[0, 1, 2], None, &[(1.0, tri(0.0)), (3.0, tri(4.0))]).unwrap();
+        let path = dir.path("m.usdc");
+        scene.write(&path).unwrap();
+        path
+    }
+
+    fn z(value: Option<Value>) -> Vec<f32> {
+        match value {
+            Some(Value::Vec3fVec(v)) => v.iter().map(|p| p.z).collect(),
+            other => panic!("expected a point3f[], found {other:?}"),
+        }
+    }
+
+    #[test]
+    fn samples_are_evaluated_as_openusd_does_held_or_linear_clamped_outside() {
+        let dir = TestDir::new("samples-evaluate");
+        let mut file = UsdcSamples::open(&crate_file(&dir)).unwrap();
+        let table = file.table("/M.points").unwrap();
+        assert_eq!(table.times, [1.0, 3.0]);
+        let linear = usd::InterpolationType::Linear;
+        let held = usd::InterpolationType::Held;
+        let at = |file: &mut UsdcSamples<'_>, t, mode| z(evaluate(file, &table, t, mode).unwrap());
+        assert_eq!(at(&mut file, 1.0, linear), [0.0; 3], "on a sample");
+        assert_eq!(at(&mut file, 2.0, linear), [2.0; 3], "halfway, linear");
+        assert_eq!(at(&mut file, 2.5, held), [0.0; 3], "held: the sample before");
+        assert_eq!(at(&mut file, -10.0, linear), [0.0; 3], "before the first: the first");
+        assert_eq!(at(&mut file, 99.0, linear), [4.0; 3], "after the last: the last");
+    }
+
+    #[test]
+    fn only_interpolable_arrays_of_one_length_are_interpolated() {
+        let a = Value::Vec3dVec(vec![openusd::gf::Vec3d::from([0.0, 0.0, 0.0])]);
+        let b = Value::Vec3dVec(vec![openusd::gf::Vec3d::from([2.0, 4.0, 8.0])]);
+        let Some(Value::Vec3dVec(mid)) = lerp(&a, &b, 0.25) else { panic!("3-vector arrays interpolate") };
+        assert_eq!((mid[0].x, mid[0].y, mid[0].z), (0.5, 1.0, 2.0));
+        assert!(lerp(&a, &Value::Vec3dVec(Vec::new()), 0.5).is_none(), "other lengths are held");
+        assert!(lerp(&Value::FloatVec(vec![0.0]), &Value::FloatVec(vec![1.0]), 0.5).is_none());
+        assert!(is_empty_vec3(&Value::Vec3fVec(Vec::new())) && !is_empty_vec3(&a));
+        assert!(clean(Value::ValueBlock).is_none() && clean(a).is_some());
+    }
+
+    #[test]
+    fn a_hollowed_layer_is_found_by_any_spelling_of_its_path_and_only_for_its_specs() {
+        let dir = TestDir::new("samples-hollowed");
+        let file = crate_file(&dir);
+        let hollowed = Hollowed::default();
+        assert!(hollowed.is_empty());
+        hollowed.record(&file, vec!["/M.points".into()]);
+        assert!(!hollowed.is_empty());
+        let dotted = dir.path(".").join("m.usdc");
+        let canonical = file.canonicalize().unwrap();
+        assert_eq!(hollowed.file_of(dotted.to_str().unwrap(), "/M.points"), Some(canonical));
+        assert_eq!(hollowed.file_of(file.to_str().unwrap(), "/M.normals"), None, "a spec not left out");
+        assert_eq!(hollowed.file_of(dir.path("other.usdc").to_str().unwrap(), "/M.points"), None);
+    }
+
+    #[test]
+    fn a_stage_reading_the_layer_hollow_reads_the_same_points_as_a_full_read() {
+        let dir = TestDir::new("samples-route");
+        let file = crate_file(&dir);
+        let root = dir.usda("root.usda", "(\n subLayers = [@./m.usdc@ (offset = 100; scale = 2)]\n)");
+        let full = crate::input::read::open_with(&root, None).unwrap();
+        let hollow = crate::input::read::open_with(&root, Some(0)).unwrap();
+        assert!(hollow.reads_hollow() && !full.reads_hollow());
+        let times = [102.0, 103.0, 104.0, 106.0, 200.0];
+        let read = |input: &Input| input.read_vec3(&input.mesh("/M").unwrap(), "points", Some(&times)).unwrap();
+        assert_eq!(read(&hollow), read(&full));
+        assert_eq!(read(&hollow)[1][0][2], 1.0, "stage time 103 is layer time 1.5, a quarter of the way to 4");
+        drop(file);
+    }
+}
