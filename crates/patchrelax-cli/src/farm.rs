@@ -141,7 +141,7 @@ fn plan(args: PlanArgs) -> CliResult {
         if let Some(p) = &mut job.preview {
             *p = absolute(p);
         }
-        let plan = patchrelax_usd::job::plan_chunks(&job).map_err(|e| e.to_string())?;
+        let plan = patchrelax_usd::job::plan_chunks(&job).map_err(crate::advice::message)?;
         Ok((job, plan))
     })();
     let (job, mut plan) = match planned {
@@ -246,7 +246,7 @@ fn plan(args: PlanArgs) -> CliResult {
     let staged_plan = clips::stage_plan(&plan, &tmp.join("plan.json")).map_err(|e| e.to_string())?;
     staged_plan.commit().map_err(|e| e.to_string())?;
     patchrelax_usd::output::atomic::commit_together(vec![(staged_clips, r.force), (staged_jobs, r.force)], vec![])
-        .map_err(|e| e.to_string())?;
+        .map_err(crate::advice::message)?;
     // A top layer from the replaced plan names its clips, which are gone: assemble writes the new one.
     if job.output.is_file() {
         std::fs::remove_file(&job.output)
@@ -375,7 +375,7 @@ fn assemble(output: &Path) -> CliResult {
             output.display()
         ));
     }
-    clips::assemble_plan(&plan).map_err(|e| e.to_string())?;
+    clips::assemble_plan(&plan).map_err(crate::advice::message)?;
     println!("assembled {} clips -> {}", plan.chunks.len(), output.display());
     Ok(())
 }

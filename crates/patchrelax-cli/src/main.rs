@@ -6,6 +6,7 @@
 //! `farm` (a chunked shot as array jobs on Slurm or local workers, and their assembly).
 //! Errors print one line on stderr and exit with status 1; usage errors exit with status 2.
 
+mod advice;
 mod bench;
 mod compare;
 mod compare_shot;

@@ -470,7 +470,7 @@ pub fn run(args: RelaxArgs) -> CliResult {
         return Ok(());
     }
     for f in &report.failed {
-        eprintln!("patchrelax: not relaxed: {}", with_hint(f.error.clone()).replace('\n', " "));
+        eprintln!("patchrelax: not relaxed: {}", with_hint(f.error.clone(), f.advice).replace('\n', " "));
     }
     Err(format!(
         "{} of {} meshes not relaxed (listed above and in the report); the output holds the others",
@@ -548,7 +548,7 @@ fn run_job_every(job: &Job, every: usize) -> CliResult<Report> {
     let progress = Progress::stderr(every);
     let result = patchrelax_usd::run(job, &|p| progress.update(p));
     progress.finish();
-    result.map_err(|e| with_hint(e.to_string()))
+    result.map_err(|e| with_hint(e.to_string(), e.advice()))
 }
 
 /// Write the job as a recipe (`--live`), after running it once, with a progress line on a terminal.
@@ -556,14 +556,13 @@ fn run_live(job: &Job, every: usize) -> CliResult<Report> {
     let progress = Progress::stderr(every);
     let result = patchrelax_usd::recipe::write_live(job, &|p| progress.update(p));
     progress.finish();
-    result.map_err(|e| with_hint(e.to_string()))
+    result.map_err(|e| with_hint(e.to_string(), e.advice()))
 }
 
-/// The command-line spelling of a library error's advice.
-fn with_hint(message: String) -> String {
-    if message.contains("one rest prim (") && message.contains("is ambiguous") {
-        format!("{message} (on the command line: --prim MESH --rest-prim REST for each mesh, in order)")
-    } else if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
+/// The command-line spelling of a library error's advice ([`crate::advice`]).
+fn with_hint(message: String, advice: Option<patchrelax_usd::error::Advice>) -> String {
+    let message = crate::advice::spelled(message, advice);
+    if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
         format!("{message} (on the command line: --alpha 0, or --rest-prim, --rest-time or --rest-attr)")
     } else {
         message

@@ -40,8 +40,8 @@ pub enum Error {
         #[source]
         source: Box<patchrelax::Error>,
     },
-    /// No prim to relax: no `--prim` given and no Mesh applies `PatchRelaxAPI`.
-    #[error("{file}: no Mesh applies PatchRelaxAPI and no --prim was given; meshes found: {found}")]
+    /// No prim to relax: none named and no Mesh applies `PatchRelaxAPI` (advice: [`Advice::NameMeshes`]).
+    #[error("{file}: no Mesh applies PatchRelaxAPI and no prim was named; meshes found: {found}")]
     NothingToRelax { file: String, found: String },
     /// The output, preview or report file cannot be written where asked.
     #[error("{path}: {reason}")]
@@ -49,6 +49,33 @@ pub enum Error {
     /// Contradictory or invalid options.
     #[error("{0}")]
     Usage(String),
+    /// An error with advice for the front end to spell ([`Advice`]); shown as the error alone.
+    #[error("{error}")]
+    Advised { error: Box<Error>, advice: Advice },
+}
+
+/// What the user can change to get past an error, for a front end to spell in its own terms: the command line
+/// names its flags, the USD plugin (usdview) shows the message alone. Library messages name no flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Advice {
+    /// Replace the existing destination ([`crate::Job::force`]).
+    Replace,
+    /// Name the meshes to relax ([`crate::Job::prims`]).
+    NameMeshes,
+    /// Give the mesh a rest prim, or another rest: a rest time, a rest attribute, the current frame.
+    GiveRest,
+    /// Name the rest attribute.
+    NameRestAttr,
+    /// Give one rest prim per mesh, in order ([`crate::Job::rest_prims`]).
+    RestPerMesh,
+    /// A chunked output's chunks hold at least one sample ([`crate::Job::chunk_frames`]).
+    ChunkSize,
+    /// Write the output unchunked.
+    Unchunked,
+    /// A single value clip ([`crate::Job::clip`]) needs a frame range ([`crate::Job::frames`]).
+    ClipFrames,
+    /// A chunked output stands alone: no frame range, single clip or keep-going.
+    ChunkedAlone,
 }
 
 /// Result type of the USD processor.
@@ -70,6 +97,28 @@ impl Error {
         Error::Core { file: file.to_owned(), prim: prim.to_owned(), at: at.into(), source: Box::new(source) }
     }
 
+    /// This error with `advice` for the front end.
+    pub fn advised(self, advice: Advice) -> Self {
+        Error::Advised { error: Box::new(self), advice }
+    }
+
+    /// The advice the error carries, if any.
+    pub fn advice(&self) -> Option<Advice> {
+        match self {
+            Error::Advised { advice, .. } => Some(*advice),
+            Error::NothingToRelax { .. } => Some(Advice::NameMeshes),
+            _ => None,
+        }
+    }
+
+    /// The error without its advice.
+    pub fn unadvised(&self) -> &Error {
+        match self {
+            Error::Advised { error, .. } => error.unadvised(),
+            other => other,
+        }
+    }
+
     /// An output-side error.
     pub fn output(path: &std::path::Path, reason: impl Into<String>) -> Self {
         Error::Output { path: path.display().to_string(), reason: reason.into() }
@@ -79,4 +128,21 @@ impl Error {
 /// One line from an openusd error (an `anyhow` chain, printed `a: b: c` by the alternate format).
 pub(crate) fn chain(err: &impl fmt::Display) -> String {
     format!("{err:#}").replace('\n', " ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn advice_leaves_the_message_as_it_is_and_is_found_under_it() {
+        let plain = Error::prim("in.usda", "/m", "layout \"restPrim\" but no rest prim");
+        let advised = Error::prim("in.usda", "/m", "layout \"restPrim\" but no rest prim").advised(Advice::GiveRest);
+        assert_eq!(advised.to_string(), plain.to_string());
+        assert_eq!((advised.advice(), plain.advice()), (Some(Advice::GiveRest), None));
+        assert!(matches!(advised.unadvised(), Error::Prim { .. }), "keep-going still sees a prim error");
+        let nothing = Error::NothingToRelax { file: "in.usda".into(), found: "none".into() };
+        assert_eq!(nothing.advice(), Some(Advice::NameMeshes));
+        assert!(!nothing.to_string().contains("--"), "{nothing}");
+    }
 }

@@ -11,7 +11,7 @@
 //!
 //! Rest and pose must have the same point count; this module checks it so the message names the rest source.
 
-use crate::error::{Error, Result, Time};
+use crate::error::{Advice, Error, Result, Time};
 use crate::input::read::{Input, Topology, default_or_earliest, int_array, type_of, vec3_array};
 use crate::schema::{Layout, PrimSettings};
 use openusd::sdf::Value;
@@ -57,9 +57,10 @@ pub fn resolve(
                 Error::prim(
                     &input.file,
                     path,
-                    "layout \"restPrim\" but no rest prim: author rel patchRelax:restPrim, or pass --rest-prim PATH \
-                     (or another rest: --rest-time, --rest-attr, --rest-current)",
+                    "layout \"restPrim\" but no rest prim: author rel patchRelax:restPrim (or choose another layout: \
+                     restTime, restAttr, current)",
                 )
+                .advised(Advice::GiveRest)
             })?;
             let rest = input.prim(target).map_err(|e| match e {
                 Error::Prim { reason, .. } => Error::prim(&input.file, path, format!("rest prim {target}: {reason}")),
@@ -167,10 +168,9 @@ fn read_primvar_points(
         return Err(Error::prim(
             &input.file,
             path,
-            format!(
-                "layout \"restAttr\" but the mesh has no attribute {name} (set patchRelax:restAttr or --rest-attr)"
-            ),
-        ));
+            format!("layout \"restAttr\" but the mesh has no attribute {name} (set patchRelax:restAttr)"),
+        )
+        .advised(Advice::NameRestAttr));
     }
     check_vertex_interpolation(input, mesh, name)?;
     let (points, when) = read_points(input, mesh, name, time)?;
@@ -450,8 +450,11 @@ mod tests {
     fn a_rest_that_cannot_serve_is_refused_naming_why() {
         let (_dir, input) = stage("layout-refused");
         let err = |s: PrimSettings| resolve_with(&input, s).unwrap_err().to_string();
-        let none = err(PrimSettings { layout: Layout::RestPrim, rest_prim: None, ..Default::default() });
-        assert!(none.contains("/Root/m") && none.contains("no rest prim"), "{none}");
+        let no_rest = PrimSettings { layout: Layout::RestPrim, rest_prim: None, ..Default::default() };
+        let none = err(no_rest.clone());
+        assert!(none.contains("/Root/m") && none.contains("no rest prim") && !none.contains("--"), "{none}");
+        // The flags are the front end's: the error carries advice instead.
+        assert_eq!(resolve_with(&input, no_rest).unwrap_err().advice(), Some(Advice::GiveRest));
         let tri =
             err(PrimSettings { layout: Layout::RestPrim, rest_prim: Some("/Root/tri".into()), ..Default::default() });
         assert!(tri.contains("rest prim /Root/tri has a different topology (1 faces, 3 face-vertex indices"), "{tri}");

@@ -1,7 +1,7 @@
 //! The chunk plan of a chunked run ([`Job::chunk_frames`], value clips: see [`crate::output::clips`]): every
 //! target's sample times cut into chunks, the clip folder's checks, and the chunks' reports merged into the run's.
 
-use crate::error::{Error, Result};
+use crate::error::{Advice, Error, Result};
 use crate::input::read::{self, Input};
 use crate::output::atomic;
 use crate::output::clips;
@@ -49,10 +49,8 @@ pub fn check_clip_folder(folder: &Path, force: bool, layers: &[PathBuf]) -> Resu
             return Err(Error::output(folder, "exists and is not a folder; the clip folder of the output goes here"));
         }
         if !force {
-            return Err(Error::output(
-                folder,
-                "the clip folder exists (from another run); give --force to replace it, or choose another output",
-            ));
+            return Err(Error::output(folder, "the clip folder exists (from another run); choose another output")
+                .advised(Advice::Replace));
         }
         let dir = atomic::absolute(folder);
         if let Some(l) = layers.iter().find(|l| atomic::absolute(l).starts_with(&dir)) {

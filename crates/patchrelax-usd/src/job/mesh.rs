@@ -185,7 +185,7 @@ pub(super) fn select_frames(
         return Err(Error::prim(
             file,
             path,
-            format!("no points samples in --frames {a}:{b} (its {} samples lie in {first}..{last})", ts.len()),
+            format!("no points samples in frames {a}:{b} (its {} samples lie in {first}..{last})", ts.len()),
         ));
     }
     Ok(selected)

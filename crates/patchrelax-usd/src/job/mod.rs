@@ -37,7 +37,7 @@ pub use chunks::{check_clip_folder, plan_chunks};
 pub use metadata::shell_words;
 pub use normals::MOTION;
 
-use crate::error::{Error, Result};
+use crate::error::{Advice, Error, Result};
 use crate::input::read::{self, Input, LayerMetadata};
 use crate::output::atomic::{self, Staged};
 use crate::output::clips;
@@ -269,7 +269,11 @@ fn unchunked_layer(
 ) -> Result<(sdf::Data, Vec<PrimReport>, Vec<PrimFailure>)> {
     let windows = match (job.clip, job.frames) {
         (false, _) => None,
-        (true, None) => return Err(Error::Usage("a value clip (--clip) needs --frames START:END".into())),
+        (true, None) => {
+            return Err(
+                Error::Usage("a single value clip needs a frame range (START:END)".into()).advised(Advice::ClipFrames)
+            );
+        }
         (true, Some((a, b))) => {
             let mut windows = Vec::new();
             for path in targets {
@@ -278,7 +282,7 @@ fn unchunked_layer(
             }
             if windows.iter().all(Option::is_none) {
                 return Err(Error::Usage(format!(
-                    "{}: no points samples of {} in --frames {a}:{b}",
+                    "{}: no points samples of {} in frames {a}:{b}",
                     input.file,
                     targets.join(", ")
                 )));
@@ -361,9 +365,10 @@ fn relax_targets(
         let (out, rep) = match result {
             Ok(r) => r,
             Err(e)
-                if job.keep_going && matches!(e, Error::Prim { .. } | Error::Attribute { .. } | Error::Core { .. }) =>
+                if job.keep_going
+                    && matches!(e.unadvised(), Error::Prim { .. } | Error::Attribute { .. } | Error::Core { .. }) =>
             {
-                failed.push(PrimFailure { path: path.clone(), error: e.to_string() });
+                failed.push(PrimFailure { path: path.clone(), error: e.to_string(), advice: e.advice() });
                 continue;
             }
             Err(e) => return Err(e),
@@ -394,10 +399,11 @@ pub(super) fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
         clips::check_request(&job.output, n)?;
         if job.frames.is_some() || job.clip || job.keep_going {
             return Err(Error::Usage(
-                "--chunk-frames covers every sample in value clips: it cannot be combined with --frames, --clip \
-                 or --keep-going"
+                "a chunked output covers every sample in value clips: it cannot be combined with a frame range, a \
+                 single clip or keep-going"
                     .into(),
-            ));
+            )
+            .advised(Advice::ChunkedAlone));
         }
     }
     let mut dests = atomic::Destinations::new(&[&job.input]);
@@ -410,4 +416,29 @@ pub(super) fn check_destinations(job: &Job) -> Result<atomic::Destinations> {
         dests.add(p, "report", &["json"])?;
     }
     Ok(dests)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contradictory_options_are_refused_before_any_work_in_the_library_s_words() {
+        let chunked = Job {
+            input: "in.usda".into(),
+            output: "out.usda".into(),
+            chunk_frames: Some(4),
+            frames: Some((1.0, 2.0)),
+            ..Default::default()
+        };
+        let e = check_destinations(&chunked).unwrap_err();
+        assert_eq!(e.advice(), Some(Advice::ChunkedAlone));
+        let zero = Job { chunk_frames: Some(0), frames: None, ..chunked.clone() };
+        let z = check_destinations(&zero).unwrap_err();
+        assert_eq!(z.advice(), Some(Advice::ChunkSize));
+        for e in [e, z] {
+            let msg = e.to_string();
+            assert!(!msg.contains("--"), "a library message names no flag: {msg}");
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! Which meshes a job relaxes, each with which rest prim: the prims given (checked), or every Mesh applying
 //! `PatchRelaxAPI`; the rest prims paired with them in order.
 
-use crate::error::{Error, Result};
+use crate::error::{Advice, Error, Result};
 use crate::input::read::{self, Input};
 use crate::schema::RestOverride;
 
@@ -15,7 +15,8 @@ pub(super) fn rests_per_prim(job: &Job, targets: &[String]) -> Result<Vec<Option
                 "one rest prim ({rest}) for {} meshes ({}) is ambiguous: give one rest prim per mesh, in order",
                 targets.len(),
                 targets.join(", ")
-            )));
+            ))
+            .advised(Advice::RestPerMesh));
         }
         return Ok(vec![None; targets.len()]);
     }

@@ -2,7 +2,7 @@
 //! destination folder and renamed over the destination only when everything succeeded, so a failed run leaves no
 //! new or half-written file behind.
 
-use crate::error::{Error, Result};
+use crate::error::{Advice, Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -127,7 +127,7 @@ impl StagedFolder {
         let fail = |e: std::io::Error| Error::output(&self.dest, format!("cannot write: {e}"));
         let old = if self.dest.exists() {
             if !replace {
-                return Err(Error::output(&self.dest, "exists (from another run); give --force to replace it"));
+                return Err(Error::output(&self.dest, "exists (from another run)").advised(Advice::Replace));
             }
             let old = temp_path(&self.dest)?;
             std::fs::rename(&self.dest, &old).map_err(fail)?;

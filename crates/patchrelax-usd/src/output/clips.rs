@@ -19,7 +19,7 @@
 //! exists, opens and holds every expected time sample; a missing or bad chunk is named and nothing is written.
 //! [`ClipPlan`] is the plan a chunked run or a farm job follows (`plan.json` of `patchrelax farm plan`).
 
-use crate::error::{Error, Result};
+use crate::error::{Advice, Error, Result};
 use crate::input::read::{self, LayerMetadata};
 use crate::output::atomic::{self, Staged};
 use crate::output::write::{self, new_layer};
@@ -83,7 +83,8 @@ pub fn manifest_name(output: &Path) -> String {
 /// Check a chunk size and a top layer path for a chunked output.
 pub fn check_request(output: &Path, chunk_frames: usize) -> Result<()> {
     if chunk_frames == 0 {
-        return Err(Error::Usage("--chunk-frames must be at least 1 (stage time samples per chunk)".into()));
+        return Err(Error::Usage("a chunked output needs at least 1 stage time sample per chunk".into())
+            .advised(Advice::ChunkSize));
     }
     atomic::check_extension(output, "top layer of a chunked output", &["usda"])
 }
@@ -96,8 +97,9 @@ impl ClipPlan {
             return Err(Error::prim(
                 &input.display().to_string(),
                 &p.path,
-                "points has no time samples: a chunked output cuts samples into clips; run without --chunk-frames",
-            ));
+                "points has no time samples: a chunked output cuts samples into clips; write it unchunked",
+            )
+            .advised(Advice::Unchunked));
         }
         let mut all: Vec<f64> = prims.iter().flat_map(|p| p.times.iter().copied()).collect();
         all.sort_by(f64::total_cmp);

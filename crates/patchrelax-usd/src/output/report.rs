@@ -73,6 +73,9 @@ pub struct SkinnedReport {
 pub struct PrimFailure {
     pub path: String,
     pub error: String,
+    /// The error's advice, for the front end to spell (not in the JSON report).
+    #[serde(skip)]
+    pub advice: Option<crate::error::Advice>,
 }
 
 /// Core statistics of one frame.
