@@ -80,7 +80,7 @@ mod tests {
                 "lz4_flex-0.11.3/src/block.rs",
             ),
             ("/home/b/.cargo/git/checkouts/openusd-1a2b/3c4d5e6/src/usda/parser.rs", "src/usda/parser.rs"),
-            ("/work/ci/checkout/crates/patchrelax-usd/src/read.rs", "patchrelax-usd/src/read.rs"),
+            ("/home/ci/checkout/crates/patchrelax-usd/src/input/read.rs", "patchrelax-usd/src/input/read.rs"),
             ("crates/patchrelax-usd/src/read.rs", "crates/patchrelax-usd/src/read.rs"),
         ];
         for (file, shown) in cases {

@@ -42,9 +42,7 @@ impl Drop for TestDir {
 /// A one-quad mesh `/Root/m` (points 0..4 of a unit square) with `extra` lines inside its braces, and the
 /// `#usda` layer's `metadata` lines.
 pub(crate) fn quad_layer(metadata: &str, extra: &str) -> String {
-    format!(
-        "(\n{metadata}\n)\ndef Xform \"Root\"\n{{\n    def Mesh \"m\"\n    {{\n        int[] faceVertexCounts = [4]\n        \
-         int[] faceVertexIndices = [0, 1, 2, 3]\n        point3f[] points = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]\n\
-         {extra}\n    }}\n}}"
-    )
+    let mesh = "int[] faceVertexCounts = [4]\n int[] faceVertexIndices = [0, 1, 2, 3]\n \
+                point3f[] points = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]";
+    format!("(\n{metadata}\n)\ndef Xform \"Root\"\n{{\n def Mesh \"m\"\n {{\n {mesh}\n{extra}\n }}\n}}")
 }

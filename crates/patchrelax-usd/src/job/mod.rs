@@ -1,17 +1,17 @@
 //! The relax job: stage in, new layer out.
 //!
 //! For each selected mesh: settings (schema + overrides) → topology → [`patchrelax::Stencils`] (once) → posed
-//! points at every stage time sample → rest ([`crate::input::layout`]) → [`patchrelax::Rest`] (once, or per frame in
-//! `current` layout) → [`patchrelax::relax`] per frame, frames in parallel with rayon → extent and normals →
-//! [`crate::output::write`]. Every destination is checked before any work and written through a temporary file, so a
-//! failure leaves no output behind.
+//! points at every stage time sample → rest ([`crate::input::layout`]) → [`patchrelax::Rest`] (once, or per frame
+//! in `current` layout) → [`patchrelax::relax`](fn@patchrelax::relax) per frame, frames in parallel with rayon →
+//! extent and normals → [`crate::output::write`]. Every destination is checked before any work and written through
+//! a temporary file, so a failure leaves no output behind.
 //!
-//! With `--frames START:END` only samples in that closed range are relaxed; the other samples are copied
-//! unchanged into the output layer, because a stronger layer with samples hides every weaker sample. A mesh
+//! With a frame range ([`Job::frames`]) only samples in that closed range are relaxed; the other samples are
+//! copied unchanged into the output layer, because a stronger layer with samples hides every weaker sample. A mesh
 //! whose `points` have no samples (only a default) is relaxed whatever the range.
 //!
-//! Chunked runs ([`Job::chunk_frames`], see [`crate::output::clips`]) cut the samples into chunks and run the same steps
-//! per chunk on that chunk's samples only (read, relax, derive, write its value clip, drop), then write the top
+//! Chunked runs ([`Job::chunk_frames`], see [`crate::output::clips`]) cut the samples into chunks and run the same
+//! steps per chunk on that chunk's samples only (read, relax, derive, write its value clip, drop), then write the top
 //! layer; [`Job::clip`] writes a single chunk's clip (a farm task).
 //!
 //! | file | step |

@@ -2,7 +2,7 @@
 //!
 //! | file | concept |
 //! |---|---|
-//! | [`write`] | the output layer of `over`s (`.usdc` through [`crate::usdc::repair`], or `.usda`) |
+//! | [`write`](mod@write) | the output layer of `over`s (`.usdc` through [`crate::usdc::repair`], or `.usda`) |
 //! | [`derived`] | `extent` and normals recomputed from the relaxed points |
 //! | [`clips`] | chunked output as value clips: the chunk plan, the clip layers' times, the top layer (assemble) |
 //! | [`preview`] | the preview root layer sublayering output over input |

@@ -2,7 +2,8 @@
 //!
 //! - `points` time samples at the same stage times as the input (or a default when the input had none),
 //! - `extent` recomputed per sample,
-//! - authored normals recomputed per sample (see [`crate::output::derived`]), authored `velocities`/`accelerations` blocked,
+//! - authored normals recomputed per sample (see [`crate::output::derived`]), authored `velocities` and
+//!   `accelerations` blocked,
 //!
 //! the input's layer metadata (`timeCodesPerSecond`, `framesPerSecond`, `startTimeCode`, `endTimeCode`, `upAxis`,
 //! `metersPerUnit`, `defaultPrim`) and a `customLayerData["patchRelax"]` dictionary with the tool version and the
@@ -35,8 +36,8 @@ pub struct PrimOutput {
     pub extents: Vec<[[f32; 3]; 2]>,
     /// Recomputed (or blocked) normals attributes.
     pub normals: Vec<NormalsOutput>,
-    /// The input is skinned by UsdSkel ([`crate::input::skel`]): author `rel skel:skeleton = None` so that consumers show
-    /// these points instead of skinning them again.
+    /// The input is skinned by UsdSkel ([`crate::input::skel`]): author `rel skel:skeleton = None` so that consumers
+    /// show these points instead of skinning them again.
     pub unbind_skeleton: bool,
 }
 

@@ -2,10 +2,10 @@
 //!
 //! openusd 0.6.0 parses text layers by recursive descent and composes prims recursively, one stack frame (or
 //! more) per level: 10,000 nested prims or dictionaries overflow the main thread's stack, which aborts the process
-//! ("fatal runtime error: stack overflow") with nothing to catch, and 1,000 nested prims already take 10 s to
-//! compose (0.3 s at 300). So every text layer the stage opens is scanned first, and one whose brackets
-//! (`{`, `(`, `[`, outside strings, asset paths and comments) nest deeper than [`MAX_TEXT_DEPTH`] is refused with
-//! the line where it does. Real scenes nest a few dozen levels.
+//! ("fatal runtime error: stack overflow") with nothing to catch, and composing deep nesting is slow long before
+//! that (measured in `docs/guarantees.md`). So every text layer the stage opens is scanned first, and one whose
+//! brackets (`{`, `(`, `[`, outside strings, asset paths and comments) nest deeper than [`MAX_TEXT_DEPTH`] is
+//! refused with the line where it does. Real scenes nest a few dozen levels.
 
 /// Deepest bracket nesting accepted in a text layer (prims, metadata, dictionaries and arrays together).
 pub const MAX_TEXT_DEPTH: usize = 256;

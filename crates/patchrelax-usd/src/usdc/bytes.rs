@@ -1,6 +1,6 @@
 //! Positioned reads of a crate (`.usdc`) file's little-endian integers and recursive offsets, over a buffer or an
-//! open file (read at positions, never whole): what the guard's structural check ([`crate::usdc::guard`]), the per-sample
-//! reader ([`crate::input::samples`]) and the writer's repair ([`crate::usdc::repair`]) walk.
+//! open file (read at positions, never whole): what the guard's structural check ([`super::guard`]), the
+//! single-value reader ([`super::samples`]) and the writer's repair ([`super::repair`]) walk.
 
 use std::borrow::Cow;
 use std::os::unix::fs::FileExt;

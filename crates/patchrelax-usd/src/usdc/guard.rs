@@ -33,7 +33,7 @@ pub const MAX_DEPTH: usize = 32;
 
 /// Prims may nest at most [`crate::usda::nesting::MAX_TEXT_DEPTH`] levels deep, as in text layers: openusd 0.6.0's
 /// stage traversal checks each prim's ancestors for every ancestor, a cost that grows with the cube of the depth
-/// (`info` on a 50 KB crate file of 2,000 nested prims took 84 s).
+/// (measured in `docs/guarantees.md`).
 fn prim_depth(paths: &[openusd::sdf::Path]) -> R<()> {
     let max = crate::usda::nesting::MAX_TEXT_DEPTH;
     let prim = |p: &openusd::sdf::Path| p.as_str().split('.').next().unwrap_or_default().matches('/').count();
