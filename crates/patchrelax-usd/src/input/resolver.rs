@@ -184,3 +184,33 @@ fn check_zip(bytes: &[u8]) -> Result<(), String> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::test_stage::TestDir;
+
+    #[test]
+    fn a_sublayer_that_is_a_folder_is_refused_by_the_resolver_naming_it() {
+        let dir = TestDir::new("resolver-folder");
+        std::fs::create_dir(dir.path("sub.usda")).unwrap();
+        let root = dir.usda("root.usda", "(\n subLayers = [@./sub.usda@]\n)");
+        // openusd reports a sublayer it cannot open as a composition error of the stage.
+        let msg = match crate::input::read::open(&root) {
+            Err(e) => e.to_string(),
+            Ok(input) => input.check_composition().err().map(|e| e.to_string()).unwrap_or_default(),
+        };
+        assert!(msg.contains("sub.usda") && msg.contains("is a folder, not a USD layer"), "{msg}");
+    }
+
+    #[test]
+    fn assets_are_checked_by_their_format_and_other_bytes_pass() {
+        let deep = format!("#usda 1.0\ndef \"a\" {}\n", "{ ".repeat(300));
+        let msg = check_asset(deep.as_bytes()).unwrap_err();
+        assert!(msg.contains("line 2"), "names the line: {msg}");
+        assert!(check_asset(b"#usda 1.0\ndef \"a\" {}\n").is_ok());
+        let truncated = [MAGIC, &[0u8; 8]].concat();
+        assert!(check_asset(&truncated).is_ok(), "a truncated header is left to the reader to refuse");
+        assert!(check_asset(b"not a layer").is_ok(), "openusd reports what it cannot parse");
+    }
+}

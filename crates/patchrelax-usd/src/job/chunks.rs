@@ -78,3 +78,29 @@ pub(super) fn merge_reports(merged: &mut Vec<PrimReport>, reports: Vec<PrimRepor
         m.timings.derived += rep.timings.derived;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Advice;
+    use crate::input::test_stage::TestDir;
+
+    #[test]
+    fn an_existing_clip_folder_is_replaced_only_when_asked_and_never_when_it_holds_input() {
+        let dir = TestDir::new("chunks-folder");
+        let folder = dir.path("out.clips");
+        assert!(check_clip_folder(&folder, false, &[]).is_ok(), "a new folder");
+        std::fs::write(&folder, "").unwrap();
+        let file = check_clip_folder(&folder, true, &[]).unwrap_err().to_string();
+        assert!(file.contains("exists and is not a folder"), "{file}");
+        std::fs::remove_file(&folder).unwrap();
+        std::fs::create_dir(&folder).unwrap();
+        let kept = check_clip_folder(&folder, false, &[]).unwrap_err();
+        assert_eq!(kept.advice(), Some(Advice::Replace));
+        assert!(!kept.to_string().contains("--"), "{kept}");
+        assert!(check_clip_folder(&folder, true, &[]).is_ok());
+        let input = folder.join("shot.usda");
+        let holds = check_clip_folder(&folder, true, &[input]).unwrap_err().to_string();
+        assert!(holds.contains("a layer of the input stage: it cannot be replaced"), "{holds}");
+    }
+}

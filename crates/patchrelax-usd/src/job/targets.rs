@@ -93,3 +93,55 @@ pub(super) fn select_prims_unchecked(input: &Input, explicit: &[String], keep_go
     }
     Ok(selected.into_iter().map(|m| m.path.clone()).collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::test_stage::TestDir;
+
+    fn job(prims: &[&str], rests: &[&str]) -> Job {
+        Job {
+            prims: prims.iter().map(|s| s.to_string()).collect(),
+            rest_prims: rests.iter().map(|s| s.to_string()).collect(),
+            ..Default::default()
+        }
+    }
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn rest_prims_pair_with_prims_in_order_and_a_repeat_must_agree() {
+        let j = job(&["/a", "/b", "/a"], &["/ra", "/rb", "/ra"]);
+        let got = rests_per_prim(&j, &names(&["/a", "/b"])).unwrap();
+        assert_eq!(got, [Some("/ra".to_owned()), Some("/rb".to_owned())]);
+        let short = rests_per_prim(&job(&["/a", "/b"], &["/ra"]), &names(&["/a", "/b"])).unwrap_err();
+        assert!(short.to_string().contains("1 rest prims for 2 prims"), "{short}");
+        let twice = rests_per_prim(&job(&["/a", "/a"], &["/ra", "/rx"]), &names(&["/a"])).unwrap_err();
+        assert!(twice.to_string().contains("/a is given twice with different rest prims (/ra, /rx)"), "{twice}");
+        assert_eq!(rests_per_prim(&job(&[], &[]), &names(&["/a", "/b"])).unwrap(), [None, None]);
+    }
+
+    #[test]
+    fn one_rest_prim_for_several_meshes_is_ambiguous_and_advises_one_per_mesh() {
+        let mut j = job(&[], &[]);
+        j.overrides.rest = Some(RestOverride::Prim("/r".into()));
+        assert_eq!(rests_per_prim(&j, &names(&["/a"])).unwrap(), [None], "one mesh: the override applies to it");
+        let e = rests_per_prim(&j, &names(&["/a", "/b"])).unwrap_err();
+        assert!(e.to_string().contains("one rest prim (/r) for 2 meshes (/a, /b) is ambiguous"), "{e}");
+        assert_eq!(e.advice(), Some(Advice::RestPerMesh));
+    }
+
+    #[test]
+    fn without_named_prims_the_meshes_applying_the_schema_are_selected() {
+        let dir = TestDir::new("targets-select");
+        let text = "def Mesh \"a\" (prepend apiSchemas = [\"PatchRelaxAPI\"])\n{\n}\ndef Mesh \"b\"\n{\n}";
+        let input = dir.open(&dir.usda("in.usda", text));
+        assert_eq!(select_prims(&input, &[], false).unwrap(), ["/a"]);
+        assert_eq!(select_prims(&input, &names(&["/b", "/b"]), false).unwrap(), ["/b"], "named once each");
+        let none = dir.open(&dir.usda("none.usda", "def Mesh \"b\"\n{\n}"));
+        let e = select_prims(&none, &[], false).unwrap_err();
+        assert!(matches!(e, Error::NothingToRelax { ref found, .. } if found == "/b"), "{e}");
+    }
+}

@@ -2,6 +2,7 @@
 //! open file (read at positions, never whole): what the guard's structural check ([`super::guard`]), the
 //! single-value reader ([`super::samples`]) and the writer's repair ([`super::repair`]) walk.
 
+use super::R;
 use std::borrow::Cow;
 use std::os::unix::fs::FileExt;
 
@@ -11,8 +12,6 @@ pub(crate) enum Source<'a> {
     Bytes(&'a [u8]),
     File(&'a std::fs::File, u64),
 }
-
-type R<T> = Result<T, String>;
 
 impl<'a> Source<'a> {
     /// The file's length in bytes.

@@ -123,3 +123,24 @@ impl<'a, R: std::io::Read + std::io::Seek> UsdcSamples<'a, R> {
         caught(|| self.crate_file.value(value_rep))?.map_err(|e| chain(&e))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::authoring::Scene;
+
+    #[test]
+    fn a_sample_table_reads_times_and_values_one_at_a_time_and_names_what_is_missing() {
+        let mut scene = Scene::new();
+        let tri = |z: f32| vec![[0.0, 0.0, z], [1.0, 0.0, z], [0.0, 1.0, z]];
+        scene.mesh("/M", &[3], &[0, 1, 2], None, &[(2.0, tri(1.0)), (5.0, tri(3.0))]).unwrap();
+        let bytes = crate::usdc::repair::write(scene.data()).unwrap();
+        let mut file = UsdcSamples::in_memory(&bytes).unwrap();
+        let table = file.table("/M.points").unwrap();
+        assert_eq!(table.times, [2.0, 5.0]);
+        let Value::Vec3fVec(last) = file.value(table.reps[1]).unwrap() else { panic!("a point3f[] sample") };
+        assert_eq!(last[2].z, 3.0);
+        assert_eq!(file.table("/M.faceVertexCounts").unwrap_err(), "/M.faceVertexCounts has no timeSamples");
+        assert_eq!(file.table("/N.points").unwrap_err(), "no spec /N.points");
+    }
+}
