@@ -47,7 +47,7 @@ fn prim_depth(paths: &[openusd::sdf::Path]) -> R<()> {
 }
 
 /// Check a crate file: every size it claims fits in the bytes it holds (see the module documentation).
-pub fn check_usdc(bytes: &[u8]) -> Result<(), String> {
+pub fn check_usdc(bytes: &[u8]) -> R {
     let mut c = Usdc::new(Source::Bytes(bytes));
     c.walk(|| openusd::usdc::CrateFile::open(Cursor::new(bytes))).map(drop)
 }
@@ -55,7 +55,7 @@ pub fn check_usdc(bytes: &[u8]) -> Result<(), String> {
 /// [`check_usdc`] for a crate file on disk, read with positioned reads (its structural sections and the headers
 /// of its values, never the whole file), also finding what a hollow read of it may leave out: the samples of
 /// attributes whose samples total at least `min_hollow` bytes.
-pub fn check_usdc_file(file: &std::fs::File, len: u64, min_hollow: u64) -> Result<Holes, String> {
+pub fn check_usdc_file(file: &std::fs::File, len: u64, min_hollow: u64) -> R<Holes> {
     let mut c = Usdc::new(Source::File(file, len));
     let Some((opened, hollowable)) = c.walk(|| openusd::usdc::CrateFile::open(io::BufReader::new(file)))? else {
         return Ok(Holes::default());

@@ -2,6 +2,7 @@
 //! value at a time, and an attribute's `timeSamples` table (times and value reps) read without any value. What the
 //! input's sample routing ([`crate::input::samples`]) and the repair's read back ([`super::repair::verify`]) use.
 
+use super::R;
 use super::bytes::Source;
 use super::types;
 use crate::error::chain;
@@ -12,8 +13,8 @@ use std::path::Path;
 
 /// One crate file opened for single-value reads: openusd's structural read (tokens, paths, specs, fields) over the
 /// file (or a buffer holding one), which then seeks to the values asked for.
-pub struct UsdcSamples<'a, R = std::io::BufReader<std::fs::File>> {
-    crate_file: openusd::usdc::CrateFile<R>,
+pub struct UsdcSamples<'a, Rd = std::io::BufReader<std::fs::File>> {
+    crate_file: openusd::usdc::CrateFile<Rd>,
     bytes: Backing<'a>,
     /// Spec path (layer namespace) → its fieldset index, so each [`UsdcSamples::table`] is one look-up.
     fieldsets: HashMap<String, usize>,
@@ -36,7 +37,7 @@ pub struct SampleTable {
 
 impl UsdcSamples<'static> {
     /// Open `file` (already checked by the guard). Reads its structural sections only.
-    pub fn open(file: &Path) -> Result<Self, String> {
+    pub fn open(file: &Path) -> R<Self> {
         let raw = std::fs::File::open(file).map_err(|e| e.to_string())?;
         let len = raw.metadata().map_err(|e| e.to_string())?.len();
         let reader = std::io::BufReader::new(raw.try_clone().map_err(|e| e.to_string())?);
@@ -47,15 +48,15 @@ impl UsdcSamples<'static> {
 
 impl<'a> UsdcSamples<'a, std::io::Cursor<&'a [u8]>> {
     /// A crate file held in `bytes` (one just written, read back a value at a time by its check).
-    pub fn in_memory(bytes: &'a [u8]) -> Result<Self, String> {
+    pub fn in_memory(bytes: &'a [u8]) -> R<Self> {
         let reader = std::io::Cursor::new(bytes);
         let crate_file = caught(|| openusd::usdc::CrateFile::open(reader))?.map_err(|e| chain(&e))?;
         Ok(UsdcSamples::new(crate_file, Backing::Buffer(bytes)))
     }
 }
 
-impl<'a, R: std::io::Read + std::io::Seek> UsdcSamples<'a, R> {
-    fn new(crate_file: openusd::usdc::CrateFile<R>, bytes: Backing<'a>) -> Self {
+impl<'a, Rd: std::io::Read + std::io::Seek> UsdcSamples<'a, Rd> {
+    fn new(crate_file: openusd::usdc::CrateFile<Rd>, bytes: Backing<'a>) -> Self {
         let mut fieldsets = HashMap::with_capacity(crate_file.specs.len());
         for s in &crate_file.specs {
             if let Some(p) = crate_file.paths.get(s.path_index) {
@@ -75,7 +76,7 @@ impl<'a, R: std::io::Read + std::io::Seek> UsdcSamples<'a, R> {
     }
 
     /// The `timeSamples` of attribute spec `spec` (layer namespace): times and value reps, without any value.
-    pub fn table(&mut self, spec: &str) -> Result<SampleTable, String> {
+    pub fn table(&mut self, spec: &str) -> R<SampleTable> {
         let f = &self.crate_file;
         let mut i = *self.fieldsets.get(spec).ok_or_else(|| format!("no spec {spec}"))?;
         let mut rep = None;
@@ -103,7 +104,7 @@ impl<'a, R: std::io::Read + std::io::Seek> UsdcSamples<'a, R> {
 
     /// Decode the value `rep` (a rep of this file, checked by the guard). A 3-vector array's count is checked
     /// against the file again first, in case the file changed since it was checked.
-    pub fn value(&mut self, rep: u64) -> Result<Value, String> {
+    pub fn value(&mut self, rep: u64) -> R<Value> {
         let (ty, p) = (types::ty(rep), types::payload(rep));
         if types::is_array(rep) && !types::is_inlined(rep) && types::VEC3_ARRAYS.contains(&ty) && p != 0 {
             let v = self.crate_file.version();
