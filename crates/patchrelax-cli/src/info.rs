@@ -139,6 +139,7 @@ fn mesh_text(m: &MeshInfo) -> String {
                 if p.tolerance == 0.0 { "off".to_owned() } else { num(p.tolerance) }
             ));
             if let Some(e) = &m.rest_error {
+                let e = crate::advice::spelled(e.clone(), m.rest_advice);
                 s.push_str(&format!("      rest refused (relax would fail): {e}\n"));
             }
             // Beyond the talk: the effective values (the stabilisation switches' default is on).

@@ -56,6 +56,8 @@ pub struct MeshInfo {
     /// Why `relax` would refuse the rest these settings name (a rest prim of another topology or point count, a
     /// missing target, ...), checked as `relax` checks it; `None` when it is usable or there are no settings.
     pub rest_error: Option<String>,
+    /// The advice of the rest's error, for the front end to spell.
+    pub rest_advice: Option<crate::error::Advice>,
     /// For a mesh UsdSkel skins: its skeleton, animation and pose times (`Err`: why the binding cannot be read).
     pub skinned: Option<std::result::Result<crate::input::skel::Summary, String>>,
 }
@@ -125,12 +127,12 @@ fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
     let topology = input.topology(&prim);
     let faces = topology.as_ref().map(|t| t.counts.len()).map_err(|e| e.to_string());
     let settings = e.has_api.then(|| PrimSettings::read(input, &prim).map_err(|e| e.to_string()));
-    let rest_error = match (&settings, &topology, &points) {
-        (Some(Ok(s)), Ok(topo), Ok(n)) => {
-            crate::input::layout::resolve(input, &prim, topo, *n, s).err().map(|e| e.to_string())
-        }
+    let rest_refused = match (&settings, &topology, &points) {
+        (Some(Ok(s)), Ok(topo), Ok(n)) => crate::input::layout::resolve(input, &prim, topo, *n, s).err(),
         _ => None,
     };
+    let rest_advice = rest_refused.as_ref().and_then(crate::Error::advice);
+    let rest_error = rest_refused.map(|e| e.to_string());
     let skinned = match crate::input::skel::summary(input, &prim) {
         Ok(s) => s.map(|s| {
             // The summary names where the poses come from; reading the skinning checks the binding.
@@ -147,6 +149,7 @@ fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
         times,
         settings,
         rest_error,
+        rest_advice,
         skinned,
     })
 }
