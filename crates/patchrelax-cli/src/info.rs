@@ -4,7 +4,7 @@
 use crate::CliResult;
 use clap::Args;
 use patchrelax_usd::info::{MeshInfo, StageInfo};
-use patchrelax_usd::read::LayerMetadata;
+use patchrelax_usd::input::read::LayerMetadata;
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\
@@ -139,6 +139,7 @@ fn mesh_text(m: &MeshInfo) -> String {
                 if p.tolerance == 0.0 { "off".to_owned() } else { num(p.tolerance) }
             ));
             if let Some(e) = &m.rest_error {
+                let e = crate::advice::spelled(e.clone(), m.rest_advice);
                 s.push_str(&format!("      rest refused (relax would fail): {e}\n"));
             }
             // Beyond the talk: the effective values (the stabilisation switches' default is on).

@@ -462,7 +462,7 @@ pub fn run(args: RelaxArgs) -> CliResult {
         return Ok(());
     }
     for f in &report.failed {
-        eprintln!("patchrelax: not relaxed: {}", with_hint(f.error.clone()).replace('\n', " "));
+        eprintln!("patchrelax: not relaxed: {}", with_hint(f.error.clone(), f.advice).replace('\n', " "));
     }
     Err(format!(
         "{} of {} meshes not relaxed (listed above and in the report); the output holds the others",
@@ -472,7 +472,7 @@ pub fn run(args: RelaxArgs) -> CliResult {
 }
 
 /// The warning for a prim whose relaxation the divergence guard stopped at some frames (`Stats::diverged`).
-pub fn diverged_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+pub fn diverged_warning(prim: &patchrelax_usd::output::report::PrimReport) -> Option<String> {
     let diverged: Vec<_> = prim.stats.iter().filter(|f| f.stats.diverged).collect();
     let first = diverged.first()?;
     let time = first.time.map_or("the default time".to_string(), |t| format!("time {t}"));
@@ -495,7 +495,7 @@ pub fn warnings(report: &patchrelax_usd::report::Report) -> Vec<String> {
 
 /// The warning for a prim whose frames ran to the iteration cap without meeting the tolerance (a tolerance is set,
 /// the frame neither converged nor diverged), naming the frames.
-pub fn capped_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
+pub fn capped_warning(prim: &patchrelax_usd::output::report::PrimReport) -> Option<String> {
     if prim.settings.tolerance == 0.0 {
         return None;
     }
@@ -521,8 +521,8 @@ fn num_time(t: f64) -> String {
 }
 
 /// The warning for a prim whose authored `velocities`/`accelerations` the output blocks.
-pub fn motion_warning(prim: &patchrelax_usd::report::PrimReport) -> Option<String> {
-    let blocked: Vec<_> = patchrelax_usd::process::MOTION
+pub fn motion_warning(prim: &patchrelax_usd::output::report::PrimReport) -> Option<String> {
+    let blocked: Vec<_> = patchrelax_usd::job::MOTION
         .into_iter()
         .filter(|m| prim.normals.iter().any(|n| n.starts_with(&format!("{m} "))))
         .collect();
@@ -546,7 +546,7 @@ fn run_job_every(job: &Job, every: usize) -> CliResult<Report> {
     let progress = Progress::stderr(every);
     let result = patchrelax_usd::run(job, &|p| progress.update(p));
     progress.finish();
-    result.map_err(|e| with_hint(e.to_string()))
+    result.map_err(|e| with_hint(e.to_string(), e.advice()))
 }
 
 /// Write the job as a recipe (`--live`), after running it once, with a progress line on a terminal.
@@ -554,14 +554,13 @@ fn run_live(job: &Job, every: usize) -> CliResult<Report> {
     let progress = Progress::stderr(every);
     let result = patchrelax_usd::recipe::write_live(job, &|p| progress.update(p));
     progress.finish();
-    result.map_err(|e| with_hint(e.to_string()))
+    result.map_err(|e| with_hint(e.to_string(), e.advice()))
 }
 
-/// The command-line spelling of a library error's advice.
-fn with_hint(message: String) -> String {
-    if message.contains("one rest prim (") && message.contains("is ambiguous") {
-        format!("{message} (on the command line: --prim MESH --rest-prim REST for each mesh, in order)")
-    } else if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
+/// The command-line spelling of a library error's advice ([`crate::advice`]).
+fn with_hint(message: String, advice: Option<patchrelax_usd::error::Advice>) -> String {
+    let message = crate::advice::spelled(message, advice);
+    if message.contains(patchrelax_usd::schema::IDENTITY_LAYOUT) {
         format!("{message} (on the command line: --alpha 0, or --rest-prim, --rest-time or --rest-attr)")
     } else {
         message

@@ -4,7 +4,7 @@
 //! its skeleton, animation and the stage times it is posed at.
 
 use crate::error::Result;
-use crate::read::{self, Input, LayerMetadata};
+use crate::input::read::{self, Input, LayerMetadata};
 use crate::schema::PrimSettings;
 use std::path::Path;
 
@@ -56,13 +56,15 @@ pub struct MeshInfo {
     /// Why `relax` would refuse the rest these settings name (a rest prim of another topology or point count, a
     /// missing target, ...), checked as `relax` checks it; `None` when it is usable or there are no settings.
     pub rest_error: Option<String>,
+    /// The advice of the rest's error, for the front end to spell.
+    pub rest_advice: Option<crate::error::Advice>,
     /// For a mesh UsdSkel skins: its skeleton, animation and pose times (`Err`: why the binding cannot be read).
-    pub skinned: Option<std::result::Result<crate::skel::Summary, String>>,
+    pub skinned: Option<std::result::Result<crate::input::skel::Summary, String>>,
 }
 
 /// Summarise the stage at `path`.
 pub fn info(path: &Path) -> Result<StageInfo> {
-    crate::guard::contain(&path.display().to_string(), || info_contained(path))
+    crate::panics::contain(&path.display().to_string(), || info_contained(path))
 }
 
 fn info_contained(path: &Path) -> Result<StageInfo> {
@@ -95,7 +97,7 @@ fn skel_prims(input: &Input) -> Result<(Vec<SkeletonInfo>, Vec<AnimationInfo>)> 
                     Some(s) => s.joints().map_err(|e| input.prim_err(p, &e))?.len(),
                     None => 0,
                 };
-                let animation = crate::skel::animation_source(input, &path)?;
+                let animation = crate::input::skel::animation_source(input, &path)?;
                 skeletons.push(SkeletonInfo { path: p.to_owned(), joints, animation });
             }
             "SkelAnimation" => {
@@ -106,7 +108,7 @@ fn skel_prims(input: &Input) -> Result<(Vec<SkeletonInfo>, Vec<AnimationInfo>)> 
                     path: p.to_owned(),
                     joints: a.joints().map_err(|e| input.prim_err(p, &e))?.len(),
                     blend_shapes: a.blend_shapes().map_err(|e| input.prim_err(p, &e))?.len(),
-                    times: crate::skel::animation_times(input, &prim)?,
+                    times: crate::input::skel::animation_times(input, &prim)?,
                 });
             }
             _ => {}
@@ -125,16 +127,16 @@ fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
     let topology = input.topology(&prim);
     let faces = topology.as_ref().map(|t| t.counts.len()).map_err(|e| e.to_string());
     let settings = e.has_api.then(|| PrimSettings::read(input, &prim).map_err(|e| e.to_string()));
-    let rest_error = match (&settings, &topology, &points) {
-        (Some(Ok(s)), Ok(topo), Ok(n)) => {
-            crate::layout::resolve(input, &prim, topo, *n, s).err().map(|e| e.to_string())
-        }
+    let rest_refused = match (&settings, &topology, &points) {
+        (Some(Ok(s)), Ok(topo), Ok(n)) => crate::input::layout::resolve(input, &prim, topo, *n, s).err(),
         _ => None,
     };
-    let skinned = match crate::skel::summary(input, &prim) {
+    let rest_advice = rest_refused.as_ref().and_then(crate::Error::advice);
+    let rest_error = rest_refused.map(|e| e.to_string());
+    let skinned = match crate::input::skel::summary(input, &prim) {
         Ok(s) => s.map(|s| {
             // The summary names where the poses come from; reading the skinning checks the binding.
-            crate::skel::Skinned::read(input, &prim).map(|_| s).map_err(|e| e.to_string())
+            crate::input::skel::Skinned::read(input, &prim).map(|_| s).map_err(|e| e.to_string())
         }),
         Err(e) => Some(Err(e.to_string())),
     };
@@ -147,6 +149,7 @@ fn mesh_info(input: &Input, e: read::MeshEntry) -> Result<MeshInfo> {
         times,
         settings,
         rest_error,
+        rest_advice,
         skinned,
     })
 }
