@@ -488,7 +488,7 @@ pub fn diverged_warning(prim: &patchrelax_usd::output::report::PrimReport) -> Op
 }
 
 /// The warnings of a finished run, prim by prim: diverged frames, frames that reached the cap, blocked motion.
-pub fn warnings(report: &patchrelax_usd::report::Report) -> Vec<String> {
+pub fn warnings(report: &patchrelax_usd::Report) -> Vec<String> {
     let per_prim = |prim| [diverged_warning(prim), capped_warning(prim), motion_warning(prim)];
     report.prims.iter().flat_map(per_prim).flatten().collect()
 }
