@@ -4,6 +4,9 @@
 //! the total time, the read / relax / write shares, frames per second and the peak memory (VmHWM). The job is then
 //! run again into a `.usda`, to compare the two output formats' write time and size.
 //!
+//! With `--frame`, only the headline instead: the time to a finished frame on a skinned limb of about `--vertices`
+//! points with the default settings, clean and with cache noise (`bench_frame`).
+//!
 //! Then a core throughput run on the same torus (its rest and frame 1's pose, no USD): `patchrelax::relax` with
 //! `Settings::default()` and `Settings::literal()`, best of a few runs, in M vertex-iterations/s. With
 //! `--peer-blender PYTHON` the same mesh goes to Blender's Corrective Smooth modifier in the same run: the mesh is
@@ -28,6 +31,7 @@ Examples:
   patchrelax bench --vertices 20000 --frames 10 --iterations 10 --threads 2
   patchrelax bench --keep /tmp/bench     # keep bench.usdc, bench.relaxed.usdc and bench.relaxed.usda
   patchrelax bench --frames 2 --peer-blender /tmp/bpy-venv/bin/python
+  patchrelax bench --frame               # the time to a finished frame (100k-point skinned limb), nothing else
 
 --peer-blender PYTHON also times Blender's Corrective Smooth (factor 0.5, the same iterations, SIMPLE and
 LENGTH_WEIGHTED, rest = our rest) on the same mesh in the same run and prints the ratios patchrelax / Blender.
@@ -59,6 +63,10 @@ pub struct BenchArgs {
     /// memory of a long shot; skips the .usda comparison and the core throughput table.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub chunk_frames: Option<usize>,
+    /// Only the time to a finished frame: the skinned limb (about --vertices points, clean and with cache noise)
+    /// relaxed with the default settings, checked against K = 1000; no USD job, no throughput table.
+    #[arg(long, conflicts_with_all = ["peer_blender", "chunk_frames"])]
+    pub frame: bool,
     /// Also time Blender's Corrective Smooth with this Python, which must import bpy (see below).
     #[arg(long, value_name = "PYTHON")]
     pub peer_blender: Option<PathBuf>,
@@ -105,6 +113,9 @@ pub fn run(args: BenchArgs) -> CliResult {
     init_threads(args.threads)?;
     if args.vertices < 16 || args.frames == 0 || args.iterations < 1 {
         return Err("bench needs --vertices >= 16, --frames >= 1 and --iterations >= 1".into());
+    }
+    if args.frame {
+        return crate::bench_frame::run(args.vertices);
     }
     // Before anything is generated or written: a peer that cannot run fails the bench at once.
     let peer = match &args.peer_blender {

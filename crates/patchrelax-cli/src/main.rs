@@ -7,6 +7,7 @@
 //! Errors print one line on stderr and exit with status 1; usage errors exit with status 2.
 
 mod bench;
+mod bench_frame;
 mod compare;
 mod compare_shot;
 mod core_cmd;

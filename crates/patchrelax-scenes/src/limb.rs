@@ -86,8 +86,27 @@ pub fn limb(size: Size, seed: u64, noise: bool) -> Scenario {
 
 /// [`limb`] with another elbow bend and wrist twist (degrees).
 pub fn limb_posed(size: Size, seed: u64, noise: bool, elbow_degrees: f64, twist_degrees: f64) -> Scenario {
-    let rings = size.pick(33, 81);
-    let segments = size.pick(12, 24);
+    limb_grid(size.pick(33, 81), size.pick(12, 24), seed, noise, elbow_degrees, twist_degrees)
+}
+
+/// [`limb`] with about `points` points (at least the small size's): the large size's loops and segments scaled
+/// alike, so the quads keep their shape (100 000 points: 585 loops of 171 segments), for timing runs.
+pub fn limb_with_points(points: usize, seed: u64, noise: bool) -> Scenario {
+    let scale = (points as f64 / (81.0 * 24.0)).sqrt();
+    let rings = ((81.0 * scale).round() as usize).max(33);
+    let segments = ((24.0 * scale).round() as usize).max(12);
+    limb_grid(rings, segments, seed, noise, ELBOW_DEGREES, TWIST_DEGREES)
+}
+
+/// The limb with `rings` edge loops of `segments` segments.
+fn limb_grid(
+    rings: usize,
+    segments: usize,
+    seed: u64,
+    noise: bool,
+    elbow_degrees: f64,
+    twist_degrees: f64,
+) -> Scenario {
     // The peers' iterations: near their best joint error (10-20, measured); the method runs its defaults to its
     // limit (the cap of 200 is its `settings.iterations`).
     let iterations = 20;
