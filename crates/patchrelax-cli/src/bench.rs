@@ -352,7 +352,7 @@ fn mean_distance(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
 
 /// The CPU's model name, the CPUs this process may use and the load average (other work on the machine skews the
 /// wall times), as far as `/proc` tells.
-fn cpu_model() -> String {
+pub(crate) fn cpu_model() -> String {
     let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     let model = info
         .lines()

@@ -24,6 +24,8 @@ pub struct FrameTime {
     pub setup: f64,
     /// Best wall time of one frame, seconds.
     pub wall: f64,
+    /// Best CPU time of one frame (all threads), seconds: what the machine's other load does not change.
+    pub cpu: f64,
     pub iterations: u32,
     pub converged: bool,
     pub joint: f64,
@@ -47,26 +49,28 @@ pub fn measure(points: usize, noise: bool) -> Result<FrameTime, String> {
     let setup = t.elapsed().as_secs_f64();
     let regions = sc.regions.as_ref().ok_or("the limb has no joint regions")?;
     let unit = stencils.mean_edge_length(&sc.rest);
-    let run = |s: &Settings| -> Result<(Vec<glam::DVec3>, patchrelax::Stats, f64), String> {
+    let run = |s: &Settings| -> Result<(Vec<glam::DVec3>, patchrelax::Stats, f64, f64), String> {
         let mut x = sc.pose.clone();
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), patchrelax::clock::cpu_seconds());
         let stats = patchrelax::relax(&stencils, &rest, &mut x, s).map_err(|e| e.to_string())?;
-        Ok((x, stats, t.elapsed().as_secs_f64()))
+        Ok((x, stats, t.elapsed().as_secs_f64(), patchrelax::clock::cpu_seconds() - c))
     };
     let defaults = Settings::default();
-    let (mut wall, mut result) = (f64::INFINITY, None);
+    let (mut wall, mut cpu, mut result) = (f64::INFINITY, f64::INFINITY, None);
     for _ in 0..REPEATS {
-        let (x, stats, seconds) = run(&defaults)?;
+        let (x, stats, seconds, cpu_seconds) = run(&defaults)?;
         wall = wall.min(seconds);
+        cpu = cpu.min(cpu_seconds);
         result = Some((x, stats));
     }
     let (x, stats) = result.expect("REPEATS > 0");
-    let (limit, _, _) = run(&Settings { iterations: LIMIT_ITERATIONS, tolerance: None, ..defaults })?;
+    let (limit, _, _, _) = run(&Settings { iterations: LIMIT_ITERATIONS, tolerance: None, ..defaults })?;
     Ok(FrameTime {
         name: sc.name.clone(),
         points: sc.rest.len(),
         setup,
         wall,
+        cpu,
         iterations: stats.iterations,
         converged: stats.converged,
         joint: regions.joint_edge_error(&stencils, &x, &sc.rest),
@@ -81,21 +85,24 @@ pub fn run(points: usize) -> Result<(), String> {
     let rows = [measure(points, false)?, measure(points, true)?];
     println!(
         "time to a finished frame: skinned limb (elbow {}°, wrist twist {}°), default settings, {threads} threads, \
-         best of {REPEATS}; the limit: K = {LIMIT_ITERATIONS}, every iteration run",
+         best of {REPEATS}; the limit: K = {LIMIT_ITERATIONS}, every iteration run; CPU ms counts all threads; {}",
         patchrelax_scenes::limb::ELBOW_DEGREES,
-        patchrelax_scenes::limb::TWIST_DEGREES
+        patchrelax_scenes::limb::TWIST_DEGREES,
+        crate::bench::cpu_model()
     );
     println!(
-        "  {:<11} {:>7} {:>9} {:>10} {:>11} {:>11} {:>12} {:>8}  converged result",
-        "scene", "points", "setup ms", "frame ms", "iterations", "joint err", "K 1000 joint", "rigid"
+        "  {:<11} {:>7} {:>9} {:>10} {:>8} {:>11} {:>10} {:>12} {:>7}  converged result",
+        "scene", "points", "setup ms", "frame ms", "CPU ms", "iterations", "joint err", "K 1000 joint", "rigid"
     );
     for r in &rows {
         println!(
-            "  {:<11} {:>7} {:>9.1} {:>10.1} {:>11} {:>11.4} {:>12.4} {:>8.4}  {} (joint within {:.0} % of K {}: {:+.1} %)",
+            "  {:<11} {:>7} {:>9.1} {:>10.1} {:>8.0} {:>11} {:>10.4} {:>12.4} {:>7.4}  {} (joint within {:.0} % of K {}: \
+             {:+.1} %)",
             r.name,
             r.points,
             1e3 * r.setup,
             1e3 * r.wall,
+            1e3 * r.cpu,
             format!("{}{}", r.iterations, if r.converged { "" } else { " (cap)" }),
             r.joint,
             r.joint_limit,

@@ -1,5 +1,6 @@
-//! Block kernels of one iteration (docs/method.md §5–§6, the §13 rotation smoothing and the tangent surface mode):
-//! the same per-vertex formulas as the reference code, evaluated on [`LANES`] vertices of one valence at a time.
+//! Block kernels of one iteration (docs/method.md §5–§6, the §13 rotation smoothing, the tangent surface mode and
+//! the spoke transfer of `stabilise::spokes`): the same per-vertex formulas as the reference code, evaluated on
+//! [`LANES`] vertices of one valence at a time.
 //!
 //! Positions are f64 and so is the star arithmetic (`R`; the §10 invariants are tested to 1e-13, which f32 cannot
 //! meet): Laplacian `v = Σ w e`, wedge normal, anchor frame, `R = F F̂ᵀ` and its quaternion, the smoothed rotation,
@@ -813,6 +814,131 @@ fn fit_state_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, x: &[f64], ou
     store_state(b, out, &q, &v, &ok, fallback);
 }
 
+/// Quaternions `[component][lane]` of a rotation array at `ids`.
+///
+/// # Safety
+/// As [`component`] for every id.
+#[inline(always)]
+unsafe fn quats_at(q: &[[R; 4]], ids: &Lanes<u32>) -> [Lanes<R>; 4] {
+    let mut out = [[0.0 as R; LANES]; 4];
+    for c in 0..4 {
+        for l in 0..LANES {
+            // SAFETY: by the caller's contract.
+            out[c][l] = unsafe { component(q, ids[l], c) };
+        }
+    }
+    out
+}
+
+/// Quaternion of lane `l` of a `[component][lane]` array.
+#[inline(always)]
+fn lane_quat(q: &[Lanes<R>; 4], l: usize) -> [R; 4] {
+    [q[0][l], q[1][l], q[2][l], q[3][l]]
+}
+
+#[inline(always)]
+fn dot4(a: [R; 4], b: [R; 4]) -> R {
+    mad(a[0], b[0], mad(a[1], b[1], mad(a[2], b[2], a[3] * b[3])))
+}
+
+/// Rotation smoothing of the spoke transfer for a block (`stabilise::spokes::smooth_rotations`): each lane's
+/// rotation replaced by the normalised transfer-weighted mean of its neighbours' (signs aligned to its own), its own
+/// where that mean vanishes, and none where it has none. No lane is handed back.
+#[inline(always)]
+fn smooth_block<const N: usize>(b: &Block<N>, own: &[[R; 4]], out: &Scatter<[R; 4]>) {
+    // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
+    let o = unsafe { quats_at(own, &b.center) };
+    let nq: [[Lanes<R>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(own, &b.ring[k]) });
+    let mut r = [[0.0 as R; LANES]; 4];
+    for l in 0..LANES {
+        let ol = lane_quat(&o, l);
+        let mut sum = [0.0 as R; 4];
+        for k in 0..N {
+            let qk = lane_quat(&nq[k], l);
+            let w = if dot4(qk, ol) < 0.0 { -b.weight[k][l] } else { b.weight[k][l] };
+            for c in 0..4 {
+                sum[c] = mad(w, qk[c], sum[c]);
+            }
+        }
+        let len2 = dot4(sum, sum);
+        let has = dot4(ol, ol) > 0.0;
+        let use_sum = len2 > 1e-12;
+        let inv = rsqrt(len2);
+        for c in 0..4 {
+            let smoothed = if use_sum { sum[c] * inv } else { ol[c] };
+            r[c][l] = if has { smoothed } else { 0.0 };
+        }
+    }
+    for c in 0..4 {
+        for l in 0..LANES {
+            // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass.
+            unsafe { out.write_component(b.center[l], c, r[c][l]) };
+        }
+    }
+}
+
+/// The spoke transfer's update of a block (`stabilise::spokes::spoke_update`): each rest spoke `ê_k` carried by
+/// the normalised blend of its ends' rotations, the far end's share `½ smoothstep(|q_i·q_j|)` (none for a neighbour
+/// without a rotation), `d = v − α Σ_k w_k q_k ê_k`. Lanes without a rotation of their own go to the exact path.
+#[inline(always)]
+fn spoke_block<const N: usize>(
+    b: &Block<N>,
+    fb: &FitBlock<N>,
+    p: &Params,
+    rotations: &[[R; 4]],
+    laplacians: &[[R; 3]],
+    out: &Outputs,
+    tally: &mut Tally,
+) {
+    let x = centers(b, p.x);
+    // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
+    let own = unsafe { quats_at(rotations, &b.center) };
+    let nq: [[Lanes<R>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(rotations, &b.ring[k]) });
+    let mut v = [[0.0 as R; LANES]; 3];
+    for c in 0..3 {
+        for l in 0..LANES {
+            v[c][l] = unsafe { component(laplacians, b.center[l], c) };
+        }
+    }
+    let n0 = input_normals(b, p);
+    let (lo, hi) = crate::stabilise::spokes::SPOKE_AGREEMENT;
+    let (lo, inv_width) = (lo as R, 1.0 / (hi - lo) as R);
+    let mut rv = [[0.0 as R; LANES]; 3];
+    for k in 0..N {
+        for l in 0..LANES {
+            let (o, qj) = (lane_quat(&own, l), lane_quat(&nq[k], l));
+            let agreement = dot4(qj, o);
+            let t = max(0.0, min(1.0, (agreement.abs() - lo) * inv_width));
+            let share = 0.5 * (t * t * (3.0 - 2.0 * t));
+            let far = if agreement < 0.0 { -share } else { share };
+            let sum: [R; 4] = std::array::from_fn(|c| mad(far, qj[c], o[c] * (1.0 - share)));
+            let inv = rsqrt(dot4(sum, sum));
+            let use_own = dot4(qj, qj) == 0.0 || share == 0.0;
+            let q: [R; 4] = std::array::from_fn(|c| if use_own { o[c] } else { sum[c] * inv });
+            let re = rotate(q, [fb.spoke[k][0][l], fb.spoke[k][1][l], fb.spoke[k][2][l]]);
+            let w = b.weight[k][l];
+            for c in 0..3 {
+                rv[c][l] = mad(w, re[c], rv[c][l]);
+            }
+        }
+    }
+    let mut d = [[0.0 as R; LANES]; 3];
+    let mut ok = [false; LANES];
+    for l in 0..LANES {
+        let o = lane_quat(&own, l);
+        let rvl = [rv[0][l], rv[1][l], rv[2][l]];
+        let normal = rotate(o, [b.rest_n[0][l], b.rest_n[1][l], b.rest_n[2][l]]);
+        let dn = (1.0 - p.keep) * dot3(rvl, normal);
+        let rvs: [R; 3] = std::array::from_fn(|c| mad(-dn, normal[c], rvl[c]));
+        let dl = displacement(p, [v[0][l], v[1][l], v[2][l]], rvl, rvs, [n0[0][l], n0[1][l], n0[2][l]]);
+        for c in 0..3 {
+            d[c][l] = dl[c];
+        }
+        ok[l] = dot4(o, o) > 0.0;
+    }
+    write_lanes(p, out, &b.center, &x, &d, &ok, tally);
+}
+
 /// Entry points, one per kernel, generic over the valence and compiled per CPU feature level.
 macro_rules! entry {
     ($name:ident, $body:ident, ($($arg:ident: $ty:ty),*)) => {
@@ -832,6 +958,7 @@ macro_rules! entry {
 entry!(direct_blocks, direct_block, (p: &Params, out: &Outputs, tally: &mut Tally));
 entry!(state_blocks, state_block, (x: &[f64], out: &StateOut, fallback: &mut Vec<u32>));
 entry!(smoothed_blocks, smoothed_block, (p: &Params, state: &State, out: &Outputs, tally: &mut Tally));
+entry!(smooth_blocks, smooth_block, (own: &[[R; 4]], out: &Scatter<[R; 4]>));
 
 /// Entry points of the `fit` kernels: blocks zipped with their `fit` rest data.
 macro_rules! fit_entry {
@@ -851,6 +978,11 @@ macro_rules! fit_entry {
 
 fit_entry!(fit_direct_blocks, fit_direct_block, (p: &Params, out: &Outputs, tally: &mut Tally));
 fit_entry!(fit_state_blocks, fit_state_block, (x: &[f64], out: &StateOut, fallback: &mut Vec<u32>));
+fit_entry!(
+    spoke_blocks,
+    spoke_block,
+    (p: &Params, rotations: &[[R; 4]], laplacians: &[[R; 3]], out: &Outputs, tally: &mut Tally)
+);
 
 /// The instruction set the block kernels run with on this CPU (what the run-time dispatch picks).
 pub fn simd_level() -> &'static str {

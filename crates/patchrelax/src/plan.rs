@@ -5,7 +5,8 @@
 //!   [`MIN_VALENCE`]`..=`[`MAX_VALENCE`], [`LANES`] vertices of one valence per block, structure of arrays: each
 //!   ring rotated so the anchor spoke comes first (the cyclic wedge normal does not depend on the ring's start), the
 //!   transfer weights in the same order, the rest frame's tangent and normal and the rest offset `F̂ᵀ v̂`, in the
-//!   kernels' precision `R` (f64); with the `fit` rotation also each block's rest spokes ([`FitPlan`]).
+//!   kernels' precision `R` (f64), and each block's rest spokes ([`FitPlan`]: the `fit` rotation's covariance and
+//!   the spoke transfer's carried spokes).
 //!   Blocks are filled in vertex order, so the lanes of a block (and their neighbours) sit close in memory.
 //! - **exact**: everything else (boundary stars with their mirrored weights, irregular valences, stars without a
 //!   rest frame, the last partial block of each valence); these run the reference per-vertex code.
@@ -51,8 +52,8 @@ pub(crate) struct FitBlock<const N: usize> {
     pub length2: [R; LANES],
 }
 
-/// `fit` rest data of every block (built only for a rest with the `fit` rotation), one vector per valence aligned
-/// with [`Plan`]'s.
+/// Rest spokes of every block (the `fit` rotation and the spoke transfer, whose star rotation is the same best fit),
+/// one vector per valence aligned with [`Plan`]'s.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FitPlan {
     pub v3: Vec<FitBlock<3>>,
@@ -76,8 +77,8 @@ pub(crate) struct Plan {
     pub exact: Vec<u32>,
     /// Point count of the topology the plan was compiled for (every index in it is below).
     pub point_count: usize,
-    /// Rest data of the `fit` rotation (`None` for `frames`).
-    pub fit: Option<FitPlan>,
+    /// Rest spokes of the blocks (the `fit` rotation, the spoke transfer).
+    pub fit: FitPlan,
 }
 
 impl Plan {
@@ -119,22 +120,20 @@ impl Plan {
             v8: blocks(stencils, rest, &by_valence[8]),
             exact,
             point_count: stencils.len(),
-            fit: None,
+            fit: FitPlan::default(),
         };
-        if let Some(fit) = &rest.fit {
-            let p = &fit.points;
-            fn fits<const N: usize>(blocks: &[Block<N>], p: &[glam::DVec3]) -> Vec<FitBlock<N>> {
-                blocks.par_iter().map(|b| fit_block(b, p)).collect()
-            }
-            plan.fit = Some(FitPlan {
-                v3: fits(&plan.v3, p),
-                v4: fits(&plan.v4, p),
-                v5: fits(&plan.v5, p),
-                v6: fits(&plan.v6, p),
-                v7: fits(&plan.v7, p),
-                v8: fits(&plan.v8, p),
-            });
+        let p = &rest.points;
+        fn fits<const N: usize>(blocks: &[Block<N>], p: &[glam::DVec3]) -> Vec<FitBlock<N>> {
+            blocks.par_iter().map(|b| fit_block(b, p)).collect()
         }
+        plan.fit = FitPlan {
+            v3: fits(&plan.v3, p),
+            v4: fits(&plan.v4, p),
+            v5: fits(&plan.v5, p),
+            v6: fits(&plan.v6, p),
+            v7: fits(&plan.v7, p),
+            v8: fits(&plan.v8, p),
+        };
         plan
     }
 
@@ -155,10 +154,12 @@ impl Plan {
             + bytes(&self.v7)
             + bytes(&self.v8)
             + bytes(&self.exact)
-            + self
-                .fit
-                .as_ref()
-                .map_or(0, |f| bytes(&f.v3) + bytes(&f.v4) + bytes(&f.v5) + bytes(&f.v6) + bytes(&f.v7) + bytes(&f.v8))
+            + bytes(&self.fit.v3)
+            + bytes(&self.fit.v4)
+            + bytes(&self.fit.v5)
+            + bytes(&self.fit.v6)
+            + bytes(&self.fit.v7)
+            + bytes(&self.fit.v8)
     }
 }
 

@@ -3,8 +3,9 @@
 //! Each iteration reads the current points and writes `y_i = x_i + m_i (x_new − x_i)`; frozen, masked-out and (with
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22). The vertices of the rest's compiled
 //! plan run the block kernels (`kernel`); the plan's exact vertices, and the lanes a kernel hands back, run the
-//! reference per-vertex code. Configurations without block kernels (the literal Lift surface mode)
-//! run the reference loop (`reference`) throughout.
+//! reference per-vertex code. The spoke transfer runs three passes per iteration (each star's best-fit rotation and
+//! Laplacian, the rotations smoothed, the spoke update). Configurations without block kernels (the literal Lift
+//! surface mode) run the reference loop (`reference`) throughout.
 
 // Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
 #![allow(clippy::unnecessary_cast)]
@@ -14,15 +15,16 @@ use crate::displacement::{Pass, update};
 use crate::error::{Error, Result};
 use crate::kernel::{
     Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, fit_direct_blocks, fit_state_blocks, flat,
-    smoothed_blocks, state_blocks,
+    smooth_blocks, smoothed_blocks, spoke_blocks, state_blocks,
 };
 use crate::plan::{LANES, Plan};
 use crate::points::{Point, check_points, write_points};
 use crate::reference;
 use crate::rest::Rest;
-use crate::settings::{Settings, SurfaceMode, Transfer};
+use crate::settings::{RotationMode, Settings, SurfaceMode, Transfer};
 use crate::stabilise::divergence::{Guard, Verdict};
 use crate::stabilise::smoothing::{NO_ROTATION, local_state};
+use crate::stabilise::spokes::spoke_update_with;
 use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, relax_tangent, tangent_update, uses_motion_map};
 use crate::star::Star;
 use crate::stencil::Stencils;
@@ -169,12 +171,11 @@ pub(crate) fn relax_masked(
     stats
 }
 
-/// True when `settings` run on the block kernels (3D or tangent surface mode, either rotation; the literal Lift
-/// surface mode runs the reference code).
+/// True when `settings` run on the block kernels (3D or tangent surface mode, either rotation, either transfer;
+/// the literal Lift surface mode runs the reference code).
 pub fn has_block_kernels(settings: &Settings) -> bool {
     let lift = settings.surface_blend > 0.0 && settings.surface_mode == SurfaceMode::Lift;
-    let spokes = settings.transfer == Transfer::Spokes && settings.alpha != 0.0;
-    !(lift || spokes)
+    !lift
 }
 
 /// The loop on validated f64 points.
@@ -238,14 +239,14 @@ fn tasks(plan: &Plan) -> Vec<Task> {
     tasks
 }
 
-/// Run `$body` on the blocks of `task` with `$blocks` bound to the block slice and `$fits` to the aligned `fit` rest
-/// data (`None` without it), or return the exact vertices the task covers.
+/// Run `$body` on the blocks of `task` with `$blocks` bound to the block slice and `$fits` to the aligned rest
+/// spokes, or return the exact vertices the task covers.
 macro_rules! on_blocks {
     ($plan:expr, $task:expr, |$blocks:ident, $fits:ident| $body:expr) => {{
         macro_rules! run {
             ($v:ident, $r:expr) => {{
                 let $blocks = &$plan.$v[$r.clone()];
-                let $fits = $plan.fit.as_ref().map(|f| &f.$v[$r.clone()]);
+                let $fits = &$plan.fit.$v[$r.clone()];
                 $body;
                 &[][..]
             }};
@@ -270,10 +271,16 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let mut stats = Stats::start(stencils, rest);
     let mask = s.mask.as_deref();
     let input_normals = if s.surface_blend > 0.0 { reference::input_normals(stencils, rest, x, s) } else { Vec::new() };
-    let smoothed = s.rotation_smoothing && s.alpha != 0.0;
+    // The spoke transfer (`stabilise::spokes`) always runs the first pass (its rotations are the spokes' ends'),
+    // with rotation smoothing a smoothing pass after it, then the spoke update.
+    let spokes = s.transfer == Transfer::Spokes && s.alpha != 0.0;
+    let smoothed = (s.rotation_smoothing || spokes) && s.alpha != 0.0;
+    let smooth_spokes = spokes && s.rotation_smoothing;
+    let fit = rest.rotation_mode == RotationMode::Fit;
     let len = if smoothed { n } else { 0 };
     let mut rotations = vec![[0.0 as R; 4]; len];
     let mut laplacians = vec![[0.0 as R; 3]; len];
+    let mut smoothed_rotations = vec![[0.0 as R; 4]; if smooth_spokes { n } else { 0 }];
     let tasks = tasks(plan);
     let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
     let mut guard = Guard::default();
@@ -285,9 +292,11 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             let out = StateOut { rotation: Scatter::new(&mut rotations), laplacian: Scatter::new(&mut laplacians) };
             tasks.par_iter().for_each_init(Star::default, |star, task| {
                 let mut fallback = Vec::new();
-                let exact = on_blocks!(plan, task, |blocks, fits| match fits {
-                    Some(fits) => fit_state_blocks(blocks, fits, flat(current), &out, &mut fallback),
-                    None => state_blocks(blocks, flat(current), &out, &mut fallback),
+                // The spoke transfer's star rotation is the `fit` rotation's best fit, whatever the rotation mode.
+                let exact = on_blocks!(plan, task, |blocks, fits| if fit || spokes {
+                    fit_state_blocks(blocks, fits, flat(current), &out, &mut fallback)
+                } else {
+                    state_blocks(blocks, flat(current), &out, &mut fallback)
                 });
                 for &i in exact.iter().chain(&fallback) {
                     let i = i as usize;
@@ -297,6 +306,19 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                         out.rotation.write(i, [q.x as R, q.y as R, q.z as R, q.w as R]);
                         out.laplacian.write(i, [v.x as R, v.y as R, v.z as R]);
                     }
+                }
+            });
+        }
+        if smooth_spokes {
+            let own: &[[R; 4]] = &rotations;
+            let out = Scatter::new(&mut smoothed_rotations);
+            tasks.par_iter().for_each(|task| {
+                let exact = on_blocks!(plan, task, |blocks, _fits| smooth_blocks(blocks, own, &out));
+                for &i in exact {
+                    let i = i as usize;
+                    let q = smoothed_state_rotation(stencils, rest, own, i);
+                    // SAFETY: vertex `i` is an exact vertex of this task only.
+                    unsafe { out.write(i, q) };
                 }
             });
         }
@@ -310,22 +332,28 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             keep: keep as R,
         };
         let state = State { rotation: &rotations, laplacian: &laplacians };
+        let carried: &[[R; 4]] = if smooth_spokes { &smoothed_rotations } else { &rotations };
         let pass = Pass { x: current, input_normals: &input_normals, rotations: &[] };
         let out = Outputs { y: Scatter::new(&mut y) };
         let (max_step2, skipped) = tasks
             .par_iter()
             .map_init(Star::default, |star, task| {
                 let mut tally = Tally::default();
-                let exact = on_blocks!(plan, task, |blocks, fits| match (smoothed, fits) {
-                    (true, _) => smoothed_blocks(blocks, &params, &state, &out, &mut tally),
-                    (false, Some(fits)) => fit_direct_blocks(blocks, fits, &params, &out, &mut tally),
-                    (false, None) => direct_blocks(blocks, &params, &out, &mut tally),
+                let exact = on_blocks!(plan, task, |blocks, fits| match (spokes, smoothed, fit) {
+                    (true, _, _) => spoke_blocks(blocks, fits, &params, carried, &laplacians, &out, &mut tally),
+                    (false, true, _) => smoothed_blocks(blocks, &params, &state, &out, &mut tally),
+                    (false, false, true) => fit_direct_blocks(blocks, fits, &params, &out, &mut tally),
+                    (false, false, false) => direct_blocks(blocks, &params, &out, &mut tally),
                 });
                 let mut skipped = 0u64;
                 for &i in exact.iter().chain(&tally.fallback) {
                     let i = i as usize;
                     let step = reference::jacobi_step(stencils, s, current, i, || {
-                        if smoothed {
+                        if spokes {
+                            let base = laplacians[i];
+                            let base = DVec3::new(base[0] as f64, base[1] as f64, base[2] as f64);
+                            spoke_update_with(stencils, rest, &pass, |j| quat(carried[j]), base, i, s)
+                        } else if smoothed {
                             update_from_block_state(stencils, rest, &pass, &state, i, s)
                         } else {
                             update(stencils, rest, &pass, i, s, star)
@@ -351,6 +379,29 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     stats
 }
 
+/// A quaternion of the block state as a `DQuat`.
+#[inline]
+fn quat(q: [R; 4]) -> DQuat {
+    DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64)
+}
+
+/// The spoke transfer's smoothed rotation of exact vertex `i` from the first pass's own rotations: the reference
+/// `smoothed_rotation` ([`NO_ROTATION`] where the vertex has none).
+fn smoothed_state_rotation(stencils: &Stencils, rest: &Rest, own: &[[R; 4]], i: usize) -> [R; 4] {
+    let o = quat(own[i]);
+    if o.length_squared() == 0.0 {
+        return [0.0; 4];
+    }
+    let mut sum = NO_ROTATION;
+    for (&j, &wj) in stencils.ring(i).iter().zip(rest.transfer_weights(stencils, i)) {
+        let q = quat(own[j as usize]);
+        sum += if q.dot(o) < 0.0 { -q } else { q } * wj;
+    }
+    let len = sum.length();
+    let r = if len > 1e-6 { sum * (1.0 / len) } else { o };
+    [r.x as R, r.y as R, r.z as R, r.w as R]
+}
+
 /// Second pass of a smoothed iteration for one vertex of the exact path, from the first pass's state: the
 /// reference `update_from_state` (smoothed rotation, then the 3D / tangent surface update) in f64.
 fn update_from_block_state(
@@ -361,7 +412,6 @@ fn update_from_block_state(
     i: usize,
     s: &Settings,
 ) -> Option<DVec3> {
-    let quat = |q: [R; 4]| DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64);
     let own = quat(state.rotation[i]);
     if own.length_squared() == 0.0 {
         return None;

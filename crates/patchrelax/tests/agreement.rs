@@ -188,3 +188,46 @@ proptest! {
         prop_assert!(dev <= TOLERANCE, "{dev:e} mean edges ({s:?})");
     }
 }
+
+/// The spoke transfer (the defaults' rigging mode) on the block kernels against the reference: every iteration run,
+/// with and without rotation smoothing, the tangent surface mode, the `fit` rotation and a mask, on the torus (all
+/// blocks) and Suzanne (mixed valences, boundaries, exact vertices): the two paths agree to [`SPOKE_TOLERANCE`]
+/// mean edge lengths, round-off of the f64 arithmetic (the reference's own order of sums and `1/√x`).
+#[test]
+fn spoke_transfer_kernels_agree_with_the_reference_to_round_off() {
+    let suzanne = read_usda("suzanne_cc1.usda");
+    let st = Stencils::from_polygons(&suzanne.counts, &suzanne.indices, suzanne.points.len()).unwrap();
+    let edge = mean_edge(&st, &suzanne.points);
+    let mut worst: f64 = 0.0;
+    for (name, mesh, edge) in [("torus", torus(24, 16), 0.5), ("suzanne_cc1", suzanne, edge)] {
+        let rest = noisy(&mesh.points, 0.05 * edge, 1);
+        let pose: Vec<DVec3> = noisy(&mesh.points, 0.2 * edge, 2)
+            .iter()
+            .map(|p| {
+                let a = 0.3 * p.z;
+                DVec3::new(p.x * a.cos() - p.y * a.sin(), p.x * a.sin() + p.y * a.cos(), p.z + 0.05 * p.x * p.x)
+            })
+            .collect();
+        let mask: Vec<f64> = (0..mesh.points.len()).map(|i| [1.0, 0.5, 0.0, 1.0, 0.25][i % 5]).collect();
+        let every = Settings { iterations: 40, tolerance: None, ..Settings::default() };
+        let d = Config::default();
+        for (mode, config) in [
+            ("defaults", d.with(every.clone())),
+            ("no smoothing", d.with(Settings { rotation_smoothing: false, ..every.clone() })),
+            ("surface 0.8", d.with(Settings { surface_blend: 0.8, ..every.clone() })),
+            ("alpha 0.5", d.with(Settings { alpha: 0.5, ..every.clone() })),
+            ("fit", d.rotation(RotationMode::Fit).with(every.clone())),
+            ("masked", d.with(Settings { mask: Some(mask.clone()), ..every.clone() })),
+        ] {
+            assert!(patchrelax::has_block_kernels(&config.run), "{mode}");
+            let (dev, blocks) = compare(&mesh, &rest, &pose, &config);
+            assert!(blocks > 0, "{name} {mode}: no vertex ran on the block kernels");
+            assert!(dev <= SPOKE_TOLERANCE, "{name} {mode}: fast path {dev:e} mean edges from the reference");
+            worst = worst.max(dev);
+        }
+    }
+    eprintln!("spoke transfer: worst deviation {worst:e} mean edges");
+}
+
+/// Bound of [`spoke_transfer_kernels_agree_with_the_reference_to_round_off`], in mean edge lengths.
+const SPOKE_TOLERANCE: f64 = 1e-12;

@@ -69,13 +69,28 @@ pub(crate) fn spoke_update(
     i: usize,
     s: &Settings,
 ) -> Option<DVec3> {
-    let own = pass.rotations[i];
+    spoke_update_with(stencils, rest, pass, |j| pass.rotations[j], bases[i], i, s)
+}
+
+/// [`spoke_update`] with the rotations read by `rotation` (vertex → its rotation, [`NO_ROTATION`] for none) and
+/// vertex `i`'s Laplacian `base`: the block kernels' exact path, whose state is not stored as quaternions.
+#[inline]
+pub(crate) fn spoke_update_with(
+    stencils: &Stencils,
+    rest: &Rest,
+    pass: &Pass,
+    rotation: impl Fn(usize) -> DQuat,
+    base: DVec3,
+    i: usize,
+    s: &Settings,
+) -> Option<DVec3> {
+    let own = rotation(i);
     if own.length_squared() == 0.0 {
         return None;
     }
-    let rv = transferred_offset(stencils, rest, pass.rotations, i, own);
+    let rv = transferred_offset(stencils, rest, rotation, i, own);
     let normal = (own * rest.frames[i]) * DVec3::Z;
-    Some(transfer_update(pass, i, s, bases[i], rv, normal))
+    Some(transfer_update(pass, i, s, base, rv, normal))
 }
 
 /// With rotation smoothing each vertex's rotation is first replaced by the transfer-weighted mean of its neighbours'
@@ -91,7 +106,13 @@ pub(crate) fn smooth_rotations(stencils: &Stencils, rest: &Rest, own: &[DQuat], 
 
 /// `Σ_k w'_k ½(R_i ⊕ R_{j_k}) ê_k` with the transfer weights `w'` (a neighbour without a rotation lends `R_i`).
 #[inline]
-pub(crate) fn transferred_offset(stencils: &Stencils, rest: &Rest, rotations: &[DQuat], i: usize, own: DQuat) -> DVec3 {
+pub(crate) fn transferred_offset(
+    stencils: &Stencils,
+    rest: &Rest,
+    rotation: impl Fn(usize) -> DQuat,
+    i: usize,
+    own: DQuat,
+) -> DVec3 {
     let w = rest.transfer_weights(stencils, i);
     let pi = rest.points[i];
     let mut rv = DVec3::ZERO;
@@ -99,7 +120,7 @@ pub(crate) fn transferred_offset(stencils: &Stencils, rest: &Rest, rotations: &[
         if wk == 0.0 {
             continue;
         }
-        let qj = rotations[j as usize];
+        let qj = rotation(j as usize);
         let agreement = qj.dot(own);
         let share = 0.5 * agreement_share(agreement.abs());
         let q = if qj.length_squared() == 0.0 || share == 0.0 {
