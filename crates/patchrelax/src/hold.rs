@@ -56,7 +56,9 @@ pub(crate) fn with_hold(stencils: &Stencils, rest: &Rest, pose: &[DVec3], s: &Se
     if rest_points.len() != pose.len() || rest_points == pose {
         return None;
     }
-    let mut attachment = rigid_hold(stencils, rest_points, pose);
+    let p = HoldParams::default();
+    let rest_lo = rest.hold_rest.get_or_init(|| HoldRest::new(stencils, rest_points, &p));
+    let mut attachment = rigid_hold_from(stencils, rest_points, rest_lo, pose, &p);
     // Welded seam vertices move as one: one target (the group's mean) and the group's smallest weight.
     if s.weld_seams && !s.pin_boundary {
         let seams = rest.seams();
@@ -118,9 +120,55 @@ pub fn rigid_hold(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3]) -> Attach
 
 /// [`rigid_hold`] with other parameters (for measurements).
 pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &HoldParams) -> Attachment {
+    rigid_hold_from(stencils, rest, &HoldRest::new(stencils, rest, p), pose, p)
+}
+
+/// The rest side of the rigid hold, the same for every frame relaxed against one rest (`Rest` keeps it for the
+/// default parameters): the rest points low-passed by [`HoldParams::prefilter`] λ|μ pairs.
+#[derive(Debug, Clone)]
+pub(crate) struct HoldRest {
+    prefilter: u32,
+    filtered: Vec<DVec3>,
+}
+
+impl HoldRest {
+    pub(crate) fn new(stencils: &Stencils, rest: &[DVec3], p: &HoldParams) -> HoldRest {
+        HoldRest {
+            prefilter: p.prefilter,
+            filtered: crate::shape::prefiltered_layout(stencils, rest.to_vec(), p.prefilter),
+        }
+    }
+
+    /// Heap bytes held.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        std::mem::size_of_val(self.filtered.as_slice())
+    }
+}
+
+/// [`rigid_hold_with`] with the rest side given (`rest_lo`, built with the same parameters).
+fn rigid_hold_from(
+    stencils: &Stencils,
+    rest: &[DVec3],
+    rest_lo: &HoldRest,
+    pose: &[DVec3],
+    p: &HoldParams,
+) -> Attachment {
+    rigid_hold_fitted(stencils, rest, rest_lo, pose, p, patch_fit)
+}
+
+/// [`rigid_hold_from`] with the patch fit given (tests compare fits).
+fn rigid_hold_fitted(
+    stencils: &Stencils,
+    rest: &[DVec3],
+    rest_lo: &HoldRest,
+    pose: &[DVec3],
+    p: &HoldParams,
+    patch_fit: PatchFit,
+) -> Attachment {
+    debug_assert_eq!(rest_lo.prefilter, p.prefilter);
     let n = stencils.len();
-    let filtered = |points: &[DVec3]| crate::shape::prefiltered_layout(stencils, points.to_vec(), p.prefilter);
-    let (rest_lo, pose_lo) = (filtered(rest), filtered(pose));
+    let rest_lo = &rest_lo.filtered;
+    let pose_lo = crate::shape::prefiltered_layout(stencils, pose.to_vec(), p.prefilter);
     let residuals: Vec<f64> = (0..n)
         .into_par_iter()
         .with_min_len(256)
@@ -128,7 +176,7 @@ pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &
             || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
             |scratch, i| {
                 gather_patch(stencils, i, p.rings, scratch);
-                patch_fit(&rest_lo, &pose_lo, &scratch.patch, None).0
+                patch_fit(rest_lo, &pose_lo, &scratch.patch, None, true).0
             },
         )
         .collect();
@@ -145,7 +193,7 @@ pub fn rigid_hold_with(stencils: &Stencils, rest: &[DVec3], pose: &[DVec3], p: &
                     return pose[i];
                 }
                 gather_patch(stencils, i, p.target_rings, scratch);
-                patch_fit(rest, pose, &scratch.patch, Some(&rigidity)).1
+                patch_fit(rest, pose, &scratch.patch, Some(&rigidity), false).1
             },
         )
         .collect();
@@ -203,37 +251,173 @@ fn gather_patch(stencils: &Stencils, i: usize, rings: usize, scratch: &mut Scrat
     }
 }
 
+/// A patch fit: rest points, pose points, the patch (its vertex first), optional weights, whether the residual is
+/// wanted; returns the relative residual (0 when not wanted) and the first vertex's target.
+type PatchFit = fn(&[DVec3], &[DVec3], &[u32], Option<&[f64]>, bool) -> (f64, DVec3);
+
 /// The best rotation of the rest patch onto the posed patch (about their centroids), each patch vertex weighted by
-/// `weights` (all 1 without): the residual relative to the rest patch's RMS radius, and where that rigid motion puts
-/// the patch's first vertex.
-fn patch_fit(rest: &[DVec3], pose: &[DVec3], patch: &[u32], weights: Option<&[f64]>) -> (f64, DVec3) {
+/// `weights` (all 1 without): the residual relative to the rest patch's RMS radius (when `residual`, else 0), and
+/// where that rigid motion puts the patch's first vertex.
+///
+/// One pass over the patch: the weighted moments of the points relative to the patch's first vertex (so the
+/// moments are of the patch's size, whatever the mesh's distance from the origin), centred afterwards, and the
+/// residual from them, `Σ w|ã|² + Σ w|b̃|² − 2 tr(R Cᵀ)`. The results agree with the centred three-pass sums to
+/// round-off (tested to 1e-9 against them).
+fn patch_fit(rest: &[DVec3], pose: &[DVec3], patch: &[u32], weights: Option<&[f64]>, residual: bool) -> (f64, DVec3) {
     let i = patch[0] as usize;
-    let w = |j: u32| weights.map_or(1.0, |w| w[j as usize]);
-    let m: f64 = patch.iter().map(|&j| w(j)).sum();
-    if patch.len() < 3 || m <= 0.0 {
-        return (f64::INFINITY, pose[i]);
-    }
-    let c0 = patch.iter().map(|&j| w(j) * rest[j as usize]).sum::<DVec3>() / m;
-    let c1 = patch.iter().map(|&j| w(j) * pose[j as usize]).sum::<DVec3>() / m;
+    let (r0, p0) = (rest[i], pose[i]);
+    let (mut m, mut sa, mut sb, mut saa, mut sbb) = (0.0, DVec3::ZERO, DVec3::ZERO, 0.0, 0.0);
     let mut c = DMat3::ZERO;
-    let mut radius2 = 0.0;
     for &j in patch {
-        let (a, b) = (rest[j as usize] - c0, (pose[j as usize] - c1) * w(j));
-        c += DMat3::from_cols(b * a.x, b * a.y, b * a.z);
-        radius2 += w(j) * a.length_squared();
+        let w = weights.map_or(1.0, |w| w[j as usize]);
+        let (a, b) = (rest[j as usize] - r0, pose[j as usize] - p0);
+        let wb = w * b;
+        m += w;
+        sa += w * a;
+        sb += wb;
+        saa += w * a.length_squared();
+        sbb += wb.dot(b);
+        c += DMat3::from_cols(wb * a.x, wb * a.y, wb * a.z);
     }
+    if patch.len() < 3 || m <= 0.0 {
+        return (f64::INFINITY, p0);
+    }
+    let (c0, c1) = (sa / m, sb / m);
+    let c = c - DMat3::from_cols(c1 * c0.x, c1 * c0.y, c1 * c0.z) * m;
+    let radius2 = saa - m * c0.length_squared();
     if radius2 <= 0.0 {
-        return (f64::INFINITY, pose[i]);
+        return (f64::INFINITY, p0);
     }
     let rotation = fit_rotation(c);
-    let residual2: f64 = patch
-        .iter()
-        .map(|&j| w(j) * (rotation * (rest[j as usize] - c0) - (pose[j as usize] - c1)).length_squared())
-        .sum();
-    ((residual2 / radius2).sqrt(), rotation * (rest[i] - c0) + c1)
+    let target = rotation * (-c0) + c1 + p0;
+    if !residual {
+        return (0.0, target);
+    }
+    let spread2 = sbb - m * c1.length_squared();
+    let agreement: f64 = (0..3).map(|k| rotation.col(k).dot(c.col(k))).sum();
+    let residual2 = (radius2 + spread2 - 2.0 * agreement).max(0.0);
+    ((residual2 / radius2).sqrt(), target)
 }
 
 fn smoothstep(lo: f64, hi: f64, x: f64) -> f64 {
     let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::RestSettings;
+
+    /// The patch fit as first written: centroids, then the centred covariance, then the residual, three passes.
+    fn centred_fit(
+        rest: &[DVec3],
+        pose: &[DVec3],
+        patch: &[u32],
+        weights: Option<&[f64]>,
+        residual: bool,
+    ) -> (f64, DVec3) {
+        let i = patch[0] as usize;
+        let w = |j: u32| weights.map_or(1.0, |w| w[j as usize]);
+        let m: f64 = patch.iter().map(|&j| w(j)).sum();
+        if patch.len() < 3 || m <= 0.0 {
+            return (f64::INFINITY, pose[i]);
+        }
+        let c0 = patch.iter().map(|&j| w(j) * rest[j as usize]).sum::<DVec3>() / m;
+        let c1 = patch.iter().map(|&j| w(j) * pose[j as usize]).sum::<DVec3>() / m;
+        let mut c = DMat3::ZERO;
+        let mut radius2 = 0.0;
+        for &j in patch {
+            let (a, b) = (rest[j as usize] - c0, (pose[j as usize] - c1) * w(j));
+            c += DMat3::from_cols(b * a.x, b * a.y, b * a.z);
+            radius2 += w(j) * a.length_squared();
+        }
+        if radius2 <= 0.0 {
+            return (f64::INFINITY, pose[i]);
+        }
+        let rotation = fit_rotation(c);
+        let target = rotation * (rest[i] - c0) + c1;
+        if !residual {
+            return (0.0, target);
+        }
+        let residual2: f64 = patch
+            .iter()
+            .map(|&j| w(j) * (rotation * (rest[j as usize] - c0) - (pose[j as usize] - c1)).length_squared())
+            .sum();
+        ((residual2 / radius2).sqrt(), target)
+    }
+
+    /// An open tube of `rings` loops of `segments` quads along x, far from the origin (offset), its rest and a pose
+    /// bent 90° over the middle third with cache noise of `noise` edges.
+    fn bent_tube(rings: usize, segments: usize, noise: f64) -> (Stencils, Vec<DVec3>, Vec<DVec3>) {
+        let offset = DVec3::new(120.0, -40.0, 75.0);
+        let length = 6.0;
+        let rest: Vec<DVec3> = (0..rings * segments)
+            .map(|v| {
+                let (x, phi) = (
+                    length * (v / segments) as f64 / (rings - 1) as f64,
+                    std::f64::consts::TAU * (v % segments) as f64 / segments as f64,
+                );
+                offset + DVec3::new(x, 0.5 * phi.cos(), 0.5 * phi.sin())
+            })
+            .collect();
+        let mut seed = 7u64;
+        let mut rand = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let edge = length / (rings - 1) as f64;
+        let pose: Vec<DVec3> = rest
+            .iter()
+            .map(|&p| {
+                let q = p - offset;
+                let t = ((q.x - 2.0) / 2.0).clamp(0.0, 1.0);
+                let angle = std::f64::consts::FRAC_PI_2 * t * t * (3.0 - 2.0 * t);
+                let (s, c) = angle.sin_cos();
+                let pivot = DVec3::new(2.0, 0.0, 0.0);
+                let r = q - pivot;
+                let bent = pivot + DVec3::new(c * r.x - s * r.y, s * r.x + c * r.y, r.z);
+                offset + bent + noise * edge * DVec3::new(rand(), rand(), rand())
+            })
+            .collect();
+        let mut indices = Vec::new();
+        for r in 0..rings - 1 {
+            for s in 0..segments {
+                let id = |r: usize, s: usize| (r * segments + s % segments) as i32;
+                indices.extend([id(r, s), id(r + 1, s), id(r + 1, s + 1), id(r, s + 1)]);
+            }
+        }
+        let stencils = Stencils::from_polygons(&vec![4; (rings - 1) * segments], &indices, rest.len()).unwrap();
+        (stencils, rest, pose)
+    }
+
+    #[test]
+    fn one_pass_patch_fits_give_the_centred_fits_hold() {
+        for noise in [0.0, 0.1] {
+            let (stencils, rest, pose) = bent_tube(60, 16, noise);
+            let p = HoldParams::default();
+            let rest_lo = HoldRest::new(&stencils, &rest, &p);
+            let fast = rigid_hold_fitted(&stencils, &rest, &rest_lo, &pose, &p, patch_fit);
+            let slow = rigid_hold_fitted(&stencils, &rest, &rest_lo, &pose, &p, centred_fit);
+            let edge = stencils.mean_edge_length(&rest);
+            assert!(slow.weights.contains(&1.0) && slow.weights.contains(&0.0), "noise {noise}");
+            for i in 0..rest.len() {
+                assert!((fast.weights[i] - slow.weights[i]).abs() <= 1e-9, "noise {noise}, vertex {i}: weights");
+                let d = (DVec3::from_array(fast.targets[i]) - DVec3::from_array(slow.targets[i])).length();
+                assert!(d <= 1e-9 * edge, "noise {noise}, vertex {i}: targets {d:e} apart");
+            }
+        }
+    }
+
+    #[test]
+    fn the_rest_side_kept_in_the_rest_gives_the_same_hold() {
+        let (stencils, rest, pose) = bent_tube(40, 12, 0.1);
+        let prepared = Rest::new(&stencils, &rest, &RestSettings::default()).unwrap();
+        let s = Settings::default();
+        for _ in 0..2 {
+            let held = with_hold(&stencils, &prepared, &pose, &s).expect("the tube has rigid parts");
+            assert_eq!(held.attachment, Some(rigid_hold(&stencils, prepared.points(), &pose)));
+        }
+        assert!(prepared.hold_rest.get().is_some());
+    }
 }

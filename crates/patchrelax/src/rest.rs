@@ -57,6 +57,8 @@ pub struct Rest {
     /// The rest points the precompute ran on (after the layout prefilter): rest spokes of the spoke transfer and
     /// the rest patches of the rigid hold.
     pub(crate) points: Vec<DVec3>,
+    /// The rest side of the rigid hold (`hold`), built by the first relaxation that holds rigid parts.
+    pub(crate) hold_rest: std::sync::OnceLock<crate::hold::HoldRest>,
 }
 
 #[derive(Debug, Clone)]
@@ -137,6 +139,7 @@ impl Rest {
             plan: None,
             seams: Seams::find(stencils, &points, mean_edge_length),
             points: Vec::new(),
+            hold_rest: std::sync::OnceLock::new(),
         };
         for v in per_block.into_iter().flatten() {
             rest.anchor.push(v.anchor);
@@ -248,6 +251,7 @@ impl Rest {
             + fit
             + 24 * self.points.len()
             + self.plan.as_ref().map_or(0, Plan::heap_bytes)
+            + self.hold_rest.get().map_or(0, crate::hold::HoldRest::heap_bytes)
     }
 }
 
