@@ -8,6 +8,7 @@
 
 mod advice;
 mod bench;
+mod bench_frame;
 mod compare;
 mod compare_shot;
 mod core_cmd;
