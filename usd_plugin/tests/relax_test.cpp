@@ -99,7 +99,7 @@ const char* boolean(bool b) { return b ? "true" : "false"; }
 // (literal: off / half-disk), which the literal case below spells out.
 std::string issue12_json(const patchrelax::Settings& s) {
     static const char* weights[] = {"curled", "mirrored", "halfdisk"};
-    static const char* accelerations[] = {"off", "nesterov", "auto"};
+    static const char* accelerations[] = {"auto", "off", "nesterov"};
     // `auto` is the mode's default: plain iterations for the talk's method.
     const bool plain = s.literal && s.acceleration == patchrelax::Acceleration::Auto;
     std::string j = std::string(",\"acceleration\":\"") +
@@ -137,7 +137,7 @@ std::string case_json(const Mesh& m, const patchrelax::Settings& s) {
            (s.pin_boundary ? "true" : "false") + ",\"rotationMode\":\"" +
            (s.rotation_mode == patchrelax::RotationMode::Fit ? "fit" : "frames") + "\",\"mask\":" + mask +
            ",\"maskMode\":\"" + (s.mask_mode == patchrelax::MaskMode::Step ? "step" : "blend") + "\"" +
-           ",\"tolerance\":" + (s.tolerance >= 0.0 ? num(s.tolerance, 17) : std::string("null")) +
+           ",\"tolerance\":" + (s.tolerance != 0.0 ? num(s.tolerance, 17) : std::string("null")) +
            (s.literal ? ",\"anchor\":\"first\",\"surfaceMode\":\"lift\"" : "") + issue12_json(s) + "}}";
 }
 
@@ -259,7 +259,7 @@ int main(int argc, char** argv) {
         std::vector<float> f32 = mesh.pose;
         patchrelax::Stats stats = relaxer.relax(f32, settings);
         if (perturb) f32[3 * (n / 2) + 1] += 1e-5f;
-        check(stats.iterations == settings.iterations || (settings.tolerance >= 0.0 && stats.converged),
+        check(stats.iterations == settings.iterations || (settings.tolerance != 0.0 && stats.converged),
               name + ": ran every iteration (or met the tolerance)");
         check(max_diff(f32, want) <= 1e-6, name + ": float result equals the core's (max diff " +
                                                 num(max_diff(f32, want), 3) + ")");

@@ -8,8 +8,9 @@
 
 pub mod recipe;
 
+use patchrelax::settings::table::{self, Value as Given};
 use patchrelax::{
-    Acceleration, BoundaryWeights, Error, MaskMode, Rest, RestSettings, RotationMode, Settings, Stats, Stencils,
+    Acceleration, BoundaryWeights, Error, MaskMode, Named, Rest, RestSettings, RotationMode, Settings, Stats, Stencils,
     Transfer, relax,
 };
 
@@ -22,15 +23,15 @@ mod ffi {
         surface_blend: f64,
         step: f64,
         pin_boundary: bool,
-        /// 0 = frames, 1 = fit.
+        /// Enum codes are the positions of the names in the core's `Named::NAMES`: 0 = frames, 1 = fit.
         rotation_mode: u8,
-        /// Negative = no early stop.
+        /// 0 = off (no early stop).
         tolerance: f64,
         /// The method exactly as the talk describes it (`patchrelax::Settings::literal()`) instead of the stabilised
         /// defaults.
         literal: bool,
         // --- beyond the talk ---
-        /// 0 = off, 1 = nesterov, 2 = auto (nesterov when alpha > 0, the default).
+        /// 0 = auto (nesterov when alpha > 0, the default; off with `literal`), 1 = off, 2 = nesterov.
         acceleration: u8,
         /// What the mask means: 0 = blend (the fraction of the effect), 1 = step (scales each iteration's step).
         mask_mode: u8,
@@ -153,78 +154,59 @@ impl RustRelaxer {
 /// The FFI value of a setting that is "the mode's default" when unset (`std::optional` in patchrelax.h).
 const MODE_DEFAULT: u8 = 255;
 
-/// A C++ enum or optional-enum code (`MODE_DEFAULT`: `None`) as the core's value; out of range is a setting error.
-fn code<T: Copy>(name: &'static str, code: u8, values: &[T], reason: &'static str) -> Result<Option<T>, Error> {
+/// The value of a C++ enum code: the position of its name in the core's table (`Named::NAMES`, the order of the
+/// enumerators in patchrelax.h, which a test checks); out of range is a setting error naming `name`.
+fn named<T: Named>(name: &'static str, code: u8) -> Result<Given, Error> {
+    let reason = "must be the code of an enumerator in patchrelax.h";
+    T::NAMES.get(code as usize).map(|(n, _)| Given::Name(n)).ok_or(Error::BadSetting {
+        name,
+        value: code as f64,
+        reason,
+    })
+}
+
+/// An optional C++ enum code (`MODE_DEFAULT`: `None`, the mode's default).
+fn optional<T: Named>(name: &'static str, code: u8) -> Result<Option<(&'static str, Given)>, Error> {
     match code {
         MODE_DEFAULT => Ok(None),
-        c => required(name, c, values, reason).map(Some),
+        c => named::<T>(name, c).map(|v| Some((name, v))),
     }
 }
 
-/// A C++ enum code as the core's value; out of range is a setting error.
-fn required<T: Copy>(name: &'static str, code: u8, values: &[T], reason: &'static str) -> Result<T, Error> {
-    values.get(code as usize).copied().ok_or(Error::BadSetting { name, value: code as f64, reason })
+/// An optional C++ bool (0, 1 or `MODE_DEFAULT`).
+fn switch(name: &'static str, code: u8) -> Result<Option<(&'static str, Given)>, Error> {
+    match code {
+        MODE_DEFAULT => Ok(None),
+        0 | 1 => Ok(Some((name, Given::Bool(code == 1)))),
+        c => Err(Error::BadSetting { name, value: c as f64, reason: "must be false, true or unset" }),
+    }
 }
 
-/// The C++ settings as the core's rest settings and per-run settings.
+/// The C++ settings as the core's rest settings and per-run settings, resolved on the mode's base as every front
+/// end resolves them (`patchrelax::settings::table::resolve`; 0 is off for `tolerance` and `max_face_turn`).
 fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Settings), Error> {
-    let rotation_mode = required(
-        "rotationMode",
-        s.rotation_mode,
-        &[RotationMode::Frames, RotationMode::Fit],
-        "must be 0 (frames) or 1 (fit)",
-    )?;
-    let acceleration = required(
-        "acceleration",
-        s.acceleration,
-        &[Acceleration::Off, Acceleration::Nesterov, Acceleration::Auto],
-        "must be 0 (off), 1 (nesterov) or 2 (auto)",
-    )?;
-    let mask_mode =
-        required("maskMode", s.mask_mode, &[MaskMode::Blend, MaskMode::Step], "must be 0 (blend) or 1 (step)")?;
-    let boundary_weights = code(
-        "boundaryWeights",
-        s.boundary_weights,
-        &[BoundaryWeights::Curled, BoundaryWeights::Mirrored, BoundaryWeights::HalfDisk],
-        "must be 0 (curled), 1 (mirrored), 2 (halfdisk) or unset",
-    )?;
-    let switch = |name, c| code(name, c, &[false, true], "must be false, true or unset");
-    let rotation_smoothing = switch("rotationSmoothing", s.rotation_smoothing)?;
-    let weld_seams = switch("weldSeams", s.weld_seams)?;
-    let divergence_guard = switch("divergenceGuard", s.divergence_guard)?;
-    let hold_rigid = switch("holdRigid", s.hold_rigid)?;
-    let transfer =
-        code("transfer", s.transfer, &[Transfer::Spokes, Transfer::Offset], "must be 0 (spokes), 1 (offset) or unset")?;
-    let base_rest = if s.literal { RestSettings::literal() } else { RestSettings::default() };
-    let rest = RestSettings {
-        rotation_mode,
-        layout_prefilter: s.layout_prefilter,
-        boundary_weights: boundary_weights.unwrap_or(base_rest.boundary_weights),
-        ..base_rest
-    };
-    let base = if s.literal { Settings::literal() } else { Settings::default() };
-    let run = Settings {
-        iterations: s.iterations,
-        alpha: s.alpha,
-        surface_blend: s.surface_blend,
-        step: s.step,
-        pin_boundary: s.pin_boundary,
-        tolerance: (s.tolerance >= 0.0 || s.tolerance.is_nan()).then_some(s.tolerance),
-        mask: (!mask.is_empty()).then(|| mask.to_vec()),
-        mask_mode,
-        // `auto` is the mode's default: plain iterations for the talk's method.
-        acceleration: if s.literal && acceleration == Acceleration::Auto { Acceleration::Off } else { acceleration },
-        // 0 is "off"; anything else (negative, NaN) reaches the core's range check.
-        max_face_turn: (s.max_face_turn != 0.0).then_some(s.max_face_turn),
-        pass_band: s.pass_band,
-        rotation_smoothing: rotation_smoothing.unwrap_or(base.rotation_smoothing),
-        weld_seams: weld_seams.unwrap_or(base.weld_seams),
-        divergence_guard: divergence_guard.unwrap_or(base.divergence_guard),
-        transfer: transfer.unwrap_or(base.transfer),
-        hold_rigid: hold_rigid.unwrap_or(base.hold_rigid),
-        ..base
-    };
-    Ok((rest, run))
+    let mut given = vec![
+        ("iterations", Given::Count(s.iterations)),
+        ("alpha", Given::Number(s.alpha)),
+        ("surfaceBlend", Given::Number(s.surface_blend)),
+        ("step", Given::Number(s.step)),
+        ("pinBoundary", Given::Bool(s.pin_boundary)),
+        ("rotationMode", named::<RotationMode>("rotationMode", s.rotation_mode)?),
+        ("tolerance", Given::Number(s.tolerance)),
+        ("acceleration", named::<Acceleration>("acceleration", s.acceleration)?),
+        ("maskMode", named::<MaskMode>("maskMode", s.mask_mode)?),
+        ("maxFaceTurn", Given::Number(s.max_face_turn)),
+        ("passBand", Given::Number(s.pass_band)),
+        ("layoutPrefilter", Given::Count(s.layout_prefilter)),
+    ];
+    given.extend(optional::<BoundaryWeights>("boundaryWeights", s.boundary_weights)?);
+    given.extend(switch("rotationSmoothing", s.rotation_smoothing)?);
+    given.extend(switch("weldSeams", s.weld_seams)?);
+    given.extend(switch("divergenceGuard", s.divergence_guard)?);
+    given.extend(optional::<Transfer>("transfer", s.transfer)?);
+    given.extend(switch("holdRigid", s.hold_rigid)?);
+    let (rest, run) = table::resolve(s.literal, given).expect("values of the settings' types");
+    Ok((rest, Settings { mask: (!mask.is_empty()).then(|| mask.to_vec()), ..run }))
 }
 
 fn to_stats(s: Stats) -> ffi::FfiStats {
@@ -270,7 +252,7 @@ mod tests {
             rotation_mode,
             tolerance: 0.001,
             literal: false,
-            acceleration: 2,
+            acceleration: 0,
             mask_mode: 0,
             max_face_turn: 0.0,
             pass_band: 0.0,
@@ -306,10 +288,10 @@ mod tests {
     fn unset_options_are_the_modes_defaults_and_set_ones_reach_the_core() {
         assert_eq!(to_settings(&settings(0), &[]).unwrap(), (RestSettings::default(), Settings::default()));
         // The talk's method with its iteration rule (20 iterations, every one run): `auto` is plain there.
-        let literal = ffi::FfiSettings { literal: true, iterations: 20, tolerance: -1.0, ..settings(0) };
+        let literal = ffi::FfiSettings { literal: true, iterations: 20, tolerance: 0.0, ..settings(0) };
         assert_eq!(to_settings(&literal, &[]).unwrap(), (RestSettings::literal(), Settings::literal()));
         let all = ffi::FfiSettings {
-            acceleration: 1,
+            acceleration: 2,
             mask_mode: 1,
             max_face_turn: 45.0,
             pass_band: 0.1,
@@ -334,6 +316,85 @@ mod tests {
         }
         let msg = to_settings(&ffi::FfiSettings { boundary_weights: 3, ..settings(0) }, &[]).unwrap_err().to_string();
         assert!(msg.contains("boundaryWeights"), "{msg}");
+    }
+
+    /// The members of the C++ `struct Settings` in patchrelax.h: name and default (`None`: an unset optional).
+    fn header_members(header: &str) -> Vec<(String, Option<String>)> {
+        let body = header.split("struct Settings {").nth(1).unwrap().split("};").next().unwrap();
+        body.lines()
+            .map(|l| l.split("//").next().unwrap().trim())
+            .filter(|l| l.ends_with(';'))
+            .map(|l| {
+                let (decl, default) = match l.trim_end_matches(';').split_once('=') {
+                    Some((d, v)) => (d.trim(), Some(v.trim().to_owned())),
+                    None => (l.trim_end_matches(';').trim(), None),
+                };
+                (decl.rsplit(' ').next().unwrap().to_owned(), default)
+            })
+            .collect()
+    }
+
+    /// A default as the header writes it, in the table's (schema.usda) spelling.
+    fn usda_of(default: &str) -> String {
+        match default {
+            "true" => "1".to_owned(),
+            "false" => "0".to_owned(),
+            d if d.contains("::") => format!("\"{}\"", d.rsplit("::").next().unwrap().to_lowercase()),
+            d => format!("{}", d.parse::<f64>().unwrap()),
+        }
+    }
+
+    #[test]
+    fn the_header_and_the_bridge_offer_every_setting_of_the_table() {
+        use patchrelax::settings::table::{MODE_DEFAULTS, TABLE, front};
+        let header = include_str!("../../../usd_plugin/include/patchrelax/patchrelax.h");
+        let members = header_members(header);
+        let bridge = include_str!("lib.rs");
+        let ffi = bridge.split("struct FfiSettings {").nth(1).unwrap().split('}').next().unwrap();
+        let ffi_fields: Vec<&str> = ffi
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.starts_with("//"))
+            .filter_map(|l| l.split_once(':').map(|(n, _)| n))
+            .collect();
+        let rows: Vec<_> = TABLE.iter().filter(|r| r.in_front(front::CXX)).collect();
+        for row in &rows {
+            let (_, default) = members
+                .iter()
+                .find(|(n, _)| *n == row.snake)
+                .unwrap_or_else(|| panic!("patchrelax.h's Settings lacks {} (the table's {})", row.snake, row.name));
+            assert!(ffi_fields.contains(&row.snake), "FfiSettings lacks {}", row.snake);
+            match default {
+                Some(d) => assert_eq!(usda_of(d), row.fallback, "the header's default of {}", row.snake),
+                None => assert!(MODE_DEFAULTS.contains(&row.name), "{} has no default in patchrelax.h", row.snake),
+            }
+        }
+        // Nothing beyond the table but the mask (per-vertex data, not a setting).
+        for (name, _) in &members {
+            assert!(name == "mask" || rows.iter().any(|r| r.snake == name), "{name} is not in the table");
+        }
+        assert_eq!(ffi_fields.len(), rows.len(), "{ffi_fields:?}");
+        // The enumerators are the core's names, in their order (the codes cross the bridge as positions).
+        fn enumerators(header: &str, name: &str) -> Vec<String> {
+            let body = header.split(&format!("enum class {name} ")).nth(1).unwrap().split("};").next().unwrap();
+            let body = body.split_once('{').unwrap().1;
+            body.lines()
+                .filter_map(|l| l.split("//").next().unwrap().split_once('='))
+                .enumerate()
+                .map(|(k, (n, v))| {
+                    assert_eq!(v.trim().trim_end_matches(',').parse::<usize>().unwrap(), k, "{name}::{n}");
+                    n.trim().to_lowercase()
+                })
+                .collect()
+        }
+        fn names<T: Named>() -> Vec<String> {
+            T::NAMES.iter().map(|(n, _)| n.to_string()).collect()
+        }
+        assert_eq!(enumerators(header, "RotationMode"), names::<RotationMode>());
+        assert_eq!(enumerators(header, "Acceleration"), names::<Acceleration>());
+        assert_eq!(enumerators(header, "Transfer"), names::<Transfer>());
+        assert_eq!(enumerators(header, "MaskMode"), names::<MaskMode>());
+        assert_eq!(enumerators(header, "BoundaryWeights"), names::<BoundaryWeights>());
     }
 
     #[test]

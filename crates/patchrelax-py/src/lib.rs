@@ -10,7 +10,8 @@ use numpy::{
     AllowTypeChange, Element, IntoPyArray, PyArrayLike1, PyArrayLike2, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
 };
-use patchrelax::{Named, Point, Rest, RestSettings, Settings, Stats, Stencils};
+use patchrelax::settings::table::{self, Kind, OPTIONAL, TABLE, Value, front};
+use patchrelax::{Point, Rest, RestSettings, Settings, Stats, Stencils};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -42,54 +43,54 @@ impl Core {
     }
 }
 
-/// The value of an enum keyword from the core's name table, or a `ValueError` listing the names.
-fn named<T: Named>(key: &str, value: &Bound<'_, PyAny>) -> PyResult<T> {
-    let text: String = value
-        .cast::<PyString>()
-        .map(|v| v.to_string())
-        .map_err(|_| PyTypeError::new_err(format!("{key} must be a string")))?;
-    T::parse(&text).ok_or_else(|| PyValueError::new_err(format!("{key} must be one of {}", T::choices())))
-}
+/// The settings keywords give, as the table's values (the keyword is the table's snake_case name, enums are the
+/// core's lower-case names, `None` is off for the optional numbers), and the mask when one is given (`Some(None)`:
+/// `mask=None`). A per-call `literal` is refused: the constructor's decides the base of every call.
+type Given = (Vec<(&'static str, Value)>, Option<Option<Vec<f64>>>);
 
-/// Apply keyword settings onto the rest settings `r` and the per-run settings `s`. Names are the core's in
-/// snake_case; enums are the core's lower-case names.
-fn apply_settings(
-    r: &mut RestSettings,
-    s: &mut Settings,
-    kwargs: Option<&Bound<'_, PyDict>>,
-    per_call: bool,
-) -> PyResult<()> {
-    let Some(kwargs) = kwargs else { return Ok(()) };
+fn given(kwargs: Option<&Bound<'_, PyDict>>, per_call: bool) -> PyResult<Given> {
+    let (mut values, mut mask) = (Vec::new(), None);
+    let Some(kwargs) = kwargs else { return Ok((values, mask)) };
     for (key, value) in kwargs.iter() {
         let key: String = key.extract()?;
-        match key.as_str() {
-            "iterations" => s.iterations = value.extract()?,
-            "alpha" => s.alpha = value.extract()?,
-            "surface_blend" => s.surface_blend = value.extract()?,
-            "step" => s.step = value.extract()?,
-            "pin_boundary" => s.pin_boundary = value.extract()?,
-            "tolerance" => s.tolerance = value.extract()?,
-            "mask" => s.mask = if value.is_none() { None } else { Some(mask_values(&value)?) },
-            "mask_mode" => s.mask_mode = named(&key, &value)?,
-            "rotation_mode" => r.rotation_mode = named(&key, &value)?,
-            "anchor" => r.anchor = named(&key, &value)?,
-            "surface_mode" => s.surface_mode = named(&key, &value)?,
-            "boundary_weights" => r.boundary_weights = named(&key, &value)?,
-            "layout_prefilter" => r.layout_prefilter = value.extract()?,
-            "rotation_smoothing" => s.rotation_smoothing = value.extract()?,
-            "weld_seams" => s.weld_seams = value.extract()?,
-            "divergence_guard" => s.divergence_guard = value.extract()?,
-            "acceleration" => s.acceleration = named(&key, &value)?,
-            "max_face_turn" => s.max_face_turn = value.extract()?,
-            "pass_band" => s.pass_band = value.extract()?,
-            "transfer" => s.transfer = named(&key, &value)?,
-            // Read by `Relaxer(...)` before the other keywords; a per-call `literal` is refused.
-            "literal" if !per_call => {}
-            "hold_rigid" => s.hold_rigid = value.extract()?,
-            other => return Err(PyTypeError::new_err(format!("unknown setting {other:?}"))),
+        if key == "mask" {
+            mask = Some(if value.is_none() { None } else { Some(mask_values(&value)?) });
+            continue;
         }
+        let row = TABLE
+            .iter()
+            .find(|r| r.in_front(front::PYTHON) && r.snake == key && !(per_call && r.name == "literal"))
+            .ok_or_else(|| PyTypeError::new_err(format!("unknown setting {key:?}")))?;
+        let v = match row.kind {
+            Kind::Count => Value::Count(value.extract()?),
+            Kind::Number if value.is_none() && OPTIONAL.contains(&row.name) => Value::Number(0.0),
+            Kind::Number => Value::Number(value.extract()?),
+            Kind::Bool => Value::Bool(value.extract()?),
+            Kind::Name(names) => {
+                let text: String = value
+                    .cast::<PyString>()
+                    .map(|v| v.to_string())
+                    .map_err(|_| PyTypeError::new_err(format!("{key} must be a string")))?;
+                row.parse(&text).map_err(|_| {
+                    let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+                    PyValueError::new_err(format!("{key} must be one of {}", quoted.join(", ")))
+                })?
+            }
+            Kind::Text | Kind::Path => Value::Text(value.extract()?),
+        };
+        values.push((row.name, v));
     }
-    Ok(())
+    Ok((values, mask))
+}
+
+/// The core settings of `values` on the base of the mode (`table::resolve`, as every front end), with `mask`.
+fn resolved(
+    literal: bool,
+    values: Vec<(&'static str, Value)>,
+    mask: Option<Vec<f64>>,
+) -> PyResult<(RestSettings, Settings)> {
+    let (r, s) = table::resolve(literal, values).map_err(PyValueError::new_err)?;
+    Ok((r, Settings { mask, ..s }))
 }
 
 /// `value` as a numpy array (`numpy.asarray`), with its shape and dtype for messages.
@@ -217,12 +218,10 @@ fn rest_points(rest: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
 }
 
 /// Relaxes poses of one mesh against its rest pose: `Relaxer(counts, indices, rest, **settings)`, then
-/// `relaxer.relax(points, **overrides)` per frame. Settings: iterations, alpha, surface_blend, step,
-/// pin_boundary, rotation_mode ('frames'|'fit'), anchor ('tangential'|'first'), surface_mode ('tangent'|'lift'),
-/// boundary_weights ('curled'|'mirrored'|'halfdisk'), tolerance (float or None), mask (per-point array or None),
-/// mask_mode ('blend'|'step'), rotation_smoothing, weld_seams, divergence_guard (bools), acceleration
-/// ('auto'|'off'|'nesterov'), max_face_turn (degrees or None), pass_band (float), layout_prefilter (int), transfer
-/// ('spokes'|'offset'), hold_rigid (bool); `literal=True` (constructor only) starts from the talk's method.
+/// `relaxer.relax(points, **overrides)` per frame. Settings: the core settings table's Python keywords
+/// (`patchrelax::settings::table`: iterations, alpha, surface_blend, step, pin_boundary, rotation_mode, ...,
+/// hold_rigid, anchor, surface_mode; enums by the core's names; tolerance and max_face_turn are off at 0 or None)
+/// and mask (per-point array or None); `literal=True` (constructor only) starts from the talk's method.
 ///
 /// One Relaxer may be used from several threads: calls run one at a time (each with the GIL released), so
 /// threads relaxing different frames with one relaxer get the same answers as one thread would.
@@ -231,6 +230,10 @@ struct Relaxer {
     core: Arc<Mutex<Core>>,
     stats: Arc<Mutex<Stats>>,
     point_count: usize,
+    /// The constructor's `literal`, the base of every call.
+    literal: bool,
+    /// The constructor's settings, under each call's.
+    given: Vec<(&'static str, Value)>,
     rest_settings: RestSettings,
     settings: Settings,
 }
@@ -252,12 +255,8 @@ impl Relaxer {
             Some(v) => v.extract::<bool>()?,
             None => false,
         };
-        let (mut r, mut s) = if literal {
-            (RestSettings::literal(), Settings::literal())
-        } else {
-            (RestSettings::default(), Settings::default())
-        };
-        apply_settings(&mut r, &mut s, settings, false)?;
+        let (given, mask) = given(settings, false)?;
+        let (r, s) = resolved(literal, given.clone(), mask.flatten())?;
         let rest_points = rest_points(rest)?;
         let counts = int32_array("counts", counts)?;
         let indices = int32_array("indices", indices)?;
@@ -271,7 +270,7 @@ impl Relaxer {
             .map_err(value_error)?;
         let point_count = core.stencils.len();
         let (core, stats) = (Arc::new(Mutex::new(core)), Arc::new(Mutex::new(Stats::default())));
-        Ok(Relaxer { core, stats, point_count, rest_settings: r, settings: s })
+        Ok(Relaxer { core, stats, point_count, literal, given, rest_settings: r, settings: s })
     }
 
     /// Relax `points` (`(N, 3)` float32 or float64; other numbers are taken as float64) and return the relaxed
@@ -283,8 +282,13 @@ impl Relaxer {
         points: &Bound<'py, PyAny>,
         overrides: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (mut rest_settings, mut settings) = (self.rest_settings, self.settings.clone());
-        apply_settings(&mut rest_settings, &mut settings, overrides, true)?;
+        let (call, mask) = given(overrides, true)?;
+        let (rest_settings, settings) = if call.is_empty() && mask.is_none() {
+            (self.rest_settings, self.settings.clone())
+        } else {
+            let values = self.given.iter().cloned().chain(call).collect();
+            resolved(self.literal, values, mask.unwrap_or_else(|| self.settings.mask.clone()))?
+        };
         if let Ok(a) = points.extract::<PyReadonlyArray2<'py, f32>>() {
             let out = self.run(py, triples(&a)?, rest_settings, &settings)?;
             return Ok(out.into_pyarray(py).into_any());
@@ -306,27 +310,20 @@ impl Relaxer {
     fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let (r, s) = (&self.rest_settings, &self.settings);
         let d = PyDict::new(py);
-        d.set_item("iterations", s.iterations)?;
-        d.set_item("alpha", s.alpha)?;
-        d.set_item("surface_blend", s.surface_blend)?;
-        d.set_item("step", s.step)?;
-        d.set_item("pin_boundary", s.pin_boundary)?;
-        d.set_item("rotation_mode", r.rotation_mode.name())?;
-        d.set_item("anchor", r.anchor.name())?;
-        d.set_item("surface_mode", s.surface_mode.name())?;
-        d.set_item("boundary_weights", r.boundary_weights.name())?;
-        d.set_item("tolerance", s.tolerance)?;
+        for row in TABLE.iter().filter(|r| r.in_front(front::PYTHON)) {
+            match table::get(r, s, row.name) {
+                None => d.set_item(row.snake, self.literal)?, // `literal`, the one keyword that is not a core field
+                Some(Value::Number(x)) if x == 0.0 && OPTIONAL.contains(&row.name) => {
+                    d.set_item(row.snake, py.None())?
+                }
+                Some(Value::Count(n)) => d.set_item(row.snake, n)?,
+                Some(Value::Number(x)) => d.set_item(row.snake, x)?,
+                Some(Value::Bool(b)) => d.set_item(row.snake, b)?,
+                Some(Value::Name(n)) => d.set_item(row.snake, n)?,
+                Some(Value::Text(t)) => d.set_item(row.snake, t)?,
+            }
+        }
         d.set_item("mask", s.mask.clone())?;
-        d.set_item("mask_mode", s.mask_mode.name())?;
-        d.set_item("layout_prefilter", r.layout_prefilter)?;
-        d.set_item("rotation_smoothing", s.rotation_smoothing)?;
-        d.set_item("weld_seams", s.weld_seams)?;
-        d.set_item("divergence_guard", s.divergence_guard)?;
-        d.set_item("acceleration", s.acceleration.name())?;
-        d.set_item("max_face_turn", s.max_face_turn)?;
-        d.set_item("pass_band", s.pass_band)?;
-        d.set_item("transfer", s.transfer.name())?;
-        d.set_item("hold_rigid", s.hold_rigid)?;
         Ok(d)
     }
 

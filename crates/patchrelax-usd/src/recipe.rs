@@ -16,18 +16,17 @@
 //!
 //! Only `input` is required (a path relative to the recipe's folder, or absolute): with nothing else the meshes
 //! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
-//! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
-//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `maskMode`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
-//! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, `rotationSmoothing`, `weldSeams`,
-//! `divergenceGuard`, `transfer`, `holdRigid`, and at most one rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
-//! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
+//! the command-line overrides, named like the schema's attributes (the settings table,
+//! `patchrelax::settings::table`: `iterations`, `alpha`, ..., `holdRigid`, `literal`), and at most one rest source
+//! of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong type or a
+//! second rest source is refused naming the recipe and the key; range checks are the processor's.
 
 use crate::atomic::{self, Destinations, Staged};
 use crate::error::{Error, Result};
 use crate::process::{Job, Progress, relax_for, relax_in_memory};
 use crate::report::Report;
-use crate::schema::{Overrides, RestOverride};
-use patchrelax::Named;
+use crate::schema::{HELD, Overrides, RestOverride};
+use patchrelax::settings::table::{self, Kind, Setting, Value as Given};
 use serde_json::{Map, Value as J, json};
 use std::path::{Path, PathBuf};
 
@@ -163,28 +162,9 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
             s.insert(k.into(), v);
         }
     };
-    put("iterations", o.iterations.map(|v| json!(v)));
-    put("alpha", o.alpha.map(|v| json!(v)));
-    put("surfaceBlend", o.surface_blend.map(|v| json!(v)));
-    put("step", o.step.map(|v| json!(v)));
-    put("pinBoundary", o.pin_boundary.map(|v| json!(v)));
-    put("rotationMode", o.rotation_mode.map(|m| json!(m.name())));
-    put("maskPrimvar", o.mask_primvar.as_ref().map(|v| json!(v)));
-    put("maskMode", o.mask_mode.map(|m| json!(m.name())));
-    put("pinSubset", o.pin_subset.as_ref().map(|v| json!(v)));
-    put("envelope", o.envelope.map(|v| json!(v)));
-    put("tolerance", o.tolerance.map(|v| json!(v)));
-    put("literal", o.literal.map(|v| json!(v)));
-    put("acceleration", o.acceleration.map(|m| json!(m.name())));
-    put("maxFaceTurn", o.max_face_turn.map(|v| json!(v)));
-    put("passBand", o.pass_band.map(|v| json!(v)));
-    put("layoutPrefilter", o.layout_prefilter.map(|v| json!(v)));
-    put("boundaryWeights", o.boundary_weights.map(|m| json!(m.name())));
-    put("rotationSmoothing", o.rotation_smoothing.map(|v| json!(v)));
-    put("weldSeams", o.weld_seams.map(|v| json!(v)));
-    put("divergenceGuard", o.divergence_guard.map(|v| json!(v)));
-    put("transfer", o.transfer.map(|m| json!(m.name())));
-    put("holdRigid", o.hold_rigid.map(|v| json!(v)));
+    for (name, v) in o.values() {
+        put(name, Some(json!(v)));
+    }
     match &o.rest {
         Some(RestOverride::Prim(p)) => put("restPrim", Some(json!(p))),
         Some(RestOverride::Time(t)) => put("restTime", Some(json!(t))),
@@ -201,36 +181,14 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     Ok(out)
 }
 
-/// The command-line overrides a recipe's `settings` object names.
+/// The recipe keys of a rest source, at most one of which a recipe's `settings` gives.
+const REST_KEYS: [&str; 4] = ["restPrim", "restTime", "restAttr", "restCurrent"];
+
+/// The command-line overrides a recipe's `settings` object names: the settings a prim holds (the table's names),
+/// and a rest source.
 fn overrides(f: &Fields) -> Result<Overrides> {
-    f.only(&[
-        "iterations",
-        "alpha",
-        "surfaceBlend",
-        "step",
-        "pinBoundary",
-        "rotationMode",
-        "maskPrimvar",
-        "maskMode",
-        "pinSubset",
-        "envelope",
-        "tolerance",
-        "literal",
-        "acceleration",
-        "maxFaceTurn",
-        "passBand",
-        "layoutPrefilter",
-        "boundaryWeights",
-        "rotationSmoothing",
-        "weldSeams",
-        "divergenceGuard",
-        "transfer",
-        "holdRigid",
-        "restPrim",
-        "restTime",
-        "restAttr",
-        "restCurrent",
-    ])?;
+    let keys: Vec<&str> = HELD.iter().copied().chain(REST_KEYS).collect();
+    f.only(&keys)?;
     let mut rests = Vec::new();
     if let Some(p) = f.string("restPrim")? {
         rests.push(RestOverride::Prim(p));
@@ -250,34 +208,19 @@ fn overrides(f: &Fields) -> Result<Overrides> {
             "settings: give at most one rest source of restPrim, restTime, restAttr and restCurrent",
         ));
     }
-    Ok(Overrides {
-        iterations: f.whole("iterations")?,
-        alpha: f.number("alpha")?,
-        surface_blend: f.number("surfaceBlend")?,
-        step: f.number("step")?,
-        pin_boundary: f.bool("pinBoundary")?,
-        rotation_mode: f.choice("rotationMode", "rotation mode")?,
-        mask_primvar: f.string("maskPrimvar")?,
-        mask_mode: f.choice("maskMode", "mask mode")?,
-        pin_subset: f.string("pinSubset")?,
-        envelope: match f.number("envelope")? {
-            Some(e) => Some(crate::schema::check_envelope(e).map(|()| e).map_err(|r| f.bad("envelope", r))?),
-            None => None,
-        },
-        tolerance: f.number("tolerance")?,
-        rest: rests.pop(),
-        literal: f.bool("literal")?,
-        acceleration: f.choice("acceleration", "acceleration")?,
-        max_face_turn: f.number("maxFaceTurn")?,
-        pass_band: f.number("passBand")?,
-        layout_prefilter: f.whole("layoutPrefilter")?,
-        boundary_weights: f.choice("boundaryWeights", "boundary weights")?,
-        rotation_smoothing: f.bool("rotationSmoothing")?,
-        weld_seams: f.bool("weldSeams")?,
-        divergence_guard: f.bool("divergenceGuard")?,
-        transfer: f.choice("transfer", "transfer")?,
-        hold_rigid: f.bool("holdRigid")?,
-    })
+    let mut o = Overrides { rest: rests.pop(), ..Overrides::default() };
+    for &name in HELD {
+        let row = table::row(name).expect("a held setting is a table row");
+        if let Some(v) = f.value(row)? {
+            if let Given::Number(e) = v
+                && name == "envelope"
+            {
+                crate::schema::check_envelope(e).map_err(|r| f.bad(name, r))?;
+            }
+            o.put(name, &v).map_err(|r| f.bad(name, r))?;
+        }
+    }
+    Ok(o)
 }
 
 /// One JSON object of a recipe, for typed look-ups whose errors name the recipe and the key.
@@ -326,14 +269,19 @@ impl Fields<'_> {
         }
     }
 
-    /// One of the names of a settings enum (`what` names the setting in the error).
-    fn choice<T: Named>(&self, key: &str, what: &str) -> Result<Option<T>> {
-        match self.string(key)? {
-            None => Ok(None),
-            Some(name) => T::parse(&name)
-                .map(Some)
-                .ok_or_else(|| self.bad(key, format!("unknown {what} \"{name}\" (allowed: {})", T::choices()))),
-        }
+    /// The value of the table's row `row`, checked against its kind.
+    fn value(&self, row: &Setting) -> Result<Option<Given>> {
+        let key = row.name;
+        Ok(match row.kind {
+            Kind::Count => self.whole(key)?.map(Given::Count),
+            Kind::Number => self.number(key)?.map(Given::Number),
+            Kind::Bool => self.bool(key)?.map(Given::Bool),
+            Kind::Name(_) => match self.string(key)? {
+                Some(name) => Some(row.parse(&name).map_err(|reason| self.bad(key, reason))?),
+                None => None,
+            },
+            Kind::Text | Kind::Path => self.string(key)?.map(Given::Text),
+        })
     }
 
     fn bool(&self, key: &str) -> Result<Option<bool>> {

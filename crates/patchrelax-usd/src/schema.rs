@@ -47,6 +47,7 @@ use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
+use patchrelax::settings::table::{self, Field, Kind, MODE_DEFAULTS, Setting, Value as Given};
 use patchrelax::{Acceleration, BoundaryWeights, MaskMode, Named, RotationMode, Transfer};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
@@ -71,84 +72,177 @@ pub enum Layout {
     RestAttr,
 }
 
+impl Named for Layout {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("current", Layout::Current),
+        ("restPrim", Layout::RestPrim),
+        ("restTime", Layout::RestTime),
+        ("restAttr", Layout::RestAttr),
+    ];
+}
+
 impl Layout {
     /// The schema token.
     pub fn token(self) -> &'static str {
-        match self {
-            Layout::Current => "current",
-            Layout::RestPrim => "restPrim",
-            Layout::RestTime => "restTime",
-            Layout::RestAttr => "restAttr",
-        }
+        self.name()
     }
 }
 
-/// The settings of one prim after fallbacks and overrides, as recorded in the output layer and the report.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-#[serde(rename_all = "camelCase")]
-pub struct PrimSettings {
-    pub iterations: u32,
-    pub alpha: f64,
-    pub surface_blend: f64,
-    pub step: f64,
-    pub pin_boundary: bool,
-    pub rotation_mode: RotationMode,
-    pub layout: Layout,
-    /// Target of `patchRelax:restPrim` (or `--rest-prim`).
-    pub rest_prim: Option<String>,
-    /// `patchRelax:restTime` (or `--rest-time`).
-    pub rest_time: Option<f64>,
-    pub rest_attr: String,
-    /// Empty: no mask.
-    pub mask_primvar: String,
-    /// `patchRelax:maskMode` / `--mask-mode`: what the mask means (the core's `Settings::mask_mode`, default blend).
-    pub mask_mode: MaskMode,
-    /// `patchRelax:pinSubset` / `--pin-subset`: name of a `GeomSubset` child of the mesh whose vertices (a `point`
-    /// subset) or whose faces' vertices (a `face` subset) never move; empty: none.
-    pub pin_subset: String,
-    /// `patchRelax:envelope` at its default (else earliest sample), or `--envelope`: output = input + envelope ·
-    /// (relaxed − input). A time-sampled envelope is read per frame (see the report's frames).
-    pub envelope: f64,
-    /// `patchRelax:tolerance` / `--tolerance`: stop a frame early once the longest step of an iteration is at most
-    /// this many mean rest edge lengths (`iterations` stays the cap; default 0.001); 0: off.
-    pub tolerance: f64,
-    /// `--literal`: the method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference;
-    /// false: the stabilised production defaults.
-    pub literal: bool,
-    // Faster convergence and fold-free steps.
-    /// `patchRelax:acceleration` / `--acceleration`: the core's `Settings::acceleration` (default auto).
-    pub acceleration: Acceleration,
-    /// `patchRelax:maxFaceTurn` / `--max-face-turn DEG`: the core's `Settings::max_face_turn`; `None` (the
-    /// schema's 0): off.
-    pub max_face_turn: Option<f64>,
-    // --- shape-preserving modeling mode ---
-    /// `patchRelax:passBand` / `--pass-band K`: span-aware λ|μ smoothing with Taubin's pass-band `k_PB`
-    /// (`patchrelax::Settings::pass_band`); 0: off.
-    pub pass_band: f64,
-    /// `patchRelax:layoutPrefilter` / `--layout-prefilter N`: Taubin λ|μ pairs applied to the rest before its
-    /// precompute (`patchrelax::RestSettings::layout_prefilter`); 0: off.
-    pub layout_prefilter: u32,
-    // --- stabilisation fixes beyond the talk: `None` is the mode's default (the stabilised one; the talk's with
-    // `--literal`, which does not read their attributes) ---
-    /// `patchRelax:boundaryWeights` / `--boundary-weights`: the boundary star weights
-    /// (`patchrelax::RestSettings::boundary_weights`); `None`: curled (half-disk with `--literal`).
-    pub boundary_weights: Option<BoundaryWeights>,
-    /// `patchRelax:rotationSmoothing` (`patchrelax::Settings::rotation_smoothing`); `None`: on (off with `--literal`).
-    pub rotation_smoothing: Option<bool>,
-    /// `patchRelax:weldSeams` (`patchrelax::Settings::weld_seams`); `None`: on (off with `--literal`).
-    pub weld_seams: Option<bool>,
-    /// `patchRelax:divergenceGuard` (`patchrelax::Settings::divergence_guard`); `None`: on (off with `--literal`).
-    pub divergence_guard: Option<bool>,
-    // --- rigging mode: a limit that keeps the pose (`None` is the mode's default, as above) ---
-    /// `patchRelax:transfer` / `--transfer` (`patchrelax::Settings::transfer`); `None`: spokes (offset with
-    /// `--literal`).
-    pub transfer: Option<Transfer>,
-    /// `patchRelax:holdRigid` / `--hold-rigid` (`patchrelax::Settings::hold_rigid`); `None`: on (off with
-    /// `--literal`).
-    pub hold_rigid: Option<bool>,
-    /// Which of the mode-dependent settings were neither authored nor overridden (see [`MODELING`]).
-    #[serde(skip)]
-    pub unset: Unset,
+/// The settings a prim holds by the core table's names, one line each: the fields of [`PrimSettings`] and
+/// [`Overrides`], their fallbacks, their reading, overriding and resolving into the core's settings are generated
+/// from this list (`plain` rows hold their value; `mode` rows hold `None` for the mode's default, see
+/// [`table::MODE_DEFAULTS`]). A test checks the list against the table.
+macro_rules! prim_settings {
+    (
+        plain { $( $(#[$pm:meta])* $p:ident = $pn:literal : $pt:ty, )* }
+        mode { $( $(#[$mm:meta])* $m:ident = $mn:literal : $mt:ty, )* }
+    ) => {
+        /// The settings of one prim after fallbacks and overrides, as recorded in the output layer and the report.
+        #[derive(Debug, Clone, PartialEq, serde::Serialize)]
+        #[serde(rename_all = "camelCase")]
+        pub struct PrimSettings {
+            $( $(#[$pm])* pub $p: $pt, )*
+            pub layout: Layout,
+            /// Target of `patchRelax:restPrim` (or `--rest-prim`).
+            pub rest_prim: Option<String>,
+            /// `patchRelax:restTime` (or `--rest-time`).
+            pub rest_time: Option<f64>,
+            pub rest_attr: String,
+            $( $(#[$mm])* pub $m: Option<$mt>, )*
+            /// Which of the mode-dependent settings were neither authored nor overridden (see [`MODELING`]).
+            #[serde(skip)]
+            pub unset: Unset,
+        }
+
+        /// Command-line (or recipe) settings; `None` keeps the authored value (or the fallback).
+        #[derive(Debug, Clone, Default, PartialEq)]
+        pub struct Overrides {
+            $( pub $p: Option<$pt>, )*
+            $( pub $m: Option<$mt>, )*
+            /// The rest source (the four are mutually exclusive).
+            pub rest: Option<RestOverride>,
+        }
+
+        /// The table rows a prim holds by name ([`PrimSettings::put`], [`Overrides::put`]), in the schema's order.
+        pub const HELD: &[&str] = &[$($pn,)* $($mn,)*];
+
+        impl Default for PrimSettings {
+            /// The schema fallbacks (the table's, which are the core's defaults).
+            fn default() -> Self {
+                let fallback = |name| table::row(name).and_then(Setting::fallback_value).expect("a table fallback");
+                PrimSettings {
+                    $( $p: Field::from_value(&fallback($pn)).expect("a fallback of the field's type"), )*
+                    layout: Layout::RestPrim,
+                    rest_prim: None,
+                    rest_time: None,
+                    rest_attr: "primvars:rest".to_owned(),
+                    $( $m: None, )*
+                    unset: Unset::default(),
+                }
+            }
+        }
+
+        impl PrimSettings {
+            /// The held settings by name (the `mode` ones only where given), for [`table::resolve`].
+            pub fn values(&self) -> Vec<(&'static str, Given)> {
+                #[allow(unused_mut)]
+                let mut out = vec![$( ($pn, Field::to_value(&self.$p)), )*];
+                $( if let Some(v) = &self.$m { out.push(($mn, Field::to_value(v))); } )*
+                out
+            }
+
+            /// Set the held setting `name`; `Err`: `v` is not of its type.
+            pub fn put(&mut self, name: &str, v: &Given) -> std::result::Result<(), String> {
+                match name {
+                    $( $pn => self.$p = Field::from_value(v)?, )*
+                    $( $mn => self.$m = Some(Field::from_value(v)?), )*
+                    _ => return Err(format!("{name} is not a setting of a prim")),
+                }
+                self.unset.given(name);
+                Ok(())
+            }
+        }
+
+        impl Overrides {
+            /// The given settings by name.
+            pub fn values(&self) -> Vec<(&'static str, Given)> {
+                let mut out = Vec::new();
+                $( if let Some(v) = &self.$p { out.push(($pn, Field::to_value(v))); } )*
+                $( if let Some(v) = &self.$m { out.push(($mn, Field::to_value(v))); } )*
+                out
+            }
+
+            /// Give the setting `name`; `Err`: not a held setting, or `v` is not of its type.
+            pub fn put(&mut self, name: &str, v: &Given) -> std::result::Result<(), String> {
+                match name {
+                    $( $pn => self.$p = Some(Field::from_value(v)?), )*
+                    $( $mn => self.$m = Some(Field::from_value(v)?), )*
+                    _ => return Err(format!("{name} is not a setting of a prim")),
+                }
+                Ok(())
+            }
+
+            /// True when the setting `name` is given.
+            pub fn has(&self, name: &str) -> bool {
+                match name {
+                    $( $pn => self.$p.is_some(), )*
+                    $( $mn => self.$m.is_some(), )*
+                    _ => false,
+                }
+            }
+        }
+    };
+}
+
+prim_settings! {
+    plain {
+        iterations = "iterations": u32,
+        alpha = "alpha": f64,
+        surface_blend = "surfaceBlend": f64,
+        step = "step": f64,
+        pin_boundary = "pinBoundary": bool,
+        rotation_mode = "rotationMode": RotationMode,
+        /// Empty: no mask.
+        mask_primvar = "maskPrimvar": String,
+        /// What the mask means (the core's `Settings::mask_mode`, default blend).
+        mask_mode = "maskMode": MaskMode,
+        /// Name of a `GeomSubset` child of the mesh whose vertices (a `point` subset) or whose faces' vertices (a
+        /// `face` subset) never move; empty: none.
+        pin_subset = "pinSubset": String,
+        /// Output = input + envelope · (relaxed − input), at its default (else earliest sample). A time-sampled
+        /// envelope is read per frame (see the report's frames); an override is one envelope for every frame.
+        envelope = "envelope": f64,
+        /// Stop a frame early once the longest step of an iteration is at most this many mean rest edge lengths
+        /// (`iterations` stays the cap; default 0.001); 0: off.
+        tolerance = "tolerance": f64,
+        /// The method exactly as the talk describes it (`patchrelax::Settings::literal()`), for reference; false:
+        /// the stabilised production defaults.
+        literal = "literal": bool,
+        /// The core's `Settings::acceleration` (default auto: plain iterations with `literal`).
+        acceleration = "acceleration": Acceleration,
+        /// Fold-free steps in degrees (the core's `Settings::max_face_turn`); 0: off.
+        max_face_turn = "maxFaceTurn": f64,
+        /// Span-aware λ|μ smoothing with Taubin's pass-band `k_PB` (`patchrelax::Settings::pass_band`); 0: off.
+        pass_band = "passBand": f64,
+        /// Taubin λ|μ pairs applied to the rest before its precompute (`RestSettings::layout_prefilter`); 0: off.
+        layout_prefilter = "layoutPrefilter": u32,
+    }
+    // The stabilisation fixes beyond the talk and the rigging mode's transfer and hold: `None` is the mode's
+    // default (the stabilised one; the talk's with `literal`, and `--literal` does not read their attributes).
+    mode {
+        /// The boundary star weights (`RestSettings::boundary_weights`); `None`: curled (half-disk with literal).
+        boundary_weights = "boundaryWeights": BoundaryWeights,
+        /// `Settings::rotation_smoothing`; `None`: on (off with literal).
+        rotation_smoothing = "rotationSmoothing": bool,
+        /// `Settings::weld_seams`; `None`: on (off with literal).
+        weld_seams = "weldSeams": bool,
+        /// `Settings::divergence_guard`; `None`: on (off with literal).
+        divergence_guard = "divergenceGuard": bool,
+        /// `Settings::transfer`; `None`: spokes (offset with literal).
+        transfer = "transfer": Transfer,
+        /// `Settings::hold_rigid`; `None`: on (off with literal).
+        hold_rigid = "holdRigid": bool,
+    }
 }
 
 /// Settings whose fallback depends on the mode: still at their schema fallback, neither authored nor overridden.
@@ -163,6 +257,19 @@ pub struct Unset {
 impl Default for Unset {
     fn default() -> Self {
         Unset { iterations: true, tolerance: true, pass_band: true, layout_prefilter: true }
+    }
+}
+
+impl Unset {
+    /// The setting `name` was authored or overridden.
+    fn given(&mut self, name: &str) {
+        match name {
+            "iterations" => self.iterations = false,
+            "tolerance" => self.tolerance = false,
+            "passBand" => self.pass_band = false,
+            "layoutPrefilter" => self.layout_prefilter = false,
+            _ => {}
+        }
     }
 }
 
@@ -183,41 +290,6 @@ pub struct ModelingFallbacks {
     pub layout_prefilter: u32,
 }
 
-impl Default for PrimSettings {
-    /// The schema fallbacks.
-    fn default() -> Self {
-        PrimSettings {
-            iterations: patchrelax::settings::DEFAULT_ITERATIONS,
-            alpha: 1.0,
-            surface_blend: 0.0,
-            step: 0.5,
-            pin_boundary: false,
-            rotation_mode: RotationMode::Frames,
-            layout: Layout::RestPrim,
-            rest_prim: None,
-            rest_time: None,
-            rest_attr: "primvars:rest".to_owned(),
-            mask_primvar: String::new(),
-            mask_mode: MaskMode::Blend,
-            pin_subset: String::new(),
-            envelope: 1.0,
-            tolerance: patchrelax::settings::DEFAULT_TOLERANCE,
-            literal: false,
-            acceleration: Acceleration::Auto,
-            max_face_turn: None,
-            pass_band: 0.0,
-            layout_prefilter: 0,
-            boundary_weights: None,
-            rotation_smoothing: None,
-            weld_seams: None,
-            divergence_guard: None,
-            transfer: None,
-            hold_rigid: None,
-            unset: Unset::default(),
-        }
-    }
-}
-
 /// A rest source chosen on the command line (the four are mutually exclusive).
 #[derive(Debug, Clone, PartialEq)]
 pub enum RestOverride {
@@ -231,37 +303,9 @@ pub enum RestOverride {
     Current,
 }
 
-/// Command-line settings; `None` keeps the authored value (or the fallback).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Overrides {
-    pub iterations: Option<u32>,
-    pub alpha: Option<f64>,
-    pub surface_blend: Option<f64>,
-    pub step: Option<f64>,
-    pub pin_boundary: Option<bool>,
-    pub rotation_mode: Option<RotationMode>,
-    pub mask_primvar: Option<String>,
-    pub mask_mode: Option<MaskMode>,
-    pub pin_subset: Option<String>,
-    /// `--envelope E`: one envelope for every frame (the authored one, even time-sampled, is not read).
-    pub envelope: Option<f64>,
-    pub tolerance: Option<f64>,
-    pub rest: Option<RestOverride>,
-    pub literal: Option<bool>,
-    // Faster convergence and fold-free steps.
-    pub acceleration: Option<Acceleration>,
-    pub max_face_turn: Option<f64>,
-    // --- shape-preserving modeling mode ---
-    pub pass_band: Option<f64>,
-    pub layout_prefilter: Option<u32>,
-    pub boundary_weights: Option<BoundaryWeights>,
-    // --- stabilisation switches (each wins over --literal's value) ---
-    pub rotation_smoothing: Option<bool>,
-    pub weld_seams: Option<bool>,
-    pub divergence_guard: Option<bool>,
-    pub transfer: Option<Transfer>,
-    pub hold_rigid: Option<bool>,
-}
+/// The settings read with the core's range check, so that their error names the attribute (the others are
+/// checked by the core when the prim is relaxed).
+const CHECKED_WHEN_READ: [&str; 2] = ["maxFaceTurn", "passBand"];
 
 impl PrimSettings {
     /// Read the authored settings of `prim` (fallbacks for what is not authored). Works on any prim: a mesh
@@ -273,25 +317,24 @@ impl PrimSettings {
     }
 
     /// Give the settings that were neither authored nor overridden the fallback of the mode the layout selects:
-    /// [`MODELING`] for layout `current`, the schema's otherwise.
+    /// [`MODELING`] for layout `current`, the schema's otherwise; with `literal` the talk's iteration rule, 20
+    /// iterations (§1's K), every one run.
     pub fn settle_mode_fallbacks(&mut self) {
-        // The talk's method (`--literal`) has no stopping rule: 20 iterations (§1's K), every one run.
-        if self.literal {
-            if self.unset.iterations {
-                self.iterations = patchrelax::Settings::literal().iterations;
-            }
-            if self.unset.tolerance {
-                self.tolerance = 0.0;
-            }
-        }
         let modeling = self.layout == Layout::Current;
         let smoothing = modeling && self.alpha == 0.0;
         let u = self.unset;
-        if u.iterations && !self.literal {
-            self.iterations = if modeling { MODELING.iterations } else { patchrelax::settings::DEFAULT_ITERATIONS };
+        let (iterations, tolerance) = if self.literal {
+            (patchrelax::Settings::literal().iterations, 0.0)
+        } else if modeling {
+            (MODELING.iterations, MODELING.tolerance)
+        } else {
+            (patchrelax::settings::DEFAULT_ITERATIONS, patchrelax::settings::DEFAULT_TOLERANCE)
+        };
+        if u.iterations {
+            self.iterations = iterations;
         }
-        if u.tolerance && !self.literal {
-            self.tolerance = if modeling { MODELING.tolerance } else { patchrelax::settings::DEFAULT_TOLERANCE };
+        if u.tolerance {
+            self.tolerance = tolerance;
         }
         if u.pass_band {
             self.pass_band = if smoothing { MODELING.pass_band } else { 0.0 };
@@ -308,91 +351,34 @@ impl PrimSettings {
         let reader = Reader { input, prim, path };
         let o = overrides;
         let mut s = PrimSettings::default();
-        if o.iterations.is_none()
-            && let Some(v) = reader.int("iterations", "iteration count")?
-        {
-            s.iterations = v;
-            s.unset.iterations = false;
-        }
-        if o.alpha.is_none()
-            && let Some(v) = reader.double("alpha")?
-        {
-            s.alpha = v;
-        }
-        if o.surface_blend.is_none()
-            && let Some(v) = reader.double("surfaceBlend")?
-        {
-            s.surface_blend = v;
-        }
-        if o.step.is_none()
-            && let Some(v) = reader.double("step")?
-        {
-            s.step = v;
-        }
-        if o.pin_boundary.is_none()
-            && let Some(v) = reader.bool("pinBoundary")?
-        {
-            s.pin_boundary = v;
-        }
-        if o.rotation_mode.is_none()
-            && let Some(v) = reader.token("rotationMode")?
-        {
-            s.rotation_mode = reader.named("rotationMode", "rotation mode", &v)?;
+        // The talk's method has none of the stabilisation fixes: --literal does not read their attributes.
+        let literal = o.literal == Some(true);
+        for &name in HELD.iter().filter(|n| !(o.has(n) || literal && MODE_DEFAULTS.contains(n))) {
+            let row = table::row(name).expect("a held setting is a table row");
+            let value = if name == "envelope" { reader.envelope()? } else { reader.read(row)? };
+            let Some(v) = value else { continue };
+            if CHECKED_WHEN_READ.contains(&name) {
+                reader
+                    .in_range(name, &table::resolve(false, [(name, v.clone())]).map_err(|r| reader.bad(name, r))?.1)?;
+            }
+            s.put(name, &v).map_err(|reason| reader.bad(name, reason))?;
         }
         if o.rest.is_none()
             && let Some(v) = reader.token("layout")?
         {
-            s.layout = parse_layout(&v).ok_or_else(|| {
-                reader.bad("layout", format!("unknown layout \"{v}\" (allowed: current, restPrim, restTime, restAttr)"))
+            s.layout = Layout::parse(&v).ok_or_else(|| {
+                reader.bad("layout", format!("unknown layout \"{v}\" (allowed: {})", Layout::choices()))
             })?;
         }
         // An authored restTime still picks the sample of an overriding rest prim or rest attribute.
         if !matches!(o.rest, Some(RestOverride::Time(_))) {
             s.rest_time = reader.double("restTime")?;
         }
-        if o.rest.is_none()
-            && let Some(v) = reader.token("restAttr")?
-        {
-            s.rest_attr = v;
-        }
-        if o.mask_primvar.is_none()
-            && let Some(v) = reader.token("maskPrimvar")?
-        {
-            s.mask_primvar = v;
-        }
-        if o.mask_mode.is_none()
-            && let Some(v) = reader.token("maskMode")?
-        {
-            s.mask_mode = reader.named("maskMode", "mask mode", &v)?;
-        }
-        if o.pin_subset.is_none()
-            && let Some(v) = reader.token("pinSubset")?
-        {
-            s.pin_subset = v;
-        }
-        if o.envelope.is_none()
-            && let Some(v) = reader.value("envelope")?.map(|v| reader.as_number("envelope", v)).transpose()?
-        {
-            // A value outside [0, 1] taken from the earliest sample (no default) is named with its time.
-            if let Err(reason) = check_envelope(v) {
-                let attr = prim.attribute("patchRelax:envelope");
-                let from_default = attr.get::<Value>().ok().flatten().is_some_and(|d| !d.is_value_block());
-                let first = attr.time_sample_times().ok().and_then(|t| t.first().copied());
-                if let (false, Some(t)) = (from_default, first) {
-                    return Err(reader.bad("envelope", format!("{reason} at time {t} (its earliest sample)")));
-                }
-            }
-            s.envelope = v;
-        }
-        if o.tolerance.is_none()
-            && let Some(v) = reader.double("tolerance")?
-        {
-            s.tolerance = v;
-            s.unset.tolerance = false;
-        }
-        s.read_beyond_talk(&reader, o)?;
         if o.rest.is_some() {
             return Ok(s);
+        }
+        if let Some(v) = reader.token("restAttr")? {
+            s.rest_attr = v;
         }
         let rel = "patchRelax:restPrim";
         let targets = prim.relationship(rel).targets().map_err(|e| input.attr_err(path, rel, &e))?;
@@ -411,136 +397,10 @@ impl PrimSettings {
         Ok(s)
     }
 
-    /// The options beyond the talk (acceleration, fold-free steps, shape-preserving smoothing, the stabilisation
-    /// switches), each range-checked here with the core's rule so the error names the attribute.
-    fn read_beyond_talk(&mut self, reader: &Reader, o: &Overrides) -> Result<()> {
-        if o.acceleration.is_none()
-            && let Some(v) = reader.token("acceleration")?
-        {
-            self.acceleration = reader.named("acceleration", "acceleration", &v)?;
-        }
-        if o.max_face_turn.is_none()
-            && let Some(v) = reader.double("maxFaceTurn")?
-        {
-            // 0 is the schema's "off"; anything else must be a turn the core accepts.
-            self.max_face_turn = (v != 0.0).then_some(v);
-            let s = patchrelax::Settings { max_face_turn: self.max_face_turn, ..patchrelax::Settings::default() };
-            reader.in_range("maxFaceTurn", &s)?;
-        }
-        if o.pass_band.is_none()
-            && let Some(v) = reader.double("passBand")?
-        {
-            self.pass_band = v;
-            self.unset.pass_band = false;
-            reader.in_range("passBand", &patchrelax::Settings { pass_band: v, ..patchrelax::Settings::default() })?;
-        }
-        if o.layout_prefilter.is_none()
-            && let Some(v) = reader.int("layoutPrefilter", "number of smoothing pairs")?
-        {
-            self.layout_prefilter = v;
-            self.unset.layout_prefilter = false;
-        }
-        // The talk's method has none of the stabilisation fixes: --literal does not read their attributes.
-        if o.literal == Some(true) {
-            return Ok(());
-        }
-        if o.boundary_weights.is_none()
-            && let Some(v) = reader.token("boundaryWeights")?
-        {
-            self.boundary_weights = Some(reader.named("boundaryWeights", "boundary weights", &v)?);
-        }
-        if o.rotation_smoothing.is_none() {
-            self.rotation_smoothing = reader.bool("rotationSmoothing")?;
-        }
-        if o.weld_seams.is_none() {
-            self.weld_seams = reader.bool("weldSeams")?;
-        }
-        if o.divergence_guard.is_none() {
-            self.divergence_guard = reader.bool("divergenceGuard")?;
-        }
-        if o.transfer.is_none()
-            && let Some(v) = reader.token("transfer")?
-        {
-            self.transfer = Some(reader.named("transfer", "transfer", &v)?);
-        }
-        if o.hold_rigid.is_none() {
-            self.hold_rigid = reader.bool("holdRigid")?;
-        }
-        Ok(())
-    }
-
     /// Apply command-line overrides. A rest override also selects the matching layout.
     pub fn apply(&mut self, o: &Overrides) {
-        if let Some(v) = o.iterations {
-            self.iterations = v;
-            self.unset.iterations = false;
-        }
-        if let Some(v) = o.alpha {
-            self.alpha = v;
-        }
-        if let Some(v) = o.surface_blend {
-            self.surface_blend = v;
-        }
-        if let Some(v) = o.step {
-            self.step = v;
-        }
-        if let Some(v) = o.pin_boundary {
-            self.pin_boundary = v;
-        }
-        if let Some(v) = o.rotation_mode {
-            self.rotation_mode = v;
-        }
-        if let Some(v) = &o.mask_primvar {
-            self.mask_primvar = v.clone();
-        }
-        if let Some(v) = o.mask_mode {
-            self.mask_mode = v;
-        }
-        if let Some(v) = &o.pin_subset {
-            self.pin_subset = v.clone();
-        }
-        if let Some(v) = o.envelope {
-            self.envelope = v;
-        }
-        if let Some(v) = o.tolerance {
-            self.tolerance = v;
-            self.unset.tolerance = false;
-        }
-        if let Some(v) = o.literal {
-            self.literal = v;
-        }
-        if let Some(v) = o.acceleration {
-            self.acceleration = v;
-        }
-        if let Some(v) = o.max_face_turn {
-            // 0 is "off", as in the schema, so a flag or recipe can switch an authored limit off.
-            self.max_face_turn = (v != 0.0).then_some(v);
-        }
-        if let Some(v) = o.pass_band {
-            self.pass_band = v;
-            self.unset.pass_band = false;
-        }
-        if let Some(v) = o.layout_prefilter {
-            self.layout_prefilter = v;
-            self.unset.layout_prefilter = false;
-        }
-        if let Some(v) = o.boundary_weights {
-            self.boundary_weights = Some(v);
-        }
-        if let Some(v) = o.rotation_smoothing {
-            self.rotation_smoothing = Some(v);
-        }
-        if let Some(v) = o.weld_seams {
-            self.weld_seams = Some(v);
-        }
-        if let Some(v) = o.divergence_guard {
-            self.divergence_guard = Some(v);
-        }
-        if let Some(v) = o.transfer {
-            self.transfer = Some(v);
-        }
-        if let Some(v) = o.hold_rigid {
-            self.hold_rigid = Some(v);
+        for (name, v) in o.values() {
+            self.put(name, &v).expect("an override holds a value of its setting's type");
         }
         match &o.rest {
             None => {}
@@ -578,43 +438,20 @@ impl PrimSettings {
         Ok(())
     }
 
+    /// The core's rest and per-run settings (without the mask, which the processor reads from the mesh), resolved
+    /// as every front end resolves them ([`table::resolve`]).
+    fn resolved(&self) -> (patchrelax::RestSettings, patchrelax::Settings) {
+        table::resolve(self.literal, self.values()).expect("held values are of their settings' types")
+    }
+
     /// The core settings (without the mask, which the processor reads from the mesh).
     pub fn core(&self) -> patchrelax::Settings {
-        let base = if self.literal { patchrelax::Settings::literal() } else { patchrelax::Settings::default() };
-        patchrelax::Settings {
-            iterations: self.iterations,
-            alpha: self.alpha,
-            surface_blend: self.surface_blend,
-            step: self.step,
-            pin_boundary: self.pin_boundary,
-            // 0 is the schema's "off"; negative values reach the core's range check.
-            tolerance: (self.tolerance != 0.0).then_some(self.tolerance),
-            // `auto` is the mode's default: plain iterations for the talk's method.
-            acceleration: match (self.acceleration, self.literal) {
-                (Acceleration::Auto, true) => Acceleration::Off,
-                (a, _) => a,
-            },
-            max_face_turn: self.max_face_turn,
-            pass_band: self.pass_band,
-            mask_mode: self.mask_mode,
-            rotation_smoothing: self.rotation_smoothing.unwrap_or(base.rotation_smoothing),
-            weld_seams: self.weld_seams.unwrap_or(base.weld_seams),
-            divergence_guard: self.divergence_guard.unwrap_or(base.divergence_guard),
-            transfer: self.transfer.unwrap_or(base.transfer),
-            hold_rigid: self.hold_rigid.unwrap_or(base.hold_rigid),
-            ..base
-        }
+        self.resolved().1
     }
 
     /// The core rest settings (what `patchrelax::Rest` is built with).
     pub fn rest(&self) -> patchrelax::RestSettings {
-        let base = if self.literal { patchrelax::RestSettings::literal() } else { patchrelax::RestSettings::default() };
-        patchrelax::RestSettings {
-            rotation_mode: self.rotation_mode,
-            layout_prefilter: self.layout_prefilter,
-            boundary_weights: self.boundary_weights.unwrap_or(base.boundary_weights),
-            ..base
-        }
+        self.resolved().0
     }
 }
 
@@ -682,22 +519,6 @@ fn bracketing(times: &[f64], t: f64) -> Option<(f64, f64)> {
     }
     let i = times.partition_point(|&s| s < t);
     Some(if times[i] == t { (t, t) } else { (times[i - 1], times[i]) })
-}
-
-/// Parse a `patchRelax:rotationMode` token (the core's name table).
-pub fn parse_rotation_mode(s: &str) -> Option<RotationMode> {
-    RotationMode::parse(s)
-}
-
-/// Parse a `patchRelax:layout` token.
-pub fn parse_layout(s: &str) -> Option<Layout> {
-    match s {
-        "current" => Some(Layout::Current),
-        "restPrim" => Some(Layout::RestPrim),
-        "restTime" => Some(Layout::RestTime),
-        "restAttr" => Some(Layout::RestAttr),
-        _ => None,
-    }
 }
 
 /// Reads `patchRelax:*` attributes of one prim with type checks.
@@ -768,9 +589,42 @@ impl Reader<'_> {
         }
     }
 
-    /// The core's value named by token `v` (its `Named` table); `what` names the setting in the error.
-    fn named<T: Named>(&self, name: &str, what: &str, v: &str) -> Result<T> {
-        T::parse(v).ok_or_else(|| self.bad(name, format!("unknown {what} \"{v}\" (allowed: {})", T::choices())))
+    /// The authored value of the table's row `row`, checked against its kind.
+    fn read(&self, row: &Setting) -> Result<Option<Given>> {
+        let name = row.name;
+        Ok(match row.kind {
+            Kind::Count => {
+                let what = match name {
+                    "iterations" => "iteration count".to_owned(),
+                    "layoutPrefilter" => "number of smoothing pairs".to_owned(),
+                    _ => row.words(),
+                };
+                self.int(name, &what)?.map(Given::Count)
+            }
+            Kind::Number => self.double(name)?.map(Given::Number),
+            Kind::Bool => self.bool(name)?.map(Given::Bool),
+            Kind::Name(_) => match self.token(name)? {
+                Some(v) => Some(row.parse(&v).map_err(|reason| self.bad(name, reason))?),
+                None => None,
+            },
+            Kind::Text | Kind::Path => self.token(name)?.map(Given::Text),
+        })
+    }
+
+    /// `patchRelax:envelope` at its default, else its earliest sample; a value outside [0, 1] taken from the
+    /// earliest sample (no default) is named with its time.
+    fn envelope(&self) -> Result<Option<Given>> {
+        let name = "envelope";
+        let Some(v) = self.value(name)?.map(|v| self.as_number(name, v)).transpose()? else { return Ok(None) };
+        if let Err(reason) = check_envelope(v) {
+            let attr = self.prim.attribute("patchRelax:envelope");
+            let from_default = attr.get::<Value>().ok().flatten().is_some_and(|d| !d.is_value_block());
+            let first = attr.time_sample_times().ok().and_then(|t| t.first().copied());
+            if let (false, Some(t)) = (from_default, first) {
+                return Err(self.bad(name, format!("{reason} at time {t} (its earliest sample)")));
+            }
+        }
+        Ok(Some(Given::Number(v)))
     }
 
     /// The core's range check of the one setting `s` holds away from its defaults, as an error naming the attribute.
@@ -885,7 +739,7 @@ mod tests {
         let s = read_authored("over", attrs, &o).unwrap();
         assert_eq!(
             (s.acceleration, s.max_face_turn, s.pass_band, s.layout_prefilter),
-            (Acceleration::Off, Some(30.0), 0.05, 2)
+            (Acceleration::Off, 30.0, 0.05, 2)
         );
         assert_eq!((s.boundary_weights, s.weld_seams), (Some(BoundaryWeights::Mirrored), Some(true)));
         // --literal: the stabilisation attributes are not read; the talk's values apply, unless a flag names one.
@@ -935,10 +789,90 @@ mod tests {
         }
     }
 
+    /// The `patchRelax:` properties of schemas/schema.usda: name, USD type, fallback (empty: none) and allowed
+    /// tokens, parsed from the file.
+    fn schema_properties() -> Vec<(String, String, String, Vec<String>)> {
+        let text = include_str!("../../../schemas/schema.usda");
+        let mut out: Vec<(String, String, String, Vec<String>)> = Vec::new();
+        for line in text.lines().map(str::trim) {
+            if let Some(tokens) = line.strip_prefix("allowedTokens = [") {
+                let tokens = tokens.trim_end_matches(']').split(',').map(|t| t.trim().trim_matches('"').to_owned());
+                out.last_mut().expect("allowedTokens follows its attribute").3 = tokens.collect();
+                continue;
+            }
+            let words: Vec<&str> = line.split_whitespace().collect();
+            let types = ["int", "double", "bool", "token", "rel"];
+            let Some(at) = words.iter().position(|w| w.starts_with("patchRelax:")) else { continue };
+            if at == 0 || !types.contains(&words[at - 1]) {
+                continue; // a doc line naming an attribute
+            }
+            let name = words[at].trim_start_matches("patchRelax:").to_owned();
+            let fallback = match words.get(at + 1) {
+                Some(&"=") => words[at + 2].to_owned(),
+                _ => String::new(),
+            };
+            out.push((name, words[at - 1].to_owned(), fallback, Vec::new()));
+        }
+        out
+    }
+
+    #[test]
+    fn schema_usda_has_every_setting_of_the_table_with_its_fallback() {
+        use patchrelax::settings::table::{TABLE, front};
+        let props = schema_properties();
+        let rows: Vec<_> = TABLE.iter().filter(|r| r.in_front(front::SCHEMA)).collect();
+        for row in &rows {
+            let (_, ty, fallback, tokens) = props
+                .iter()
+                .find(|(n, ..)| n == row.name)
+                .unwrap_or_else(|| panic!("schemas/schema.usda lacks {}", row.attribute()));
+            let want_ty = match row.kind {
+                Kind::Count => "int",
+                Kind::Number => "double",
+                Kind::Bool => "bool",
+                Kind::Name(_) | Kind::Text => "token",
+                Kind::Path => "rel",
+            };
+            assert_eq!(ty, want_ty, "{}", row.name);
+            assert_eq!(fallback, row.fallback, "the fallback of {}", row.attribute());
+            if let Kind::Name(names) = row.kind {
+                assert_eq!(tokens, &names.iter().collect::<Vec<_>>(), "allowedTokens of {}", row.name);
+            }
+        }
+        let layout = props.iter().find(|(n, ..)| n == "layout").unwrap();
+        assert_eq!(layout.3, Layout::NAMES.iter().map(|(n, _)| *n).collect::<Vec<_>>());
+        assert_eq!(props.len(), rows.len(), "schema.usda has properties the table lacks");
+        // The prim settings hold every schema row but the rest source's four (read by hand).
+        let by_hand = ["layout", "restPrim", "restTime", "restAttr"];
+        let mut held: Vec<&str> = rows.iter().map(|r| r.name).filter(|n| !by_hand.contains(n)).collect();
+        let mut got = HELD.to_vec();
+        (held.sort(), got.sort());
+        assert_eq!(held, got, "the rows PrimSettings holds");
+        // Unauthored, a prim has the schema's fallbacks, which are the core's defaults.
+        let d = PrimSettings::default();
+        assert_eq!((d.core(), d.rest()), (patchrelax::Settings::default(), patchrelax::RestSettings::default()));
+    }
+
+    #[test]
+    fn an_authored_literal_is_the_talks_method_under_the_authored_fixes() {
+        let lit = read_authored("lit", "uniform bool patchRelax:literal = 1", &Overrides::default()).unwrap();
+        let mut lit = lit;
+        lit.settle_mode_fallbacks();
+        assert_eq!((lit.core(), lit.rest()), (patchrelax::Settings::literal(), patchrelax::RestSettings::literal()));
+        let attrs = "uniform bool patchRelax:literal = 1\nuniform bool patchRelax:weldSeams = 1";
+        let fixed = read_authored("litfix", attrs, &Overrides::default()).unwrap();
+        assert!(fixed.core().weld_seams && !fixed.core().divergence_guard);
+        // --literal does not read the fixes; a flag switches an authored literal off.
+        let flag = Overrides { literal: Some(true), ..Overrides::default() };
+        assert!(!read_authored("litflag", attrs, &flag).unwrap().core().weld_seams);
+        let off = Overrides { literal: Some(false), ..Overrides::default() };
+        assert_eq!(read_authored("litoff", attrs, &off).unwrap().core().surface_mode, patchrelax::SurfaceMode::Tangent);
+    }
+
     #[test]
     fn tokens_parse() {
-        assert_eq!(parse_layout("restAttr"), Some(Layout::RestAttr));
-        assert_eq!(parse_layout("rest"), None);
-        assert_eq!(parse_rotation_mode("fit"), Some(RotationMode::Fit));
+        assert_eq!(Layout::parse("restAttr"), Some(Layout::RestAttr));
+        assert_eq!(Layout::parse("rest"), None);
+        assert_eq!(Layout::RestPrim.token(), "restPrim");
     }
 }

@@ -1,5 +1,7 @@
 //! Parameters of the relaxation (docs/method.md §1, §12) and their validation.
 
+pub mod table;
+
 use crate::error::{Error, Result};
 
 /// How the per-vertex rotation `R_i` that carries the rest offset onto the pose is estimated (§5, A10).

@@ -35,9 +35,9 @@ enum class RotationMode : std::uint8_t {
 
 /// Acceleration of the Jacobi iterations.
 enum class Acceleration : std::uint8_t {
-    Off = 0,       ///< Plain iterations.
-    Nesterov = 1,  ///< Momentum with restart: fewer iterations to the same limit.
-    Auto = 2,      ///< Nesterov when alpha > 0 (the iteration has a limit), plain at alpha 0 (default).
+    Auto = 0,      ///< Nesterov when alpha > 0 (the iteration has a limit), plain at alpha 0 and with literal (default).
+    Off = 1,       ///< Plain iterations.
+    Nesterov = 2,  ///< Momentum with restart: fewer iterations to the same limit.
 };
 
 /// How the rest layout is carried onto the pose (docs/method.md §15).
@@ -60,7 +60,9 @@ enum class BoundaryWeights : std::uint8_t {
 };
 
 /// Settings of one relaxation; the defaults are the core's production defaults (Settings::default()). The names
-/// are the core's (the CLI's flags, the recipe keys and the PatchRelaxAPI attributes in snake_case).
+/// are the core's settings table's (crates/patchrelax/src/settings/table.rs: the CLI's flags, the recipe keys and the
+/// PatchRelaxAPI attributes in snake_case); 0 is off wherever a setting can be off. Enumerator values are the
+/// positions of the names in the core's tables (patchrelax::Named); a test checks this header against them.
 struct Settings {
     std::uint32_t iterations = 200;  ///< Jacobi iterations K: the cap when a tolerance is set.
     double alpha = 1.0;             ///< 0 = span-aware smoothing, 1 = transfer the rest layout.
@@ -68,7 +70,7 @@ struct Settings {
     double step = 0.5;              ///< τ in (0, 0.9] (at 1 the iteration diverges).
     bool pin_boundary = false;      ///< Keep boundary vertices in place.
     RotationMode rotation_mode = RotationMode::Frames;
-    double tolerance = 0.001;       ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
+    double tolerance = 0.001;       ///< Early stop (in mean edge lengths), >= 0; 0 = off (run all iterations).
     std::vector<double> mask;       ///< Per-vertex fraction of the effect in [0, 1] (mask_mode); empty = no mask.
     MaskMode mask_mode = MaskMode::Blend;
     bool literal = false;           ///< The talk's method exactly (no stability fixes); for reference only.
