@@ -5,6 +5,7 @@ use crate::CliResult;
 use clap::Args;
 use patchrelax_usd::info::{MeshInfo, StageInfo};
 use patchrelax_usd::read::LayerMetadata;
+use patchrelax_usd::{Layout, PrimSettings};
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\
@@ -106,59 +107,59 @@ fn mesh_text(m: &MeshInfo) -> String {
         None => {}
         Some(Err(e)) => s.push_str(&format!("      settings invalid: {e}\n")),
         Some(Ok(p)) => {
-            s.push_str(&format!(
-                "      iterations {}, alpha {}, surfaceBlend {}, step {}, pinBoundary {}, rotationMode {}\n",
-                p.iterations,
-                num(p.alpha),
-                num(p.surface_blend),
-                num(p.step),
-                p.pin_boundary,
-                patchrelax::Named::name(p.rotation_mode)
-            ));
-            let rest = match p.layout {
-                patchrelax_usd::Layout::Current => "current frame".to_owned(),
-                patchrelax_usd::Layout::RestPrim => match &p.rest_prim {
-                    Some(r) => format!("prim {r}{}", p.rest_time.map(|t| format!(" at time {t}")).unwrap_or_default()),
-                    None => "prim (no patchRelax:restPrim target!)".to_owned(),
-                },
-                patchrelax_usd::Layout::RestTime => match p.rest_time {
-                    Some(t) => format!("points at time {t}"),
-                    None => "points at the earliest sample".to_owned(),
-                },
-                patchrelax_usd::Layout::RestAttr => format!("attribute {}", p.rest_attr),
-            };
-            let mask = if p.mask_primvar.is_empty() {
-                "none".to_owned()
-            } else {
-                format!("{} ({})", p.mask_primvar, patchrelax::Named::name(p.mask_mode))
-            };
-            s.push_str(&format!(
-                "      layout {} (rest: {rest}), mask {mask}, envelope {}, tolerance {}\n",
-                p.layout.token(),
-                num(p.envelope),
-                if p.tolerance == 0.0 { "off".to_owned() } else { num(p.tolerance) }
-            ));
+            s.push_str(&settings_text(p));
             if let Some(e) = &m.rest_error {
                 s.push_str(&format!("      rest refused (relax would fail): {e}\n"));
             }
-            // Beyond the talk: the effective values (the stabilisation switches' default is on).
-            let (core, rest) = (p.core(), p.rest());
-            let off_or = |v: f64| if v == 0.0 { "off".to_owned() } else { num(v) };
-            s.push_str(&format!(
-                "      acceleration {}, maxFaceTurn {}, passBand {}, layoutPrefilter {}, boundaryWeights {}, \
-                 rotationSmoothing {}, weldSeams {}, divergenceGuard {}, transfer {}, holdRigid {}\n",
-                patchrelax::Named::name(core.acceleration),
-                core.max_face_turn.map_or("off".to_owned(), num),
-                off_or(core.pass_band),
-                if rest.layout_prefilter == 0 { "off".to_owned() } else { rest.layout_prefilter.to_string() },
-                patchrelax::Named::name(rest.boundary_weights),
-                core.rotation_smoothing,
-                core.weld_seams,
-                core.divergence_guard,
-                patchrelax::Named::name(core.transfer),
-                core.hold_rigid
-            ));
         }
+    }
+    s
+}
+
+/// The rows of the settings table that name the rest source, shown together on the layout line.
+const REST_ROWS: [&str; 4] = ["layout", "restPrim", "restTime", "restAttr"];
+
+/// A prim's settings, every row of the settings table that `info` shows (the core's ones at their effective value,
+/// the mode's defaults resolved): the layout line, then the others six to a line.
+fn settings_text(p: &PrimSettings) -> String {
+    use patchrelax::settings::table::{self, TABLE, Value, front};
+    let rest = match p.layout {
+        Layout::Current => "current frame".to_owned(),
+        Layout::RestPrim => match &p.rest_prim {
+            Some(r) => format!("prim {r}{}", p.rest_time.map(|t| format!(" at time {t}")).unwrap_or_default()),
+            None => "prim (no patchRelax:restPrim target!)".to_owned(),
+        },
+        Layout::RestTime => match p.rest_time {
+            Some(t) => format!("points at time {t}"),
+            None => "points at the earliest sample".to_owned(),
+        },
+        Layout::RestAttr => format!("attribute {}", p.rest_attr),
+    };
+    let mut s = format!("      layout {} (rest: {rest})\n", p.layout.token());
+    let (core, rest) = (p.core(), p.rest());
+    let own = p.values();
+    let shown: Vec<String> = TABLE
+        .iter()
+        .filter(|r| r.in_front(front::INFO) && !REST_ROWS.contains(&r.name))
+        .map(|row| {
+            let value = table::get(&rest, &core, row.name)
+                .or_else(|| own.iter().find(|(n, _)| *n == row.name).map(|(_, v)| v.clone()));
+            let off = row.range.contains("0 = off");
+            let text = match value {
+                None => "?".to_owned(),
+                Some(Value::Count(0)) | Some(Value::Number(0.0)) if off => "off".to_owned(),
+                Some(Value::Count(n)) => n.to_string(),
+                Some(Value::Number(x)) => num(x),
+                Some(Value::Bool(b)) => b.to_string(),
+                Some(Value::Name(n)) => n.to_owned(),
+                Some(Value::Text(t)) if t.is_empty() => "none".to_owned(),
+                Some(Value::Text(t)) => t,
+            };
+            format!("{} {text}", row.name)
+        })
+        .collect();
+    for line in shown.chunks(6) {
+        s.push_str(&format!("      {}\n", line.join(", ")));
     }
     s
 }
@@ -235,4 +236,21 @@ fn to_json(info: &StageInfo) -> serde_json::Value {
             "path": a.path, "joints": a.joints, "blendShapes": a.blend_shapes, "timeSamples": a.times,
         })).collect::<Vec<_>>(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use patchrelax::settings::table::{TABLE, front};
+
+    #[test]
+    fn info_shows_every_setting_of_the_table() {
+        let text = settings_text(&PrimSettings::default());
+        for row in TABLE.iter().filter(|r| r.in_front(front::INFO) && !REST_ROWS.contains(&r.name)) {
+            assert!(text.contains(&format!("{} ", row.name)), "info lacks {}:\n{text}", row.name);
+        }
+        assert!(text.contains("layout restPrim (rest: prim (no patchRelax:restPrim target!))"), "{text}");
+        assert!(text.contains("tolerance 0.001") && text.contains("maxFaceTurn off"), "{text}");
+        assert!(text.contains("rotationSmoothing true") && text.contains("maskPrimvar none"), "{text}");
+    }
 }

@@ -17,6 +17,7 @@ mod live_plugin;
 mod progress;
 mod relax;
 mod render_cmd;
+mod setting_args;
 mod shapes;
 mod signals;
 

@@ -1,9 +1,9 @@
 //! `patchrelax relax`: relax the meshes of a stage and write the result as a new layer.
 
 use crate::progress::Progress;
+use crate::setting_args::SettingArgs;
 use crate::{CliResult, init_threads};
 use clap::{ArgGroup, Args};
-use patchrelax::{Acceleration, BoundaryWeights, MaskMode, Named, RotationMode, Transfer};
 use patchrelax_usd::{Job, Overrides, Report, RestOverride};
 use std::path::PathBuf;
 
@@ -79,104 +79,9 @@ pub struct RelaxArgs {
     /// Rest = each frame itself (layout current, modeling mode; needs --alpha below 1).
     #[arg(long)]
     pub rest_current: bool,
-    /// Jacobi iterations per frame: the cap, since a frame stops once it meets --tolerance (on by default). 100
-    /// (the default) lets a skinned joint reach its limit; a frame that hits the cap is named on stderr. Read each
-    /// frame's iterations and lastStep in --report.
-    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
-    pub iterations: Option<u32>,
-    /// Rest-layout blend in [0, 1]: 0 = span-aware smoothing, 1 = restore the rest layout.
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
-    pub alpha: Option<f64>,
-    /// Surface blend in [0, 1]: 0 = 3D update, 1 = slide along the surface.
-    #[arg(long, value_name = "B", allow_hyphen_values = true)]
-    pub surface_blend: Option<f64>,
-    /// Step towards the target per iteration, in (0, 0.9] (at 1 the Jacobi iteration diverges).
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
-    pub step: Option<f64>,
-    /// Keep boundary vertices in place.
-    #[arg(long)]
-    pub pin_boundary: bool,
-    /// Per-vertex float primvar in [0, 1] scaling each vertex's motion (read at each frame when time-sampled).
-    #[arg(long, value_name = "NAME")]
-    pub mask_primvar: Option<String>,
-    /// What a mask value means: blend (the default: that fraction of the effect, output = input + m x (relaxed -
-    /// input), as Maya deltaMush and Blender Corrective Smooth weights; mask-0 vertices stay in place) or step (the
-    /// mask scales each iteration's step, so a fractional value mostly slows the iteration). Overrides
-    /// patchRelax:maskMode.
-    #[arg(long, value_name = "MODE", value_parser = mask_mode())]
-    pub mask_mode: Option<MaskMode>,
-    /// Pin the vertices of the mesh's GeomSubset NAME (a face subset pins its faces' vertices; a point subset its
-    /// points); overrides patchRelax:pinSubset.
-    #[arg(long, value_name = "NAME")]
-    pub pin_subset: Option<String>,
-    /// Blend of each frame's result with its input, in [0, 1]: output = input + E x (relaxed - input) (0: the
-    /// input, 1: fully relaxed). Overrides patchRelax:envelope, which may be time-sampled; other schema settings
-    /// are uniform.
-    #[arg(long, value_name = "E", allow_hyphen_values = true, value_parser = parse_envelope)]
-    pub envelope: Option<f64>,
-    /// Stop a frame early once the longest single-vertex step of an iteration is at most T mean rest edge lengths
-    /// (the mesh's mean edge length in its rest layout, so T does not depend on scene units); 0.001 by default, 0:
-    /// off (always run --iterations). The report gives each frame's iterations run and last step in that unit.
-    #[arg(long, value_name = "T", allow_hyphen_values = true)]
-    pub tolerance: Option<f64>,
-    /// Rotation estimate from rest to pose: frames (orthonormal vertex frames, the talk's reading) or fit (best-fit
-    /// rotation of the one-ring spokes).
-    #[arg(long, value_name = "MODE", value_parser = rotation_mode())]
-    pub rotation_mode: Option<RotationMode>,
-    /// Acceleration of the iterations: off (the default) or nesterov (momentum with restart: on clumped cloth the
-    /// 100-iteration result in 25 iterations). Converging faster also means drifting faster where more iterations
-    /// hurt (bent joints, surface blend): pair it with fewer --iterations or a --tolerance. Overrides
-    /// patchRelax:acceleration.
-    #[arg(long, value_name = "MODE", value_parser = acceleration())]
-    pub acceleration: Option<Acceleration>,
-    /// Fold-free steps: no face turns more than DEG degrees (in (0, 180]; 90 = not against it) from its orientation
-    /// in the input pose; a violating face's vertices take shorter steps. Off by default. 45 keeps a skinned elbow
-    /// from pleating; it also keeps the input's own folds, so leave it off for clumped cloth. Overrides
-    /// patchRelax:maxFaceTurn; 0 means off, here as in the schema (e.g. to switch an authored limit off).
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = crate::parse_finite)]
-    pub max_face_turn: Option<f64>,
-    /// Run the method exactly as the talk describes it (first-spoke anchor, half-disk boundary weights, no rotation
-    /// smoothing, lifted surface mode) instead of the stabilised defaults; for reference: it diverges on some meshes.
-    #[arg(long)]
-    pub literal: bool,
-    /// Shape-preserving smoothing (for --alpha 0): each iteration adds an inflating step with Taubin's pass-band K
-    /// in [0, 1), which keeps volume and detail that plain smoothing melts (0.05 keeps a sphere's and a noisy
-    /// Suzanne's volume within 1 %); 0 (the default): off. Overrides patchRelax:passBand.
-    #[arg(long, value_name = "K", allow_hyphen_values = true)]
-    pub pass_band: Option<f64>,
-    /// Compute the span-aware weights on the rest after N Taubin smoothing pairs (boundary kept), so noise in a rest
-    /// that is the noisy input itself (--rest-current, modeling) is not kept as intended spacing; about
-    /// --iterations; 0 (the default): off. Overrides patchRelax:layoutPrefilter.
-    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::parse_count)]
-    pub layout_prefilter: Option<u32>,
-    /// Weights of boundary stars: curled (the default: weights of the chart mirrored across the boundary where the
-    /// boundary curls, which keeps curled rims from drifting; the half-disk's elsewhere, which converge faster),
-    /// mirrored (everywhere) or halfdisk (the talk's; also chosen by --literal). Overrides patchRelax:boundaryWeights.
-    #[arg(long, value_name = "RULE", value_parser = boundary_weights())]
-    pub boundary_weights: Option<BoundaryWeights>,
-    /// Rotation smoothing, true (the default) or false (the talk's, also chosen by --literal): each vertex carries its
-    /// rest offset with the mean of its neighbours' rotations. Overrides patchRelax:rotationSmoothing.
-    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
-    pub rotation_smoothing: Option<bool>,
-    /// Boundary vertices that coincide in the rest (unwelded patch seams) move as one: true (the default) or false
-    /// (also chosen by --literal). Overrides patchRelax:weldSeams.
-    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
-    pub weld_seams: Option<bool>,
-    /// Stop a run whose steps start to grow at its last good iterate: true (the default) or false (also chosen by
-    /// --literal). Overrides patchRelax:divergenceGuard.
-    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
-    pub divergence_guard: Option<bool>,
-    /// How the rest layout is carried onto the pose: spokes (the default: each rest spoke by the mean rotation of its
-    /// two ends, so a bent joint keeps its edge lengths instead of inflating) or offset (the whole rest offset by one
-    /// rotation, the talk's; also chosen by --literal). Overrides patchRelax:transfer.
-    #[arg(long, value_name = "MODE", value_parser = transfer())]
-    pub transfer: Option<Transfer>,
-    /// Hold rigid parts, true (the default) or false (also chosen by --literal): where the pose is a rigid motion of
-    /// the rest (a limb between joints), it stays where the rig put it (cache noise removed) and the joints relax
-    /// with it held, so more iterations never unbend a limb. Rigging mode only (alpha above 0, a rest other than
-    /// the pose). Overrides patchRelax:holdRigid.
-    #[arg(long, value_name = "BOOL", value_parser = clap::value_parser!(bool))]
-    pub hold_rigid: Option<bool>,
+    /// The settings: one flag per row of the core's settings table (see `patchrelax::settings::table`).
+    #[command(flatten)]
+    pub settings: SettingArgs,
     /// Relax only the time samples in this closed range (others are copied unchanged).
     #[arg(long, value_name = "START:END", allow_hyphen_values = true, value_parser = parse_frames)]
     pub frames: Option<(f64, f64)>,
@@ -228,42 +133,8 @@ fn parse_chunk(s: &str) -> Result<usize, String> {
     }
 }
 
-/// `--rotation-mode`: the core's names (one table for schema, CLI, C++ and Python).
-fn rotation_mode() -> impl clap::builder::TypedValueParser<Value = RotationMode> {
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(RotationMode::NAMES.iter().map(|(name, _)| *name))
-        .map(|name: String| RotationMode::parse(&name).expect("a possible value"))
-}
-
-/// `--acceleration`: the core's names.
-fn acceleration() -> impl clap::builder::TypedValueParser<Value = Acceleration> {
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(Acceleration::NAMES.iter().map(|(name, _)| *name))
-        .map(|name: String| Acceleration::parse(&name).expect("a possible value"))
-}
-
-/// `--mask-mode`: the core's names.
-fn mask_mode() -> impl clap::builder::TypedValueParser<Value = MaskMode> {
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(MaskMode::NAMES.iter().map(|(name, _)| *name))
-        .map(|name: String| MaskMode::parse(&name).expect("a possible value"))
-}
-
-/// `--boundary-weights`: the core's names.
-fn boundary_weights() -> impl clap::builder::TypedValueParser<Value = BoundaryWeights> {
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(BoundaryWeights::NAMES.iter().map(|(name, _)| *name))
-        .map(|name: String| BoundaryWeights::parse(&name).expect("a possible value"))
-}
-
-fn transfer() -> impl clap::builder::TypedValueParser<Value = Transfer> {
-    use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(Transfer::NAMES.iter().map(|(name, _)| *name))
-        .map(|name: String| Transfer::parse(&name).expect("a possible value"))
-}
-
 /// `--envelope`: a number in [0, 1] (the library's check, so the flag and the schema say the same).
-fn parse_envelope(s: &str) -> Result<f64, String> {
+pub fn parse_envelope(s: &str) -> Result<f64, String> {
     let e: f64 = s.trim().parse().map_err(|_| format!("{s:?} is not a number"))?;
     patchrelax_usd::schema::check_envelope(e)?;
     Ok(e)
@@ -314,31 +185,7 @@ impl RelaxArgs {
             output: self.output.clone(),
             prims: self.prims.clone(),
             rest_prims: if per_prim { self.rest_prim.clone() } else { Vec::new() },
-            overrides: Overrides {
-                iterations: self.iterations,
-                alpha: self.alpha,
-                surface_blend: self.surface_blend,
-                step: self.step,
-                pin_boundary: self.pin_boundary.then_some(true),
-                rotation_mode: self.rotation_mode,
-                mask_primvar: self.mask_primvar.clone(),
-                mask_mode: self.mask_mode,
-                pin_subset: self.pin_subset.clone(),
-                envelope: self.envelope,
-                tolerance: self.tolerance,
-                rest,
-                literal: self.literal.then_some(true),
-                acceleration: self.acceleration,
-                max_face_turn: self.max_face_turn,
-                pass_band: self.pass_band,
-                layout_prefilter: self.layout_prefilter,
-                boundary_weights: self.boundary_weights,
-                rotation_smoothing: self.rotation_smoothing,
-                weld_seams: self.weld_seams,
-                divergence_guard: self.divergence_guard,
-                transfer: self.transfer,
-                hold_rigid: self.hold_rigid,
-            },
+            overrides: Overrides { rest, ..self.settings.overrides.clone() },
             frames: self.frames,
             preview: self.preview.clone(),
             report: self.report.clone(),
@@ -365,70 +212,19 @@ impl RelaxArgs {
         for p in &self.rest_prim {
             flag("rest-prim", Some(p.clone()));
         }
-        let numbers = [
-            ("rest-time", self.rest_time),
-            ("alpha", self.alpha),
-            ("surface-blend", self.surface_blend),
-            ("step", self.step),
-            ("envelope", self.envelope),
-            ("tolerance", self.tolerance),
-            ("max-face-turn", self.max_face_turn),
-            ("pass-band", self.pass_band),
-        ];
-        for (name, v) in numbers {
-            if let Some(v) = v {
-                flag(name, Some(format!("{v:?}")));
-            }
+        if let Some(t) = self.rest_time {
+            flag("rest-time", Some(format!("{t:?}")));
         }
-        let texts =
-            [("rest-attr", &self.rest_attr), ("mask-primvar", &self.mask_primvar), ("pin-subset", &self.pin_subset)];
-        for (name, v) in texts {
-            if let Some(v) = v {
-                flag(name, Some(v.clone()));
-            }
-        }
-        if let Some(n) = self.iterations {
-            flag("iterations", Some(n.to_string()));
-        }
-        if let Some(m) = self.rotation_mode {
-            flag("rotation-mode", Some(m.name().to_owned()));
-        }
-        if let Some(m) = self.acceleration {
-            flag("acceleration", Some(m.name().to_owned()));
-        }
-        if let Some(m) = self.mask_mode {
-            flag("mask-mode", Some(m.name().to_owned()));
-        }
-        if let Some(m) = self.boundary_weights {
-            flag("boundary-weights", Some(m.name().to_owned()));
-        }
-        if let Some(n) = self.layout_prefilter {
-            flag("layout-prefilter", Some(n.to_string()));
-        }
-        if let Some(m) = self.transfer {
-            flag("transfer", Some(m.name().to_owned()));
-        }
-        let switches = [
-            ("rotation-smoothing", self.rotation_smoothing),
-            ("weld-seams", self.weld_seams),
-            ("divergence-guard", self.divergence_guard),
-            ("hold-rigid", self.hold_rigid),
-        ];
-        for (name, v) in switches {
-            if let Some(v) = v {
-                flag(name, Some(v.to_string()));
-            }
+        if let Some(a) = &self.rest_attr {
+            flag("rest-attr", Some(a.clone()));
         }
         if let Some(n) = self.threads {
             flag("threads", Some(n.to_string()));
         }
-        for (name, on) in
-            [("rest-current", self.rest_current), ("pin-boundary", self.pin_boundary), ("literal", self.literal)]
-        {
-            if on {
-                flag(name, None);
-            }
+        if self.rest_current {
+            flag("rest-current", None);
         }
+        out.extend(self.settings.words());
         out
     }
 }

@@ -26,7 +26,7 @@
 //! | `patchRelax:tolerance` | double | 0.001 (0 = off: always run `iterations`) |
 //! | `patchRelax:envelope` | double, time-sampled | 1 (output = input + envelope · (relaxed − input)) |
 //! | `patchRelax:acceleration` | token `auto`/`off`/`nesterov` | `auto` (Nesterov when alpha > 0) |
-//! | `patchRelax:maxFaceTurn` | double, degrees in (0, 180] | 0 (off: no fold-free limit) |
+//! | `patchRelax:maxFaceTurn` | double, degrees in (0, 180] | 0 (off: no fold-free limit; the report records 0) |
 //! | `patchRelax:passBand` | double in [0, 0.1] | 0 (off: plain smoothing) |
 //! | `patchRelax:layoutPrefilter` | int | 0 (off) |
 //! | `patchRelax:boundaryWeights` | token `curled`/`mirrored`/`halfdisk` | `curled` |
@@ -35,11 +35,15 @@
 //! | `patchRelax:divergenceGuard` | bool | true |
 //! | `patchRelax:transfer` | token `spokes`/`offset` | `spokes` |
 //! | `patchRelax:holdRigid` | bool | true |
+//! | `patchRelax:literal` | bool | false (true: the talk's method, `patchrelax::Settings::literal()`) |
 //!
-//! The last six are fixes the talk does not have: with `--literal` (the talk's method) they are not read, and take
+//! Each is a row of the core's settings table (`patchrelax::settings::table`), which a test checks this file's
+//! reader and `schemas/schema.usda` against.
+//!
+//! The six before `literal` are fixes the talk does not have: with `--literal` (the talk's method) they are not read, and take
 //! the literal values (`halfdisk`, false, false, false, `offset`, false) unless a command-line flag
 //! (`--boundary-weights`, `--rotation-smoothing`, `--weld-seams`, `--divergence-guard`, `--transfer`,
-//! `--hold-rigid`) names them.
+//! `--hold-rigid`) names them. An authored `literal` is the talk's method too, under the fixes authored with it.
 //! The enum tokens are the core's names (`patchrelax::Named`), the ones the CLI, recipes, C++ and Python use; a
 //! value outside an attribute's range is refused naming the prim and the attribute, with the core's reason.
 
@@ -846,7 +850,8 @@ mod tests {
         let by_hand = ["layout", "restPrim", "restTime", "restAttr"];
         let mut held: Vec<&str> = rows.iter().map(|r| r.name).filter(|n| !by_hand.contains(n)).collect();
         let mut got = HELD.to_vec();
-        (held.sort(), got.sort());
+        held.sort();
+        got.sort();
         assert_eq!(held, got, "the rows PrimSettings holds");
         // Unauthored, a prim has the schema's fallbacks, which are the core's defaults.
         let d = PrimSettings::default();

@@ -337,15 +337,15 @@ table! {
         "maskMode" run.mask_mode, "mask-mode", "mask_mode", ALL, Kind::Name(Names::of::<MaskMode>()), "\"blend\"", "",
             "What a mask value means: blend (that fraction of the effect) or step (it scales each step)";
         "tolerance" run.tolerance, "tolerance", "tolerance", ALL, Kind::Number, "0.001", ">= 0; 0 = off",
-            "Stop a frame once its longest step is at most this many mean rest edge lengths (0: off)";
+            "Stop a frame once its longest step is at most this many mean rest edge lengths";
         "acceleration" run.acceleration, "acceleration", "acceleration", ALL, Kind::Name(Names::of::<Acceleration>()),
             "\"auto\"", "", "Momentum: auto (Nesterov when alpha > 0; off with literal), off or nesterov";
         "maxFaceTurn" run.max_face_turn, "max-face-turn", "max_face_turn", ALL, Kind::Number, "0",
-            "(0, 180] degrees; 0 = off", "Fold-free steps: no face turns more than this from the input pose (0: off)";
+            "(0, 180] degrees; 0 = off", "Fold-free steps: no face turns more than this from its orientation in the input pose";
         "passBand" run.pass_band, "pass-band", "pass_band", ALL, Kind::Number, "0", "[0, 0.1]; 0 = off",
-            "Shape-preserving smoothing (alpha 0): Taubin's pass-band (0: off; 0.05 in modeling at alpha 0)";
+            "Shape-preserving smoothing (alpha 0): Taubin's pass-band (0.05 in modeling at alpha 0)";
         "layoutPrefilter" rest.layout_prefilter, "layout-prefilter", "layout_prefilter", ALL, Kind::Count, "0",
-            "0 = off", "Taubin pairs applied to the rest before its weights (0: off; 20 in modeling at alpha 0)";
+            "0 = off", "Taubin pairs applied to the rest before its weights (20 in modeling at alpha 0)";
         "boundaryWeights" rest.boundary_weights, "boundary-weights", "boundary_weights", ALL,
             Kind::Name(Names::of::<BoundaryWeights>()), "\"curled\"", "",
             "Boundary star weights: curled, mirrored or halfdisk (the talk's; with literal)";
