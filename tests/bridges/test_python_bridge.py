@@ -213,6 +213,24 @@ def test_new_options_are_keywords_with_the_core_names(mesh):
         relaxer.relax(pose, pass_band=1.5)
 
 
+def test_every_keyword_of_the_settings_table_reaches_the_relaxer(mesh):
+    """The keywords are the core settings table's (patchrelax.SETTINGS): each is accepted, shown by `settings` with
+    the value given, and 0 or None is off for the optional numbers."""
+    counts, indices, rest, _ = mesh
+    defaults = patchrelax.Relaxer(counts, indices, rest).settings
+    assert set(defaults) == {kw for kw, _, _ in patchrelax.SETTINGS} | {"mask"}
+    for kw, kind, names in patchrelax.SETTINGS:
+        if kw == "literal":
+            continue
+        value = {"count": 3, "number": 0.05, "bool": not defaults[kw],
+                 "name": next((n for n in names if n != defaults[kw]), None)}[kind]
+        assert patchrelax.Relaxer(counts, indices, rest, **{kw: value}).settings[kw] == value, kw
+    assert patchrelax.Relaxer(counts, indices, rest, literal=True).settings["literal"] is True
+    for kw in ("tolerance", "max_face_turn"):
+        for off in (0, 0.0, None):
+            assert patchrelax.Relaxer(counts, indices, rest, **{kw: off}).settings[kw] is None, (kw, off)
+
+
 def test_literal_keyword_is_the_talks_method(mesh):
     """`literal=True` starts from the talk's method, as the CLI's --literal and C++'s `literal`; other keywords apply
     on top of it."""

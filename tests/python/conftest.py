@@ -48,6 +48,7 @@ SETTINGS = {
     "divergenceGuard": Sdf.ValueTypeNames.Bool,
     "transfer": Sdf.ValueTypeNames.Token,
     "holdRigid": Sdf.ValueTypeNames.Bool,
+    "literal": Sdf.ValueTypeNames.Bool,
 }
 
 # Real third-party meshes shipped with the repository (credits and licences in tests/data/README.md).

@@ -36,6 +36,7 @@ FALLBACKS = {
     "divergenceGuard": True,
     "transfer": "spokes",
     "holdRigid": True,
+    "literal": False,  # the stabilised method; true: the talk's
 }
 
 

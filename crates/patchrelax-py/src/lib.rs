@@ -448,6 +448,19 @@ fn extent<'py>(py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'p
 #[pyo3(name = "_native")]
 fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Relaxer>()?;
+    // The keywords of the core's settings table: (keyword, kind, names of an enum's values).
+    let settings: Vec<(&str, &str, Vec<&str>)> = TABLE
+        .iter()
+        .filter(|r| r.in_front(front::PYTHON))
+        .map(|r| match r.kind {
+            Kind::Count => (r.snake, "count", Vec::new()),
+            Kind::Number => (r.snake, "number", Vec::new()),
+            Kind::Bool => (r.snake, "bool", Vec::new()),
+            Kind::Name(names) => (r.snake, "name", names.iter().collect()),
+            Kind::Text | Kind::Path => (r.snake, "text", Vec::new()),
+        })
+        .collect();
+    m.add("SETTINGS", settings)?;
     m.add_function(wrap_pyfunction!(normals, m)?)?;
     m.add_function(wrap_pyfunction!(extent, m)?)?;
     Ok(())
