@@ -49,6 +49,8 @@ SETTINGS = {
     "transfer": Sdf.ValueTypeNames.Token,
     "holdRigid": Sdf.ValueTypeNames.Bool,
     "literal": Sdf.ValueTypeNames.Bool,
+    "anchor": Sdf.ValueTypeNames.Token,
+    "surfaceMode": Sdf.ValueTypeNames.Token,
 }
 
 # Real third-party meshes shipped with the repository (credits and licences in tests/data/README.md).

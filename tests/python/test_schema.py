@@ -37,6 +37,8 @@ FALLBACKS = {
     "transfer": "spokes",
     "holdRigid": True,
     "literal": False,  # the stabilised method; true: the talk's
+    "anchor": "tangential",
+    "surfaceMode": "tangent",
 }
 
 

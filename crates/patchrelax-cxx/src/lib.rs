@@ -10,8 +10,8 @@ pub mod recipe;
 
 use patchrelax::settings::table::{self, Value as Given};
 use patchrelax::{
-    Acceleration, BoundaryWeights, Error, MaskMode, Named, Rest, RestSettings, RotationMode, Settings, Stats, Stencils,
-    Transfer, relax,
+    Acceleration, Anchor, BoundaryWeights, Error, MaskMode, Named, Rest, RestSettings, RotationMode, Settings, Stats,
+    Stencils, SurfaceMode, Transfer, relax,
 };
 
 #[cxx::bridge(namespace = "patchrelax::ffi")]
@@ -51,6 +51,10 @@ mod ffi {
         transfer: u8,
         /// 0 = off, 1 = on, 255 = the mode's default (on; off with `literal`).
         hold_rigid: u8,
+        /// 0 = tangential, 1 = first, 255 = the mode's default (tangential; first with `literal`).
+        anchor: u8,
+        /// 0 = tangent, 1 = lift, 255 = the mode's default (tangent; lift with `literal`).
+        surface_mode: u8,
     }
 
     /// What one relaxation did (mirror of `patchrelax::Stats`).
@@ -205,6 +209,8 @@ fn to_settings(s: &ffi::FfiSettings, mask: &[f64]) -> Result<(RestSettings, Sett
     given.extend(switch("divergenceGuard", s.divergence_guard)?);
     given.extend(optional::<Transfer>("transfer", s.transfer)?);
     given.extend(switch("holdRigid", s.hold_rigid)?);
+    given.extend(optional::<Anchor>("anchor", s.anchor)?);
+    given.extend(optional::<SurfaceMode>("surfaceMode", s.surface_mode)?);
     let (rest, run) = table::resolve(s.literal, given).expect("values of the settings' types");
     Ok((rest, Settings { mask: (!mask.is_empty()).then(|| mask.to_vec()), ..run }))
 }
@@ -232,7 +238,6 @@ fn new_relaxer_f64(counts: &[i32], indices: &[i32], rest_xyz: &[f64]) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use patchrelax::Anchor;
 
     fn grid() -> (Vec<i32>, Vec<i32>, Vec<f32>) {
         let counts = vec![4; 4];
@@ -263,6 +268,8 @@ mod tests {
             divergence_guard: MODE_DEFAULT,
             transfer: MODE_DEFAULT,
             hold_rigid: MODE_DEFAULT,
+            anchor: MODE_DEFAULT,
+            surface_mode: MODE_DEFAULT,
         }
     }
 
@@ -395,6 +402,8 @@ mod tests {
         assert_eq!(enumerators(header, "Transfer"), names::<Transfer>());
         assert_eq!(enumerators(header, "MaskMode"), names::<MaskMode>());
         assert_eq!(enumerators(header, "BoundaryWeights"), names::<BoundaryWeights>());
+        assert_eq!(enumerators(header, "Anchor"), names::<Anchor>());
+        assert_eq!(enumerators(header, "SurfaceMode"), names::<SurfaceMode>());
     }
 
     #[test]

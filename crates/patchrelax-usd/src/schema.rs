@@ -35,15 +35,16 @@
 //! | `patchRelax:divergenceGuard` | bool | true |
 //! | `patchRelax:transfer` | token `spokes`/`offset` | `spokes` |
 //! | `patchRelax:holdRigid` | bool | true |
+//! | `patchRelax:anchor` | token `tangential`/`first` | `tangential` |
+//! | `patchRelax:surfaceMode` | token `tangent`/`lift` | `tangent` |
 //! | `patchRelax:literal` | bool | false (true: the talk's method, `patchrelax::Settings::literal()`) |
 //!
 //! Each is a row of the core's settings table (`patchrelax::settings::table`), which a test checks this file's
 //! reader and `schemas/schema.usda` against.
 //!
-//! The six before `literal` are fixes the talk does not have: with `--literal` (the talk's method) they are not read, and take
-//! the literal values (`halfdisk`, false, false, false, `offset`, false) unless a command-line flag
-//! (`--boundary-weights`, `--rotation-smoothing`, `--weld-seams`, `--divergence-guard`, `--transfer`,
-//! `--hold-rigid`) names them. An authored `literal` is the talk's method too, under the fixes authored with it.
+//! The eight from `boundaryWeights` to `surfaceMode` are fixes the talk does not have: with `--literal` (the talk's
+//! method) they are not read, and take the literal values (`halfdisk`, false, false, false, `offset`, false, `first`,
+//! `lift`) unless a command-line flag (`--boundary-weights`, ..., `--surface-mode`) names them. An authored `literal` is the talk's method too, under the fixes authored with it.
 //! The enum tokens are the core's names (`patchrelax::Named`), the ones the CLI, recipes, C++ and Python use; a
 //! value outside an attribute's range is refused naming the prim and the attribute, with the core's reason.
 
@@ -52,7 +53,7 @@ use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
 use patchrelax::settings::table::{self, Field, Kind, MODE_DEFAULTS, Setting, Value as Given};
-use patchrelax::{Acceleration, BoundaryWeights, MaskMode, Named, RotationMode, Transfer};
+use patchrelax::{Acceleration, Anchor, BoundaryWeights, MaskMode, Named, RotationMode, SurfaceMode, Transfer};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
 pub const IDENTITY_LAYOUT: &str = "layout \"current\" with alpha 1 is the identity (each frame is its own rest, so \
@@ -246,6 +247,10 @@ prim_settings! {
         transfer = "transfer": Transfer,
         /// `Settings::hold_rigid`; `None`: on (off with literal).
         hold_rigid = "holdRigid": bool,
+        /// The frames' anchor spoke (`RestSettings::anchor`); `None`: tangential (first with literal).
+        anchor = "anchor": Anchor,
+        /// The surface-constrained target (`Settings::surface_mode`); `None`: tangent (lift with literal).
+        surface_mode = "surfaceMode": SurfaceMode,
     }
 }
 
@@ -872,6 +877,35 @@ mod tests {
         assert!(!read_authored("litflag", attrs, &flag).unwrap().core().weld_seams);
         let off = Overrides { literal: Some(false), ..Overrides::default() };
         assert_eq!(read_authored("litoff", attrs, &off).unwrap().core().surface_mode, patchrelax::SurfaceMode::Tangent);
+    }
+
+    #[test]
+    fn anchor_and_surface_mode_are_attributes_like_the_other_fixes() {
+        let attrs = "uniform token patchRelax:anchor = \"first\"\nuniform token patchRelax:surfaceMode = \"lift\"";
+        let s = read_authored("anchor", attrs, &Overrides::default()).unwrap();
+        assert_eq!(
+            (s.rest().anchor, s.core().surface_mode),
+            (patchrelax::Anchor::First, patchrelax::SurfaceMode::Lift)
+        );
+        let none = read_authored("anchor0", "", &Overrides::default()).unwrap();
+        assert_eq!(none.rest().anchor, patchrelax::Anchor::Tangential);
+        let bad = read_authored("anchor1", "uniform token patchRelax:anchor = \"last\"", &Overrides::default());
+        let msg = bad.unwrap_err().to_string();
+        assert!(
+            msg.contains("/m.patchRelax:anchor: unknown anchor \"last\" (allowed: \"tangential\", \"first\")"),
+            "{msg}"
+        );
+        // --literal does not read them; a flag names one on top of it.
+        let lit = Overrides {
+            literal: Some(true),
+            surface_mode: Some(patchrelax::SurfaceMode::Tangent),
+            ..Overrides::default()
+        };
+        let s = read_authored("anchor2", "uniform token patchRelax:anchor = \"tangential\"", &lit).unwrap();
+        assert_eq!(
+            (s.rest().anchor, s.core().surface_mode),
+            (patchrelax::Anchor::First, patchrelax::SurfaceMode::Tangent)
+        );
     }
 
     #[test]

@@ -59,6 +59,18 @@ enum class BoundaryWeights : std::uint8_t {
     HalfDisk = 2,  ///< The talk's half-disk chart (literal).
 };
 
+/// The spoke that defines each vertex frame's tangent (docs/method.md §5, §13).
+enum class Anchor : std::uint8_t {
+    Tangential = 0,  ///< The first spoke whose tangential fraction is near the largest (default).
+    First = 1,       ///< The first spoke (the talk's; literal).
+};
+
+/// How the surface-constrained target of surface_blend is formed (docs/method.md §7).
+enum class SurfaceMode : std::uint8_t {
+    Tangent = 0,  ///< The 3D step within the input's tangent plane: cannot shrink the surface (default).
+    Lift = 1,     ///< The displacement lifted onto the star's wedge triangles (the talk's; literal).
+};
+
 /// Settings of one relaxation; the defaults are the core's production defaults (Settings::default()). The names
 /// are the core's settings table's (crates/patchrelax/src/settings/table.rs: the CLI's flags, the recipe keys and the
 /// PatchRelaxAPI attributes in snake_case); 0 is off wherever a setting can be off. Enumerator values are the
@@ -87,6 +99,9 @@ struct Settings {
     // Rigging mode: unset = the mode's default (spokes / on; offset / off with `literal`).
     std::optional<Transfer> transfer;        ///< How the rest layout is carried onto the pose.
     std::optional<bool> hold_rigid;          ///< Hold the parts of the pose that are a rigid motion of the rest.
+    // The talk's frames and surface target: unset = the mode's default (tangential / tangent; first / lift).
+    std::optional<Anchor> anchor;            ///< The spoke that defines each frame's tangent.
+    std::optional<SurfaceMode> surface_mode; ///< How the surface-constrained target is formed.
 };
 
 /// What one relaxation did.
@@ -102,7 +117,7 @@ struct Stats {
 
 /// Topology + rest pose, precomputed once; relax() any number of poses (frames) of the same mesh. The rest
 /// precompute is rebuilt only when the settings it depends on change (rotation_mode, literal, boundary_weights,
-/// layout_prefilter). Not thread-safe: one Relaxer per thread.
+/// layout_prefilter, anchor). Not thread-safe: one Relaxer per thread.
 class Relaxer {
 public:
     Relaxer(const std::vector<int>& face_vertex_counts, const std::vector<int>& face_vertex_indices,
@@ -191,6 +206,8 @@ private:
         f.divergence_guard = optional_bool(s.divergence_guard);
         f.transfer = s.transfer ? static_cast<std::uint8_t>(*s.transfer) : kModeDefault;
         f.hold_rigid = optional_bool(s.hold_rigid);
+        f.anchor = s.anchor ? static_cast<std::uint8_t>(*s.anchor) : kModeDefault;
+        f.surface_mode = s.surface_mode ? static_cast<std::uint8_t>(*s.surface_mode) : kModeDefault;
         return f;
     }
     static Stats convert(const ffi::FfiStats& f) {

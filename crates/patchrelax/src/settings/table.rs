@@ -11,7 +11,7 @@
 //! at 0 in every front end (the core's `None` for the two optional ones); Python also takes `None`.
 //!
 //! **Mode defaults.** The stabilisation switches (`boundaryWeights`, `rotationSmoothing`, `weldSeams`,
-//! `divergenceGuard`, `transfer`, `holdRigid`) and `acceleration "auto"` take the value of the mode when they are
+//! `divergenceGuard`, `transfer`, `holdRigid`, `anchor`, `surfaceMode`) and `acceleration "auto"` take the value of the mode when they are
 //! not given: the production defaults, or the talk's with `literal`.
 
 use super::{
@@ -317,7 +317,7 @@ macro_rules! table {
     };
 }
 
-use front::{ALL, PYTHON, USD};
+use front::{ALL, USD};
 
 table! {
     (rest, run)
@@ -359,10 +359,10 @@ table! {
             "How the rest layout is carried onto the pose: spokes or offset (the talk's; with literal)";
         "holdRigid" run.hold_rigid, "hold-rigid", "hold_rigid", ALL, Kind::Bool, "1", "",
             "Hold the parts of the pose that are a rigid motion of the rest (off with literal)";
-        "anchor" rest.anchor, "", "anchor", PYTHON, Kind::Name(Names::of::<Anchor>()), "\"tangential\"", "",
+        "anchor" rest.anchor, "anchor", "anchor", ALL, Kind::Name(Names::of::<Anchor>()), "\"tangential\"", "",
             "Anchor spoke of the frames: tangential or first (the talk's; with literal)";
-        "surfaceMode" run.surface_mode, "", "surface_mode", PYTHON, Kind::Name(Names::of::<SurfaceMode>()), "\"tangent\"",
-            "", "Surface-constrained target: tangent or lift (the talk's; with literal)";
+        "surfaceMode" run.surface_mode, "surface-mode", "surface_mode", ALL, Kind::Name(Names::of::<SurfaceMode>()),
+            "\"tangent\"", "", "Surface-constrained target: tangent or lift (the talk's; with literal)";
     }
     fronts {
         "literal", "literal", "literal", ALL, Kind::Bool, "0", "",
@@ -386,8 +386,16 @@ table! {
 pub const OPTIONAL: [&str; 2] = ["tolerance", "maxFaceTurn"];
 
 /// The settings that take the mode's value unless given (the stabilisation switches; see the module doc).
-pub const MODE_DEFAULTS: [&str; 6] =
-    ["boundaryWeights", "rotationSmoothing", "weldSeams", "divergenceGuard", "transfer", "holdRigid"];
+pub const MODE_DEFAULTS: [&str; 8] = [
+    "boundaryWeights",
+    "rotationSmoothing",
+    "weldSeams",
+    "divergenceGuard",
+    "transfer",
+    "holdRigid",
+    "anchor",
+    "surfaceMode",
+];
 
 /// The core settings a front end was given as `values` (name, value; the front ends' own rows are skipped), on the
 /// base of the mode: [`Settings::literal`] and [`RestSettings::literal`] with `literal`, else the defaults. The
