@@ -26,7 +26,7 @@ use crate::error::{Error, Result};
 use crate::process::{Job, Progress, relax_for, relax_in_memory};
 use crate::report::Report;
 use crate::schema::{HELD, Overrides, RestOverride};
-use patchrelax::settings::table::{self, Kind, Setting, Value as Given};
+use patchrelax::settings::table::{self, Setting, Value as Given};
 use serde_json::{Map, Value as J, json};
 use std::path::{Path, PathBuf};
 
@@ -211,7 +211,7 @@ fn overrides(f: &Fields) -> Result<Overrides> {
     let mut o = Overrides { rest: rests.pop(), ..Overrides::default() };
     for &name in HELD {
         let row = table::row(name).expect("a held setting is a table row");
-        if let Some(v) = f.value(row)? {
+        if let Some(v) = table::read(f, row)? {
             if let Given::Number(e) = v
                 && name == "envelope"
             {
@@ -221,6 +221,27 @@ fn overrides(f: &Fields) -> Result<Overrides> {
         }
     }
     Ok(o)
+}
+
+/// A recipe's `settings` as the table's values.
+impl table::Source for Fields<'_> {
+    type Error = Error;
+    fn count(&self, row: &Setting) -> Result<Option<u32>> {
+        let whole = format!("a whole number from 0 to {}", u32::MAX);
+        self.typed(row.name, &whole, |v| v.as_u64().and_then(|n| u32::try_from(n).ok()))
+    }
+    fn number(&self, row: &Setting) -> Result<Option<f64>> {
+        Fields::number(self, row.name)
+    }
+    fn bool(&self, row: &Setting) -> Result<Option<bool>> {
+        Fields::bool(self, row.name)
+    }
+    fn text(&self, row: &Setting) -> Result<Option<String>> {
+        self.string(row.name)
+    }
+    fn refuse(&self, row: &Setting, reason: String) -> Error {
+        self.bad(row.name, reason)
+    }
 }
 
 /// One JSON object of a recipe, for typed look-ups whose errors name the recipe and the key.
@@ -242,53 +263,24 @@ impl Fields<'_> {
         }
     }
 
-    fn string(&self, key: &str) -> Result<Option<String>> {
+    /// The value at `key` as `as_t` reads it (`None`: absent); `Err` says what it `must` be.
+    fn typed<T>(&self, key: &str, must: &str, as_t: impl Fn(&J) -> Option<T>) -> Result<Option<T>> {
         match self.map.get(key) {
             None => Ok(None),
-            Some(J::String(s)) => Ok(Some(s.clone())),
-            Some(v) => Err(self.bad(key, format!("must be a string, got {v}"))),
+            Some(v) => as_t(v).map(Some).ok_or_else(|| self.bad(key, format!("must be {must}, got {v}"))),
         }
+    }
+
+    fn string(&self, key: &str) -> Result<Option<String>> {
+        self.typed(key, "a string", |v| v.as_str().map(str::to_owned))
     }
 
     fn number(&self, key: &str) -> Result<Option<f64>> {
-        match self.map.get(key) {
-            None => Ok(None),
-            Some(v) => v.as_f64().map(Some).ok_or_else(|| self.bad(key, format!("must be a number, got {v}"))),
-        }
-    }
-
-    /// A whole number from 0 to `u32::MAX`.
-    fn whole(&self, key: &str) -> Result<Option<u32>> {
-        match self.map.get(key) {
-            None => Ok(None),
-            Some(v) => v
-                .as_u64()
-                .and_then(|n| u32::try_from(n).ok())
-                .map(Some)
-                .ok_or_else(|| self.bad(key, format!("must be a whole number from 0 to {}, got {v}", u32::MAX))),
-        }
-    }
-
-    /// The value of the table's row `row`, checked against its kind.
-    fn value(&self, row: &Setting) -> Result<Option<Given>> {
-        let key = row.name;
-        Ok(match row.kind {
-            Kind::Count => self.whole(key)?.map(Given::Count),
-            Kind::Number => self.number(key)?.map(Given::Number),
-            Kind::Bool => self.bool(key)?.map(Given::Bool),
-            Kind::Name(_) => match self.string(key)? {
-                Some(name) => Some(row.parse(&name).map_err(|reason| self.bad(key, reason))?),
-                None => None,
-            },
-            Kind::Text | Kind::Path => self.string(key)?.map(Given::Text),
-        })
+        self.typed(key, "a number", J::as_f64)
     }
 
     fn bool(&self, key: &str) -> Result<Option<bool>> {
-        match self.map.get(key) {
-            None => Ok(None),
-            Some(v) => v.as_bool().map(Some).ok_or_else(|| self.bad(key, format!("must be true or false, got {v}"))),
-        }
+        self.typed(key, "true or false", J::as_bool)
     }
 
     fn strings(&self, key: &str) -> Result<Vec<String>> {

@@ -52,7 +52,7 @@ use crate::error::{Error, Result};
 use crate::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
-use patchrelax::settings::table::{self, Field, Kind, MODE_DEFAULTS, Setting, Value as Given};
+use patchrelax::settings::table::{self, Field, MODE_DEFAULTS, Setting, Value as Given};
 use patchrelax::{Acceleration, Anchor, BoundaryWeights, MaskMode, Named, RotationMode, SurfaceMode, Transfer};
 
 /// Why layout `current` with α = 1 is refused (a library message: no command-line flags, see the CLI for those).
@@ -364,7 +364,7 @@ impl PrimSettings {
         let literal = o.literal == Some(true);
         for &name in HELD.iter().filter(|n| !(o.has(n) || literal && MODE_DEFAULTS.contains(n))) {
             let row = table::row(name).expect("a held setting is a table row");
-            let value = if name == "envelope" { reader.envelope()? } else { reader.read(row)? };
+            let value = if name == "envelope" { reader.envelope()? } else { table::read(&reader, row)? };
             let Some(v) = value else { continue };
             if CHECKED_WHEN_READ.contains(&name) {
                 reader
@@ -530,6 +530,31 @@ fn bracketing(times: &[f64], t: f64) -> Option<(f64, f64)> {
     Some(if times[i] == t { (t, t) } else { (times[i - 1], times[i]) })
 }
 
+/// A prim's `patchRelax:` attributes as the table's values.
+impl table::Source for Reader<'_> {
+    type Error = Error;
+    fn count(&self, row: &Setting) -> Result<Option<u32>> {
+        let what = match row.name {
+            "iterations" => "iteration count".to_owned(),
+            "layoutPrefilter" => "number of smoothing pairs".to_owned(),
+            _ => row.words(),
+        };
+        self.int(row.name, &what)
+    }
+    fn number(&self, row: &Setting) -> Result<Option<f64>> {
+        self.double(row.name)
+    }
+    fn bool(&self, row: &Setting) -> Result<Option<bool>> {
+        Reader::bool(self, row.name)
+    }
+    fn text(&self, row: &Setting) -> Result<Option<String>> {
+        self.token(row.name)
+    }
+    fn refuse(&self, row: &Setting, reason: String) -> Error {
+        self.bad(row.name, reason)
+    }
+}
+
 /// Reads `patchRelax:*` attributes of one prim with type checks.
 struct Reader<'a> {
     input: &'a Input,
@@ -598,28 +623,6 @@ impl Reader<'_> {
         }
     }
 
-    /// The authored value of the table's row `row`, checked against its kind.
-    fn read(&self, row: &Setting) -> Result<Option<Given>> {
-        let name = row.name;
-        Ok(match row.kind {
-            Kind::Count => {
-                let what = match name {
-                    "iterations" => "iteration count".to_owned(),
-                    "layoutPrefilter" => "number of smoothing pairs".to_owned(),
-                    _ => row.words(),
-                };
-                self.int(name, &what)?.map(Given::Count)
-            }
-            Kind::Number => self.double(name)?.map(Given::Number),
-            Kind::Bool => self.bool(name)?.map(Given::Bool),
-            Kind::Name(_) => match self.token(name)? {
-                Some(v) => Some(row.parse(&v).map_err(|reason| self.bad(name, reason))?),
-                None => None,
-            },
-            Kind::Text | Kind::Path => self.token(name)?.map(Given::Text),
-        })
-    }
-
     /// `patchRelax:envelope` at its default, else its earliest sample; a value outside [0, 1] taken from the
     /// earliest sample (no default) is named with its time.
     fn envelope(&self) -> Result<Option<Given>> {
@@ -658,6 +661,7 @@ impl Reader<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use patchrelax::settings::table::Kind;
 
     #[test]
     fn rest_override_selects_layout() {

@@ -197,53 +197,53 @@ pub trait Field: Sized {
     fn from_value(v: &Value) -> Result<Self, String>;
 }
 
-impl Field for u32 {
-    fn to_value(&self) -> Value {
-        Value::Count(*self)
-    }
-    fn from_value(v: &Value) -> Result<Self, String> {
-        match v {
-            Value::Count(n) => Ok(*n),
-            other => Err(format!("expected a whole number, got {other:?}")),
+/// `Field` for the types a value holds as it is.
+macro_rules! plain_fields {
+    ($($t:ty => $variant:ident, $what:literal;)*) => {$(
+        #[allow(clippy::clone_on_copy)]
+        impl Field for $t {
+            fn to_value(&self) -> Value {
+                Value::$variant(self.clone())
+            }
+            fn from_value(v: &Value) -> Result<Self, String> {
+                match v {
+                    Value::$variant(x) => Ok(x.clone()),
+                    other => Err(format!("expected {}, got {other:?}", $what)),
+                }
+            }
         }
-    }
+    )*};
+}
+plain_fields! {
+    u32 => Count, "a whole number";
+    f64 => Number, "a number";
+    bool => Bool, "true or false";
+    String => Text, "text";
 }
 
-impl Field for f64 {
-    fn to_value(&self) -> Value {
-        Value::Number(*self)
-    }
-    fn from_value(v: &Value) -> Result<Self, String> {
-        match v {
-            Value::Number(x) => Ok(*x),
-            Value::Count(n) => Ok(f64::from(*n)),
-            other => Err(format!("expected a number, got {other:?}")),
-        }
-    }
+/// A front end's typed values by a row's name (a prim's attributes, a recipe's JSON object), read by [`read`].
+pub trait Source {
+    type Error;
+    fn count(&self, row: &Setting) -> Result<Option<u32>, Self::Error>;
+    fn number(&self, row: &Setting) -> Result<Option<f64>, Self::Error>;
+    fn bool(&self, row: &Setting) -> Result<Option<bool>, Self::Error>;
+    fn text(&self, row: &Setting) -> Result<Option<String>, Self::Error>;
+    /// The error for the row's value, which is not one of its kind (`reason` says why).
+    fn refuse(&self, row: &Setting, reason: String) -> Self::Error;
 }
 
-impl Field for bool {
-    fn to_value(&self) -> Value {
-        Value::Bool(*self)
-    }
-    fn from_value(v: &Value) -> Result<Self, String> {
-        match v {
-            Value::Bool(b) => Ok(*b),
-            other => Err(format!("expected true or false, got {other:?}")),
-        }
-    }
-}
-
-impl Field for String {
-    fn to_value(&self) -> Value {
-        Value::Text(self.clone())
-    }
-    fn from_value(v: &Value) -> Result<Self, String> {
-        match v {
-            Value::Text(t) => Ok(t.clone()),
-            other => Err(format!("expected text, got {other:?}")),
-        }
-    }
+/// The value `source` gives for `row` (`None`: not given), checked against the row's kind.
+pub fn read<S: Source>(source: &S, row: &Setting) -> Result<Option<Value>, S::Error> {
+    Ok(match row.kind {
+        Kind::Count => source.count(row)?.map(Value::Count),
+        Kind::Number => source.number(row)?.map(Value::Number),
+        Kind::Bool => source.bool(row)?.map(Value::Bool),
+        Kind::Name(_) => match source.text(row)? {
+            Some(name) => Some(row.parse(&name).map_err(|reason| source.refuse(row, reason))?),
+            None => None,
+        },
+        Kind::Text | Kind::Path => source.text(row)?.map(Value::Text),
+    })
 }
 
 /// An optional number is off at 0, the spelling of "off" in every front end.
