@@ -36,6 +36,9 @@ FALLBACKS = {
     "divergenceGuard": True,
     "transfer": "spokes",
     "holdRigid": True,
+    "literal": False,  # the stabilised method; true: the talk's
+    "anchor": "tangential",
+    "surfaceMode": "tangent",
 }
 
 

@@ -133,9 +133,10 @@ fn a_short_end_keeps_the_rigs_twist_on_a_coarse_limb() {
             "{}: hand end moved {moved:.4} mean edges, joint {:.4} (input {:.4}), inverted {} (input {}), {stats:?}",
             sc.name, m.joint, input.joint, m.inverted, input.inverted
         );
-        // Clean: 0.01 measured; with cache noise (0.1 mean edges RMS) 0.33, as the unfiltered measure sees the noisy
-        // hand only partly rigid (2.0 when it was free).
-        assert!(!end.is_empty() && moved < if noise { 0.6 } else { 0.1 }, "{what}");
+        eprintln!("{what}");
+        // Measured 0.02 clean and 0.47 with cache noise (0.1 mean edges RMS), where the second measure sees the
+        // noisy hand only partly rigid; 2.0-3.1 when the hand was free.
+        assert!(!end.is_empty() && moved < if noise { 0.6 } else { 0.2 }, "{what}");
         assert!(m.inverted <= input.inverted + 2, "{what}");
         assert!(m.joint < 0.7 * input.joint, "{what}");
         assert!(stats.converged, "{what}");

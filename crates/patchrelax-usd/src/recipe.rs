@@ -16,18 +16,17 @@
 //!
 //! Only `input` is required (a path relative to the recipe's folder, or absolute): with nothing else the meshes
 //! applying `PatchRelaxAPI` are relaxed with their schema settings, as by `patchrelax relax INPUT`. `settings` are
-//! the command-line overrides, named like the schema's attributes: `iterations`, `alpha`, `surfaceBlend`, `step`,
-//! `pinBoundary`, `rotationMode`, `maskPrimvar`, `maskMode`, `pinSubset`, `envelope`, `tolerance`, `literal`, `acceleration`,
-//! `maxFaceTurn`, `passBand`, `layoutPrefilter`, `boundaryWeights`, `rotationSmoothing`, `weldSeams`,
-//! `divergenceGuard`, `transfer`, `holdRigid`, and at most one rest source of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong
-//! type or a second rest source is refused naming the recipe and the key; range checks are the processor's.
+//! the command-line overrides, named like the schema's attributes (the settings table,
+//! `patchrelax::settings::table`: `iterations`, `alpha`, ..., `holdRigid`, `literal`), and at most one rest source
+//! of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong type or a
+//! second rest source is refused naming the recipe and the key; range checks are the processor's.
 
 use crate::atomic::{self, Destinations, Staged};
 use crate::error::{Error, Result};
 use crate::process::{Job, Progress, relax_for, relax_in_memory};
 use crate::report::Report;
-use crate::schema::{Overrides, RestOverride};
-use patchrelax::Named;
+use crate::schema::{HELD, Overrides, RestOverride};
+use patchrelax::settings::table::{self, Setting, Value as Given};
 use serde_json::{Map, Value as J, json};
 use std::path::{Path, PathBuf};
 
@@ -163,28 +162,9 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
             s.insert(k.into(), v);
         }
     };
-    put("iterations", o.iterations.map(|v| json!(v)));
-    put("alpha", o.alpha.map(|v| json!(v)));
-    put("surfaceBlend", o.surface_blend.map(|v| json!(v)));
-    put("step", o.step.map(|v| json!(v)));
-    put("pinBoundary", o.pin_boundary.map(|v| json!(v)));
-    put("rotationMode", o.rotation_mode.map(|m| json!(m.name())));
-    put("maskPrimvar", o.mask_primvar.as_ref().map(|v| json!(v)));
-    put("maskMode", o.mask_mode.map(|m| json!(m.name())));
-    put("pinSubset", o.pin_subset.as_ref().map(|v| json!(v)));
-    put("envelope", o.envelope.map(|v| json!(v)));
-    put("tolerance", o.tolerance.map(|v| json!(v)));
-    put("literal", o.literal.map(|v| json!(v)));
-    put("acceleration", o.acceleration.map(|m| json!(m.name())));
-    put("maxFaceTurn", o.max_face_turn.map(|v| json!(v)));
-    put("passBand", o.pass_band.map(|v| json!(v)));
-    put("layoutPrefilter", o.layout_prefilter.map(|v| json!(v)));
-    put("boundaryWeights", o.boundary_weights.map(|m| json!(m.name())));
-    put("rotationSmoothing", o.rotation_smoothing.map(|v| json!(v)));
-    put("weldSeams", o.weld_seams.map(|v| json!(v)));
-    put("divergenceGuard", o.divergence_guard.map(|v| json!(v)));
-    put("transfer", o.transfer.map(|m| json!(m.name())));
-    put("holdRigid", o.hold_rigid.map(|v| json!(v)));
+    for (name, v) in o.values() {
+        put(name, Some(json!(v)));
+    }
     match &o.rest {
         Some(RestOverride::Prim(p)) => put("restPrim", Some(json!(p))),
         Some(RestOverride::Time(t)) => put("restTime", Some(json!(t))),
@@ -201,36 +181,14 @@ pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     Ok(out)
 }
 
-/// The command-line overrides a recipe's `settings` object names.
+/// The recipe keys of a rest source, at most one of which a recipe's `settings` gives.
+const REST_KEYS: [&str; 4] = ["restPrim", "restTime", "restAttr", "restCurrent"];
+
+/// The command-line overrides a recipe's `settings` object names: the settings a prim holds (the table's names),
+/// and a rest source.
 fn overrides(f: &Fields) -> Result<Overrides> {
-    f.only(&[
-        "iterations",
-        "alpha",
-        "surfaceBlend",
-        "step",
-        "pinBoundary",
-        "rotationMode",
-        "maskPrimvar",
-        "maskMode",
-        "pinSubset",
-        "envelope",
-        "tolerance",
-        "literal",
-        "acceleration",
-        "maxFaceTurn",
-        "passBand",
-        "layoutPrefilter",
-        "boundaryWeights",
-        "rotationSmoothing",
-        "weldSeams",
-        "divergenceGuard",
-        "transfer",
-        "holdRigid",
-        "restPrim",
-        "restTime",
-        "restAttr",
-        "restCurrent",
-    ])?;
+    let keys: Vec<&str> = HELD.iter().copied().chain(REST_KEYS).collect();
+    f.only(&keys)?;
     let mut rests = Vec::new();
     if let Some(p) = f.string("restPrim")? {
         rests.push(RestOverride::Prim(p));
@@ -250,34 +208,40 @@ fn overrides(f: &Fields) -> Result<Overrides> {
             "settings: give at most one rest source of restPrim, restTime, restAttr and restCurrent",
         ));
     }
-    Ok(Overrides {
-        iterations: f.whole("iterations")?,
-        alpha: f.number("alpha")?,
-        surface_blend: f.number("surfaceBlend")?,
-        step: f.number("step")?,
-        pin_boundary: f.bool("pinBoundary")?,
-        rotation_mode: f.choice("rotationMode", "rotation mode")?,
-        mask_primvar: f.string("maskPrimvar")?,
-        mask_mode: f.choice("maskMode", "mask mode")?,
-        pin_subset: f.string("pinSubset")?,
-        envelope: match f.number("envelope")? {
-            Some(e) => Some(crate::schema::check_envelope(e).map(|()| e).map_err(|r| f.bad("envelope", r))?),
-            None => None,
-        },
-        tolerance: f.number("tolerance")?,
-        rest: rests.pop(),
-        literal: f.bool("literal")?,
-        acceleration: f.choice("acceleration", "acceleration")?,
-        max_face_turn: f.number("maxFaceTurn")?,
-        pass_band: f.number("passBand")?,
-        layout_prefilter: f.whole("layoutPrefilter")?,
-        boundary_weights: f.choice("boundaryWeights", "boundary weights")?,
-        rotation_smoothing: f.bool("rotationSmoothing")?,
-        weld_seams: f.bool("weldSeams")?,
-        divergence_guard: f.bool("divergenceGuard")?,
-        transfer: f.choice("transfer", "transfer")?,
-        hold_rigid: f.bool("holdRigid")?,
-    })
+    let mut o = Overrides { rest: rests.pop(), ..Overrides::default() };
+    for &name in HELD {
+        let row = table::row(name).expect("a held setting is a table row");
+        if let Some(v) = table::read(f, row)? {
+            if let Given::Number(e) = v
+                && name == "envelope"
+            {
+                crate::schema::check_envelope(e).map_err(|r| f.bad(name, r))?;
+            }
+            o.put(name, &v).map_err(|r| f.bad(name, r))?;
+        }
+    }
+    Ok(o)
+}
+
+/// A recipe's `settings` as the table's values.
+impl table::Source for Fields<'_> {
+    type Error = Error;
+    fn count(&self, row: &Setting) -> Result<Option<u32>> {
+        let whole = format!("a whole number from 0 to {}", u32::MAX);
+        self.typed(row.name, &whole, |v| v.as_u64().and_then(|n| u32::try_from(n).ok()))
+    }
+    fn number(&self, row: &Setting) -> Result<Option<f64>> {
+        Fields::number(self, row.name)
+    }
+    fn bool(&self, row: &Setting) -> Result<Option<bool>> {
+        Fields::bool(self, row.name)
+    }
+    fn text(&self, row: &Setting) -> Result<Option<String>> {
+        self.string(row.name)
+    }
+    fn refuse(&self, row: &Setting, reason: String) -> Error {
+        self.bad(row.name, reason)
+    }
 }
 
 /// One JSON object of a recipe, for typed look-ups whose errors name the recipe and the key.
@@ -299,48 +263,24 @@ impl Fields<'_> {
         }
     }
 
-    fn string(&self, key: &str) -> Result<Option<String>> {
+    /// The value at `key` as `as_t` reads it (`None`: absent); `Err` says what it `must` be.
+    fn typed<T>(&self, key: &str, must: &str, as_t: impl Fn(&J) -> Option<T>) -> Result<Option<T>> {
         match self.map.get(key) {
             None => Ok(None),
-            Some(J::String(s)) => Ok(Some(s.clone())),
-            Some(v) => Err(self.bad(key, format!("must be a string, got {v}"))),
+            Some(v) => as_t(v).map(Some).ok_or_else(|| self.bad(key, format!("must be {must}, got {v}"))),
         }
+    }
+
+    fn string(&self, key: &str) -> Result<Option<String>> {
+        self.typed(key, "a string", |v| v.as_str().map(str::to_owned))
     }
 
     fn number(&self, key: &str) -> Result<Option<f64>> {
-        match self.map.get(key) {
-            None => Ok(None),
-            Some(v) => v.as_f64().map(Some).ok_or_else(|| self.bad(key, format!("must be a number, got {v}"))),
-        }
-    }
-
-    /// A whole number from 0 to `u32::MAX`.
-    fn whole(&self, key: &str) -> Result<Option<u32>> {
-        match self.map.get(key) {
-            None => Ok(None),
-            Some(v) => v
-                .as_u64()
-                .and_then(|n| u32::try_from(n).ok())
-                .map(Some)
-                .ok_or_else(|| self.bad(key, format!("must be a whole number from 0 to {}, got {v}", u32::MAX))),
-        }
-    }
-
-    /// One of the names of a settings enum (`what` names the setting in the error).
-    fn choice<T: Named>(&self, key: &str, what: &str) -> Result<Option<T>> {
-        match self.string(key)? {
-            None => Ok(None),
-            Some(name) => T::parse(&name)
-                .map(Some)
-                .ok_or_else(|| self.bad(key, format!("unknown {what} \"{name}\" (allowed: {})", T::choices()))),
-        }
+        self.typed(key, "a number", J::as_f64)
     }
 
     fn bool(&self, key: &str) -> Result<Option<bool>> {
-        match self.map.get(key) {
-            None => Ok(None),
-            Some(v) => v.as_bool().map(Some).ok_or_else(|| self.bad(key, format!("must be true or false, got {v}"))),
-        }
+        self.typed(key, "true or false", J::as_bool)
     }
 
     fn strings(&self, key: &str) -> Result<Vec<String>> {

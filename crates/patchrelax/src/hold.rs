@@ -47,6 +47,8 @@ pub const RIGIDITY_PREFILTER: u32 = 5;
 /// hid a noisy coarse hand), for the parts the 5-pair measure cannot see: a short end whose filtered patches reach into the joint next to it (the small limb's hand, two rings
 /// long, was free and untwisted by 90°: 36 faces turned against the rig's 0; held by this measure, 2).
 pub const RAW_RINGS: usize = 2;
+/// Smallest rigidity of the second residual that holds a vertex (0.5 lost the noisy coarse hand: 50 inverted faces).
+pub const SECOND_MINIMUM: f64 = 0.2;
 /// Taubin λ|μ pairs of the copies the second residual is measured on.
 pub const SECOND_PREFILTER: u32 = 1;
 /// Rings from the nearest vertex the 5-pair measure holds beyond which the second residual may hold a vertex.
@@ -246,7 +248,9 @@ fn rigid_hold_fitted(
             frontier = next;
         }
         for i in 0..n {
-            if distance[i] > RAW_DISTANCE {
+            // Only a clear rigidity (at least [`SECOND_MINIMUM`]): a weak pull (weights of 0.01-0.02 where a forearm
+            // between two joints is almost rigid) slowed a run so that the tolerance stopped it 6 % above its limit.
+            if distance[i] > RAW_DISTANCE && raw[i] >= SECOND_MINIMUM {
                 rigidity[i] = rigidity[i].max(raw[i]);
             }
         }

@@ -35,9 +35,9 @@ enum class RotationMode : std::uint8_t {
 
 /// Acceleration of the Jacobi iterations.
 enum class Acceleration : std::uint8_t {
-    Off = 0,       ///< Plain iterations.
-    Nesterov = 1,  ///< Momentum with restart: fewer iterations to the same limit.
-    Auto = 2,      ///< Nesterov when alpha > 0 (the iteration has a limit), plain at alpha 0 (default).
+    Auto = 0,      ///< Nesterov when alpha > 0 (the iteration has a limit), plain at alpha 0 and with literal (default).
+    Off = 1,       ///< Plain iterations.
+    Nesterov = 2,  ///< Momentum with restart: fewer iterations to the same limit.
 };
 
 /// How the rest layout is carried onto the pose (docs/method.md §15).
@@ -59,8 +59,22 @@ enum class BoundaryWeights : std::uint8_t {
     HalfDisk = 2,  ///< The talk's half-disk chart (literal).
 };
 
+/// The spoke that defines each vertex frame's tangent (docs/method.md §5, §13).
+enum class Anchor : std::uint8_t {
+    Tangential = 0,  ///< The first spoke whose tangential fraction is near the largest (default).
+    First = 1,       ///< The first spoke (the talk's; literal).
+};
+
+/// How the surface-constrained target of surface_blend is formed (docs/method.md §7).
+enum class SurfaceMode : std::uint8_t {
+    Tangent = 0,  ///< The 3D step within the input's tangent plane: cannot shrink the surface (default).
+    Lift = 1,     ///< The displacement lifted onto the star's wedge triangles (the talk's; literal).
+};
+
 /// Settings of one relaxation; the defaults are the core's production defaults (Settings::default()). The names
-/// are the core's (the CLI's flags, the recipe keys and the PatchRelaxAPI attributes in snake_case).
+/// are the core's settings table's (crates/patchrelax/src/settings/table.rs: the CLI's flags, the recipe keys and the
+/// PatchRelaxAPI attributes in snake_case); 0 is off wherever a setting can be off. Enumerator values are the
+/// positions of the names in the core's tables (patchrelax::Named); a test checks this header against them.
 struct Settings {
     std::uint32_t iterations = 200;  ///< Jacobi iterations K: the cap when a tolerance is set.
     double alpha = 1.0;             ///< 0 = span-aware smoothing, 1 = transfer the rest layout.
@@ -68,7 +82,7 @@ struct Settings {
     double step = 0.5;              ///< τ in (0, 0.9] (at 1 the iteration diverges).
     bool pin_boundary = false;      ///< Keep boundary vertices in place.
     RotationMode rotation_mode = RotationMode::Frames;
-    double tolerance = 0.001;       ///< Early stop (in mean edge lengths) when >= 0; negative = run all iterations.
+    double tolerance = 0.001;       ///< Early stop (in mean edge lengths), >= 0; 0 = off (run all iterations).
     std::vector<double> mask;       ///< Per-vertex fraction of the effect in [0, 1] (mask_mode); empty = no mask.
     MaskMode mask_mode = MaskMode::Blend;
     bool literal = false;           ///< The talk's method exactly (no stability fixes); for reference only.
@@ -85,6 +99,9 @@ struct Settings {
     // Rigging mode: unset = the mode's default (spokes / on; offset / off with `literal`).
     std::optional<Transfer> transfer;        ///< How the rest layout is carried onto the pose.
     std::optional<bool> hold_rigid;          ///< Hold the parts of the pose that are a rigid motion of the rest.
+    // The talk's frames and surface target: unset = the mode's default (tangential / tangent; first / lift).
+    std::optional<Anchor> anchor;            ///< The spoke that defines each frame's tangent.
+    std::optional<SurfaceMode> surface_mode; ///< How the surface-constrained target is formed.
 };
 
 /// What one relaxation did.
@@ -100,7 +117,7 @@ struct Stats {
 
 /// Topology + rest pose, precomputed once; relax() any number of poses (frames) of the same mesh. The rest
 /// precompute is rebuilt only when the settings it depends on change (rotation_mode, literal, boundary_weights,
-/// layout_prefilter). Not thread-safe: one Relaxer per thread.
+/// layout_prefilter, anchor). Not thread-safe: one Relaxer per thread.
 class Relaxer {
 public:
     Relaxer(const std::vector<int>& face_vertex_counts, const std::vector<int>& face_vertex_indices,
@@ -189,6 +206,8 @@ private:
         f.divergence_guard = optional_bool(s.divergence_guard);
         f.transfer = s.transfer ? static_cast<std::uint8_t>(*s.transfer) : kModeDefault;
         f.hold_rigid = optional_bool(s.hold_rigid);
+        f.anchor = s.anchor ? static_cast<std::uint8_t>(*s.anchor) : kModeDefault;
+        f.surface_mode = s.surface_mode ? static_cast<std::uint8_t>(*s.surface_mode) : kModeDefault;
         return f;
     }
     static Stats convert(const ffi::FfiStats& f) {
