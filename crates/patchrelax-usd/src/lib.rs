@@ -30,11 +30,6 @@ pub mod schema;
 pub mod usda;
 pub mod usdc;
 
-// `schema` and `recipe` name these modules by their paths before the folders (they are rewritten separately).
-use input::read;
-use job as process;
-use output::{atomic, preview, report, write};
-
 /// The openusd version this crate is built on, for callers authoring their own scenes.
 pub use openusd;
 

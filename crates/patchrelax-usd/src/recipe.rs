@@ -21,10 +21,10 @@
 //! of `restPrim`, `restTime`, `restAttr`, `restCurrent` (true). An unknown key, a value of the wrong type or a
 //! second rest source is refused naming the recipe and the key; range checks are the processor's.
 
-use crate::atomic::{self, Destinations, Staged};
 use crate::error::{Error, Result};
-use crate::process::{Job, Progress, relax_for, relax_in_memory};
-use crate::report::Report;
+use crate::job::{Job, Progress, relax_for, relax_in_memory};
+use crate::output::atomic::{self, Destinations, Staged};
+use crate::output::report::Report;
 use crate::schema::{HELD, Overrides, RestOverride};
 use patchrelax::settings::table::{self, Setting, Value as Given};
 use serde_json::{Map, Value as J, json};
@@ -101,7 +101,7 @@ pub fn parse(recipe: &Path, text: &str) -> Result<Job> {
 /// Run a recipe in memory: the layer `patchrelax relax` writes for its job, as usda text.
 pub fn relax(recipe: &Path) -> Result<String> {
     let job = read(recipe)?;
-    crate::write::to_usda(&relax_in_memory(&job, &|_| {})?.data)
+    crate::output::write::to_usda(&relax_in_memory(&job, &|_| {})?.data)
 }
 
 /// `patchrelax relax --live`: write `job` as a recipe to `job.output` (a `.patchrelax` file) instead of a baked
@@ -121,7 +121,7 @@ pub fn write_live(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Rep
     let relaxed = relax_for(job, &dests, progress)?;
     let mut staged = vec![Staged::write(&job.output, |w| w.write_all(text.as_bytes()))?];
     if let Some(preview) = &job.preview {
-        staged.push(crate::preview::stage_preview(&relaxed.meta, preview, &job.output, &job.input)?);
+        staged.push(crate::output::preview::stage_preview(&relaxed.meta, preview, &job.output, &job.input)?);
     }
     if let Some(path) = &job.report {
         staged.push(relaxed.report.stage(path)?);
@@ -134,11 +134,11 @@ pub fn write_live(job: &Job, progress: &(dyn Fn(Progress) + Sync)) -> Result<Rep
 /// folder when it can be, the overrides that are set, nothing else (output, preview and report are not part of it).
 pub fn text(job: &Job, recipe: &Path) -> Result<String> {
     let absolute = |p: &Path| {
-        let p = crate::atomic::absolute(p);
+        let p = crate::output::atomic::absolute(p);
         std::path::absolute(&p).unwrap_or(p)
     };
     let (base, abs) = (absolute(&folder(recipe)), absolute(&job.input));
-    let input = crate::preview::relative(&base, &abs).unwrap_or(abs);
+    let input = crate::output::preview::relative(&base, &abs).unwrap_or(abs);
     let input = input.to_str().ok_or_else(|| Error::output(recipe, "the input path is not valid UTF-8"))?;
     let mut root = Map::new();
     root.insert("patchrelax".into(), json!(VERSION));

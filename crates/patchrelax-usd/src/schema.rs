@@ -49,7 +49,7 @@
 //! value outside an attribute's range is refused naming the prim and the attribute, with the core's reason.
 
 use crate::error::{Error, Result};
-use crate::read::{Input, default_or_earliest, type_of};
+use crate::input::read::{Input, default_or_earliest, type_of};
 use openusd::sdf::Value;
 use openusd::usd;
 use patchrelax::settings::table::{self, Field, MODE_DEFAULTS, Setting, Value as Given};
@@ -689,7 +689,7 @@ mod tests {
         let file = dir.join("in.usda");
         let text = format!("#usda 1.0\ndef Mesh \"m\" (prepend apiSchemas = [\"PatchRelaxAPI\"])\n{{\n{attrs}\n}}\n");
         std::fs::write(&file, text).unwrap();
-        let input = crate::read::open(&file).unwrap();
+        let input = crate::input::read::open(&file).unwrap();
         let prim = input.prim("/m").unwrap();
         let out = PrimSettings::read_except(&input, &prim, overrides).map(|mut s| {
             s.apply(overrides);
