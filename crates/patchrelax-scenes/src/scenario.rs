@@ -89,26 +89,8 @@ impl Regions {
                 skin[i][own] < 1.0 - 1e-9 || stencils.ring(i).iter().any(|&j| dominant(&skin[j as usize]) != own)
             })
             .collect();
-        // Ring distance to the blend zone (breadth first).
-        let mut distance = vec![u32::MAX; n];
-        let mut frontier: Vec<usize> = (0..n).filter(|&i| blend[i]).collect();
-        for &i in &frontier {
-            distance[i] = 0;
-        }
-        let mut d = 0;
-        while !frontier.is_empty() {
-            d += 1;
-            let mut next = Vec::new();
-            for &i in &frontier {
-                for &j in stencils.ring(i) {
-                    if distance[j as usize] == u32::MAX {
-                        distance[j as usize] = d;
-                        next.push(j as usize);
-                    }
-                }
-            }
-            frontier = next;
-        }
+        // Ring distance to the blend zone.
+        let distance = stencils.ring_distances((0..n).filter(|&i| blend[i]), 3);
         Regions {
             joint: distance.iter().map(|&d| d <= 1).collect(),
             rigid: distance.iter().map(|&d| d >= 3).collect(),

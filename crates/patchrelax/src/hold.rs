@@ -54,7 +54,7 @@ pub const SECOND_PREFILTER: u32 = 1;
 /// Rings from the nearest vertex the 5-pair measure holds beyond which the second residual may hold a vertex.
 /// Near a held part the filtered measure decides, so the free zone of a hard weight step keeps the width the filter
 /// gives it (the second residual is near zero right up to the step).
-pub const RAW_DISTANCE: usize = 6;
+pub const RAW_DISTANCE: u32 = 6;
 /// Smoothing passes of the held weights (each the mean over the vertex and its ring).
 pub const HOLD_SMOOTHING: usize = 2;
 
@@ -192,33 +192,11 @@ fn rigid_hold_fitted(
     let rest_side = rest_lo;
     let rest_lo = &rest_side.filtered;
     let pose_lo = crate::shape::prefiltered_layout(stencils, pose.to_vec(), p.prefilter);
-    let residuals: Vec<f64> = (0..n)
-        .into_par_iter()
-        .with_min_len(256)
-        .map_init(
-            || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
-            |scratch, i| {
-                gather_patch(stencils, i, p.rings, scratch);
-                patch_fit(rest_lo, &pose_lo, &scratch.patch, None, true).0
-            },
-        )
-        .collect();
-    let mut rigidity: Vec<f64> = residuals.iter().map(|&r| 1.0 - smoothstep(p.rigid, p.deformed, r)).collect();
+    let mut rigidity = rigidities(stencils, rest_lo, &pose_lo, p.rings, p, patch_fit);
     if p.raw_rings > 0 {
         let (rest_1, pose_1) =
             (&rest_side.lightly_filtered, crate::shape::prefiltered_layout(stencils, pose.to_vec(), SECOND_PREFILTER));
-        let raw: Vec<f64> = (0..n)
-            .into_par_iter()
-            .with_min_len(256)
-            .map_init(
-                || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
-                |scratch, i| {
-                    gather_patch(stencils, i, p.raw_rings, scratch);
-                    patch_fit(rest_1, &pose_1, &scratch.patch, None, true).0
-                },
-            )
-            .collect();
-        let raw: Vec<f64> = raw.iter().map(|&r| 1.0 - smoothstep(p.rigid, p.deformed, r)).collect();
+        let raw = rigidities(stencils, rest_1, &pose_1, p.raw_rings, p, patch_fit);
         // A part rigid on the lightly filtered copies but far from anything the 5-pair measure holds (a short end, a
         // coarse hand whose filtered patches reach into the wrist) would be free and drift to the rest: there the
         // larger of the two rigidities decides. Cache noise makes the second residual large, so it holds nothing
@@ -228,25 +206,7 @@ fn rigid_hold_fitted(
             survives = erode(stencils, &survives);
         }
         // Ring distance to the nearest vertex the filtered measure holds.
-        let mut distance = vec![usize::MAX; n];
-        let mut frontier: Vec<usize> = (0..n).filter(|&i| survives[i] >= 0.5).collect();
-        for &i in &frontier {
-            distance[i] = 0;
-        }
-        let mut d = 0;
-        while !frontier.is_empty() && d <= RAW_DISTANCE {
-            d += 1;
-            let mut next = Vec::new();
-            for &i in &frontier {
-                for &j in stencils.ring(i) {
-                    if distance[j as usize] == usize::MAX {
-                        distance[j as usize] = d;
-                        next.push(j as usize);
-                    }
-                }
-            }
-            frontier = next;
-        }
+        let distance = stencils.ring_distances((0..n).filter(|&i| survives[i] >= 0.5), RAW_DISTANCE + 1);
         for i in 0..n {
             // Only a clear rigidity (at least [`SECOND_MINIMUM`]): a weak pull (weights of 0.01-0.02 where a forearm
             // between two joints is almost rigid) slowed a run so that the tolerance stopped it 6 % above its limit.
@@ -287,6 +247,29 @@ fn rigid_hold_fitted(
         *w = if stencils.is_frozen(i) { 0.0 } else { *w * p.strength };
     }
     Attachment { weights, targets: targets.iter().map(|t| t.to_array()).collect() }
+}
+
+/// Per vertex, `1 − smoothstep(rigid, deformed, r)` of the residual `r` of its `rings`-ring patch fit.
+fn rigidities(
+    stencils: &Stencils,
+    rest: &[DVec3],
+    pose: &[DVec3],
+    rings: usize,
+    p: &HoldParams,
+    patch_fit: PatchFit,
+) -> Vec<f64> {
+    let n = stencils.len();
+    (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
+            |scratch, i| {
+                gather_patch(stencils, i, rings, scratch);
+                1.0 - smoothstep(p.rigid, p.deformed, patch_fit(rest, pose, &scratch.patch, None, true).0)
+            },
+        )
+        .collect()
 }
 
 /// Each weight replaced by the smallest over the vertex and its ring.

@@ -216,6 +216,31 @@ impl Stencils {
         &self.ring[self.ring_offsets[i] as usize..self.ring_offsets[i + 1] as usize]
     }
 
+    /// The edge-ring distance of every vertex from the nearest of `sources` (breadth first), `u32::MAX` where none
+    /// is within `limit` rings.
+    pub fn ring_distances(&self, sources: impl IntoIterator<Item = usize>, limit: u32) -> Vec<u32> {
+        let mut distance = vec![u32::MAX; self.len()];
+        let mut frontier: Vec<usize> = sources.into_iter().collect();
+        for &i in &frontier {
+            distance[i] = 0;
+        }
+        let mut d = 0;
+        while !frontier.is_empty() && d < limit {
+            d += 1;
+            let mut next = Vec::new();
+            for &i in &frontier {
+                for &j in self.ring(i) {
+                    if distance[j as usize] == u32::MAX {
+                        distance[j as usize] = d;
+                        next.push(j as usize);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        distance
+    }
+
     /// Offset of vertex `i`'s ring in the flat spoke numbering used by per-spoke arrays.
     #[inline]
     pub fn ring_offset(&self, i: usize) -> usize {
