@@ -7,7 +7,7 @@
 //! 0.1 mean rest edges (RMS), and the clean pose is kept to measure what a relaxation moves.
 
 use crate::mesh::grid_topology;
-use crate::rng::SplitMix64;
+use crate::rng::cache_noise;
 use crate::scenario::{Regions, Scenario, Size};
 use glam::{DQuat, DVec3};
 use patchrelax::{RestSettings, Settings, Stencils};
@@ -135,13 +135,7 @@ fn limb_grid(
     let topology = grid_topology(segments, rings, true);
     let stencils = Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube");
     let unit = stencils.mean_edge_length(&rest);
-    let pose = if noise {
-        let mut rng = SplitMix64::new(seed ^ 0x11b);
-        let sigma = CACHE_NOISE * unit / 3f64.sqrt();
-        clean.iter().map(|p| *p + DVec3::new(rng.gaussian(), rng.gaussian(), rng.gaussian()) * sigma).collect()
-    } else {
-        clean.clone()
-    };
+    let pose = if noise { cache_noise(&clean, CACHE_NOISE * unit, seed ^ 0x11b) } else { clean.clone() };
     let regions = Regions::from_skin(&stencils, &skin);
     let settings = Settings::default();
     Scenario {

@@ -6,7 +6,7 @@
 //! which folds nowhere at this bend.
 
 use crate::mesh::grid_topology;
-use crate::rng::SplitMix64;
+use crate::rng::cache_noise;
 use crate::scenario::{Regions, Scenario, Size};
 use glam::{DMat3, DVec3};
 use patchrelax::{RestSettings, Settings, Stencils};
@@ -14,8 +14,7 @@ use patchrelax_render::{UpAxis, ViewDir};
 
 /// Bend of the demo's last frame, in degrees; the twist is a quarter of it.
 pub const BEND_DEGREES: f64 = 60.0;
-/// RMS cache noise of the noisy variant, in mean rest edge lengths.
-pub const CACHE_NOISE: f64 = 0.1;
+pub use crate::limb::CACHE_NOISE;
 
 const SEGMENTS: usize = 32;
 const LOOPS: usize = 49;
@@ -52,13 +51,8 @@ pub fn tube(_size: Size, seed: u64, noise: bool) -> Scenario {
     let skin: Vec<[f64; 2]> = rest.iter().map(|p| [1.0 - weight(p.x), weight(p.x)]).collect();
     let topology = grid_topology(SEGMENTS, LOOPS, true);
     let stencils = Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube");
-    let pose = if noise {
-        let mut rng = SplitMix64::new(seed ^ 0x7b3);
-        let sigma = CACHE_NOISE * stencils.mean_edge_length(&rest) / 3f64.sqrt();
-        clean.iter().map(|p| *p + DVec3::new(rng.gaussian(), rng.gaussian(), rng.gaussian()) * sigma).collect()
-    } else {
-        clean.clone()
-    };
+    let unit = stencils.mean_edge_length(&rest);
+    let pose = if noise { cache_noise(&clean, CACHE_NOISE * unit, seed ^ 0x7b3) } else { clean.clone() };
     let regions = Regions::from_skin(&stencils, &skin).with_clean_pose(clean.clone());
     Scenario {
         name: if noise { "tube_noisy" } else { "tube" }.into(),
