@@ -19,6 +19,7 @@
 //! | `plan` | §8 precompute compiled for the block kernels: interior stars in blocks of one valence |
 //! | `kernel` | §5–§6 and §13 on blocks of vertices (f64 star arithmetic with FMA, SIMD across vertices, run-time dispatch) |
 //! | [`relax`](mod@relax) | §8 Jacobi loop (block kernels, exact path for the other vertices) |
+//! | [`stats`] | what one relaxation did ([`Stats`]), a leaf of the loops |
 //! | [`reference`](mod@reference) | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
 //! | [`accelerate`] | beyond the talk: Nesterov momentum with restart on the §8 fixed-point iteration |
@@ -65,6 +66,7 @@ pub mod settings;
 pub mod shape;
 pub mod stabilise;
 pub mod star;
+pub mod stats;
 pub mod stencil;
 pub mod surface;
 pub mod weights;
@@ -72,10 +74,11 @@ pub mod weights;
 pub use error::{Error, Result};
 pub use kernel::simd_level;
 pub use points::Point;
-pub use relax::{Stats, has_block_kernels, relax};
+pub use relax::{has_block_kernels, relax};
 pub use rest::Rest;
 pub use settings::{
     Acceleration, Anchor, Attachment, BoundaryWeights, MaskMode, Named, RestSettings, RotationMode, Settings,
     SurfaceMode, Transfer,
 };
+pub use stats::Stats;
 pub use stencil::Stencils;

@@ -10,9 +10,9 @@
 //! (the graded spacing is low-frequency and survives the filter, the jitter does not).
 
 use crate::baselines::{TaubinParams, smooth_taubin};
-use crate::relax::Stats;
 use crate::rest::Rest;
 use crate::settings::Settings;
+use crate::stats::Stats;
 use crate::stencil::Stencils;
 use glam::DVec3;
 

@@ -14,9 +14,9 @@
 //! input tangent planes.
 
 use crate::displacement::{Pass, blend};
-use crate::relax::Stats;
 use crate::rest::Rest;
 use crate::settings::{Settings, SurfaceMode};
+use crate::stats::Stats;
 use crate::stencil::Stencils;
 use glam::{DMat3, DVec3};
 
