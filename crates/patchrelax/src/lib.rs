@@ -20,6 +20,7 @@
 //! | `kernel` | §5–§6 and §13 on blocks of vertices (f64 star arithmetic with FMA, SIMD across vertices, run-time dispatch) |
 //! | [`relax`](mod@relax) | §8 Jacobi loop (block kernels, exact path for the other vertices) |
 //! | [`stats`] | what one relaxation did ([`Stats`]), a leaf of the loops |
+//! | `mask` | beyond the talk: the mask's meaning (step or blend) around either loop |
 //! | [`reference`](mod@reference) | §8 the scalar f64 loop: the reference the block kernels are tested against |
 //! | [`settings`] | §1/§12 parameters |
 //! | [`accelerate`] | beyond the talk: Nesterov momentum with restart on the §8 fixed-point iteration |
@@ -54,6 +55,7 @@ pub mod fold;
 pub mod frame;
 pub mod hold;
 mod kernel;
+mod mask;
 pub mod metrics;
 pub mod normals;
 mod plan;

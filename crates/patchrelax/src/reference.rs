@@ -31,7 +31,7 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
     settings.validate(stencils.len())?;
     let mut x = check_points("pose", points, stencils.len())?;
     let held = crate::hold::with_hold(stencils, rest, &x, settings);
-    let stats = crate::relax::relax_masked(stencils, rest, &mut x, held.as_ref().unwrap_or(settings), relax_points);
+    let stats = crate::mask::relax_masked(stencils, rest, &mut x, held.as_ref().unwrap_or(settings), relax_points);
     write_points(points, &x);
     Ok(stats)
 }
@@ -71,7 +71,7 @@ fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Se
     // Per vertex, written by the first pass: its Laplacian (valid where its rotation is not NO_ROTATION).
     let mut bases = vec![DVec3::ZERO; len];
     let mut guard = Guard::default();
-    let welding = crate::relax::welds(rest, s);
+    let welding = rest.seams.welds(s);
     let mut advance = Advance::new(stencils, x, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
@@ -118,7 +118,7 @@ fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Se
                 (max_step, skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
-        let max_step2 = crate::relax::weld_step(rest, s, welding, x, &mut y, max_step * max_step);
+        let max_step2 = rest.seams.weld_step(s.mask.as_deref(), welding, x, &mut y, max_step * max_step);
         let max_step = advance.finish_iteration(stencils, x, &mut y, max_step2).sqrt();
         if stats.end_iteration(&mut guard, advance.current(x), max_step, unit, skipped, s) {
             break;

@@ -36,30 +36,13 @@ use std::ops::Range;
 /// Vertices per rayon task of the block passes.
 const TASK_VERTICES: usize = 512;
 
-/// Weld the seams of an iteration's new points `y` (from `x`) when `welding`; the longest step² with the welded
-/// vertices' motion measured after the weld (the loops leave them out of `longest2`, since their members' own steps
-/// can cancel).
-pub(crate) fn weld_step(rest: &Rest, s: &Settings, welding: bool, x: &[DVec3], y: &mut [DVec3], longest2: f64) -> f64 {
-    if !welding {
-        return longest2;
-    }
-    rest.seams.weld(y, s.mask.as_deref());
-    longest2.max(rest.seams.longest_motion(x, y).powi(2))
-}
-
-/// True when this run welds seams (`Settings::weld_seams`, a rest with seams, boundaries not pinned).
-#[inline]
-pub(crate) fn welds(rest: &Rest, s: &Settings) -> bool {
-    s.weld_seams && !s.pin_boundary && !rest.seams.is_empty()
-}
-
 /// Relax `points` in place against `rest` (§8). Points may be `[R; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; positions
 /// are f64 throughout. Fails on invalid settings, a wrong point count or non-finite points.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
     let mut x = check_points("pose", points, stencils.len())?;
     let held = crate::hold::with_hold(stencils, rest, &x, settings);
-    let stats = relax_masked(stencils, rest, &mut x, held.as_ref().unwrap_or(settings), relax_points);
+    let stats = crate::mask::relax_masked(stencils, rest, &mut x, held.as_ref().unwrap_or(settings), relax_points);
     write_points(points, &x);
     // Never hand back non-finite points: checked after the write-back, so a value that overflows the caller's
     // float type (f32) is caught too.
@@ -70,28 +53,6 @@ pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], setti
         other => other,
     })?;
     Ok(stats)
-}
-
-/// Run `relax_points` on `x` with the mask's meaning (`Settings::mask_mode`): a step mask is the loop's own; a blend
-/// mask runs the loop with its zeros as pins and blends the result per vertex, `x_i + m_i (relaxed_i − x_i)`.
-pub(crate) fn relax_masked(
-    stencils: &Stencils,
-    rest: &Rest,
-    x: &mut Vec<DVec3>,
-    s: &Settings,
-    relax_points: fn(&Stencils, &Rest, &mut Vec<DVec3>, &Settings) -> Stats,
-) -> Stats {
-    let Some(mask) = s.mask.as_deref().filter(|_| s.mask_mode == crate::settings::MaskMode::Blend) else {
-        return relax_points(stencils, rest, x, s);
-    };
-    let input = x.clone();
-    let pins = mask.iter().map(|&m| if m > 0.0 { 1.0 } else { 0.0 }).collect();
-    let stats = relax_points(stencils, rest, x, &Settings { mask: Some(pins), ..s.clone() });
-    // A mask of 1 keeps the relaxed point bit for bit, so a mask of 0s and 1s gives the step meaning's result.
-    for ((p, q), &m) in x.iter_mut().zip(&input).zip(mask).filter(|(_, m)| **m < 1.0) {
-        *p = *q + m * (*p - *q);
-    }
-    stats
 }
 
 /// True when `settings` run on the block kernels (3D or tangent surface mode, either rotation, either transfer;
@@ -207,7 +168,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let tasks = tasks(plan);
     let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
     let mut guard = Guard::default();
-    let welding = welds(rest, s);
+    let welding = rest.seams.welds(s);
     let mut advance = Advance::new(stencils, x, s);
     for _ in 0..s.iterations {
         let current: &[DVec3] = x;
@@ -292,7 +253,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                 (tally.max_step2(), skipped)
             })
             .reduce(|| (0.0, 0), |a, b| (a.0.max(b.0), a.1 + b.1));
-        let max_step2 = weld_step(rest, s, welding, x, &mut y, max_step2);
+        let max_step2 = rest.seams.weld_step(s.mask.as_deref(), welding, x, &mut y, max_step2);
         let max_step2 = advance.finish_iteration(stencils, x, &mut y, max_step2);
         if stats.end_iteration(&mut guard, advance.current(x), max_step2.sqrt(), unit, skipped, s) {
             break;

@@ -25,6 +25,30 @@ pub struct Seams {
 }
 
 impl Seams {
+    /// True when a run with `s` welds these seams (`Settings::weld_seams`, seams present, boundaries not pinned).
+    #[inline]
+    pub(crate) fn welds(&self, s: &crate::settings::Settings) -> bool {
+        s.weld_seams && !s.pin_boundary && !self.is_empty()
+    }
+
+    /// Weld the seams of an iteration's new points `y` (from `x`) when `welding`; the longest step² with the welded
+    /// vertices' motion measured after the weld (the loops leave them out of `longest2`, since their members' own
+    /// steps can cancel).
+    pub(crate) fn weld_step(
+        &self,
+        mask: Option<&[f64]>,
+        welding: bool,
+        x: &[DVec3],
+        y: &mut [DVec3],
+        longest2: f64,
+    ) -> f64 {
+        if !welding {
+            return longest2;
+        }
+        self.weld(y, mask);
+        longest2.max(self.longest_motion(x, y).powi(2))
+    }
+
     /// The coincident boundary vertices of `rest` (within [`SEAM_TOLERANCE`] × `mean_edge`); frozen vertices take
     /// no part.
     pub fn find(stencils: &Stencils, rest: &[DVec3], mean_edge: f64) -> Seams {
