@@ -2,7 +2,7 @@
 //! the spoke transfer of `stabilise::spokes`): the same per-vertex formulas as the reference code, evaluated on
 //! [`LANES`] vertices of one valence at a time.
 //!
-//! Positions are f64 and so is the star arithmetic (`R`; the §10 invariants are tested to 1e-13, which f32 cannot
+//! Positions are f64 and so is the star arithmetic (`Real`; the §10 invariants are tested to 1e-13, which f32 cannot
 //! meet): Laplacian `v = Σ w e`, wedge normal, anchor frame, `R = F F̂ᵀ` and its quaternion, the smoothed rotation,
 //! the rotated rest offset, with fused multiply-adds. Every lane loop is straight-line code (selects, no branches)
 //! over structure-of-arrays data, so the compiler vectorises it across the lanes; each entry point is compiled for
@@ -13,24 +13,21 @@
 //! or anchor tangent that small) is reported back and recomputed by the exact reference code, so the fast path only
 //! decides cases that the reference decides the same way with a wide margin.
 
-// Lane loops index several structure-of-arrays at once (`[component][lane]`); casts to and from `R` are kept so
+// Lane loops index several structure-of-arrays at once (`[component][lane]`); casts to and from `Real` are kept so
 // the precision alias can be changed in one place.
 #![allow(clippy::needless_range_loop, clippy::unnecessary_cast)]
 
-use crate::plan::{Block, FitBlock, LANES};
+use crate::plan::{Block, FitBlock, LANES, Real};
 use glam::DVec3;
 use multiversion::multiversion;
 
-/// Precision of the star arithmetic.
-pub(crate) type R = f64;
-
 /// Fast-path spoke test: every spoke's length is above this fraction of the longest (the reference degeneracy
 /// threshold A26 is 1e-6 of the mean, so this is far inside it).
-pub(crate) const SPOKE_MARGIN: R = 1e-3;
+pub(crate) const SPOKE_MARGIN: Real = 1e-3;
 /// Fast-path normal test: `‖Σ e_k × e_{k+1}‖` above this fraction of the longest spoke squared.
-pub(crate) const NORMAL_MARGIN: R = 1e-2;
+pub(crate) const NORMAL_MARGIN: Real = 1e-2;
 /// Fast-path tangent test: the anchor spoke's tangential part above this fraction of the longest spoke.
-pub(crate) const TANGENT_MARGIN: R = 1e-2;
+pub(crate) const TANGENT_MARGIN: Real = 1e-2;
 
 type Lanes<T> = [T; LANES];
 
@@ -65,28 +62,28 @@ impl<T> Scatter<T> {
     }
 }
 
-impl<const K: usize> Scatter<[R; K]> {
+impl<const K: usize> Scatter<[Real; K]> {
     /// Write component `c` of entry `i`.
     ///
     /// # Safety
     /// As [`Scatter::write`]; `i` below the length (plan indices, checked by `relax_planned`).
     #[inline(always)]
-    pub unsafe fn write_component(self, i: u32, c: usize, value: R) {
+    pub unsafe fn write_component(self, i: u32, c: usize, value: Real) {
         debug_assert!((i as usize) < self.len && c < K);
-        // SAFETY: `[R; K]` is K contiguous `R`; in bounds by the caller's contract.
-        unsafe { self.ptr.cast::<R>().add(K * i as usize + c).write(value) }
+        // SAFETY: `[Real; K]` is K contiguous `Real`; in bounds by the caller's contract.
+        unsafe { self.ptr.cast::<Real>().add(K * i as usize + c).write(value) }
     }
 }
 
-/// Component `c` of entry `i` of an array of `[R; K]`, read as one flat slice (a gather-friendly index).
+/// Component `c` of entry `i` of an array of `[Real; K]`, read as one flat slice (a gather-friendly index).
 ///
 /// # Safety
 /// `i` is below `data.len()` (plan indices, checked by `relax_planned`).
 #[inline(always)]
-unsafe fn component<const K: usize>(data: &[[R; K]], i: u32, c: usize) -> R {
+unsafe fn component<const K: usize>(data: &[[Real; K]], i: u32, c: usize) -> Real {
     debug_assert!((i as usize) < data.len() && c < K);
-    // SAFETY: `[R; K]` is K contiguous `R`; in bounds by the caller's contract.
-    unsafe { *data.as_ptr().cast::<R>().add(K * i as usize + c) }
+    // SAFETY: `[Real; K]` is K contiguous `Real`; in bounds by the caller's contract.
+    unsafe { *data.as_ptr().cast::<Real>().add(K * i as usize + c) }
 }
 
 impl Scatter<DVec3> {
@@ -111,12 +108,12 @@ pub(crate) struct Params<'a> {
     pub input_normals: &'a [DVec3],
     /// Per-vertex mask (`None` = all ones).
     pub mask: Option<&'a [f64]>,
-    pub alpha: R,
-    pub step: R,
+    pub alpha: Real,
+    pub step: Real,
     /// Surface blend β (0: 3D only).
-    pub beta: R,
+    pub beta: Real,
     /// Share `1 − β^k` of the rest offset's normal part that the tangent surface step transfers.
-    pub keep: R,
+    pub keep: Real,
 }
 
 /// Outputs of the update passes.
@@ -129,15 +126,15 @@ pub(crate) struct Outputs {
 /// (all zero when it has none) and its Laplacian `v_i`.
 #[derive(Clone, Copy)]
 pub(crate) struct StateOut {
-    pub rotation: Scatter<[R; 4]>,
-    pub laplacian: Scatter<[R; 3]>,
+    pub rotation: Scatter<[Real; 4]>,
+    pub laplacian: Scatter<[Real; 3]>,
 }
 
 /// Read access to the first pass's state.
 #[derive(Clone, Copy)]
 pub(crate) struct State<'a> {
-    pub rotation: &'a [[R; 4]],
-    pub laplacian: &'a [[R; 3]],
+    pub rotation: &'a [[Real; 4]],
+    pub laplacian: &'a [[Real; 3]],
 }
 
 /// Longest step of a pass per lane (squared, f64) and the lanes sent to the exact path.
@@ -188,14 +185,14 @@ fn centers<const N: usize>(b: &Block<N>, x: &[f64]) -> [Lanes<f64>; 3] {
 
 /// Spokes of a block: centres in f64 and `e[k][component][lane]` in the kernels' precision.
 #[inline(always)]
-fn gather<const N: usize>(b: &Block<N>, x: &[f64]) -> ([Lanes<f64>; 3], [[Lanes<R>; 3]; N]) {
+fn gather<const N: usize>(b: &Block<N>, x: &[f64]) -> ([Lanes<f64>; 3], [[Lanes<Real>; 3]; N]) {
     let c = centers(b, x);
-    let mut e = [[[0.0 as R; LANES]; 3]; N];
+    let mut e = [[[0.0 as Real; LANES]; 3]; N];
     for k in 0..N {
         for d in 0..3 {
             for l in 0..LANES {
                 // SAFETY: as in `centers`.
-                e[k][d][l] = (unsafe { coord(x, b.ring[k][l], d) } - c[d][l]) as R;
+                e[k][d][l] = (unsafe { coord(x, b.ring[k][l], d) } - c[d][l]) as Real;
             }
         }
     }
@@ -204,10 +201,10 @@ fn gather<const N: usize>(b: &Block<N>, x: &[f64]) -> ([Lanes<f64>; 3], [[Lanes<
 
 /// Laplacian, pose frame and fast-path flag of one lane.
 struct LaneFrame {
-    v: [R; 3],
-    t: [R; 3],
-    b: [R; 3],
-    n: [R; 3],
+    v: [Real; 3],
+    t: [Real; 3],
+    b: [Real; 3],
+    n: [Real; 3],
     ok: bool,
     /// The frame is valid (else `t`, `b`, `n` may be NaN; only reachable on the fast path with α = 0).
     frame_ok: bool,
@@ -218,8 +215,8 @@ struct LaneFrame {
 /// ~1e-7 → ~1e-14 → round-off). Not finite for `x = 0`, denormal or beyond the f32 range; the callers' fast-path
 /// tests reject such lanes.
 #[inline(always)]
-fn rsqrt(x: R) -> R {
-    let y = (1.0f32 / (x as f32).sqrt()) as R;
+fn rsqrt(x: Real) -> Real {
+    let y = (1.0f32 / (x as f32).sqrt()) as Real;
     let y = y * (1.5 - 0.5 * x * y * y);
     y * (1.5 - 0.5 * x * y * y)
 }
@@ -227,8 +224,8 @@ fn rsqrt(x: R) -> R {
 /// `1/x` to full precision without an f64 division: an f32 estimate refined by two Newton steps `y ← y (2 − x y)`.
 /// Same range limits as [`rsqrt`].
 #[inline(always)]
-fn recip(x: R) -> R {
-    let y = (1.0f32 / x as f32) as R;
+fn recip(x: Real) -> Real {
+    let y = (1.0f32 / x as f32) as Real;
     let y = y * (2.0 - x * y);
     y * (2.0 - x * y)
 }
@@ -236,19 +233,19 @@ fn recip(x: R) -> R {
 /// `a b + c` fused (one rounding). The block kernels run only where the CPU has fused multiply-add (x86-64 with
 /// FMA, aarch64: [`has_fma`]); elsewhere the reference loop runs, so the portable build never calls a software fma.
 #[inline(always)]
-fn mad(a: R, b: R, c: R) -> R {
+fn mad(a: Real, b: Real, c: Real) -> Real {
     a.mul_add(b, c)
 }
 
 /// `a·b` of two 3-vectors, fused.
 #[inline(always)]
-fn dot3(a: [R; 3], b: [R; 3]) -> R {
+fn dot3(a: [Real; 3], b: [Real; 3]) -> Real {
     mad(a[0], b[0], mad(a[1], b[1], a[2] * b[2]))
 }
 
 /// `a × b`, fused.
 #[inline(always)]
-fn cross3(a: [R; 3], b: [R; 3]) -> [R; 3] {
+fn cross3(a: [Real; 3], b: [Real; 3]) -> [Real; 3] {
     [mad(a[1], b[2], -(a[2] * b[1])), mad(a[2], b[0], -(a[0] * b[2])), mad(a[0], b[1], -(a[1] * b[0]))]
 }
 
@@ -269,12 +266,12 @@ pub(crate) fn has_fma() -> bool {
 }
 
 #[inline(always)]
-fn min(a: R, b: R) -> R {
+fn min(a: Real, b: Real) -> Real {
     if a < b { a } else { b }
 }
 
 #[inline(always)]
-fn max(a: R, b: R) -> R {
+fn max(a: Real, b: Real) -> Real {
     if a > b { a } else { b }
 }
 
@@ -282,10 +279,15 @@ fn max(a: R, b: R) -> R {
 /// projected and normalised, `b = n × t`; `ok` when the star is far from every degenerate case (with
 /// `need_frame = false`, as for α = 0, only the spokes are tested).
 #[inline(always)]
-fn lane_frame<const N: usize>(e: &[[Lanes<R>; 3]; N], w: &[Lanes<R>; N], l: usize, need_frame: bool) -> LaneFrame {
-    let (mut min2, mut max2) = (R::INFINITY, 0.0 as R);
-    let (mut vx, mut vy, mut vz) = (0.0 as R, 0.0 as R, 0.0 as R);
-    let (mut nx, mut ny, mut nz) = (0.0 as R, 0.0 as R, 0.0 as R);
+fn lane_frame<const N: usize>(
+    e: &[[Lanes<Real>; 3]; N],
+    w: &[Lanes<Real>; N],
+    l: usize,
+    need_frame: bool,
+) -> LaneFrame {
+    let (mut min2, mut max2) = (Real::INFINITY, 0.0 as Real);
+    let (mut vx, mut vy, mut vz) = (0.0 as Real, 0.0 as Real, 0.0 as Real);
+    let (mut nx, mut ny, mut nz) = (0.0 as Real, 0.0 as Real, 0.0 as Real);
     for k in 0..N {
         let a = [e[k][0][l], e[k][1][l], e[k][2][l]];
         let s = dot3(a, a);
@@ -326,7 +328,7 @@ fn lane_frame<const N: usize>(e: &[[Lanes<R>; 3]; N], w: &[Lanes<R>; N], l: usiz
 /// Unit quaternion `[x, y, z, w]` of the rotation matrix with rows `r0, r1, r2` (Shepperd's method: the largest of
 /// the four diagonal combinations is the square root, written with selects instead of branches).
 #[inline(always)]
-fn quat_from_rows(r0: [R; 3], r1: [R; 3], r2: [R; 3]) -> [R; 4] {
+fn quat_from_rows(r0: [Real; 3], r1: [Real; 3], r2: [Real; 3]) -> [Real; 4] {
     let (m00, m01, m02) = (r0[0], r0[1], r0[2]);
     let (m10, m11, m12) = (r1[0], r1[1], r1[2]);
     let (m20, m21, m22) = (r2[0], r2[1], r2[2]);
@@ -404,7 +406,7 @@ fn quat_from_rows(r0: [R; 3], r1: [R; 3], r2: [R; 3]) -> [R; 4] {
 
 /// Rotate `v` by the unit quaternion `q = [x, y, z, w]`.
 #[inline(always)]
-fn rotate(q: [R; 4], v: [R; 3]) -> [R; 3] {
+fn rotate(q: [Real; 4], v: [Real; 3]) -> [Real; 3] {
     let (u, qw) = ([q[0], q[1], q[2]], q[3]);
     // t = 2 q⃗ × v; v' = v + w t + q⃗ × t
     let t = cross3(u, v).map(|c| 2.0 * c);
@@ -414,7 +416,7 @@ fn rotate(q: [R; 4], v: [R; 3]) -> [R; 3] {
 
 /// `v̂ = F̂ l` and the tangent surface mode's `F̂ (l_x, l_y, keep·l_z)` of lane `l`.
 #[inline(always)]
-fn rest_offsets<const N: usize>(b: &Block<N>, l: usize, keep: R) -> ([R; 3], [R; 3]) {
+fn rest_offsets<const N: usize>(b: &Block<N>, l: usize, keep: Real) -> ([Real; 3], [Real; 3]) {
     let (t, n, o) = (&b.rest_t, &b.rest_n, &b.offset);
     let (tx, ty, tz) = (t[0][l], t[1][l], t[2][l]);
     let (nx, ny, nz) = (n[0][l], n[1][l], n[2][l]);
@@ -429,12 +431,12 @@ fn rest_offsets<const N: usize>(b: &Block<N>, l: usize, keep: R) -> ([R; 3], [R;
 /// Displacement of one lane from its Laplacian `v`, rotated rest offsets `rv` (3D) and `rvs` (surface share), and
 /// input normal `n0`: `τ((1 − β)(v − α rv) + β P(v − α rvs))` with `P` the projection onto the input tangent plane.
 #[inline(always)]
-fn displacement(p: &Params, v: [R; 3], rv: [R; 3], rvs: [R; 3], n0: [R; 3]) -> [R; 3] {
+fn displacement(p: &Params, v: [Real; 3], rv: [Real; 3], rvs: [Real; 3], n0: [Real; 3]) -> [Real; 3] {
     let a = p.alpha;
-    let d3: [R; 3] = std::array::from_fn(|c| mad(-a, rv[c], v[c]));
-    let ds: [R; 3] = std::array::from_fn(|c| mad(-a, rvs[c], v[c]));
+    let d3: [Real; 3] = std::array::from_fn(|c| mad(-a, rv[c], v[c]));
+    let ds: [Real; 3] = std::array::from_fn(|c| mad(-a, rvs[c], v[c]));
     let dn = dot3(ds, n0);
-    let st: [R; 3] = std::array::from_fn(|c| mad(-dn, n0[c], ds[c]));
+    let st: [Real; 3] = std::array::from_fn(|c| mad(-dn, n0[c], ds[c]));
     let (c3, cs) = (p.step * (1.0 - p.beta), p.step * p.beta);
     std::array::from_fn(|c| mad(c3, d3[c], cs * st[c]))
 }
@@ -447,7 +449,7 @@ fn write_lanes(
     out: &Outputs,
     center: &Lanes<u32>,
     x: &[Lanes<f64>; 3],
-    d: &[Lanes<R>; 3],
+    d: &[Lanes<Real>; 3],
     ok: &Lanes<bool>,
     tally: &mut Tally,
 ) {
@@ -488,15 +490,15 @@ fn write_lanes(
 fn direct_block<const N: usize>(b: &Block<N>, p: &Params, out: &Outputs, tally: &mut Tally) {
     let (x, e) = gather(b, p.x);
     let n0 = input_normals(b, p);
-    let mut d = [[0.0 as R; LANES]; 3];
+    let mut d = [[0.0 as Real; LANES]; 3];
     let mut ok = [false; LANES];
     for l in 0..LANES {
         let f = lane_frame(&e, &b.weight, l, p.alpha != 0.0);
         let (lx, ly, lz) = (b.offset[0][l], b.offset[1][l], b.offset[2][l]);
-        let planar: [R; 3] = std::array::from_fn(|c| lx * f.t[c] + ly * f.b[c]);
-        let rv: [R; 3] = std::array::from_fn(|c| if f.frame_ok { planar[c] + lz * f.n[c] } else { 0.0 });
+        let planar: [Real; 3] = std::array::from_fn(|c| lx * f.t[c] + ly * f.b[c]);
+        let rv: [Real; 3] = std::array::from_fn(|c| if f.frame_ok { planar[c] + lz * f.n[c] } else { 0.0 });
         let lzs = p.keep * lz;
-        let rvs: [R; 3] = std::array::from_fn(|c| if f.frame_ok { planar[c] + lzs * f.n[c] } else { 0.0 });
+        let rvs: [Real; 3] = std::array::from_fn(|c| if f.frame_ok { planar[c] + lzs * f.n[c] } else { 0.0 });
         let dl = displacement(p, f.v, rv, rvs, [n0[0][l], n0[1][l], n0[2][l]]);
         for c in 0..3 {
             d[c][l] = dl[c];
@@ -508,14 +510,14 @@ fn direct_block<const N: usize>(b: &Block<N>, p: &Params, out: &Outputs, tally: 
 
 /// Input normals of a block's centres, `[component][lane]` (zero when β = 0: the blend then ignores them).
 #[inline(always)]
-fn input_normals<const N: usize>(b: &Block<N>, p: &Params) -> [Lanes<R>; 3] {
-    let mut n0 = [[0.0 as R; LANES]; 3];
+fn input_normals<const N: usize>(b: &Block<N>, p: &Params) -> [Lanes<Real>; 3] {
+    let mut n0 = [[0.0 as Real; LANES]; 3];
     if p.beta != 0.0 {
         for l in 0..LANES {
             let n = p.input_normals[b.center[l] as usize];
-            n0[0][l] = n.x as R;
-            n0[1][l] = n.y as R;
-            n0[2][l] = n.z as R;
+            n0[0][l] = n.x as Real;
+            n0[1][l] = n.y as Real;
+            n0[2][l] = n.z as Real;
         }
     }
     n0
@@ -525,8 +527,8 @@ fn input_normals<const N: usize>(b: &Block<N>, p: &Params) -> [Lanes<R>; 3] {
 #[inline(always)]
 fn state_block<const N: usize>(b: &Block<N>, x: &[f64], out: &StateOut, fallback: &mut Vec<u32>) {
     let (_, e) = gather(b, x);
-    let mut q = [[0.0 as R; LANES]; 4];
-    let mut v = [[0.0 as R; LANES]; 3];
+    let mut q = [[0.0 as Real; LANES]; 4];
+    let mut v = [[0.0 as Real; LANES]; 3];
     let mut ok = [false; LANES];
     for l in 0..LANES {
         let f = lane_frame(&e, &b.weight, l, true);
@@ -537,7 +539,7 @@ fn state_block<const N: usize>(b: &Block<N>, x: &[f64], out: &StateOut, fallback
         let (rt, rn) = ([tx, ty, tz], [nx, ny, nz]);
         // Row r of F F̂ᵀ: t_r t̂ᵀ + b_r b̂ᵀ + n_r n̂ᵀ.
         let row =
-            |r: usize| -> [R; 3] { std::array::from_fn(|c| mad(f.t[r], rt[c], mad(f.b[r], rb[c], f.n[r] * rn[c]))) };
+            |r: usize| -> [Real; 3] { std::array::from_fn(|c| mad(f.t[r], rt[c], mad(f.b[r], rb[c], f.n[r] * rn[c]))) };
         let ql = quat_from_rows(row(0), row(1), row(2));
         for c in 0..4 {
             q[c][l] = ql[c];
@@ -556,8 +558,8 @@ fn state_block<const N: usize>(b: &Block<N>, x: &[f64], out: &StateOut, fallback
 fn store_state<const N: usize>(
     b: &Block<N>,
     out: &StateOut,
-    q: &[Lanes<R>; 4],
-    v: &[Lanes<R>; 3],
+    q: &[Lanes<Real>; 4],
+    v: &[Lanes<Real>; 3],
     ok: &Lanes<bool>,
     fallback: &mut Vec<u32>,
 ) {
@@ -580,14 +582,14 @@ fn store_state<const N: usize>(
     }
 }
 
-/// Second pass of a smoothed iteration: `R̄_i` = normalised weighted mean of the neighbours' quaternions, signs
-/// aligned to `R_i`; `d = v − α R̄ v̂`. Lanes without a rotation of their own go to the exact path.
+/// Second pass of a smoothed iteration: `Real̄_i` = normalised weighted mean of the neighbours' quaternions, signs
+/// aligned to `R_i`; `d = v − α Real̄ v̂`. Lanes without a rotation of their own go to the exact path.
 #[inline(always)]
 fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: &Outputs, tally: &mut Tally) {
     let x = centers(b, p.x);
-    let mut own = [[0.0 as R; LANES]; 4];
-    let mut nq = [[[0.0 as R; LANES]; 4]; N];
-    let mut v = [[0.0 as R; LANES]; 3];
+    let mut own = [[0.0 as Real; LANES]; 4];
+    let mut nq = [[[0.0 as Real; LANES]; 4]; N];
+    let mut v = [[0.0 as Real; LANES]; 3];
     // SAFETY (all reads below): plan indices are below the point count, the state's length (`relax_planned`).
     for c in 0..4 {
         for l in 0..LANES {
@@ -607,11 +609,11 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
         }
     }
     let n0 = input_normals(b, p);
-    let mut d = [[0.0 as R; LANES]; 3];
+    let mut d = [[0.0 as Real; LANES]; 3];
     let mut ok = [false; LANES];
     for l in 0..LANES {
         let o = [own[0][l], own[1][l], own[2][l], own[3][l]];
-        let mut sum = [0.0 as R; 4];
+        let mut sum = [0.0 as Real; 4];
         for k in 0..N {
             let qk = [nq[k][0][l], nq[k][1][l], nq[k][2][l], nq[k][3][l]];
             let dot = mad(qk[0], o[0], mad(qk[1], o[1], mad(qk[2], o[2], qk[3] * o[3])));
@@ -624,7 +626,7 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
         let own2 = o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3];
         let use_sum = len2 > 1e-12;
         let inv = rsqrt(len2);
-        let r: [R; 4] = std::array::from_fn(|c| if use_sum { sum[c] * inv } else { o[c] });
+        let r: [Real; 4] = std::array::from_fn(|c| if use_sum { sum[c] * inv } else { o[c] });
         let (vh, vhs) = rest_offsets(b, l, p.keep);
         let rv = rotate(r, vh);
         let rvs = rotate(r, vhs);
@@ -640,7 +642,7 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
 /// A lane's Newton iteration stops once a step changes `X` by less than this, squared (the reference stops at 1e-14).
 /// The iteration converges quadratically, so the step after a change of 1e-8 changes `X` by ~1e-16 — the same
 /// polar factor to round-off, one step earlier than the reference.
-const STOP_CHANGE2: R = 1e-16;
+const STOP_CHANGE2: Real = 1e-16;
 
 /// The `fit` rotation of every lane (§5): the rotation closest to `C = Σ e_k ê_kᵀ + ℓ̂² n n̂ᵀ`, as `[row][col][lane]`.
 /// The reference's method lane by lane: the orthogonal polar factor of `C` by Higham's scaled Newton iteration
@@ -649,15 +651,15 @@ const STOP_CHANGE2: R = 1e-16;
 /// lanes go to the exact path.
 #[inline(always)]
 fn fit_rotations<const N: usize>(
-    e: &[[Lanes<R>; 3]; N],
+    e: &[[Lanes<Real>; 3]; N],
     fb: &FitBlock<N>,
-    n: &[Lanes<R>; 3],
-    rest_n: &[Lanes<R>; 3],
-) -> ([[Lanes<R>; 3]; 3], Lanes<bool>) {
-    let mut x = [[[0.0 as R; LANES]; 3]; 3];
+    n: &[Lanes<Real>; 3],
+    rest_n: &[Lanes<Real>; 3],
+) -> ([[Lanes<Real>; 3]; 3], Lanes<bool>) {
+    let mut x = [[[0.0 as Real; LANES]; 3]; 3];
     let mut ok = [false; LANES];
     for l in 0..LANES {
-        let mut c = [[0.0 as R; 3]; 3];
+        let mut c = [[0.0 as Real; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
                 let mut sum = fb.length2[l] * n[i][l] * rest_n[j][l];
@@ -667,7 +669,7 @@ fn fit_rotations<const N: usize>(
                 c[i][j] = sum;
             }
         }
-        let mut scale2 = 0.0 as R;
+        let mut scale2 = 0.0 as Real;
         for i in 0..3 {
             for j in 0..3 {
                 scale2 += c[i][j] * c[i][j];
@@ -687,12 +689,12 @@ fn fit_rotations<const N: usize>(
     let mut done = ok.map(|o| !o);
     for _ in 0..30 {
         for l in 0..LANES {
-            let m: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| x[i][j][l]));
+            let m: [[Real; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| x[i][j][l]));
             // X⁻ᵀ = cof(X) / det X.
             let cof = cofactors(&m);
             let det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2];
             let inv_det = recip(det);
-            let (mut f_cof, mut f_x) = (0.0 as R, 0.0 as R);
+            let (mut f_cof, mut f_x) = (0.0 as Real, 0.0 as Real);
             for i in 0..3 {
                 for j in 0..3 {
                     f_cof = mad(cof[i][j], cof[i][j], f_cof);
@@ -705,7 +707,7 @@ fn fit_rotations<const N: usize>(
             let y = rsqrt(r);
             let gamma = rsqrt(y);
             let (half_g, half_inv_g) = (0.5 * gamma, 0.5 * gamma * y * inv_det);
-            let mut change = 0.0 as R;
+            let mut change = 0.0 as Real;
             let keep = done[l];
             for i in 0..3 {
                 for j in 0..3 {
@@ -728,14 +730,14 @@ fn fit_rotations<const N: usize>(
 }
 
 #[inline(always)]
-fn det3(m: &[[R; 3]; 3]) -> R {
+fn det3(m: &[[Real; 3]; 3]) -> Real {
     m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
 /// Cofactor matrix (`cof[i][j]` = signed minor of entry `(i, j)`), so `X⁻ᵀ = cof / det X`.
 #[inline(always)]
-fn cofactors(m: &[[R; 3]; 3]) -> [[R; 3]; 3] {
+fn cofactors(m: &[[Real; 3]; 3]) -> [[Real; 3]; 3] {
     [
         [
             m[1][1] * m[2][2] - m[1][2] * m[2][1],
@@ -758,10 +760,10 @@ fn cofactors(m: &[[R; 3]; 3]) -> [[R; 3]; 3] {
 /// Laplacians, pose normals and fast-path flags of a block's lanes, structure of arrays.
 #[inline(always)]
 fn laplacians_and_normals<const N: usize>(
-    e: &[[Lanes<R>; 3]; N],
-    w: &[Lanes<R>; N],
-) -> ([Lanes<R>; 3], [Lanes<R>; 3], Lanes<bool>) {
-    let (mut v, mut n, mut ok) = ([[0.0 as R; LANES]; 3], [[0.0 as R; LANES]; 3], [false; LANES]);
+    e: &[[Lanes<Real>; 3]; N],
+    w: &[Lanes<Real>; N],
+) -> ([Lanes<Real>; 3], [Lanes<Real>; 3], Lanes<bool>) {
+    let (mut v, mut n, mut ok) = ([[0.0 as Real; LANES]; 3], [[0.0 as Real; LANES]; 3], [false; LANES]);
     for l in 0..LANES {
         let f = lane_frame(e, w, l, true);
         for c in 0..3 {
@@ -780,11 +782,11 @@ fn fit_direct_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, p: &Params, 
     let (v, n, frame_ok) = laplacians_and_normals(&e, &b.weight);
     let (r, fit_ok) = fit_rotations(&e, fb, &n, &b.rest_n);
     let n0 = input_normals(b, p);
-    let mut d = [[0.0 as R; LANES]; 3];
+    let mut d = [[0.0 as Real; LANES]; 3];
     let mut ok = [false; LANES];
     for l in 0..LANES {
         let (vh, vhs) = rest_offsets(b, l, p.keep);
-        let apply = |u: [R; 3]| -> [R; 3] {
+        let apply = |u: [Real; 3]| -> [Real; 3] {
             std::array::from_fn(|i| r[i][0][l] * u[0] + r[i][1][l] * u[1] + r[i][2][l] * u[2])
         };
         let dl = displacement(p, [v[0][l], v[1][l], v[2][l]], apply(vh), apply(vhs), [n0[0][l], n0[1][l], n0[2][l]]);
@@ -802,7 +804,7 @@ fn fit_state_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, x: &[f64], ou
     let (_, e) = gather(b, x);
     let (v, n, frame_ok) = laplacians_and_normals(&e, &b.weight);
     let (r, fit_ok) = fit_rotations(&e, fb, &n, &b.rest_n);
-    let mut q = [[0.0 as R; LANES]; 4];
+    let mut q = [[0.0 as Real; LANES]; 4];
     for l in 0..LANES {
         let row = |i: usize| [r[i][0][l], r[i][1][l], r[i][2][l]];
         let ql = quat_from_rows(row(0), row(1), row(2));
@@ -819,8 +821,8 @@ fn fit_state_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, x: &[f64], ou
 /// # Safety
 /// As [`component`] for every id.
 #[inline(always)]
-unsafe fn quats_at(q: &[[R; 4]], ids: &Lanes<u32>) -> [Lanes<R>; 4] {
-    let mut out = [[0.0 as R; LANES]; 4];
+unsafe fn quats_at(q: &[[Real; 4]], ids: &Lanes<u32>) -> [Lanes<Real>; 4] {
+    let mut out = [[0.0 as Real; LANES]; 4];
     for c in 0..4 {
         for l in 0..LANES {
             // SAFETY: by the caller's contract.
@@ -832,12 +834,12 @@ unsafe fn quats_at(q: &[[R; 4]], ids: &Lanes<u32>) -> [Lanes<R>; 4] {
 
 /// Quaternion of lane `l` of a `[component][lane]` array.
 #[inline(always)]
-fn lane_quat(q: &[Lanes<R>; 4], l: usize) -> [R; 4] {
+fn lane_quat(q: &[Lanes<Real>; 4], l: usize) -> [Real; 4] {
     [q[0][l], q[1][l], q[2][l], q[3][l]]
 }
 
 #[inline(always)]
-fn dot4(a: [R; 4], b: [R; 4]) -> R {
+fn dot4(a: [Real; 4], b: [Real; 4]) -> Real {
     mad(a[0], b[0], mad(a[1], b[1], mad(a[2], b[2], a[3] * b[3])))
 }
 
@@ -845,14 +847,14 @@ fn dot4(a: [R; 4], b: [R; 4]) -> R {
 /// rotation replaced by the normalised transfer-weighted mean of its neighbours' (signs aligned to its own), its own
 /// where that mean vanishes, and none where it has none. No lane is handed back.
 #[inline(always)]
-fn smooth_block<const N: usize>(b: &Block<N>, own: &[[R; 4]], out: &Scatter<[R; 4]>) {
+fn smooth_block<const N: usize>(b: &Block<N>, own: &[[Real; 4]], out: &Scatter<[Real; 4]>) {
     // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
     let o = unsafe { quats_at(own, &b.center) };
-    let nq: [[Lanes<R>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(own, &b.ring[k]) });
-    let mut r = [[0.0 as R; LANES]; 4];
+    let nq: [[Lanes<Real>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(own, &b.ring[k]) });
+    let mut r = [[0.0 as Real; LANES]; 4];
     for l in 0..LANES {
         let ol = lane_quat(&o, l);
-        let mut sum = [0.0 as R; 4];
+        let mut sum = [0.0 as Real; 4];
         for k in 0..N {
             let qk = lane_quat(&nq[k], l);
             let w = if dot4(qk, ol) < 0.0 { -b.weight[k][l] } else { b.weight[k][l] };
@@ -885,16 +887,16 @@ fn spoke_block<const N: usize>(
     b: &Block<N>,
     fb: &FitBlock<N>,
     p: &Params,
-    rotations: &[[R; 4]],
-    laplacians: &[[R; 3]],
+    rotations: &[[Real; 4]],
+    laplacians: &[[Real; 3]],
     out: &Outputs,
     tally: &mut Tally,
 ) {
     let x = centers(b, p.x);
     // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
     let own = unsafe { quats_at(rotations, &b.center) };
-    let nq: [[Lanes<R>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(rotations, &b.ring[k]) });
-    let mut v = [[0.0 as R; LANES]; 3];
+    let nq: [[Lanes<Real>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(rotations, &b.ring[k]) });
+    let mut v = [[0.0 as Real; LANES]; 3];
     for c in 0..3 {
         for l in 0..LANES {
             v[c][l] = unsafe { component(laplacians, b.center[l], c) };
@@ -902,8 +904,8 @@ fn spoke_block<const N: usize>(
     }
     let n0 = input_normals(b, p);
     let (lo, hi) = crate::stabilise::spokes::SPOKE_AGREEMENT;
-    let (lo, inv_width) = (lo as R, 1.0 / (hi - lo) as R);
-    let mut rv = [[0.0 as R; LANES]; 3];
+    let (lo, inv_width) = (lo as Real, 1.0 / (hi - lo) as Real);
+    let mut rv = [[0.0 as Real; LANES]; 3];
     for k in 0..N {
         for l in 0..LANES {
             let (o, qj) = (lane_quat(&own, l), lane_quat(&nq[k], l));
@@ -911,10 +913,10 @@ fn spoke_block<const N: usize>(
             let t = max(0.0, min(1.0, (agreement.abs() - lo) * inv_width));
             let share = 0.5 * (t * t * (3.0 - 2.0 * t));
             let far = if agreement < 0.0 { -share } else { share };
-            let sum: [R; 4] = std::array::from_fn(|c| mad(far, qj[c], o[c] * (1.0 - share)));
+            let sum: [Real; 4] = std::array::from_fn(|c| mad(far, qj[c], o[c] * (1.0 - share)));
             let inv = rsqrt(dot4(sum, sum));
             let use_own = dot4(qj, qj) == 0.0 || share == 0.0;
-            let q: [R; 4] = std::array::from_fn(|c| if use_own { o[c] } else { sum[c] * inv });
+            let q: [Real; 4] = std::array::from_fn(|c| if use_own { o[c] } else { sum[c] * inv });
             let re = rotate(q, [fb.spoke[k][0][l], fb.spoke[k][1][l], fb.spoke[k][2][l]]);
             let w = b.weight[k][l];
             for c in 0..3 {
@@ -922,14 +924,14 @@ fn spoke_block<const N: usize>(
             }
         }
     }
-    let mut d = [[0.0 as R; LANES]; 3];
+    let mut d = [[0.0 as Real; LANES]; 3];
     let mut ok = [false; LANES];
     for l in 0..LANES {
         let o = lane_quat(&own, l);
         let rvl = [rv[0][l], rv[1][l], rv[2][l]];
         let normal = rotate(o, [b.rest_n[0][l], b.rest_n[1][l], b.rest_n[2][l]]);
         let dn = (1.0 - p.keep) * dot3(rvl, normal);
-        let rvs: [R; 3] = std::array::from_fn(|c| mad(-dn, normal[c], rvl[c]));
+        let rvs: [Real; 3] = std::array::from_fn(|c| mad(-dn, normal[c], rvl[c]));
         let dl = displacement(p, [v[0][l], v[1][l], v[2][l]], rvl, rvs, [n0[0][l], n0[1][l], n0[2][l]]);
         for c in 0..3 {
             d[c][l] = dl[c];
@@ -958,7 +960,7 @@ macro_rules! entry {
 entry!(direct_blocks, direct_block, (p: &Params, out: &Outputs, tally: &mut Tally));
 entry!(state_blocks, state_block, (x: &[f64], out: &StateOut, fallback: &mut Vec<u32>));
 entry!(smoothed_blocks, smoothed_block, (p: &Params, state: &State, out: &Outputs, tally: &mut Tally));
-entry!(smooth_blocks, smooth_block, (own: &[[R; 4]], out: &Scatter<[R; 4]>));
+entry!(smooth_blocks, smooth_block, (own: &[[Real; 4]], out: &Scatter<[Real; 4]>));
 
 /// Entry points of the `fit` kernels: blocks zipped with their `fit` rest data.
 macro_rules! fit_entry {
@@ -981,7 +983,7 @@ fit_entry!(fit_state_blocks, fit_state_block, (x: &[f64], out: &StateOut, fallba
 fit_entry!(
     spoke_blocks,
     spoke_block,
-    (p: &Params, rotations: &[[R; 4]], laplacians: &[[R; 3]], out: &Outputs, tally: &mut Tally)
+    (p: &Params, rotations: &[[Real; 4]], laplacians: &[[Real; 3]], out: &Outputs, tally: &mut Tally)
 );
 
 /// The instruction set the block kernels run with on this CPU (what the run-time dispatch picks).

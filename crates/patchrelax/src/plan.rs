@@ -5,7 +5,7 @@
 //!   [`MIN_VALENCE`]`..=`[`MAX_VALENCE`], [`LANES`] vertices of one valence per block, structure of arrays: each
 //!   ring rotated so the anchor spoke comes first (the cyclic wedge normal does not depend on the ring's start), the
 //!   transfer weights in the same order, the rest frame's tangent and normal and the rest offset `F̂ᵀ v̂`, in the
-//!   kernels' precision `R` (f64), and each block's rest spokes ([`FitPlan`]: the `fit` rotation's covariance and
+//!   kernels' precision `Real` (f64), and each block's rest spokes ([`FitPlan`]: the `fit` rotation's covariance and
 //!   the spoke transfer's carried spokes).
 //!   Blocks are filled in vertex order, so the lanes of a block (and their neighbours) sit close in memory.
 //! - **exact**: everything else (boundary stars with their mirrored weights, irregular valences, stars without a
@@ -13,11 +13,13 @@
 //!
 //! The plan depends only on the topology and the rest data, never on per-run settings.
 
-use crate::kernel::R;
 use crate::rest::Rest;
 use crate::stencil::Stencils;
 use glam::DMat3;
 use rayon::prelude::*;
+
+/// Precision of the block kernels' star arithmetic (`kernel`), and of the plan's arrays.
+pub(crate) type Real = f64;
 
 /// Vertices per block (one SIMD lane each).
 pub(crate) const LANES: usize = 8;
@@ -34,22 +36,22 @@ pub(crate) struct Block<const N: usize> {
     /// Ring neighbours, anchor spoke first.
     pub ring: [[u32; LANES]; N],
     /// Transfer weights in the same (rotated) ring order.
-    pub weight: [[R; LANES]; N],
+    pub weight: [[Real; LANES]; N],
     /// Rest frame tangent `t̂`.
-    pub rest_t: [[R; LANES]; 3],
+    pub rest_t: [[Real; LANES]; 3],
     /// Rest frame normal `n̂` (`b̂ = n̂ × t̂`).
-    pub rest_n: [[R; LANES]; 3],
+    pub rest_n: [[Real; LANES]; 3],
     /// Rest offset in rest-frame coordinates `F̂ᵀ v̂`.
-    pub offset: [[R; LANES]; 3],
+    pub offset: [[Real; LANES]; 3],
 }
 
 /// The `fit` rotation's rest data of one block, aligned with it (`[spoke][component][lane]`).
 #[derive(Debug, Clone)]
 pub(crate) struct FitBlock<const N: usize> {
     /// Rest spokes `ê_k` in the block's (rotated) ring order.
-    pub spoke: [[[R; LANES]; 3]; N],
+    pub spoke: [[[Real; LANES]; 3]; N],
     /// `ℓ̂²`, the squared mean rest spoke length: the weight of the normal term `ℓ̂² n n̂ᵀ` of the covariance (§5).
-    pub length2: [R; LANES],
+    pub length2: [Real; LANES],
 }
 
 /// Rest spokes of every block (the `fit` rotation and the spoke transfer, whose star rotation is the same best fit),
@@ -181,14 +183,14 @@ fn block<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Block
         b.center[l] = i as u32;
         for k in 0..N {
             b.ring[k][l] = ring[(a + k) % N];
-            b.weight[k][l] = w[(a + k) % N] as R;
+            b.weight[k][l] = w[(a + k) % N] as Real;
         }
         let f = DMat3::from_quat(rest.frames[i]);
         let o = rest.offset[i];
         for c in 0..3 {
-            b.rest_t[c][l] = f.x_axis[c] as R;
-            b.rest_n[c][l] = f.z_axis[c] as R;
-            b.offset[c][l] = o[c] as R;
+            b.rest_t[c][l] = f.x_axis[c] as Real;
+            b.rest_n[c][l] = f.z_axis[c] as Real;
+            b.offset[c][l] = o[c] as Real;
         }
     }
     b
@@ -205,11 +207,11 @@ fn fit_block<const N: usize>(b: &Block<N>, rest_points: &[glam::DVec3]) -> FitBl
             let e = rest_points[b.ring[k][l] as usize] - c;
             length += e.length();
             for d in 0..3 {
-                f.spoke[k][d][l] = e[d] as R;
+                f.spoke[k][d][l] = e[d] as Real;
             }
         }
         let mean = length / N as f64;
-        f.length2[l] = (mean * mean) as R;
+        f.length2[l] = (mean * mean) as Real;
     }
     f
 }

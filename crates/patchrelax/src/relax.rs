@@ -7,17 +7,17 @@
 //! Laplacian, the rotations smoothed, the spoke update). Configurations without block kernels (the literal Lift
 //! surface mode) run the reference loop (`reference`) throughout.
 
-// Casts to and from `R`, the block kernels' precision alias, are kept so it can change in one place.
+// Casts to and from `Real`, the block kernels' precision alias, are kept so it can change in one place.
 #![allow(clippy::unnecessary_cast)]
 
 use crate::accelerate::Advance;
 use crate::displacement::{Pass, update};
 use crate::error::{Error, Result};
 use crate::kernel::{
-    Outputs, Params, R, Scatter, State, StateOut, Tally, direct_blocks, fit_direct_blocks, fit_state_blocks, flat,
+    Outputs, Params, Scatter, State, StateOut, Tally, direct_blocks, fit_direct_blocks, fit_state_blocks, flat,
     smooth_blocks, smoothed_blocks, spoke_blocks, state_blocks,
 };
-use crate::plan::{LANES, Plan};
+use crate::plan::{LANES, Plan, Real};
 use crate::points::{Point, check_points, write_points};
 use crate::reference;
 use crate::rest::Rest;
@@ -36,7 +36,7 @@ use std::ops::Range;
 /// Vertices per rayon task of the block passes.
 const TASK_VERTICES: usize = 512;
 
-/// Relax `points` in place against `rest` (§8). Points may be `[R; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; positions
+/// Relax `points` in place against `rest` (§8). Points may be `[f32; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; positions
 /// are f64 throughout. Fails on invalid settings, a wrong point count or non-finite points.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
     settings.validate(stencils.len())?;
@@ -162,9 +162,9 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let smooth_spokes = spokes && s.rotation_smoothing;
     let fit = rest.rotation_mode == RotationMode::Fit;
     let len = if smoothed { n } else { 0 };
-    let mut rotations = vec![[0.0 as R; 4]; len];
-    let mut laplacians = vec![[0.0 as R; 3]; len];
-    let mut smoothed_rotations = vec![[0.0 as R; 4]; if smooth_spokes { n } else { 0 }];
+    let mut rotations = vec![[0.0 as Real; 4]; len];
+    let mut laplacians = vec![[0.0 as Real; 3]; len];
+    let mut smoothed_rotations = vec![[0.0 as Real; 4]; if smooth_spokes { n } else { 0 }];
     let tasks = tasks(plan);
     let keep = 1.0 - s.surface_blend.powi(NORMAL_TRANSFER_EXPONENT);
     let mut guard = Guard::default();
@@ -187,14 +187,14 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                     let (q, v) = local_state(stencils, rest, current, i, s, star).unwrap_or((NO_ROTATION, DVec3::ZERO));
                     // SAFETY: vertex `i` is in this task only (an exact vertex of this task or a lane it handed back).
                     unsafe {
-                        out.rotation.write(i, [q.x as R, q.y as R, q.z as R, q.w as R]);
-                        out.laplacian.write(i, [v.x as R, v.y as R, v.z as R]);
+                        out.rotation.write(i, [q.x as Real, q.y as Real, q.z as Real, q.w as Real]);
+                        out.laplacian.write(i, [v.x as Real, v.y as Real, v.z as Real]);
                     }
                 }
             });
         }
         if smooth_spokes {
-            let own: &[[R; 4]] = &rotations;
+            let own: &[[Real; 4]] = &rotations;
             let out = Scatter::new(&mut smoothed_rotations);
             tasks.par_iter().for_each(|task| {
                 let exact = on_blocks!(plan, task, |blocks, _fits| smooth_blocks(blocks, own, &out));
@@ -210,13 +210,13 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
             x: flat(current),
             input_normals: &input_normals,
             mask,
-            alpha: s.alpha as R,
-            step: s.step as R,
-            beta: s.surface_blend as R,
-            keep: keep as R,
+            alpha: s.alpha as Real,
+            step: s.step as Real,
+            beta: s.surface_blend as Real,
+            keep: keep as Real,
         };
         let state = State { rotation: &rotations, laplacian: &laplacians };
-        let carried: &[[R; 4]] = if smooth_spokes { &smoothed_rotations } else { &rotations };
+        let carried: &[[Real; 4]] = if smooth_spokes { &smoothed_rotations } else { &rotations };
         let pass = Pass { x: current, input_normals: &input_normals, rotations: &[] };
         let out = Outputs { y: Scatter::new(&mut y) };
         let (max_step2, skipped) = tasks
@@ -265,13 +265,13 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
 
 /// A quaternion of the block state as a `DQuat`.
 #[inline]
-fn quat(q: [R; 4]) -> DQuat {
+fn quat(q: [Real; 4]) -> DQuat {
     DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64)
 }
 
 /// The spoke transfer's smoothed rotation of exact vertex `i` from the first pass's own rotations: the reference
 /// `smoothed_rotation` ([`NO_ROTATION`] where the vertex has none).
-fn smoothed_state_rotation(stencils: &Stencils, rest: &Rest, own: &[[R; 4]], i: usize) -> [R; 4] {
+fn smoothed_state_rotation(stencils: &Stencils, rest: &Rest, own: &[[Real; 4]], i: usize) -> [Real; 4] {
     let o = quat(own[i]);
     if o.length_squared() == 0.0 {
         return [0.0; 4];
@@ -283,7 +283,7 @@ fn smoothed_state_rotation(stencils: &Stencils, rest: &Rest, own: &[[R; 4]], i: 
     }
     let len = sum.length();
     let r = if len > 1e-6 { sum * (1.0 / len) } else { o };
-    [r.x as R, r.y as R, r.z as R, r.w as R]
+    [r.x as Real, r.y as Real, r.z as Real, r.w as Real]
 }
 
 /// Second pass of a smoothed iteration for one vertex of the exact path, from the first pass's state: the
