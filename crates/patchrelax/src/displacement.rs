@@ -1,16 +1,14 @@
-//! The per-vertex update: 3D displacement `d_i = v_i − α R_i v̂_i` (docs/method.md §6) and its blend with the
-//! surface-constrained target (§7, A15). The §13 stabilisations it can take (rotation smoothing, the tangent surface
-//! mode) live in `stabilise`; this file is the talk's method plus the hooks that select them.
+//! The talk's displacement: 3D `d_i = v_i − α R_i v̂_i` (docs/method.md §6), the surface-constrained target and
+//! its blend (§7, A15), and the pieces the §13 stabilisations in `stabilise` reuse. It imports no stabilisation:
+//! `update` puts the two together per vertex.
 //!
 //! With mirrored boundary weights a boundary vertex uses the transfer weights `W'` for the rest-layout term and
 //! keeps the literal half-disk weights `W` for the smoothing term: `d = (1 − α) v_W + α (v_W' − R v̂_W')`, still
 //! affine in α and equal to §6 at every interior vertex.
 
 use crate::frame::{fit_rotation, frame, star_normal, wedge_normal};
-use crate::rest::{FitRest, NO_CHART, NO_FRAME, Rest, face_normal_sum};
-use crate::settings::{RotationMode, Settings, SurfaceMode};
-use crate::stabilise::smoothing::smoothed_frame;
-use crate::stabilise::tangent::tangent_update;
+use crate::rest::{FitRest, Rest, face_normal_sum};
+use crate::settings::{RotationMode, Settings};
 use crate::star::Star;
 use crate::stencil::Stencils;
 use crate::surface::lift;
@@ -24,37 +22,6 @@ pub struct Pass<'a> {
     pub input_normals: &'a [DVec3],
     /// Per-vertex pose rotations `R_j` for rotation smoothing (empty when off; zero quaternion = none).
     pub rotations: &'a [DQuat],
-}
-
-/// New position of vertex `i` before the mask is applied, or `None` when the vertex does not move this iteration
-/// (frozen star, no rest chart, or — when α ≠ 0 — no pose frame, A29). Measures the star; with rotation smoothing
-/// `pass.rotations` holds this iteration's rotations.
-#[inline]
-pub fn update(stencils: &Stencils, rest: &Rest, pass: &Pass, i: usize, s: &Settings, star: &mut Star) -> Option<DVec3> {
-    let x = pass.x;
-    if stencils.is_frozen(i) || rest.flags[i] & NO_CHART != 0 || !star.measure(stencils, x, i) {
-        return None;
-    }
-    let rotate = s.alpha != 0.0;
-    if rotate && rest.flags[i] & NO_FRAME != 0 {
-        return None;
-    }
-    let base = laplacian(stencils, rest, i, s, star);
-    // R_i as a matrix applied to rest-frame coordinates: R F̂ (so R v̂ = (R F̂) v̂_local).
-    let rotated_frame = match (rotate, pass.rotations.is_empty()) {
-        (false, _) => None,
-        (true, true) => Some(pose_rotation_frame(stencils, rest, x, i, star)?),
-        (true, false) => Some(smoothed_frame(stencils, rest, pass.rotations, i)?),
-    };
-    if s.surface_blend == 0.0 || s.surface_mode == SurfaceMode::Tangent {
-        return Some(tangent_update(rest, pass, i, s, base, rotated_frame));
-    }
-    let xi = x[i];
-    let x3 = xi + s.step * (base - s.alpha * rotated_frame.map_or(DVec3::ZERO, |m| m * rest.offset[i]));
-    let w = rest.transfer_weights(stencils, i);
-    let literal = rest.half_disk_weights(stencils, i);
-    let xs = surface_lift(stencils, rest, i, s, star, w, literal, stencils.is_boundary(i));
-    Some(blend(xi, x3, xs, s.surface_blend))
 }
 
 /// The weighted Laplacian `v = Σ w'_k e_k` of the measured star plus the boundary smoothing share
@@ -98,7 +65,7 @@ pub(crate) fn pose_rotation_frame(
 
 /// §7: the same displacement computed in the pose decal chart and lifted onto the star (absolute position).
 #[allow(clippy::too_many_arguments)]
-fn surface_lift(
+pub(crate) fn surface_lift(
     stencils: &Stencils,
     rest: &Rest,
     i: usize,

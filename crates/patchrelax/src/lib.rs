@@ -15,6 +15,7 @@
 //! | [`frame`] | §5 orthonormal frames, `R_i`, the `fit` rotation |
 //! | [`rest`] | §8 rest precompute: weights, anchors, rest offsets in rest frames |
 //! | [`displacement`] | §6 3D displacement `d = v − α R v̂`, blended with §7 |
+//! | [`update`] | the per-vertex update: the displacement with the §13 stabilisations the settings select |
 //! | [`surface`] | §7 surface-constrained lift |
 //! | `plan` | §8 precompute compiled for the block kernels: interior stars in blocks of one valence |
 //! | `kernel` | §5–§6 and §13 on blocks of vertices (f64 star arithmetic with FMA, SIMD across vertices, run-time dispatch) |
@@ -71,6 +72,7 @@ pub mod star;
 pub mod stats;
 pub mod stencil;
 pub mod surface;
+pub mod update;
 pub mod weights;
 
 pub use error::{Error, Result};

@@ -6,7 +6,7 @@
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
 use crate::accelerate::Advance;
-use crate::displacement::{Pass, update};
+use crate::displacement::Pass;
 use crate::error::Result;
 use crate::frame::{star_normal, wedge_normal};
 use crate::points::{Point, check_points, write_points};
@@ -19,6 +19,7 @@ use crate::stabilise::spokes::spoke_update;
 use crate::star::Star;
 use crate::stats::Stats;
 use crate::stencil::Stencils;
+use crate::update::update;
 use glam::DVec3;
 use rayon::prelude::*;
 

@@ -11,7 +11,7 @@
 #![allow(clippy::unnecessary_cast)]
 
 use crate::accelerate::Advance;
-use crate::displacement::{Pass, update};
+use crate::displacement::Pass;
 use crate::error::{Error, Result};
 use crate::kernel::{
     Outputs, Params, Scatter, State, StateOut, Tally, direct_blocks, fit_direct_blocks, fit_state_blocks, flat,
@@ -29,6 +29,7 @@ use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, relax_tangent, tangent
 use crate::star::Star;
 use crate::stats::Stats;
 use crate::stencil::Stencils;
+use crate::update::update;
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 use std::ops::Range;
