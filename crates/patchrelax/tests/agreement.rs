@@ -88,8 +88,9 @@ fn noisy(points: &[DVec3], sigma: f64, seed: u64) -> Vec<DVec3> {
     points.iter().map(|p| *p + rng.gaussian3() * sigma).collect()
 }
 
-/// Pose = rest bent, twisted and with noise (so rotations vary from vertex to vertex), plus a mask.
-fn check_mesh(name: &str, mesh: &Mesh, edge: f64) {
+/// A rest (the mesh with noise), a pose (the mesh bent, twisted and with more noise, so rotations vary from vertex
+/// to vertex) and a mask with every kind of value, for `mesh` of mean edge `edge`.
+fn rest_pose_mask(mesh: &Mesh, edge: f64) -> (Vec<DVec3>, Vec<DVec3>, Vec<f64>) {
     let rest = noisy(&mesh.points, 0.05 * edge, 1);
     let pose: Vec<DVec3> = noisy(&mesh.points, 0.2 * edge, 2)
         .iter()
@@ -99,6 +100,12 @@ fn check_mesh(name: &str, mesh: &Mesh, edge: f64) {
         })
         .collect();
     let mask: Vec<f64> = (0..mesh.points.len()).map(|i| [1.0, 0.5, 0.0, 1.0, 0.25][i % 5]).collect();
+    (rest, pose, mask)
+}
+
+/// Every mode on `mesh`, masked and not, against the reference.
+fn check_mesh(name: &str, mesh: &Mesh, edge: f64) {
+    let (rest, pose, mask) = rest_pose_mask(mesh, edge);
     for (mode, s) in modes() {
         for masked in [false, true] {
             let s = s.with(Settings { mask: masked.then(|| mask.clone()), ..s.run.clone() });
@@ -200,15 +207,7 @@ fn spoke_transfer_kernels_agree_with_the_reference_to_round_off() {
     let edge = mean_edge(&st, &suzanne.points);
     let mut worst: f64 = 0.0;
     for (name, mesh, edge) in [("torus", torus(24, 16), 0.5), ("suzanne_cc1", suzanne, edge)] {
-        let rest = noisy(&mesh.points, 0.05 * edge, 1);
-        let pose: Vec<DVec3> = noisy(&mesh.points, 0.2 * edge, 2)
-            .iter()
-            .map(|p| {
-                let a = 0.3 * p.z;
-                DVec3::new(p.x * a.cos() - p.y * a.sin(), p.x * a.sin() + p.y * a.cos(), p.z + 0.05 * p.x * p.x)
-            })
-            .collect();
-        let mask: Vec<f64> = (0..mesh.points.len()).map(|i| [1.0, 0.5, 0.0, 1.0, 0.25][i % 5]).collect();
+        let (rest, pose, mask) = rest_pose_mask(&mesh, edge);
         let every = Settings { iterations: 40, tolerance: None, ..Settings::default() };
         let d = Config::default();
         for (mode, config) in [
