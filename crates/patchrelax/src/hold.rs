@@ -192,26 +192,32 @@ fn rigid_hold_fitted(
     let rest_side = rest_lo;
     let rest_lo = &rest_side.filtered;
     let pose_lo = crate::shape::prefiltered_layout(stencils, pose.to_vec(), p.prefilter);
-    let mut rigidity = rigidities(stencils, rest_lo, &pose_lo, p.rings, p, patch_fit);
+    let mut rigidity = rigidities_where(stencils, rest_lo, &pose_lo, p.rings, p, patch_fit, None);
     if p.raw_rings > 0 {
-        let (rest_1, pose_1) =
-            (&rest_side.lightly_filtered, crate::shape::prefiltered_layout(stencils, pose.to_vec(), SECOND_PREFILTER));
-        let raw = rigidities(stencils, rest_1, &pose_1, p.raw_rings, p, patch_fit);
         // A part rigid on the lightly filtered copies but far from anything the 5-pair measure holds (a short end, a
         // coarse hand whose filtered patches reach into the wrist) would be free and drift to the rest: there the
         // larger of the two rigidities decides. Cache noise makes the second residual large, so it holds nothing
-        // the filter would not.
+        // the filter would not. Measured only where it may count, after the ring distance to the nearest vertex
+        // the filtered measure holds.
         let mut survives = rigidity.clone();
         for _ in 0..p.erosion {
             survives = erode(stencils, &survives);
         }
-        // Ring distance to the nearest vertex the filtered measure holds.
         let distance = stencils.ring_distances((0..n).filter(|&i| survives[i] >= 0.5), RAW_DISTANCE + 1);
-        for i in 0..n {
-            // Only a clear rigidity (at least [`SECOND_MINIMUM`]): a weak pull (weights of 0.01-0.02 where a forearm
-            // between two joints is almost rigid) slowed a run so that the tolerance stopped it 6 % above its limit.
-            if distance[i] > RAW_DISTANCE && raw[i] >= SECOND_MINIMUM {
-                rigidity[i] = rigidity[i].max(raw[i]);
+        let far: Vec<bool> = distance.iter().map(|&d| d > RAW_DISTANCE).collect();
+        if far.contains(&true) {
+            let (rest_1, pose_1) = (
+                &rest_side.lightly_filtered,
+                crate::shape::prefiltered_layout(stencils, pose.to_vec(), SECOND_PREFILTER),
+            );
+            let second = rigidities_where(stencils, rest_1, &pose_1, p.raw_rings, p, patch_fit, Some(&far));
+            for (r, second) in rigidity.iter_mut().zip(second) {
+                // Only a clear rigidity (at least [`SECOND_MINIMUM`]): a weak pull (weights of 0.01-0.02 where a
+                // forearm between two joints is almost rigid) slowed a run so that the tolerance stopped it 6 %
+                // above its limit.
+                if second >= SECOND_MINIMUM {
+                    *r = r.max(second);
+                }
             }
         }
     }
@@ -249,14 +255,16 @@ fn rigid_hold_fitted(
     Attachment { weights, targets: targets.iter().map(|t| t.to_array()).collect() }
 }
 
-/// Per vertex, `1 − smoothstep(rigid, deformed, r)` of the residual `r` of its `rings`-ring patch fit.
-fn rigidities(
+/// Per vertex, `1 − smoothstep(rigid, deformed, r)` of the residual `r` of its `rings`-ring patch fit; 0 where
+/// `wanted` is false (every vertex is measured without it).
+fn rigidities_where(
     stencils: &Stencils,
     rest: &[DVec3],
     pose: &[DVec3],
     rings: usize,
     p: &HoldParams,
     patch_fit: PatchFit,
+    wanted: Option<&[bool]>,
 ) -> Vec<f64> {
     let n = stencils.len();
     (0..n)
@@ -265,6 +273,9 @@ fn rigidities(
         .map_init(
             || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
             |scratch, i| {
+                if wanted.is_some_and(|w| !w[i]) {
+                    return 0.0;
+                }
                 gather_patch(stencils, i, rings, scratch);
                 1.0 - smoothstep(p.rigid, p.deformed, patch_fit(rest, pose, &scratch.patch, None, true).0)
             },
