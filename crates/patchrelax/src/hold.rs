@@ -8,7 +8,7 @@
 //! leaves the vertex free, with a smooth transition between: `a_i = 1 − smoothstep(r₀, r₁, r_i)`, eroded by
 //! [`HOLD_EROSION`] rings (so the free zone reaches past the joint) and smoothed [`HOLD_SMOOTHING`] times. Far from
 //! every part this measure holds, a second residual over smaller patches of lightly filtered copies may hold a short
-//! end the first cannot see ([`RAW_RINGS`]). A held vertex's target is fitted over the rigid part around it only
+//! end the first cannot see ([`SECOND_RINGS`]). A held vertex's target is fitted over the rigid part around it only
 //! (grown through vertices with some rigidity), so the two sides of a hard weight step do not average.
 //!
 //! Every iteration then ends with `y_i ← y_i + a_i (t_i − y_i)` (`accelerate::Advance`): held parts are boundary
@@ -46,7 +46,7 @@ pub const RIGIDITY_PREFILTER: u32 = 5;
 /// Rings of a second residual, measured on copies filtered by one Taubin pair only (0: none; unfiltered, cache noise
 /// hid a noisy coarse hand), for the parts the 5-pair measure cannot see: a short end whose filtered patches reach into the joint next to it (the small limb's hand, two rings
 /// long, was free and untwisted by 90°: 36 faces turned against the rig's 0; held by this measure, 2).
-pub const RAW_RINGS: usize = 2;
+pub const SECOND_RINGS: usize = 2;
 /// Smallest rigidity of the second residual that holds a vertex (0.5 lost the noisy coarse hand: 50 inverted faces).
 pub const SECOND_MINIMUM: f64 = 0.2;
 /// Taubin λ|μ pairs of the copies the second residual is measured on.
@@ -54,7 +54,7 @@ pub const SECOND_PREFILTER: u32 = 1;
 /// Rings from the nearest vertex the 5-pair measure holds beyond which the second residual may hold a vertex.
 /// Near a held part the filtered measure decides, so the free zone of a hard weight step keeps the width the filter
 /// gives it (the second residual is near zero right up to the step).
-pub const RAW_DISTANCE: u32 = 6;
+pub const SECOND_DISTANCE: u32 = 6;
 /// Smoothing passes of the held weights (each the mean over the vertex and its ring).
 pub const HOLD_SMOOTHING: usize = 2;
 
@@ -110,8 +110,8 @@ pub struct HoldParams {
     pub target_rings: usize,
     /// [`HOLD_STRENGTH`].
     pub strength: f64,
-    /// [`RAW_RINGS`].
-    pub raw_rings: usize,
+    /// [`SECOND_RINGS`].
+    pub second_rings: usize,
 }
 
 impl Default for HoldParams {
@@ -125,7 +125,7 @@ impl Default for HoldParams {
             prefilter: RIGIDITY_PREFILTER,
             target_rings: TARGET_RINGS,
             strength: HOLD_STRENGTH,
-            raw_rings: RAW_RINGS,
+            second_rings: SECOND_RINGS,
         }
     }
 }
@@ -157,7 +157,7 @@ impl HoldRest {
         HoldRest {
             prefilter: p.prefilter,
             filtered: crate::shape::prefiltered_layout(stencils, rest.to_vec(), p.prefilter),
-            lightly_filtered: if p.raw_rings > 0 { light(rest) } else { Vec::new() },
+            lightly_filtered: if p.second_rings > 0 { light(rest) } else { Vec::new() },
         }
     }
 
@@ -193,7 +193,7 @@ fn rigid_hold_fitted(
     let rest_lo = &rest_side.filtered;
     let pose_lo = crate::shape::prefiltered_layout(stencils, pose.to_vec(), p.prefilter);
     let mut rigidity = rigidities_where(stencils, rest_lo, &pose_lo, p.rings, p, patch_fit, None);
-    if p.raw_rings > 0 {
+    if p.second_rings > 0 {
         // A part rigid on the lightly filtered copies but far from anything the 5-pair measure holds (a short end, a
         // coarse hand whose filtered patches reach into the wrist) would be free and drift to the rest: there the
         // larger of the two rigidities decides. Cache noise makes the second residual large, so it holds nothing
@@ -203,14 +203,14 @@ fn rigid_hold_fitted(
         for _ in 0..p.erosion {
             survives = erode(stencils, &survives);
         }
-        let distance = stencils.ring_distances((0..n).filter(|&i| survives[i] >= 0.5), RAW_DISTANCE + 1);
-        let far: Vec<bool> = distance.iter().map(|&d| d > RAW_DISTANCE).collect();
+        let distance = stencils.ring_distances((0..n).filter(|&i| survives[i] >= 0.5), SECOND_DISTANCE + 1);
+        let far: Vec<bool> = distance.iter().map(|&d| d > SECOND_DISTANCE).collect();
         if far.contains(&true) {
             let (rest_1, pose_1) = (
                 &rest_side.lightly_filtered,
                 crate::shape::prefiltered_layout(stencils, pose.to_vec(), SECOND_PREFILTER),
             );
-            let second = rigidities_where(stencils, rest_1, &pose_1, p.raw_rings, p, patch_fit, Some(&far));
+            let second = rigidities_where(stencils, rest_1, &pose_1, p.second_rings, p, patch_fit, Some(&far));
             for (r, second) in rigidity.iter_mut().zip(second) {
                 // Only a clear rigidity (at least [`SECOND_MINIMUM`]): a weak pull (weights of 0.01-0.02 where a
                 // forearm between two joints is almost rigid) slowed a run so that the tolerance stopped it 6 %
