@@ -15,8 +15,7 @@
 //! conditions of the joints between them, and the iteration has a limit that keeps the pose.
 
 use crate::frame::fit_rotation;
-use crate::rest::Rest;
-use crate::settings::{Attachment, Settings};
+use crate::settings::Attachment;
 use crate::stencil::Stencils;
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
@@ -57,39 +56,6 @@ pub const SECOND_PREFILTER: u32 = 1;
 pub const SECOND_DISTANCE: u32 = 6;
 /// Smoothing passes of the held weights (each the mean over the vertex and its ring).
 pub const HOLD_SMOOTHING: usize = 2;
-
-/// `settings` with the rigid hold's attachment filled in for relaxing `pose` against `rest`, or `None` when the
-/// hold does not apply: switched off, an explicit attachment given, modeling mode (α = 0, the pass band on, or a
-/// rest built with the layout prefilter, which is for a rest that is the noisy input itself), the pose is the rest
-/// itself (modeling mode's copy of the current mesh), or nothing is rigid.
-pub(crate) fn with_hold(stencils: &Stencils, rest: &Rest, pose: &[DVec3], s: &Settings) -> Option<Settings> {
-    let modeling = s.alpha == 0.0 || s.pass_band > 0.0 || rest.settings().layout_prefilter > 0;
-    if !s.hold_rigid || s.attachment.is_some() || modeling {
-        return None;
-    }
-    let rest_points = rest.points();
-    if rest_points.len() != pose.len() || rest_points == pose {
-        return None;
-    }
-    let p = HoldParams::default();
-    let rest_lo = rest.hold_rest.get_or_init(|| HoldRest::new(stencils, rest_points, &p));
-    let mut attachment = rigid_hold_from(stencils, rest_points, rest_lo, pose, &p);
-    // Welded seam vertices move as one: one target (the group's mean) and the group's smallest weight.
-    if s.weld_seams && !s.pin_boundary {
-        let seams = rest.seams();
-        for g in 0..seams.len() {
-            let group = seams.group(g);
-            let mean = group.iter().map(|&v| DVec3::from_array(attachment.targets[v as usize])).sum::<DVec3>()
-                / group.len().max(1) as f64;
-            let weight = group.iter().map(|&v| attachment.weights[v as usize]).fold(1.0, f64::min);
-            for &v in group {
-                attachment.targets[v as usize] = mean.to_array();
-                attachment.weights[v as usize] = weight;
-            }
-        }
-    }
-    attachment.weights.iter().any(|&a| a > 0.0).then(|| Settings { attachment: Some(attachment), ..s.clone() })
-}
 
 /// The parameters of the rigid hold (the module's constants are the defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,10 +119,10 @@ pub(crate) struct HoldRest {
 
 impl HoldRest {
     pub(crate) fn new(stencils: &Stencils, rest: &[DVec3], p: &HoldParams) -> HoldRest {
-        let light = |points: &[DVec3]| crate::shape::prefiltered_layout(stencils, points.to_vec(), SECOND_PREFILTER);
+        let light = |points: &[DVec3]| crate::layout::prefiltered_layout(stencils, points.to_vec(), SECOND_PREFILTER);
         HoldRest {
             prefilter: p.prefilter,
-            filtered: crate::shape::prefiltered_layout(stencils, rest.to_vec(), p.prefilter),
+            filtered: crate::layout::prefiltered_layout(stencils, rest.to_vec(), p.prefilter),
             lightly_filtered: if p.second_rings > 0 { light(rest) } else { Vec::new() },
         }
     }
@@ -168,7 +134,7 @@ impl HoldRest {
 }
 
 /// [`rigid_hold_with`] with the rest side given (`rest_lo`, built with the same parameters).
-fn rigid_hold_from(
+pub(crate) fn rigid_hold_from(
     stencils: &Stencils,
     rest: &[DVec3],
     rest_lo: &HoldRest,
@@ -191,7 +157,7 @@ fn rigid_hold_fitted(
     let n = stencils.len();
     let rest_side = rest_lo;
     let rest_lo = &rest_side.filtered;
-    let pose_lo = crate::shape::prefiltered_layout(stencils, pose.to_vec(), p.prefilter);
+    let pose_lo = crate::layout::prefiltered_layout(stencils, pose.to_vec(), p.prefilter);
     let mut rigidity = rigidities_where(stencils, rest_lo, &pose_lo, p.rings, p, patch_fit, None);
     if p.second_rings > 0 {
         // A part rigid on the lightly filtered copies but far from anything the 5-pair measure holds (a short end, a
@@ -208,7 +174,7 @@ fn rigid_hold_fitted(
         if far.contains(&true) {
             let (rest_1, pose_1) = (
                 &rest_side.lightly_filtered,
-                crate::shape::prefiltered_layout(stencils, pose.to_vec(), SECOND_PREFILTER),
+                crate::layout::prefiltered_layout(stencils, pose.to_vec(), SECOND_PREFILTER),
             );
             let second = rigidities_where(stencils, rest_1, &pose_1, p.second_rings, p, patch_fit, Some(&far));
             for (r, second) in rigidity.iter_mut().zip(second) {
@@ -385,7 +351,8 @@ fn smoothstep(lo: f64, hi: f64, x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::settings::RestSettings;
+    use crate::rest::Rest;
+    use crate::settings::{RestSettings, Settings};
 
     /// The patch fit as first written: centroids, then the centred covariance, then the residual, three passes.
     fn centred_fit(
@@ -493,7 +460,7 @@ mod tests {
         let prepared = Rest::new(&stencils, &rest, &RestSettings::default()).unwrap();
         let s = Settings::default();
         for _ in 0..2 {
-            let held = with_hold(&stencils, &prepared, &pose, &s).expect("the tube has rigid parts");
+            let held = crate::dispatch::with_hold(&stencils, &prepared, &pose, &s).expect("the tube has rigid parts");
             assert_eq!(held.attachment, Some(rigid_hold(&stencils, prepared.points(), &pose)));
         }
         assert!(prepared.hold_rest.get().is_some());

@@ -11,11 +11,11 @@
 //! - **exact**: everything else (boundary stars with their mirrored weights, irregular valences, stars without a
 //!   rest frame, the last partial block of each valence); these run the reference per-vertex code.
 //!
-//! The plan depends only on the topology and the rest data, never on per-run settings.
+//! The plan depends only on the topology and the rest data, never on per-run settings. It is compiled from the
+//! rest's arrays ([`RestArrays`]), so the plan knows nothing of `Rest` (which owns it).
 
-use crate::rest::Rest;
 use crate::stencil::Stencils;
-use glam::DMat3;
+use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 
 /// Precision of the block kernels' star arithmetic (`kernel`), and of the plan's arrays.
@@ -83,14 +83,39 @@ pub(crate) struct Plan {
     pub fit: FitPlan,
 }
 
+/// The rest data a plan is compiled from (`Rest`'s arrays, borrowed).
+pub(crate) struct RestArrays<'a> {
+    /// Transfer weights, one per spoke in the stencils' flat spoke order.
+    pub weights: &'a [f64],
+    /// Anchor spoke position within each ring.
+    pub anchor: &'a [u16],
+    /// Rest frames as unit quaternions.
+    pub frames: &'a [DQuat],
+    /// Rest offsets `F̂ᵀ v̂`.
+    pub offset: &'a [DVec3],
+    /// Per-vertex flags (0: the star has a rest chart and frame).
+    pub flags: &'a [u8],
+    /// Per vertex, where its literal half-disk weights start, or `u32::MAX` when it has none besides its transfer
+    /// weights (stars with two sets run the exact path).
+    pub half_disk_start: &'a [u32],
+    /// The rest points.
+    pub points: &'a [DVec3],
+}
+
+impl RestArrays<'_> {
+    fn transfer_weights(&self, stencils: &Stencils, i: usize) -> &[f64] {
+        &self.weights[stencils.ring_offset(i)..stencils.ring_offset(i + 1)]
+    }
+}
+
 impl Plan {
-    /// Compile the plan of `rest` on `stencils`.
-    pub fn new(stencils: &Stencils, rest: &Rest) -> Plan {
+    /// Compile the plan of the rest data `rest` on `stencils`.
+    pub(crate) fn new(stencils: &Stencils, rest: &RestArrays) -> Plan {
         let fast = |i: usize| {
             !stencils.is_frozen(i)
                 && !stencils.is_boundary(i)
                 && rest.flags[i] == 0
-                && rest.half_disk_weights(stencils, i).is_none()
+                && rest.half_disk_start[i] == u32::MAX
                 && (MIN_VALENCE..=MAX_VALENCE).contains(&stencils.ring(i).len())
         };
         // Sort the vertices by valence in vertex order (sequential, cheap); the last partial block of each valence
@@ -110,7 +135,7 @@ impl Plan {
             ids.truncate(full);
         }
         exact.sort_unstable();
-        fn blocks<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Vec<Block<N>> {
+        fn blocks<const N: usize>(stencils: &Stencils, rest: &RestArrays, ids: &[u32]) -> Vec<Block<N>> {
             ids.par_chunks(LANES).map(|lanes| block(stencils, rest, lanes)).collect()
         }
         let mut plan = Plan {
@@ -124,8 +149,8 @@ impl Plan {
             point_count: stencils.len(),
             fit: FitPlan::default(),
         };
-        let p = &rest.points;
-        fn fits<const N: usize>(blocks: &[Block<N>], p: &[glam::DVec3]) -> Vec<FitBlock<N>> {
+        let p = rest.points;
+        fn fits<const N: usize>(blocks: &[Block<N>], p: &[DVec3]) -> Vec<FitBlock<N>> {
             blocks.par_iter().map(|b| fit_block(b, p)).collect()
         }
         plan.fit = FitPlan {
@@ -166,7 +191,7 @@ impl Plan {
 }
 
 /// One block of valence `N` from `LANES` vertex ids.
-fn block<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Block<N> {
+fn block<const N: usize>(stencils: &Stencils, rest: &RestArrays, ids: &[u32]) -> Block<N> {
     let mut b = Block {
         center: [0; LANES],
         ring: [[0; LANES]; N],
@@ -179,7 +204,7 @@ fn block<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Block
         let i = i as usize;
         let ring = stencils.ring(i);
         let w = rest.transfer_weights(stencils, i);
-        let a = rest.anchor(i);
+        let a = rest.anchor[i] as usize;
         b.center[l] = i as u32;
         for k in 0..N {
             b.ring[k][l] = ring[(a + k) % N];
@@ -198,7 +223,7 @@ fn block<const N: usize>(stencils: &Stencils, rest: &Rest, ids: &[u32]) -> Block
 
 /// The `fit` rest data of one block: rest spokes in the block's ring order and `ℓ̂²` (mean over all spokes, as the
 /// reference covariance).
-fn fit_block<const N: usize>(b: &Block<N>, rest_points: &[glam::DVec3]) -> FitBlock<N> {
+fn fit_block<const N: usize>(b: &Block<N>, rest_points: &[DVec3]) -> FitBlock<N> {
     let mut f = FitBlock { spoke: [[[0.0; LANES]; 3]; N], length2: [0.0; LANES] };
     for l in 0..LANES {
         let c = rest_points[b.center[l] as usize];

@@ -6,20 +6,20 @@
 //! `pin_boundary`) boundary vertices keep their position (§10.17, A21, A22).
 
 use crate::accelerate::Advance;
+use crate::dispatch::Loop;
 use crate::displacement::Pass;
 use crate::error::Result;
-use crate::frame::{star_normal, wedge_normal};
-use crate::points::{Point, check_points, write_points};
+use crate::points::Point;
 use crate::rest::Rest;
-use crate::rest::face_normal_sum;
 use crate::settings::{Settings, SurfaceMode, Transfer};
 use crate::stabilise::divergence::Guard;
-use crate::stabilise::smoothing::{NO_ROTATION, local_state, update_from_state};
+use crate::stabilise::smoothing::{NO_ROTATION, smooth_rotations, update_from_state};
 use crate::stabilise::spokes::spoke_update;
+use crate::stabilise::tangent::input_normals;
 use crate::star::Star;
 use crate::stats::Stats;
 use crate::stencil::Stencils;
-use crate::update::update;
+use crate::update::{local_state, update};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -29,33 +29,23 @@ const CHUNK: usize = 1024;
 /// [`crate::relax()`] computed by the reference code only (every vertex through the scalar f64 per-vertex path), for
 /// agreement tests and benchmarks.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
-    settings.validate(stencils.len())?;
-    let mut x = check_points("pose", points, stencils.len())?;
-    let held = crate::hold::with_hold(stencils, rest, &x, settings);
-    let stats = crate::mask::relax_masked(stencils, rest, &mut x, held.as_ref().unwrap_or(settings), relax_points);
-    write_points(points, &x);
-    Ok(stats)
+    crate::dispatch::relax_with::<Reference, P>(stencils, rest, points, settings)
 }
 
-/// The loop on validated f64 points.
-pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
-    // Long runs of the tangent surface mode map the motion of the 3D iteration after the step-damped start
-    // (`stabilise::tangent`).
-    if crate::stabilise::tangent::uses_motion_map(s) {
-        return crate::stabilise::tangent::relax_tangent(stencils, rest, x, s, relax_dispatched, input_normals);
+/// The reference loop: every vertex through the scalar f64 per-vertex path.
+pub(crate) struct Reference;
+
+impl Loop for Reference {
+    fn iterate(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+        iterate(stencils, rest, x, s)
     }
-    relax_dispatched(stencils, rest, x, s)
 }
 
-/// [`relax_points`] without the tangent mode's motion map: λ|μ pairs or the loop.
-fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
-    // Shape-preserving modeling mode: λ|μ pairs of 3D iterations (`shape`).
-    if s.pass_band > 0.0 {
-        return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);
-    }
+/// `s.iterations` Jacobi iterations of the reference code on `x`.
+fn iterate(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
-    let mut stats = Stats::start(stencils, rest);
+    let mut stats = Stats::start(rest.frozen_vertices(stencils));
     let input_normals = match (s.surface_blend > 0.0, s.surface_mode) {
         (true, SurfaceMode::Tangent) => input_normals(stencils, rest, x, s),
         _ => Vec::new(),
@@ -89,7 +79,7 @@ fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Se
         }
         // The spoke transfer with rotation smoothing carries each spoke by its ends' smoothed rotations.
         if spokes && s.rotation_smoothing && smoothed {
-            crate::stabilise::spokes::smooth_rotations(stencils, rest, &rotations, &mut smoothed_rotations);
+            smooth_rotations(stencils, rest, &rotations, &mut smoothed_rotations);
         }
         let rotations_used = if spokes && s.rotation_smoothing && smoothed { &smoothed_rotations } else { &rotations };
         let pass = Pass { x: current, input_normals: &input_normals, rotations: rotations_used };
@@ -160,24 +150,4 @@ pub(crate) fn jacobi_step(
         }
         None => stay(true),
     }
-}
-
-/// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps
-/// each vertex in.
-pub(crate) fn input_normals(stencils: &Stencils, rest: &Rest, x: &[DVec3], s: &Settings) -> Vec<DVec3> {
-    let mut normals: Vec<DVec3> = (0..stencils.len())
-        .into_par_iter()
-        .map_init(Star::default, |star, i| {
-            if stencils.is_frozen(i) || !star.measure(stencils, x, i) {
-                return DVec3::ZERO;
-            }
-            let wedge = wedge_normal(&star.spokes, &star.degenerate, stencils.is_boundary(i));
-            star_normal(wedge, star.mean_length, || face_normal_sum(stencils, x, i)).unwrap_or(DVec3::ZERO)
-        })
-        .collect();
-    // Welded seam vertices move as one, so they share one plane: the normalised sum of their one-sided normals.
-    if s.weld_seams && !s.pin_boundary {
-        rest.seams.share_normals(&mut normals);
-    }
-    normals
 }

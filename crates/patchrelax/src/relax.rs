@@ -5,31 +5,33 @@
 //! plan run the block kernels (`kernel`); the plan's exact vertices, and the lanes a kernel hands back, run the
 //! reference per-vertex code. The spoke transfer runs three passes per iteration (each star's best-fit rotation and
 //! Laplacian, the rotations smoothed, the spoke update). Configurations without block kernels (the literal Lift
-//! surface mode) run the reference loop (`reference`) throughout.
+//! surface mode) run the reference loop (`reference`) throughout. What every run does around its loop (validation,
+//! the hold, the mask, the result's check) is in `dispatch`, shared with the reference loop.
 
 // Casts to and from `Real`, the block kernels' precision alias, are kept so it can change in one place.
 #![allow(clippy::unnecessary_cast)]
 
 use crate::accelerate::Advance;
+use crate::dispatch::Loop;
 use crate::displacement::Pass;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::kernel::{
     Outputs, Params, Scatter, State, StateOut, Tally, direct_blocks, fit_direct_blocks, fit_state_blocks, flat,
     smooth_blocks, smoothed_blocks, spoke_blocks, state_blocks,
 };
 use crate::plan::{LANES, Plan, Real};
-use crate::points::{Point, check_points, write_points};
-use crate::reference;
+use crate::points::Point;
+use crate::reference::{Reference, jacobi_step};
 use crate::rest::Rest;
 use crate::settings::{RotationMode, Settings, SurfaceMode, Transfer};
 use crate::stabilise::divergence::Guard;
-use crate::stabilise::smoothing::{NO_ROTATION, local_state};
+use crate::stabilise::smoothing::NO_ROTATION;
 use crate::stabilise::spokes::spoke_update_with;
-use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, relax_tangent, tangent_update, uses_motion_map};
+use crate::stabilise::tangent::{NORMAL_TRANSFER_EXPONENT, input_normals, tangent_update};
 use crate::star::Star;
 use crate::stats::Stats;
 use crate::stencil::Stencils;
-use crate::update::update;
+use crate::update::{local_state, update};
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -40,20 +42,7 @@ const TASK_VERTICES: usize = 512;
 /// Relax `points` in place against `rest` (§8). Points may be `[f32; 3]`, `[f64; 3]`, `Vec3` or `DVec3`; positions
 /// are f64 throughout. Fails on invalid settings, a wrong point count or non-finite points.
 pub fn relax<P: Point>(stencils: &Stencils, rest: &Rest, points: &mut [P], settings: &Settings) -> Result<Stats> {
-    settings.validate(stencils.len())?;
-    let mut x = check_points("pose", points, stencils.len())?;
-    let held = crate::hold::with_hold(stencils, rest, &x, settings);
-    let stats = crate::mask::relax_masked(stencils, rest, &mut x, held.as_ref().unwrap_or(settings), relax_points);
-    write_points(points, &x);
-    // Never hand back non-finite points: checked after the write-back, so a value that overflows the caller's
-    // float type (f32) is caught too.
-    check_points("relaxed", points, stencils.len()).map_err(|e| match e {
-        Error::NonFinite { vertex, x, y, z, .. } => {
-            Error::NonFiniteResult { vertex, iterations: settings.iterations, x, y, z }
-        }
-        other => other,
-    })?;
-    Ok(stats)
+    crate::dispatch::relax_with::<Kernels, P>(stencils, rest, points, settings)
 }
 
 /// True when `settings` run on the block kernels (3D or tangent surface mode, either rotation, either transfer;
@@ -63,34 +52,25 @@ pub fn has_block_kernels(settings: &Settings) -> bool {
     !lift
 }
 
-/// The loop on validated f64 points.
-pub(crate) fn relax_points(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
-    // Long runs of the tangent surface mode map the motion of the 3D iteration after the step-damped start
-    // (`stabilise::tangent`).
-    if uses_motion_map(s) {
-        return relax_tangent(stencils, rest, x, s, relax_dispatched, reference::input_normals);
-    }
-    relax_dispatched(stencils, rest, x, s)
-}
+/// The loop on the block kernels, where they can run; the reference loop elsewhere.
+pub(crate) struct Kernels;
 
-/// [`relax_points`] without the tangent mode's motion map: λ|μ pairs or the loop (kernels or reference).
-fn relax_dispatched(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
-    // Shape-preserving modeling mode: λ|μ pairs of 3D iterations (`shape`).
-    if s.pass_band > 0.0 {
-        return crate::shape::relax_lambda_mu(stencils, rest, x, s, relax_points);
-    }
-    match rest.plan.as_ref() {
-        // The kernels index points by the plan's vertex ids without bounds checks: only with the topology the
-        // plan was compiled for; and only on CPUs with fused multiply-add (elsewhere they would call a software fma).
-        Some(plan)
-            if has_block_kernels(s)
-                && crate::kernel::has_fma()
-                && plan.point_count == x.len()
-                && plan.point_count == stencils.len() =>
-        {
-            relax_planned(stencils, rest, plan, x, s)
+impl Loop for Kernels {
+    fn iterate(stencils: &Stencils, rest: &Rest, x: &mut Vec<DVec3>, s: &Settings) -> Stats {
+        match rest.plan.as_ref() {
+            // The kernels index points by the plan's vertex ids without bounds checks: only with the topology the
+            // plan was compiled for; and only on CPUs with fused multiply-add (elsewhere they would call a software
+            // fma).
+            Some(plan)
+                if has_block_kernels(s)
+                    && crate::kernel::has_fma()
+                    && plan.point_count == x.len()
+                    && plan.point_count == stencils.len() =>
+            {
+                relax_planned(stencils, rest, plan, x, s)
+            }
+            _ => Reference::iterate(stencils, rest, x, s),
         }
-        _ => reference::relax_points(stencils, rest, x, s),
     }
 }
 
@@ -153,9 +133,9 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
     let n = stencils.len();
     let mut y = x.clone();
     let unit = rest.mean_edge_length().max(f64::MIN_POSITIVE);
-    let mut stats = Stats::start(stencils, rest);
+    let mut stats = Stats::start(rest.frozen_vertices(stencils));
     let mask = s.mask.as_deref();
-    let input_normals = if s.surface_blend > 0.0 { reference::input_normals(stencils, rest, x, s) } else { Vec::new() };
+    let input_normals = if s.surface_blend > 0.0 { input_normals(stencils, rest, x, s) } else { Vec::new() };
     // The spoke transfer (`stabilise::spokes`) always runs the first pass (its rotations are the spokes' ends'),
     // with rotation smoothing a smoothing pass after it, then the spoke update.
     let spokes = s.transfer == Transfer::Spokes && s.alpha != 0.0;
@@ -233,7 +213,7 @@ fn relax_planned(stencils: &Stencils, rest: &Rest, plan: &Plan, x: &mut Vec<DVec
                 let mut skipped = 0u64;
                 for &i in exact.iter().chain(&tally.fallback) {
                     let i = i as usize;
-                    let step = reference::jacobi_step(stencils, s, current, i, || {
+                    let step = jacobi_step(stencils, s, current, i, || {
                         if spokes {
                             let base = laplacians[i];
                             let base = DVec3::new(base[0] as f64, base[1] as f64, base[2] as f64);

@@ -7,7 +7,7 @@
 
 use crate::error::Result;
 use crate::frame::{newell_normal, star_normal, wedge_normal};
-use crate::plan::Plan;
+use crate::plan::{Plan, RestArrays};
 use crate::points::{Point, check_points};
 use crate::settings::{Anchor, BoundaryWeights, RestSettings, RotationMode};
 use crate::stabilise::anchor::most_tangential;
@@ -82,7 +82,7 @@ impl Rest {
     /// weights), which the rest then owns: every relaxation against it uses them.
     pub fn new<P: Point>(stencils: &Stencils, rest_points: &[P], settings: &RestSettings) -> Result<Self> {
         let points = check_points("rest", rest_points, stencils.len())?;
-        let points = crate::shape::prefiltered_layout(stencils, points, settings.layout_prefilter);
+        let points = crate::layout::prefiltered_layout(stencils, points, settings.layout_prefilter);
         Self::from_dvec3(stencils, points, settings)
     }
 
@@ -159,7 +159,17 @@ impl Rest {
             rest.fit = Some(FitRest { points: points.clone(), chart: fit_chart });
         }
         rest.points = points;
-        rest.plan = Some(Plan::new(stencils, &rest));
+        let arrays = RestArrays {
+            weights: &rest.weights,
+            anchor: &rest.anchor,
+            frames: &rest.frames,
+            offset: &rest.offset,
+            flags: &rest.flags,
+            half_disk_start: &rest.half_disk_start,
+            points: &rest.points,
+        };
+        let plan = Plan::new(stencils, &arrays);
+        rest.plan = Some(plan);
         Ok(rest)
     }
 
@@ -194,6 +204,11 @@ impl Rest {
     /// True when vertex `i`'s rest star has no chart (the vertex never moves).
     pub fn has_chart(&self, i: usize) -> bool {
         self.flags[i] & NO_CHART == 0
+    }
+
+    /// Vertices that never move: frozen stars and stars without a rest chart.
+    pub fn frozen_vertices(&self, stencils: &Stencils) -> usize {
+        (0..stencils.len()).filter(|&i| stencils.is_frozen(i) || !self.has_chart(i)).count()
     }
 
     /// The rest points the precompute ran on (after the layout prefilter).

@@ -3,13 +3,11 @@
 //! relation), so the span-aware operator becomes a low-pass filter that removes noise but not the shape: the
 //! shrinking of plain smoothing (docs/method.md §6 at α = 0) is undone by the inflating half to first order. Every
 //! other part of the step (weights, mask, pins, the surface blend β with the tangent planes of the sub-step's input,
-//! and α) is the usual one, run through [`crate::relax`]'s dispatch (block kernels or reference).
+//! and α) is the usual one, run through the one dispatch (`dispatch`: block kernels or reference).
 //!
-//! In modeling mode the rest is the noisy input itself, so the span-aware weights would keep its in-plane jitter as
-//! intended spacing; `RestSettings::layout_prefilter` computes them on a Taubin-filtered copy of the rest instead
-//! (the graded spacing is low-frequency and survives the filter, the jitter does not).
+//! In modeling mode the rest is the noisy input itself; `RestSettings::layout_prefilter` (`layout`) computes the
+//! weights on a filtered copy of it.
 
-use crate::baselines::{TaubinParams, smooth_taubin};
 use crate::rest::Rest;
 use crate::settings::Settings;
 use crate::stats::Stats;
@@ -21,17 +19,6 @@ pub fn inflate_step(step: f64, pass_band: f64) -> f64 {
     1.0 / (pass_band - 1.0 / step)
 }
 
-/// The rest layout after `pairs` Taubin λ|μ pairs (`RestSettings::layout_prefilter`; boundary vertices kept): the
-/// layout the span-aware weights are computed on. `pairs` = 0 returns the points unchanged.
-pub(crate) fn prefiltered_layout(stencils: &Stencils, mut points: Vec<DVec3>, pairs: u32) -> Vec<DVec3> {
-    if pairs > 0 {
-        let params = TaubinParams { iterations: pairs, pin_boundary: true, ..TaubinParams::default() };
-        // Finite points and finite parameters: cannot fail.
-        smooth_taubin(stencils, &mut points, &params).expect("finite rest points");
-    }
-    points
-}
-
 /// `s.iterations` λ|μ pairs on validated points; `run` is the one-iteration loop (the dispatching one or the
 /// reference). The tolerance is checked after each pair on the longer of its two steps.
 pub(crate) fn relax_lambda_mu(
@@ -41,7 +28,7 @@ pub(crate) fn relax_lambda_mu(
     s: &Settings,
     run: fn(&Stencils, &Rest, &mut Vec<DVec3>, &Settings) -> Stats,
 ) -> Stats {
-    let mut stats = Stats::start(stencils, rest);
+    let mut stats = Stats::start(rest.frozen_vertices(stencils));
     let shrink = Settings { iterations: 1, tolerance: None, pass_band: 0.0, ..s.clone() };
     let inflate = Settings { step: inflate_step(s.step, s.pass_band), ..shrink.clone() };
     for _ in 0..s.iterations {

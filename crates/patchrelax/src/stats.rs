@@ -2,10 +2,8 @@
 //! the tolerance, the divergence guard's verdict. A leaf of the loops (`relax`, `reference`, `shape`,
 //! `stabilise::tangent`), so none of them imports another for it.
 
-use crate::rest::Rest;
 use crate::settings::Settings;
 use crate::stabilise::divergence::{Guard, Verdict};
-use crate::stencil::Stencils;
 use glam::DVec3;
 
 /// What one relaxation did.
@@ -28,9 +26,9 @@ pub struct Stats {
 }
 
 impl Stats {
-    /// Stats of a loop that has not run yet: the vertices that never move counted.
-    pub(crate) fn start(stencils: &Stencils, rest: &Rest) -> Stats {
-        let frozen_vertices = (0..stencils.len()).filter(|&i| stencils.is_frozen(i) || !rest.has_chart(i)).count();
+    /// Stats of a loop that has not run yet, on a rest with `frozen_vertices` vertices that never move
+    /// ([`crate::Rest::frozen_vertices`]).
+    pub(crate) fn start(frozen_vertices: usize) -> Stats {
         Stats { frozen_vertices, ..Stats::default() }
     }
 

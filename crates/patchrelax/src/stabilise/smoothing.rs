@@ -3,42 +3,15 @@
 //! rotations instead of its own, so one star's noisy frame no longer feeds back into its own update. An iteration
 //! then runs as two Jacobi passes: every vertex's own rotation and Laplacian, then the update from those.
 
-use crate::displacement::{Pass, laplacian, pose_rotation_frame};
-use crate::rest::{NO_CHART, NO_FRAME, Rest};
+use crate::displacement::Pass;
+use crate::rest::Rest;
 use crate::settings::Settings;
 use crate::stabilise::tangent::tangent_update;
-use crate::star::Star;
 use crate::stencil::Stencils;
 use glam::{DMat3, DQuat, DVec3};
 
 /// The zero quaternion: "no rotation" in the per-iteration rotation buffer.
 pub const NO_ROTATION: DQuat = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
-
-/// First pass of a smoothed iteration: vertex `i`'s own rotation `R_i = F_i F̂_iᵀ` ([`NO_ROTATION`] when it has
-/// none) and its weighted Laplacian; `None` when the vertex does not move (frozen, no rest chart, no rest frame).
-#[inline]
-pub fn local_state(
-    stencils: &Stencils,
-    rest: &Rest,
-    x: &[DVec3],
-    i: usize,
-    s: &Settings,
-    star: &mut Star,
-) -> Option<(DQuat, DVec3)> {
-    if stencils.is_frozen(i) || rest.flags[i] & (NO_CHART | NO_FRAME) != 0 || !star.measure(stencils, x, i) {
-        return None;
-    }
-    if s.transfer == crate::settings::Transfer::Spokes {
-        let q = crate::stabilise::spokes::star_rotation(stencils, rest, x, i, star).unwrap_or(NO_ROTATION);
-        return Some((q, laplacian(stencils, rest, i, s, star)));
-    }
-    let q = match pose_rotation_frame(stencils, rest, x, i, star) {
-        // Unit to round-off (a product of unit quaternions); the smoothing pass normalises its mean.
-        Some(m) => DQuat::from_mat3(&m) * rest.frames[i].conjugate(),
-        None => NO_ROTATION,
-    };
-    Some((q, laplacian(stencils, rest, i, s, star)))
-}
 
 /// Second pass of a smoothed iteration (3D and tangent surface modes): the update of vertex `i` from the first pass's
 /// rotations and Laplacians, without measuring its star again.
@@ -77,4 +50,15 @@ pub(crate) fn smoothed_rotation(stencils: &Stencils, rotations: &[DQuat], i: usi
     }
     let len = sum.length();
     Some(if len > 1e-6 { sum * (1.0 / len) } else { own })
+}
+
+/// Rotation smoothing of a whole buffer: each vertex's rotation replaced by the transfer-weighted mean of its
+/// neighbours' ([`smoothed_rotation`], [`NO_ROTATION`] where the vertex has none). The spoke transfer carries its
+/// spokes with these (`stabilise::spokes`: measured on the clumping scenario, the own rotations slowed the unfolding
+/// of overshooting quads).
+pub(crate) fn smooth_rotations(stencils: &Stencils, rest: &Rest, own: &[DQuat], out: &mut [DQuat]) {
+    use rayon::prelude::*;
+    out.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, q)| {
+        *q = smoothed_rotation(stencils, own, i, rest.transfer_weights(stencils, i)).unwrap_or(NO_ROTATION);
+    });
 }

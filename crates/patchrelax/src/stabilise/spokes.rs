@@ -12,7 +12,6 @@ use crate::displacement::Pass;
 use crate::frame::{fit_rotation, star_normal, wedge_normal};
 use crate::rest::{Rest, face_normal_sum};
 use crate::settings::Settings;
-use crate::stabilise::smoothing::NO_ROTATION;
 use crate::stabilise::tangent::transfer_update;
 use crate::star::Star;
 use crate::stencil::Stencils;
@@ -91,17 +90,6 @@ pub(crate) fn spoke_update_with(
     let rv = transferred_offset(stencils, rest, rotation, i, own);
     let normal = (own * rest.frames[i]) * DVec3::Z;
     Some(transfer_update(pass, i, s, base, rv, normal))
-}
-
-/// With rotation smoothing each vertex's rotation is first replaced by the transfer-weighted mean of its neighbours'
-/// (`stabilise::smoothing`), so one folded star's rotation does not decide its spokes (measured on the clumping
-/// scenario: the own rotations slowed the unfolding of overshooting quads).
-pub(crate) fn smooth_rotations(stencils: &Stencils, rest: &Rest, own: &[DQuat], out: &mut [DQuat]) {
-    use rayon::prelude::*;
-    out.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, q)| {
-        *q = crate::stabilise::smoothing::smoothed_rotation(stencils, own, i, rest.transfer_weights(stencils, i))
-            .unwrap_or(NO_ROTATION);
-    });
 }
 
 /// `Σ_k w'_k ½(R_i ⊕ R_{j_k}) ê_k` with the transfer weights `w'` (a neighbour without a rotation lends `R_i`).

@@ -14,8 +14,10 @@
 //! input tangent planes.
 
 use crate::displacement::{Pass, blend};
-use crate::rest::Rest;
+use crate::frame::{star_normal, wedge_normal};
+use crate::rest::{Rest, face_normal_sum};
 use crate::settings::{Settings, SurfaceMode};
+use crate::star::Star;
 use crate::stats::Stats;
 use crate::stencil::Stencils;
 use glam::{DMat3, DVec3};
@@ -71,17 +73,16 @@ pub(crate) fn uses_motion_map(s: &Settings) -> bool {
 
 /// A long tangent surface mode run: [`STEP_DAMPED_ITERATIONS`] step-damped iterations of `inner` (the loop without
 /// this map), then the remaining ones as 3D iterations from there, whose motion is mapped by [`project_motion`] with
-/// the input's normals (`normals`, from the run's input).
+/// the input's normals ([`input_normals`] of the run's input).
 pub(crate) fn relax_tangent(
     stencils: &Stencils,
     rest: &Rest,
     x: &mut Vec<DVec3>,
     s: &Settings,
     inner: fn(&Stencils, &Rest, &mut Vec<DVec3>, &Settings) -> Stats,
-    normals: fn(&Stencils, &Rest, &[DVec3], &Settings) -> Vec<DVec3>,
 ) -> Stats {
     let first = Settings { iterations: STEP_DAMPED_ITERATIONS, ..s.clone() };
-    let n0 = normals(stencils, rest, x, s);
+    let n0 = input_normals(stencils, rest, x, s);
     let stats = inner(stencils, rest, x, &first);
     if stats.converged || stats.diverged || stats.iterations < first.iterations {
         return stats;
@@ -102,4 +103,25 @@ pub(crate) fn project_motion(input: &[DVec3], normals: &[DVec3], x: &mut [DVec3]
         let d = *p - *p0;
         *p = *p0 + d - beta * d.dot(*n) * *n;
     });
+}
+
+/// Unit vertex normals of the input pose (zero where the star has none), the planes the tangent surface mode keeps
+/// each vertex in.
+pub(crate) fn input_normals(stencils: &Stencils, rest: &Rest, x: &[DVec3], s: &Settings) -> Vec<DVec3> {
+    use rayon::prelude::*;
+    let mut normals: Vec<DVec3> = (0..stencils.len())
+        .into_par_iter()
+        .map_init(Star::default, |star, i| {
+            if stencils.is_frozen(i) || !star.measure(stencils, x, i) {
+                return DVec3::ZERO;
+            }
+            let wedge = wedge_normal(&star.spokes, &star.degenerate, stencils.is_boundary(i));
+            star_normal(wedge, star.mean_length, || face_normal_sum(stencils, x, i)).unwrap_or(DVec3::ZERO)
+        })
+        .collect();
+    // Welded seam vertices move as one, so they share one plane: the normalised sum of their one-sided normals.
+    if s.weld_seams && !s.pin_boundary {
+        rest.seams.share_normals(&mut normals);
+    }
+    normals
 }
