@@ -140,7 +140,7 @@ fn bench(args: &BenchArgs, dir: &Path, peer: Option<&Peer>) -> CliResult {
     let nu = (args.vertices as f64 / nv as f64).round().max(4.0) as usize;
     let n = nu * nv;
     let t = Instant::now();
-    let (counts, indices) = shapes::quads(nu, nv, true, false);
+    let (counts, indices) = patchrelax_meshgen::torus_topology(nv, nu).into_parts();
     let rest = shapes::torus(nu, nv);
     let noise = 0.25 * std::f64::consts::TAU * 0.35 / nu as f64;
     let input = dir.join("bench.usdc");

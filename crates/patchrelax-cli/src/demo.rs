@@ -72,7 +72,7 @@ pub fn run(args: DemoArgs) -> CliResult {
 /// Write the input scene; returns the topology, the rest and the poses (time, points).
 #[allow(clippy::type_complexity)]
 fn build(path: &Path) -> CliResult<(Topology, Vec<[f32; 3]>, Vec<(f64, Vec<[f32; 3]>)>)> {
-    let (counts, indices) = shapes::quads(NU, NV, false, true);
+    let (counts, indices) = patchrelax_meshgen::quad_grid(NU, NV, patchrelax_meshgen::Wrap::Columns).into_parts();
     let rest = shapes::tube(NU, NV, LENGTH, 0.5);
     let poses: Vec<(f64, Vec<[f32; 3]>)> = BENDS
         .iter()

@@ -1,38 +1,15 @@
 //! Procedural input geometry for `demo` and `bench`: a graded quad tube posed by two-bone linear blend skinning,
-//! and a noisy quad torus. Deterministic (no random state), so runs are comparable.
+//! and a noisy quad torus (lattices and parametrisations from `patchrelax-meshgen`). Deterministic (no random
+//! state), so runs are comparable.
 
-/// Quad topology of a `nu × nv` vertex grid (`u` fastest), closed around `u` (and around `v` when `wrap_v`).
-/// Each quad starts along `v`, or along `u` when `flip`: pick the one whose normals point outwards.
-pub fn quads(nu: usize, nv: usize, wrap_v: bool, flip: bool) -> (Vec<i32>, Vec<i32>) {
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    let rows = if wrap_v { nv } else { nv - 1 };
-    for j in 0..rows {
-        for i in 0..nu {
-            let v = |i: usize, j: usize| ((j % nv) * nu + (i % nu)) as i32;
-            counts.push(4);
-            if flip {
-                indices.extend([v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]);
-            } else {
-                indices.extend([v(i, j), v(i, j + 1), v(i + 1, j + 1), v(i + 1, j)]);
-            }
-        }
-    }
-    (counts, indices)
-}
+use glam::DVec3;
+use patchrelax_meshgen::{grid_points, to_f32, torus_point, tube_points, turn};
 
-/// A tube along +x of `length` and `radius`, `nu` points around and `nv` rings along; rings are graded (denser
-/// near the middle, where the joint is), so spans are uneven.
+/// A tube along +x of `length` and `radius`, `nu` points around and `nv` rings along (vertex `j * nu + i`, the
+/// lattice of `patchrelax_meshgen::tube`); rings are graded (denser near the middle, where the joint is), so spans
+/// are uneven.
 pub fn tube(nu: usize, nv: usize, length: f64, radius: f64) -> Vec<[f32; 3]> {
-    let mut out = Vec::with_capacity(nu * nv);
-    for j in 0..nv {
-        let s = 2.0 * j as f64 / (nv - 1) as f64 - 1.0;
-        let x = 0.5 * length * (1.0 + s.signum() * s.abs().powf(1.3));
-        for i in 0..nu {
-            let a = std::f64::consts::TAU * i as f64 / nu as f64;
-            out.push([x as f32, (radius * a.cos()) as f32, (radius * a.sin()) as f32]);
-        }
-    }
-    out
+    to_f32(&tube_points(nu, nv, length, radius, 1.3))
 }
 
 /// Two-bone linear blend skinning of `rest` (a shape along +x): bone 2 starts at `joint` on the x axis and is
@@ -59,19 +36,15 @@ pub fn skin(rest: &[[f32; 3]], joint: f64, blend: f64, bend: f64, twist: f64) ->
         .collect()
 }
 
-/// A torus with `nu × nv` points (major radius 1, minor radius 0.35) and a deterministic bumpy minor radius.
+/// A torus with `nu × nv` points (major radius 1, minor radius 0.35) and a deterministic bumpy minor radius: vertex
+/// `j * nu + i` at tube angle `2π i / nu` and axis angle `2π j / nv` (the lattice of
+/// `patchrelax_meshgen::torus_topology(nv, nu)`).
 pub fn torus(nu: usize, nv: usize) -> Vec<[f32; 3]> {
-    let mut out = Vec::with_capacity(nu * nv);
-    for j in 0..nv {
-        let b = std::f64::consts::TAU * j as f64 / nv as f64;
-        for i in 0..nu {
-            let a = std::f64::consts::TAU * i as f64 / nu as f64;
-            let r = 0.35 * (1.0 + 0.08 * (5.0 * b).sin() * (3.0 * a).cos());
-            let ring = 1.0 + r * a.cos();
-            out.push([(ring * b.cos()) as f32, (ring * b.sin()) as f32, (r * a.sin()) as f32]);
-        }
-    }
-    out
+    let points: Vec<DVec3> = grid_points(nu, nv, |i, j| {
+        let (a, b) = (turn(i, nu), turn(j, nv));
+        torus_point(1.0, 0.35 * (1.0 + 0.08 * (5.0 * b).sin() * (3.0 * a).cos()), b, a)
+    });
+    to_f32(&points)
 }
 
 /// Frame `k` of an animated torus: a travelling wave plus per-vertex noise of amplitude `noise`.

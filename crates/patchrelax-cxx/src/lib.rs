@@ -239,11 +239,11 @@ fn new_relaxer_f64(counts: &[i32], indices: &[i32], rest_xyz: &[f64]) -> Result<
 mod tests {
     use super::*;
 
+    /// 3 × 3 vertices of unit spacing, 4 counter-clockwise quads; the rest as flat xyz.
     fn grid() -> (Vec<i32>, Vec<i32>, Vec<f32>) {
-        let counts = vec![4; 4];
-        let indices = vec![0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7];
-        let rest = (0..9).flat_map(|v| [(v % 3) as f32, (v / 3) as f32, 0.0]).collect();
-        (counts, indices, rest)
+        let m = patchrelax_meshgen::grid(3, 3, |c, r| glam::DVec3::new(c as f64, r as f64, 0.0));
+        let rest = m.points_f32().concat();
+        (m.counts, m.indices, rest)
     }
 
     /// The C++ header's defaults (patchrelax.h `Settings`) with `rotation_mode`.

@@ -22,7 +22,7 @@ pub mod tube;
 
 pub use cube::{cube_sphere, unit_cube};
 pub use grid::{Wrap, graded, grid, grid_points, quad_grid, tensor_grid};
-pub use mesh::{Mesh, Topology, to_f32, to_f64};
+pub use mesh::{FaceEdit, Mesh, Topology, to_f32, to_f64};
 pub use rng::SplitMix64;
 pub use sphere::{fibonacci_sphere, uv_sphere};
 pub use torus::{torus, torus_point, torus_topology, turn};

@@ -48,10 +48,22 @@ impl Topology {
 
     /// Every face fanned into triangles from its first corner (`a b c d` → `a b c`, `a c d`), winding kept.
     pub fn triangulated(&self) -> Self {
+        self.edited(|_| FaceEdit::Split)
+    }
+
+    /// The faces kept, split or dropped as `edit(face number)` says, in order (for irregular meshes made from a
+    /// regular one).
+    pub fn edited(&self, mut edit: impl FnMut(usize) -> FaceEdit) -> Self {
         let mut out = Topology::default();
-        for face in self.faces() {
-            for k in 1..face.len() - 1 {
-                out.push(&[face[0], face[k], face[k + 1]]);
+        for (f, face) in self.faces().enumerate() {
+            match edit(f) {
+                FaceEdit::Keep => out.push(face),
+                FaceEdit::Split => {
+                    for k in 1..face.len() - 1 {
+                        out.push(&[face[0], face[k], face[k + 1]]);
+                    }
+                }
+                FaceEdit::Drop => {}
             }
         }
         out
@@ -101,6 +113,17 @@ impl Topology {
     pub fn euler_characteristic(&self, vertices: usize) -> i64 {
         vertices as i64 - self.edges().len() as i64 + self.face_count() as i64
     }
+}
+
+/// What [`Topology::edited`] does with one face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaceEdit {
+    /// Keep it as it is.
+    Keep,
+    /// Fan it into triangles from its first corner.
+    Split,
+    /// Leave it out.
+    Drop,
 }
 
 /// A polygon mesh: topology in USD layout and one point per vertex.
@@ -196,6 +219,13 @@ mod tests {
         assert!(tri.is_consistently_wound());
         assert_eq!(tri.edges().len(), t.edges().len() + 2, "one diagonal per quad");
         assert_eq!(tri.euler_characteristic(6), t.euler_characteristic(6));
+    }
+
+    #[test]
+    fn editing_keeps_splits_and_drops_faces_in_order() {
+        let t = two_quads().edited(|f| if f == 0 { FaceEdit::Split } else { FaceEdit::Drop });
+        assert_eq!((t.counts, t.indices), (vec![3, 3], vec![0, 1, 4, 0, 4, 3]));
+        assert_eq!(two_quads().edited(|_| FaceEdit::Keep), two_quads());
     }
 
     #[test]

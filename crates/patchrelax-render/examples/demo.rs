@@ -2,34 +2,30 @@
 //! a cube, a wavy quad grid coloured by edge-length log ratio against its flat rest
 //! shape (with legend), and the same grid Gouraud-shaded.
 
+use glam::DVec3;
+use patchrelax_meshgen::{Wrap, grid_points, quad_grid, to_f64};
 use patchrelax_render::{Camera, MeshRef, RenderOptions, Shading, edge_length_log_ratio, panel, render, write_png};
 
+/// `n × n` quads over the unit square in the xz plane (facing +y), waved along y by `wave`.
 fn grid(n: usize, wave: f64) -> (Vec<[f64; 3]>, Vec<i32>, Vec<i32>) {
-    let mut points = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
-            let y = wave * (u * 6.0).sin() * (v * 4.0).cos();
-            points.push([u * (1.0 + 1.2 * wave * (v - 0.5)), y, v]);
-        }
-    }
-    let mut indices = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = (j * (n + 1) + i) as i32;
-            let s = (n + 1) as i32;
-            indices.extend_from_slice(&[a, a + s, a + s + 1, a + 1]);
-        }
-    }
-    (points, vec![4; n * n], indices)
+    let points = grid_points(n + 1, n + 1, |i, j| {
+        let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+        let y = wave * (u * 6.0).sin() * (v * 4.0).cos();
+        DVec3::new(u * (1.0 + 1.2 * wave * (v - 0.5)), y, v)
+    });
+    let (counts, indices) = quad_grid(n + 1, n + 1, Wrap::Open).flipped().into_parts();
+    (to_f64(&points), counts, indices)
 }
 
 fn main() -> std::io::Result<()> {
     let path = std::env::args().nth(1).unwrap_or_else(|| "demo.png".to_string());
-    let cube_points: Vec<[f64; 3]> =
-        (0..8).map(|i| [f64::from(i & 1), f64::from((i >> 1) & 1), f64::from((i >> 2) & 1)]).collect();
-    let cube_indices = [0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5];
-    let cube = MeshRef { points: &cube_points, face_vertex_counts: &[4; 6], face_vertex_indices: &cube_indices };
+    let unit_cube = patchrelax_meshgen::unit_cube();
+    let cube_points = unit_cube.points_f64();
+    let cube = MeshRef {
+        points: &cube_points,
+        face_vertex_counts: &unit_cube.counts,
+        face_vertex_indices: &unit_cube.indices,
+    };
     let (rest, counts, indices) = grid(16, 0.0);
     let (pose, _, _) = grid(16, 0.15);
     let wavy = MeshRef { points: &pose, face_vertex_counts: &counts, face_vertex_indices: &indices };

@@ -2,6 +2,7 @@
 //! coverage, colour mapping, legend, hidden-edge removal, determinism, PNG output,
 //! panels and graceful handling of degenerate input.
 
+use glam::DVec3;
 use patchrelax_render::{
     Camera, Image, MeshError, MeshRef, RenderOptions, Shading, UpAxis, ViewDir, colormap_diverging,
     edge_length_log_ratio, encode_png, panel, render, write_png,
@@ -21,30 +22,23 @@ impl Mesh {
     }
 }
 
+impl From<patchrelax_meshgen::Mesh> for Mesh {
+    fn from(m: patchrelax_meshgen::Mesh) -> Self {
+        Mesh { points: m.points_f64(), counts: m.counts, indices: m.indices }
+    }
+}
+
 /// `nx`×`ny` quads spanning `[0, sx]`×`[0, sy]` in the XY plane.
 fn grid(nx: usize, ny: usize, sx: f64, sy: f64) -> Mesh {
-    let mut points = Vec::new();
-    for j in 0..=ny {
-        for i in 0..=nx {
-            points.push([sx * i as f64 / nx as f64, sy * j as f64 / ny as f64, 0.0]);
-        }
-    }
-    let mut indices = Vec::new();
-    for j in 0..ny {
-        for i in 0..nx {
-            let a = (j * (nx + 1) + i) as i32;
-            let s = (nx + 1) as i32;
-            indices.extend_from_slice(&[a, a + 1, a + s + 1, a + s]);
-        }
-    }
-    Mesh { points, counts: vec![4; nx * ny], indices }
+    patchrelax_meshgen::grid(nx + 1, ny + 1, |i, j| {
+        DVec3::new(sx * i as f64 / nx as f64, sy * j as f64 / ny as f64, 0.0)
+    })
+    .into()
 }
 
 /// Unit cube `[0,1]^3`; face `f` is perpendicular to axis `f / 2` at `f % 2`.
 fn cube() -> Mesh {
-    let points = (0..8).map(|i| [f64::from(i & 1), f64::from((i >> 1) & 1), f64::from((i >> 2) & 1)]).collect();
-    let indices = vec![0, 4, 6, 2, 1, 3, 7, 5, 0, 1, 5, 4, 2, 6, 7, 3, 0, 2, 3, 1, 4, 5, 7, 6];
-    Mesh { points, counts: vec![4; 6], indices }
+    patchrelax_meshgen::unit_cube().into()
 }
 
 fn opts(width: u32, height: u32) -> RenderOptions<'static> {

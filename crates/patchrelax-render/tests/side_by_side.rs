@@ -8,16 +8,9 @@ use patchrelax_render::{
 
 /// Points on the sphere of `radius` around `c` (a Fibonacci spiral), plus the 6 axis extremes.
 fn sphere_points(c: [f64; 3], radius: f64) -> Vec<[f64; 3]> {
-    let n = 400;
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    let mut out: Vec<[f64; 3]> = (0..n)
-        .map(|k| {
-            let y = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
-            let r = (1.0 - y * y).sqrt();
-            let t = golden * k as f64;
-            [c[0] + radius * r * t.cos(), c[1] + radius * y, c[2] + radius * r * t.sin()]
-        })
-        .collect();
+    let centre = glam::DVec3::from_array(c);
+    let mut out: Vec<[f64; 3]> =
+        patchrelax_meshgen::fibonacci_sphere(400).into_iter().map(|p| (centre + radius * p).to_array()).collect();
     for axis in 0..3 {
         for sign in [-1.0, 1.0] {
             let mut p = c;
@@ -82,8 +75,8 @@ fn zoom_magnifies_around_the_centre_and_bad_zoom_changes_nothing() {
 
 /// Three unit quads in a row, facing +Z, one value each.
 fn quads() -> (Vec<[f64; 3]>, Vec<i32>, Vec<i32>) {
-    let points: Vec<[f64; 3]> = (0..8).map(|v| [(v % 4) as f64 * 1.0, (v / 4) as f64, 0.0]).collect();
-    (points, vec![4, 4, 4], vec![0, 1, 5, 4, 1, 2, 6, 5, 2, 3, 7, 6])
+    let m = patchrelax_meshgen::grid(4, 2, |c, r| glam::DVec3::new(c as f64, r as f64, 0.0));
+    (m.points_f64(), m.counts, m.indices)
 }
 
 fn opts(width: u32, height: u32) -> RenderOptions<'static> {

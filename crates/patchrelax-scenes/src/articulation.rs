@@ -4,10 +4,10 @@
 //! truth; inversions are counted against the rest bent by a smooth bend (per-vertex rotation ramping over the
 //! elbow), which folds nowhere.
 
-use crate::mesh::grid_topology;
 use crate::scenario::{Regions, Scenario, Size};
 use glam::{DMat3, DVec3};
 use patchrelax::{RestSettings, Settings, Stencils};
+use patchrelax_meshgen::{Wrap, quad_grid};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Half length of the limb; the joint sits at x = 0.
@@ -47,7 +47,7 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
         t * t * (3.0 - 2.0 * t)
     };
     let orientation: Vec<DVec3> = rest.iter().map(|&p| bend(p, right * smooth(p.x))).collect();
-    let topology = grid_topology(segments, rings, true);
+    let topology = quad_grid(segments, rings, Wrap::Columns);
     let skin: Vec<[f64; 2]> = rest.iter().map(|p| if p.x > 1e-9 { [0.0, 1.0] } else { [1.0, 0.0] }).collect();
     let regions = Regions::from_skin(
         &Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube"),

@@ -3,11 +3,11 @@
 //! quads — plus jitter and out-of-plane waviness. Rigging mode: rest = the undeformed grid, α = 1, ground truth =
 //! rest. The claim: the method restores the rest spacing and removes the inversions.
 
-use crate::mesh::grid_topology;
 use crate::rng::SplitMix64;
 use crate::scenario::{Scenario, Size};
 use glam::DVec3;
 use patchrelax::{Acceleration, RestSettings, RotationMode, Settings};
+use patchrelax_meshgen::{Wrap, quad_grid};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Grid side length.
@@ -70,8 +70,8 @@ pub fn clumping(size: Size, seed: u64) -> Scenario {
             "{n}x{n} cloth grid (density +-50 %) pulled towards 3 attractors (overshooting: inverted quads), jitter \
              and waviness; rest = undeformed, alpha 1, fit rotation"
         ),
-        counts: grid_topology(n, n, false).counts,
-        indices: grid_topology(n, n, false).indices,
+        counts: quad_grid(n, n, Wrap::Open).counts,
+        indices: quad_grid(n, n, Wrap::Open).indices,
         ground_truth: Some(rest.clone()),
         rest,
         pose,

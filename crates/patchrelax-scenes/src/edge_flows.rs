@@ -10,11 +10,11 @@
 //! (α = 0, 3D mode) contracts the circular loops; we measured that and left it out of the figure (see the report in
 //! `docs/comparison.md`).
 
-use crate::mesh::grid_topology;
 use crate::rng::SplitMix64;
 use crate::scenario::{Scenario, Size};
 use glam::DVec3;
 use patchrelax::{RestSettings, Settings};
+use patchrelax_meshgen::{Wrap, quad_grid};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Sheet size.
@@ -36,7 +36,7 @@ pub fn edge_flows(size: Size, seed: u64) -> Scenario {
     let x = |c: usize| WIDTH * (warp(c) - warp(0)) / (warp(cols - 1) - warp(0)) - 0.5 * WIDTH;
     let dy = HEIGHT / (rows - 1) as f64;
     let y = |r: usize| r as f64 * dy - 0.5 * HEIGHT;
-    let topology = grid_topology(cols, rows, false);
+    let topology = quad_grid(cols, rows, Wrap::Open);
     let truth: Vec<DVec3> = (0..rows * cols).map(|v| DVec3::new(x(v % cols), y(v / cols), 0.0)).collect();
     let mut rng = SplitMix64::new(seed);
     let noisy: Vec<DVec3> = truth

@@ -6,11 +6,11 @@
 //! rest posed by dual-quaternion skinning, which folds nowhere. With `noise` the pose also carries cache noise of
 //! 0.1 mean rest edges (RMS), and the clean pose is kept to measure what a relaxation moves.
 
-use crate::mesh::grid_topology;
 use crate::rng::cache_noise;
 use crate::scenario::{Regions, Scenario, Size};
 use glam::{DQuat, DVec3};
 use patchrelax::{RestSettings, Settings, Stencils};
+use patchrelax_meshgen::{Wrap, quad_grid};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Elbow bend in degrees.
@@ -132,7 +132,7 @@ fn limb_grid(
     let skin: Vec<[f64; 3]> = rest.iter().map(|p| weights(p.x)).collect();
     let clean: Vec<DVec3> = rest.iter().zip(&skin).map(|(&p, &w)| lbs(&bones, w, p)).collect();
     let orientation: Vec<DVec3> = rest.iter().zip(&skin).map(|(&p, &w)| dqs(&bones, w, p)).collect();
-    let topology = grid_topology(segments, rings, true);
+    let topology = quad_grid(segments, rings, Wrap::Columns);
     let stencils = Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube");
     let unit = stencils.mean_edge_length(&rest);
     let pose = if noise { cache_noise(&clean, CACHE_NOISE * unit, seed ^ 0x11b) } else { clean.clone() };

@@ -5,11 +5,11 @@
 //! noise of 0.1 mean rest edges (RMS) and the clean pose is kept. Inversions are counted against the clean pose,
 //! which folds nowhere at this bend.
 
-use crate::mesh::grid_topology;
 use crate::rng::cache_noise;
 use crate::scenario::{Regions, Scenario, Size};
 use glam::{DMat3, DVec3};
 use patchrelax::{RestSettings, Settings, Stencils};
+use patchrelax_meshgen::{Wrap, quad_grid, tube_points};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Bend of the demo's last frame, in degrees; the twist is a quarter of it.
@@ -21,19 +21,14 @@ const LOOPS: usize = 49;
 const LENGTH: f64 = 6.0;
 const RADIUS: f64 = 0.5;
 const BLEND: f64 = 1.0;
+/// Power of the ring grading towards the middle (`patchrelax_meshgen::tube_points`).
+const GRADING: f64 = 1.3;
 
 /// The demo's tube at its last frame (`size` is accepted for symmetry with the other scenes; the demo has one size),
 /// `seed` drawing the noise.
 pub fn tube(_size: Size, seed: u64, noise: bool) -> Scenario {
     let joint = 0.5 * LENGTH;
-    let rest: Vec<DVec3> = (0..LOOPS * SEGMENTS)
-        .map(|v| {
-            let s = 2.0 * (v / SEGMENTS) as f64 / (LOOPS - 1) as f64 - 1.0;
-            let x = 0.5 * LENGTH * (1.0 + s.signum() * s.abs().powf(1.3));
-            let a = std::f64::consts::TAU * (v % SEGMENTS) as f64 / SEGMENTS as f64;
-            DVec3::new(x, RADIUS * a.cos(), RADIUS * a.sin())
-        })
-        .collect();
+    let rest = tube_points(SEGMENTS, LOOPS, LENGTH, RADIUS, GRADING);
     let bend = BEND_DEGREES.to_radians();
     let bone = DMat3::from_rotation_z(bend) * DMat3::from_rotation_x(0.25 * bend);
     let pivot = DVec3::new(joint, 0.0, 0.0);
@@ -49,7 +44,7 @@ pub fn tube(_size: Size, seed: u64, noise: bool) -> Scenario {
         })
         .collect();
     let skin: Vec<[f64; 2]> = rest.iter().map(|p| [1.0 - weight(p.x), weight(p.x)]).collect();
-    let topology = grid_topology(SEGMENTS, LOOPS, true);
+    let topology = quad_grid(SEGMENTS, LOOPS, Wrap::Columns);
     let stencils = Stencils::from_polygons(&topology.counts, &topology.indices, rest.len()).expect("valid tube");
     let unit = stencils.mean_edge_length(&rest);
     let pose = if noise { cache_noise(&clean, CACHE_NOISE * unit, seed ^ 0x7b3) } else { clean.clone() };

@@ -45,17 +45,9 @@ impl Rng {
 const N: usize = 40; // 41 x 41 = 1681 vertices, 20 KB per sample
 
 fn grid() -> (Vec<i32>, Vec<i32>, Vec<[f32; 3]>) {
-    let w = N + 1;
-    let counts = vec![4; N * N];
-    let mut indices = Vec::new();
-    for j in 0..N {
-        for i in 0..N {
-            let v = (j * w + i) as i32;
-            indices.extend([v, v + 1, v + 1 + w as i32, v + w as i32]);
-        }
-    }
-    let rest = (0..w * w).map(|k| [(k % w) as f32, (k / w) as f32, 0.0]).collect();
-    (counts, indices, rest)
+    let m = patchrelax_meshgen::grid(N + 1, N + 1, |c, r| glam::DVec3::new(c as f64, r as f64, 0.0));
+    let rest = m.points_f32();
+    (m.counts, m.indices, rest)
 }
 
 /// `big.usdc` (a mesh with 9 `points` samples at non-uniform times, a time-sampled `velocities` and

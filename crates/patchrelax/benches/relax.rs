@@ -17,6 +17,7 @@ use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput};
 use glam::DVec3;
 use patchrelax::baselines::{SmoothParams, smooth_uniform};
 use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, reference, relax};
+use patchrelax_meshgen::{Wrap, grid_points, quad_grid, torus_point, turn};
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::hint::black_box;
@@ -48,39 +49,26 @@ impl Lcg {
     }
 }
 
-/// Quads of a `cols × rows` vertex lattice, vertex `r * cols + c`, wrapping in each direction when asked.
-fn lattice(cols: usize, rows: usize, wrap: bool) -> (Vec<i32>, Vec<i32>) {
-    let (qc, qr) = if wrap { (cols, rows) } else { (cols - 1, rows - 1) };
-    let v = |c: usize, r: usize| ((r % rows) * cols + c % cols) as i32;
-    let mut indices = Vec::with_capacity(4 * qc * qr);
-    for r in 0..qr {
-        for c in 0..qc {
-            indices.extend_from_slice(&[v(c, r), v(c + 1, r), v(c + 1, r + 1), v(c, r + 1)]);
-        }
-    }
-    (vec![4; qc * qr], indices)
-}
-
-/// 400 × 250 quad torus (R = 3, r = 1): rest with 5 % edge-length noise, pose twisted and with 20 % noise.
+/// 400 × 250 quad torus (R = 3, r = 1; the lattice's columns run about the axis): rest with 5 % edge-length noise,
+/// pose twisted and with 20 % noise.
 fn torus() -> Mesh {
     let (nu, nv) = (400, 250);
-    let (counts, indices) = lattice(nu, nv, true);
+    let (counts, indices) = quad_grid(nu, nv, Wrap::Both).into_parts();
     let mut rng = Lcg(0x5eed);
     let edge = std::f64::consts::TAU / nv as f64;
     let at = |u: usize, v: usize, twist: f64| {
-        let (a, b) = (std::f64::consts::TAU * u as f64 / nu as f64, std::f64::consts::TAU * v as f64 / nv as f64);
-        let b = b + twist * a.sin();
-        DVec3::new((3.0 + b.cos()) * a.cos(), (3.0 + b.cos()) * a.sin(), b.sin())
+        let a = turn(u, nu);
+        torus_point(3.0, 1.0, a, turn(v, nv) + twist * a.sin())
     };
-    let rest: Vec<DVec3> = (0..nu * nv).map(|i| at(i % nu, i / nu, 0.0) + rng.jitter(0.05 * edge)).collect();
-    let pose: Vec<DVec3> = (0..nu * nv).map(|i| at(i % nu, i / nu, 0.3) + rng.jitter(0.2 * edge)).collect();
+    let rest = grid_points(nu, nv, |u, v| at(u, v, 0.0) + rng.jitter(0.05 * edge));
+    let pose = grid_points(nu, nv, |u, v| at(u, v, 0.3) + rng.jitter(0.2 * edge));
     Mesh { name: "torus100k", counts, indices, rest, pose, iterations: 10 }
 }
 
 /// 1000 × 1000 planar quad grid (unit spacing): rest with 5 % noise, pose bent into a shallow bowl with 20 % noise.
 fn grid() -> Mesh {
     let n = 1000;
-    let (counts, indices) = lattice(n, n, false);
+    let (counts, indices) = quad_grid(n, n, Wrap::Open).into_parts();
     let mut rng = Lcg(0xbeef);
     let at = |i: usize| DVec3::new((i % n) as f64, (i / n) as f64, 0.0);
     let rest: Vec<DVec3> = (0..n * n).map(|i| at(i) + rng.jitter(0.05)).collect();

@@ -8,22 +8,8 @@ use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
 use std::time::Instant;
 
 fn torus(nu: usize, nv: usize) -> (Vec<i32>, Vec<i32>, Vec<DVec3>) {
-    let mut pts = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            let (u, v) = (i as f64 / nu as f64 * std::f64::consts::TAU, j as f64 / nv as f64 * std::f64::consts::TAU);
-            let r = 1.0 + 0.3 * v.cos();
-            pts.push(DVec3::new(r * u.cos(), r * u.sin(), 0.3 * v.sin()));
-        }
-    }
-    let mut idx = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            let a = |i: usize, j: usize| ((i % nu) * nv + (j % nv)) as i32;
-            idx.extend_from_slice(&[a(i, j), a(i + 1, j), a(i + 1, j + 1), a(i, j + 1)]);
-        }
-    }
-    (vec![4; nu * nv], idx, pts)
+    let m = patchrelax_meshgen::torus(nu, nv, 1.0, 0.3);
+    (m.counts, m.indices, m.points)
 }
 
 fn main() {

@@ -148,10 +148,8 @@ mod tests {
 
     /// Two quads sharing an edge; pushing the shared edge past the far side folds the first quad.
     fn strip() -> (Stencils, Vec<DVec3>) {
-        let counts = [4, 4];
-        let indices = [0, 1, 4, 3, 1, 2, 5, 4];
-        let x: Vec<DVec3> = (0..6).map(|v| DVec3::new((v % 3) as f64, (v / 3) as f64, 0.0)).collect();
-        (Stencils::from_polygons(&counts, &indices, 6).unwrap(), x)
+        let m = patchrelax_meshgen::grid(3, 2, |c, r| DVec3::new(c as f64, r as f64, 0.0));
+        (Stencils::from_polygons(&m.counts, &m.indices, 6).unwrap(), m.points)
     }
 
     #[test]

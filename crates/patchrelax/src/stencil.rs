@@ -418,14 +418,7 @@ mod tests {
 
     /// 3×3 vertex grid of 2×2 quads, counter-clockwise, vertex `r*3+c`.
     fn grid() -> (Vec<i32>, Vec<i32>) {
-        let mut idx = Vec::new();
-        for r in 0..2 {
-            for c in 0..2 {
-                let v = r * 3 + c;
-                idx.extend_from_slice(&[v, v + 1, v + 4, v + 3]);
-            }
-        }
-        (vec![4; 4], idx)
+        patchrelax_meshgen::quad_grid(3, 3, patchrelax_meshgen::Wrap::Open).into_parts()
     }
 
     #[test]

@@ -9,6 +9,7 @@ mod common;
 use common::{Config, Mesh, Rng, grid, mean_edge, read_usda, tri_lattice};
 use glam::DVec3;
 use patchrelax::{Acceleration, Rest, RestSettings, RotationMode, Settings, Stencils, SurfaceMode, reference, relax};
+use patchrelax_meshgen::FaceEdit;
 use proptest::prelude::*;
 
 /// Largest allowed deviation between the two paths, in mean edge lengths (the bound).
@@ -16,22 +17,7 @@ const TOLERANCE: f64 = 1e-6;
 
 /// Quad torus `nu × nv` (closed, valence 4 everywhere).
 fn torus(nu: usize, nv: usize) -> Mesh {
-    let mut points = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            let (u, v) = (i as f64 / nu as f64 * std::f64::consts::TAU, j as f64 / nv as f64 * std::f64::consts::TAU);
-            let r = 2.0 + 0.7 * v.cos();
-            points.push(DVec3::new(r * u.cos(), r * u.sin(), 0.7 * v.sin()));
-        }
-    }
-    let id = |i: usize, j: usize| ((i % nu) * nv + (j % nv)) as i32;
-    let mut indices = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            indices.extend_from_slice(&[id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    Mesh { counts: vec![4; nu * nv], indices, points }
+    patchrelax_meshgen::torus(nu, nv, 2.0, 0.7)
 }
 
 /// Every mode the kernels cover, plus the ones that run the reference loop throughout.
@@ -163,21 +149,12 @@ fn random_mesh() -> impl Strategy<Value = (Mesh, Vec<DVec3>, u64)> {
         let xs: Vec<f64> = (0..nx).map(|i| i as f64).collect();
         let ys: Vec<f64> = (0..ny).map(|i| i as f64).collect();
         let g = grid(&xs, &ys, |x, y| 0.3 * (x + 2.0 * y).sin());
-        let (mut counts, mut indices) = (Vec::new(), Vec::new());
-        for (f, q) in g.indices.chunks(4).enumerate() {
-            match kinds[f % kinds.len()] {
-                0 if f > 0 => {}
-                1 => {
-                    counts.extend([3, 3]);
-                    indices.extend([q[0], q[1], q[2], q[0], q[2], q[3]]);
-                }
-                _ => {
-                    counts.push(4);
-                    indices.extend_from_slice(q);
-                }
-            }
-        }
-        let mesh = Mesh { counts, indices, points: g.points };
+        let topology = g.topology().edited(|f| match kinds[f % kinds.len()] {
+            0 if f > 0 => FaceEdit::Drop,
+            1 => FaceEdit::Split,
+            _ => FaceEdit::Keep,
+        });
+        let mesh = Mesh::new(topology, g.points);
         let pose = noisy(&mesh.points, 0.3, seed);
         (mesh, pose, seed)
     })

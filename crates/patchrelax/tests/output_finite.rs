@@ -1,21 +1,14 @@
 //! The core never hands back non-finite points, and α is checked against its documented range [0, 1].
 
+use glam::DVec3;
 use patchrelax::{Error, Rest, RestSettings, Settings, Stencils, relax};
 
-/// An n × n grid of quads with spacing `h`.
+/// An n × n grid of quads with spacing `h` (coordinates multiplied in f32).
 fn grid(n: usize, h: f32) -> (Vec<i32>, Vec<i32>, Vec<[f32; 3]>) {
-    let (mut counts, mut indices, mut points) = (Vec::new(), Vec::new(), Vec::new());
-    for j in 0..n {
-        for i in 0..n {
-            points.push([i as f32 * h, j as f32 * h, 0.0]);
-            if i + 1 < n && j + 1 < n {
-                let v = (j * n + i) as i32;
-                counts.push(4);
-                indices.extend([v, v + 1, v + n as i32 + 1, v + n as i32]);
-            }
-        }
-    }
-    (counts, indices, points)
+    let at = |k: usize| f64::from(k as f32 * h);
+    let m = patchrelax_meshgen::grid(n, n, |i, j| DVec3::new(at(i), at(j), 0.0));
+    let points = m.points_f32();
+    (m.counts, m.indices, points)
 }
 
 #[test]

@@ -3,6 +3,7 @@
 
 use glam::DVec3;
 use patchrelax::{Rest, RestSettings, RotationMode, Settings, Stencils, SurfaceMode, relax};
+use patchrelax_meshgen::{FaceEdit, Wrap, quad_grid};
 use proptest::prelude::*;
 
 /// A random quad/triangle grid mesh with some faces dropped, split or fanned, and random (possibly degenerate) points.
@@ -20,24 +21,13 @@ fn mesh() -> impl Strategy<Value = RandomMesh> {
             proptest::collection::vec(0u8..8, n),
         )
             .prop_map(move |(kinds, rest, pose, snap)| {
-                let (mut counts, mut indices) = (Vec::new(), Vec::new());
                 let id = |r: usize, c: usize| (r * (nx + 1) + c) as i32;
-                for r in 0..ny {
-                    for c in 0..nx {
-                        let q = [id(r, c), id(r, c + 1), id(r + 1, c + 1), id(r + 1, c)];
-                        match kinds[r * nx + c] {
-                            0 => {}
-                            1 => {
-                                counts.extend([3, 3]);
-                                indices.extend([q[0], q[1], q[2], q[0], q[2], q[3]]);
-                            }
-                            _ => {
-                                counts.push(4);
-                                indices.extend(q);
-                            }
-                        }
-                    }
-                }
+                let faces = quad_grid(nx + 1, ny + 1, Wrap::Open).edited(|f| match kinds[f] {
+                    0 => FaceEdit::Drop,
+                    1 => FaceEdit::Split,
+                    _ => FaceEdit::Keep,
+                });
+                let (mut counts, mut indices) = faces.into_parts();
                 if counts.is_empty() {
                     counts.push(3);
                     indices.extend([0, 1, id(1, 0)]);

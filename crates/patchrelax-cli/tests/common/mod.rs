@@ -4,6 +4,7 @@
 
 #![allow(dead_code)]
 
+use patchrelax_meshgen::{Wrap, quad_grid, tensor_grid};
 use patchrelax_usd::authoring::Scene;
 use patchrelax_usd::openusd::sdf::Value;
 use patchrelax_usd::openusd::usd;
@@ -78,19 +79,10 @@ pub fn assert_fails(out: &Output, dest: &Path, names: &[&str], allowed: &[&str])
 
 /// Counter-clockwise quads of an n × n grid.
 pub fn grid_topology(n: usize) -> (Vec<i32>, Vec<i32>) {
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let v = (j * n + i) as i32;
-            let n = n as i32;
-            counts.push(4);
-            indices.extend([v, v + 1, v + n + 1, v + n]);
-        }
-    }
-    (counts, indices)
+    quad_grid(n, n, Wrap::Open).into_parts()
 }
 
-/// An unevenly spaced, gently bumped grid.
+/// An unevenly spaced, gently bumped grid (the vertices of [`grid_topology`]).
 pub fn grid_rest(n: usize) -> Vec<[f32; 3]> {
     let mut xs = vec![0.0f64];
     let mut ys = vec![0.0f64];
@@ -99,13 +91,7 @@ pub fn grid_rest(n: usize) -> Vec<[f32; 3]> {
         xs.push(xs[k - 1] + 0.6 + 0.8 * f);
         ys.push(ys[k - 1] + 1.2 - 0.4 * f);
     }
-    let mut out = Vec::new();
-    for &y in &ys {
-        for &x in &xs {
-            out.push([x as f32, y as f32, (0.15 * x.sin() * y.cos()) as f32]);
-        }
-    }
-    out
+    tensor_grid(&xs, &ys, |x, y| 0.15 * x.sin() * y.cos()).points_f32()
 }
 
 /// Pose number `k`: a bend growing with k plus deterministic pseudo-noise.
