@@ -36,20 +36,11 @@ fn few_colours_round_trip_exactly() {
 fn a_render_with_many_colours_stays_close_and_gets_smaller() {
     // A bumpy, colour-mapped grid: thousands of distinct shaded colours.
     let n: usize = 24;
-    let points: Vec<[f64; 3]> = (0..n * n)
-        .map(|v| {
-            let (x, y) = ((v % n) as f64 / 4.0, (v / n) as f64 / 4.0);
-            [x, y, 0.3 * (2.0 * x).sin() * (1.5 * y).cos()]
-        })
-        .collect();
-    let mut indices = Vec::new();
-    for r in 0..n - 1 {
-        for c in 0..n - 1 {
-            let v = (r * n + c) as i32;
-            indices.extend([v, v + 1, v + 1 + n as i32, v + n as i32]);
-        }
-    }
-    let counts = vec![4; indices.len() / 4];
+    let grid = patchrelax_meshgen::grid(n, n, |c, r| {
+        let (x, y) = (c as f64 / 4.0, r as f64 / 4.0);
+        glam::DVec3::new(x, y, 0.3 * (2.0 * x).sin() * (1.5 * y).cos())
+    });
+    let (points, counts, indices) = (grid.points_f64(), grid.counts, grid.indices);
     let values: Vec<f64> = (0..counts.len()).map(|f| ((f * 37) % 101) as f64 / 50.0 - 1.0).collect();
     let mesh = MeshRef { points: &points, face_vertex_counts: &counts, face_vertex_indices: &indices };
     let options = RenderOptions { width: 320, height: 240, face_scalar: Some(&values), ..RenderOptions::default() };

@@ -7,7 +7,7 @@
 use crate::scenario::{Regions, Scenario, Size};
 use glam::{DMat3, DVec3};
 use patchrelax::{RestSettings, Settings, Stencils};
-use patchrelax_meshgen::{Wrap, quad_grid};
+use patchrelax_meshgen::{Wrap, grid_points, quad_grid, turn};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Half length of the limb; the joint sits at x = 0.
@@ -32,12 +32,10 @@ pub fn articulation(size: Size, seed: u64) -> Scenario {
         HALF * (0.5 * t + 0.5 * t * t * t)
     };
     let radius = |x: f64| RADIUS * (1.0 + 0.12 * (3.0 * x + phase).cos());
-    let rest: Vec<DVec3> = (0..rings * segments)
-        .map(|v| {
-            let (x, phi) = (ring_x(v / segments), std::f64::consts::TAU * (v % segments) as f64 / segments as f64);
-            DVec3::new(x, radius(x) * phi.cos(), radius(x) * phi.sin())
-        })
-        .collect();
+    let rest = grid_points(segments, rings, |s, k| {
+        let (x, phi) = (ring_x(k), turn(s, segments));
+        DVec3::new(x, radius(x) * phi.cos(), radius(x) * phi.sin())
+    });
     let bend = |p: DVec3, angle: f64| DMat3::from_rotation_z(angle) * p;
     let right = std::f64::consts::FRAC_PI_2;
     // Hard step: every vertex right of the joint follows bone 2 completely.

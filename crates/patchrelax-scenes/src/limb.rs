@@ -10,7 +10,7 @@ use crate::rng::cache_noise;
 use crate::scenario::{Regions, Scenario, Size};
 use glam::{DQuat, DVec3};
 use patchrelax::{RestSettings, Settings, Stencils};
-use patchrelax_meshgen::{Wrap, quad_grid};
+use patchrelax_meshgen::{Wrap, grid_points, quad_grid, turn};
 use patchrelax_render::{UpAxis, ViewDir};
 
 /// Elbow bend in degrees.
@@ -118,13 +118,11 @@ fn limb_grid(
         x - 0.12 * (std::f64::consts::PI * (x - WRIST) / 0.7).sin() * (-(x - WRIST).powi(2) / 0.3).exp()
     };
     let radius = |x: f64| 0.38 * (1.0 + 0.14 * (2.6 * x + phase).cos()) * (1.0 - 0.18 * smoothstep(0.4, 2.0, x));
-    let rest: Vec<DVec3> = (0..rings * segments)
-        .map(|v| {
-            let (x, phi) = (ring_x(v / segments), std::f64::consts::TAU * (v % segments) as f64 / segments as f64);
-            let r = radius(x);
-            DVec3::new(x, r * phi.cos(), 0.78 * r * phi.sin())
-        })
-        .collect();
+    let rest = grid_points(segments, rings, |s, k| {
+        let (x, phi) = (ring_x(k), turn(s, segments));
+        let r = radius(x);
+        DVec3::new(x, r * phi.cos(), 0.78 * r * phi.sin())
+    });
     let upper = Bone { rotation: DQuat::IDENTITY, translation: DVec3::ZERO };
     let fore = upper.then_rotate_about(DVec3::new(ELBOW, 0.0, 0.0), DQuat::from_rotation_z(elbow_degrees.to_radians()));
     let hand = fore.then_rotate_about(DVec3::new(WRIST, 0.0, 0.0), DQuat::from_rotation_x(twist_degrees.to_radians()));
