@@ -425,14 +425,8 @@ mod tests {
                 offset + bent + noise * edge * DVec3::new(rand(), rand(), rand())
             })
             .collect();
-        let mut indices = Vec::new();
-        for r in 0..rings - 1 {
-            for s in 0..segments {
-                let id = |r: usize, s: usize| (r * segments + s % segments) as i32;
-                indices.extend([id(r, s), id(r + 1, s), id(r + 1, s + 1), id(r, s + 1)]);
-            }
-        }
-        let stencils = Stencils::from_polygons(&vec![4; (rings - 1) * segments], &indices, rest.len()).unwrap();
+        let t = patchrelax_meshgen::quad_grid(segments, rings, patchrelax_meshgen::Wrap::Columns).flipped();
+        let stencils = Stencils::from_polygons(&t.counts, &t.indices, rest.len()).unwrap();
         (stencils, rest, pose)
     }
 
