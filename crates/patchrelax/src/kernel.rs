@@ -63,6 +63,17 @@ impl<T> Scatter<T> {
 }
 
 impl<const K: usize> Scatter<[Real; K]> {
+    /// Read component `c` of entry `i` (what this pass's task wrote there in an earlier pass).
+    ///
+    /// # Safety
+    /// As [`Scatter::write_component`]: no other task writes or reads entry `i` during this pass.
+    #[inline(always)]
+    pub unsafe fn read_component(self, i: u32, c: usize) -> Real {
+        debug_assert!((i as usize) < self.len && c < K);
+        // SAFETY: `[Real; K]` is K contiguous `Real`; in bounds and exclusive by the caller's contract.
+        unsafe { self.ptr.cast::<Real>().add(K * i as usize + c).read() }
+    }
+
     /// Write component `c` of entry `i`.
     ///
     /// # Safety
@@ -644,45 +655,67 @@ fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: 
 /// polar factor to round-off, one step earlier than the reference.
 const STOP_CHANGE2: Real = 1e-16;
 
-/// The `fit` rotation of every lane (§5): the rotation closest to `C = Σ e_k ê_kᵀ + ℓ̂² n n̂ᵀ`, as `[row][col][lane]`.
-/// The reference's method lane by lane: the orthogonal polar factor of `C` by Higham's scaled Newton iteration
-/// `X ← ½(γX + X⁻ᵀ/γ)` from `X = C/‖C‖`, each lane stopping when a step changes `X` by less than 1e-8 ([`STOP_CHANGE2`]). `ok` is false
-/// where the reference would take Horn's method instead (det C ≤ 1e-9 ‖C‖³, or no convergence in 30 steps): those
-/// lanes go to the exact path.
+/// The `fit` rotation's covariance of every lane (§5): `C = Σ e_k ê_kᵀ + ℓ̂² n n̂ᵀ`, as `[row][col][lane]`.
 #[inline(always)]
-fn fit_rotations<const N: usize>(
+fn covariance<const N: usize>(
     e: &[[Lanes<Real>; 3]; N],
     fb: &FitBlock<N>,
     n: &[Lanes<Real>; 3],
     rest_n: &[Lanes<Real>; 3],
-) -> ([[Lanes<Real>; 3]; 3], Lanes<bool>) {
-    let mut x = [[[0.0 as Real; LANES]; 3]; 3];
-    let mut ok = [false; LANES];
+) -> [[Lanes<Real>; 3]; 3] {
+    let mut c = [[[0.0 as Real; LANES]; 3]; 3];
     for l in 0..LANES {
-        let mut c = [[0.0 as Real; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
                 let mut sum = fb.length2[l] * n[i][l] * rest_n[j][l];
                 for k in 0..N {
                     sum = mad(e[k][i][l], fb.spoke[k][j][l], sum);
                 }
-                c[i][j] = sum;
+                c[i][j][l] = sum;
             }
         }
+    }
+    c
+}
+
+/// Lanes whose covariance the fast path may fit (`ok`), and `1/‖C‖_F`: the reference takes Horn's method instead
+/// where det C ≤ 1e-9 ‖C‖³ (those lanes go to the exact path); `rsqrt`'s f32 estimate bounds the scale (squared norms
+/// within the f32 range, see `lane_frame`).
+#[inline(always)]
+fn covariance_ok(c: &[[Lanes<Real>; 3]; 3]) -> (Lanes<bool>, Lanes<Real>) {
+    let mut ok = [false; LANES];
+    let mut inv_scale = [0.0 as Real; LANES];
+    for l in 0..LANES {
+        let m: [[Real; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| c[i][j][l]));
         let mut scale2 = 0.0 as Real;
         for i in 0..3 {
             for j in 0..3 {
-                scale2 += c[i][j] * c[i][j];
+                scale2 += m[i][j] * m[i][j];
             }
         }
         let inv = rsqrt(scale2);
         let scale = scale2 * inv;
-        let det = det3(&c);
-        // `rsqrt`'s f32 estimate bounds the scale (squared norms within the f32 range, see `lane_frame`).
-        ok[l] = scale2 > 1e-30 && scale2 < 1e30 && det > 1e-9 * scale * scale * scale;
-        for i in 0..3 {
-            for j in 0..3 {
-                x[i][j][l] = c[i][j] * inv;
+        ok[l] = scale2 > 1e-30 && scale2 < 1e30 && det3(&m) > 1e-9 * scale * scale * scale;
+        inv_scale[l] = inv;
+    }
+    (ok, inv_scale)
+}
+
+/// The `fit` rotation of every lane from scratch, as `[row][col][lane]`: the reference's method lane by lane, the
+/// orthogonal polar factor of `C` by Higham's scaled Newton iteration `X ← ½(γX + X⁻ᵀ/γ)` from `X = C/‖C‖`, each lane
+/// stopping when a step changes `X` by less than 1e-8 ([`STOP_CHANGE2`]). Lanes not `ok` on entry are skipped; on
+/// return `ok` also requires convergence within 30 steps (as the reference, which takes Horn's method otherwise).
+#[inline(always)]
+fn polar_cold(
+    c: &[[Lanes<Real>; 3]; 3],
+    ok: &Lanes<bool>,
+    inv_scale: &Lanes<Real>,
+) -> ([[Lanes<Real>; 3]; 3], Lanes<bool>) {
+    let mut x = [[[0.0 as Real; LANES]; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            for l in 0..LANES {
+                x[i][j][l] = c[i][j][l] * inv_scale[l];
             }
         }
     }
@@ -723,10 +756,98 @@ fn fit_rotations<const N: usize>(
             break;
         }
     }
+    (x, std::array::from_fn(|l| ok[l] & done[l]))
+}
+
+/// Newton steps of the warm start ([`polar_warm`]) before a lane counts as not converging.
+const WARM_STEPS: usize = 8;
+
+/// The `fit` rotation of every lane from a start near it (the same star's rotation of the previous iteration, unit
+/// quaternions `[x, y, z, w]` as `[component][lane]`): Newton's method for the maximum of `tr(Rᵀ C)` over rotations,
+/// whose maximiser is the orthogonal polar factor of `C` (det C > 0), the same rotation [`polar_cold`] computes.
+/// With `M = R₀ᵀ C = S + [a]×` (`S` symmetric), the step `R ← R₀ exp([ω]×)` solves `(tr S · I − S) ω = 2a`; it
+/// converges quadratically, so from a rotation a few degrees off it takes 2–3 steps where the polar iteration from
+/// `C/‖C‖` takes 6–8. A lane stops when a step turns `R` by less than the polar iteration's threshold
+/// (`‖ΔR‖²_F ≈ 2|ω|² < `[`STOP_CHANGE2`]). The Hessian `tr S · I − S` is positive definite only near the maximum
+/// (at the other critical points of `tr(Rᵀ C)` it is indefinite), so a lane counts as converged (`done`) only when it
+/// was at every step: a lane whose start is too far, or that does not settle in [`WARM_STEPS`], is not `done` and
+/// the caller falls back to [`polar_cold`]. Lanes not `ok` on entry, or without a start (zero), are not `done`.
+#[inline(always)]
+fn polar_warm(
+    c: &[[Lanes<Real>; 3]; 3],
+    ok: &Lanes<bool>,
+    start: &[Lanes<Real>; 4],
+) -> ([Lanes<Real>; 4], Lanes<bool>) {
+    let mut q = *start;
+    // `stop`: the lane needs no more steps (converged, or given up: not `ok`, no start, or its Hessian indefinite).
+    let mut stop = [false; LANES];
+    let mut good = [false; LANES];
     for l in 0..LANES {
-        ok[l] &= done[l];
+        let has = dot4(lane_quat(start, l), lane_quat(start, l)) > 0.5;
+        good[l] = ok[l] & has;
+        stop[l] = !good[l];
     }
-    (x, ok)
+    let mut converged = [false; LANES];
+    for _ in 0..WARM_STEPS {
+        for l in 0..LANES {
+            let (x, y, z, w) = (q[0][l], q[1][l], q[2][l], q[3][l]);
+            // R₀ from q (unit).
+            let (x2, y2, z2) = (x + x, y + y, z + z);
+            let (xx, yy, zz) = (x * x2, y * y2, z * z2);
+            let (xy, xz, yz) = (x * y2, x * z2, y * z2);
+            let (wx, wy, wz) = (w * x2, w * y2, w * z2);
+            let r = [
+                [1.0 - (yy + zz), xy - wz, xz + wy],
+                [xy + wz, 1.0 - (xx + zz), yz - wx],
+                [xz - wy, yz + wx, 1.0 - (xx + yy)],
+            ];
+            // M = R₀ᵀ C.
+            let m: [[Real; 3]; 3] = std::array::from_fn(|i| {
+                std::array::from_fn(|j| mad(r[0][i], c[0][j][l], mad(r[1][i], c[1][j][l], r[2][i] * c[2][j][l])))
+            });
+            let tr = m[0][0] + m[1][1] + m[2][2];
+            // H = tr S · I − S, g = 2a.
+            let (h00, h11, h22) = (tr - m[0][0], tr - m[1][1], tr - m[2][2]);
+            let (h01, h02, h12) = (-0.5 * (m[0][1] + m[1][0]), -0.5 * (m[0][2] + m[2][0]), -0.5 * (m[1][2] + m[2][1]));
+            let g = [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]];
+            // ω = H⁻¹ g by the adjugate of the symmetric H.
+            let a00 = mad(h11, h22, -(h12 * h12));
+            let a01 = mad(h02, h12, -(h01 * h22));
+            let a02 = mad(h01, h12, -(h02 * h11));
+            let a11 = mad(h00, h22, -(h02 * h02));
+            let a12 = mad(h01, h02, -(h00 * h12));
+            let a22 = mad(h00, h11, -(h01 * h01));
+            let det = mad(h00, a00, mad(h01, a01, h02 * a02));
+            // Positive definite: leading minors h00, a22 (= h00 h11 − h01²) and det positive, relative to ‖C‖.
+            let pd = h00 > 0.0 && a22 > 0.0 && det > 0.0;
+            let inv_det = recip(det);
+            let omega = [
+                mad(a00, g[0], mad(a01, g[1], a02 * g[2])) * inv_det,
+                mad(a01, g[0], mad(a11, g[1], a12 * g[2])) * inv_det,
+                mad(a02, g[0], mad(a12, g[1], a22 * g[2])) * inv_det,
+            ];
+            // q ← q ⊗ (ω/2, 1), normalised: a turn by 2 atan(|ω|/2) ≈ |ω| about ω.
+            let v = [0.5 * omega[0], 0.5 * omega[1], 0.5 * omega[2]];
+            let nx = mad(w, v[0], x + mad(y, v[2], -(z * v[1])));
+            let ny = mad(w, v[1], y + mad(z, v[0], -(x * v[2])));
+            let nz = mad(w, v[2], z + mad(x, v[1], -(y * v[0])));
+            let nw = w - dot3([x, y, z], v);
+            let inv = rsqrt(dot4([nx, ny, nz, nw], [nx, ny, nz, nw]));
+            let turn2 = 2.0 * dot3(omega, omega);
+            let keep = stop[l];
+            let next = [nx * inv, ny * inv, nz * inv, nw * inv];
+            for k in 0..4 {
+                q[k][l] = if keep { q[k][l] } else { next[k] };
+            }
+            good[l] &= keep | pd;
+            converged[l] |= !keep & pd & (turn2 < STOP_CHANGE2);
+            stop[l] = keep | !pd | (turn2 < STOP_CHANGE2);
+        }
+        if stop.iter().all(|&s| s) {
+            break;
+        }
+    }
+    (q, std::array::from_fn(|l| good[l] & converged[l]))
 }
 
 #[inline(always)]
@@ -780,7 +901,9 @@ fn laplacians_and_normals<const N: usize>(
 fn fit_direct_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, p: &Params, out: &Outputs, tally: &mut Tally) {
     let (x, e) = gather(b, p.x);
     let (v, n, frame_ok) = laplacians_and_normals(&e, &b.weight);
-    let (r, fit_ok) = fit_rotations(&e, fb, &n, &b.rest_n);
+    let c = covariance(&e, fb, &n, &b.rest_n);
+    let (c_ok, inv_scale) = covariance_ok(&c);
+    let (r, fit_ok) = polar_cold(&c, &c_ok, &inv_scale);
     let n0 = input_normals(b, p);
     let mut d = [[0.0 as Real; LANES]; 3];
     let mut ok = [false; LANES];
@@ -799,17 +922,34 @@ fn fit_direct_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, p: &Params, 
 }
 
 /// First pass of a smoothed iteration with the `fit` rotation: each lane's `R_fit` as a quaternion and Laplacian.
+/// Each star's rotation starts from the one this pass wrote for it in the previous iteration ([`polar_warm`], read
+/// from `out` before it is overwritten: no state besides the pass's own output); lanes without one, or where the
+/// warm start does not converge, take the polar iteration from scratch ([`polar_cold`]).
 #[inline(always)]
 fn fit_state_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, x: &[f64], out: &StateOut, fallback: &mut Vec<u32>) {
     let (_, e) = gather(b, x);
     let (v, n, frame_ok) = laplacians_and_normals(&e, &b.weight);
-    let (r, fit_ok) = fit_rotations(&e, fb, &n, &b.rest_n);
-    let mut q = [[0.0 as Real; LANES]; 4];
-    for l in 0..LANES {
-        let row = |i: usize| [r[i][0][l], r[i][1][l], r[i][2][l]];
-        let ql = quat_from_rows(row(0), row(1), row(2));
-        for c in 0..4 {
-            q[c][l] = ql[c];
+    let c = covariance(&e, fb, &n, &b.rest_n);
+    let (c_ok, inv_scale) = covariance_ok(&c);
+    let mut start = [[0.0 as Real; LANES]; 4];
+    for k in 0..4 {
+        for l in 0..LANES {
+            // SAFETY: lane `l` is the only reader and writer of vertex `center[l]` in this pass.
+            start[k][l] = unsafe { out.rotation.read_component(b.center[l], k) };
+        }
+    }
+    let (mut q, warm) = polar_warm(&c, &c_ok, &start);
+    let mut fit_ok = warm;
+    if !warm.iter().zip(&c_ok).all(|(&w, &o)| w | !o) {
+        let (r, cold_ok) = polar_cold(&c, &c_ok, &inv_scale);
+        for l in 0..LANES {
+            let row = |i: usize| [r[i][0][l], r[i][1][l], r[i][2][l]];
+            let ql = quat_from_rows(row(0), row(1), row(2));
+            let take = !warm[l];
+            for k in 0..4 {
+                q[k][l] = if take { ql[k] } else { q[k][l] };
+            }
+            fit_ok[l] = warm[l] | cold_ok[l];
         }
     }
     let ok: Lanes<bool> = std::array::from_fn(|l| frame_ok[l] & fit_ok[l]);
