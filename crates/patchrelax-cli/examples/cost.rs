@@ -118,10 +118,26 @@ fn main() {
                 let mut x = case.pose.clone();
                 relax(&stencils, &rest, &mut x, &defaults).unwrap();
             });
+            // The per-call part (the rigid hold's fit, buffers) from a call of a quarter of the iterations.
+            let quarter = Settings { iterations: k / 4, ..defaults.clone() };
+            let d4 = best(repeats, || {
+                let mut x = case.pose.clone();
+                relax(&stencils, &rest, &mut x, &quarter).unwrap();
+            });
+            let per_iteration = (d - d4) / (k - k / 4) as f64;
+            let per_call = d - k as f64 * per_iteration;
             let lap = best(repeats, || {
                 let mut x = case.pose.clone();
                 smooth_uniform(&stencils, &mut x, &SmoothParams { iterations: k, ..SmoothParams::default() }).unwrap();
             });
+            println!(
+                "{name:<10} defaults per iteration {:.2} ms CPU ({:.2} M v-it/s, ratio to laplacian {:.3}), per call \
+                 (hold) {:.1} ms CPU",
+                per_iteration * 1e3,
+                n as f64 / per_iteration / 1e6,
+                lap / k as f64 / per_iteration,
+                per_call * 1e3
+            );
             println!(
                 "{name:<10} n {n:>8}: defaults {:>6.2} M v-it/s ({:>6.2} ms CPU/it), laplacian {:>6.1} M v-it/s, \
                  ratio {:.3}; setup {:.1} ms CPU = {:.1} iterations; heap B/vertex: stencils {:.0}, rest {:.0}",

@@ -972,6 +972,25 @@ unsafe fn quats_at(q: &[[Real; 4]], ids: &Lanes<u32>) -> [Lanes<Real>; 4] {
     out
 }
 
+/// The quaternions of a block's ring neighbours, `[spoke][component][lane]` (plain loops: an `array::from_fn` over the
+/// spokes is not inlined into the kernels' target-feature clones, and its gathers then run without them).
+///
+/// # Safety
+/// As [`component`] for every ring id.
+#[inline(always)]
+unsafe fn ring_quats<const N: usize>(q: &[[Real; 4]], b: &Block<N>) -> [[Lanes<Real>; 4]; N] {
+    let mut out = [[[0.0 as Real; LANES]; 4]; N];
+    for k in 0..N {
+        for c in 0..4 {
+            for l in 0..LANES {
+                // SAFETY: by the caller's contract.
+                out[k][c][l] = unsafe { component(q, b.ring[k][l], c) };
+            }
+        }
+    }
+    out
+}
+
 /// Quaternion of lane `l` of a `[component][lane]` array.
 #[inline(always)]
 fn lane_quat(q: &[Lanes<Real>; 4], l: usize) -> [Real; 4] {
@@ -990,7 +1009,7 @@ fn dot4(a: [Real; 4], b: [Real; 4]) -> Real {
 fn smooth_block<const N: usize>(b: &Block<N>, own: &[[Real; 4]], out: &Scatter<[Real; 4]>) {
     // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
     let o = unsafe { quats_at(own, &b.center) };
-    let nq: [[Lanes<Real>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(own, &b.ring[k]) });
+    let nq = unsafe { ring_quats(own, b) };
     let mut r = [[0.0 as Real; LANES]; 4];
     for l in 0..LANES {
         let ol = lane_quat(&o, l);
@@ -1035,7 +1054,7 @@ fn spoke_block<const N: usize>(
     let x = centers(b, p.x);
     // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
     let own = unsafe { quats_at(rotations, &b.center) };
-    let nq: [[Lanes<Real>; 4]; N] = std::array::from_fn(|k| unsafe { quats_at(rotations, &b.ring[k]) });
+    let nq = unsafe { ring_quats(rotations, b) };
     let mut v = [[0.0 as Real; LANES]; 3];
     for c in 0..3 {
         for l in 0..LANES {
