@@ -90,7 +90,8 @@ fn main() {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     println!("threads {threads}, {k} iterations per call, best of {repeats} (CPU seconds, all threads)");
     pool.install(|| {
-        let sc = limb_with_points(100_000, DEFAULT_SEED, false);
+        let points = std::env::var("POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(100_000);
+        let sc = limb_with_points(points, DEFAULT_SEED, false);
         let limb = Case {
             counts: sc.counts,
             indices: sc.indices,
@@ -118,21 +119,21 @@ fn main() {
                 let mut x = case.pose.clone();
                 relax(&stencils, &rest, &mut x, &defaults).unwrap();
             });
-            // The per-call part (the rigid hold's fit, buffers) from a call of a quarter of the iterations.
-            let quarter = Settings { iterations: k / 4, ..defaults.clone() };
-            let d4 = best(repeats, || {
+            // The iterations alone, from a call of one iteration (the rigid hold's fit is once per call).
+            let one = Settings { iterations: 1, ..defaults.clone() };
+            let d1 = best(repeats, || {
                 let mut x = case.pose.clone();
-                relax(&stencils, &rest, &mut x, &quarter).unwrap();
+                relax(&stencils, &rest, &mut x, &one).unwrap();
             });
-            let per_iteration = (d - d4) / (k - k / 4) as f64;
-            let per_call = d - k as f64 * per_iteration;
+            let per_iteration = (d - d1) / (k - 1) as f64;
+            let per_call = d1 - per_iteration;
             let lap = best(repeats, || {
                 let mut x = case.pose.clone();
                 smooth_uniform(&stencils, &mut x, &SmoothParams { iterations: k, ..SmoothParams::default() }).unwrap();
             });
             println!(
-                "{name:<10} defaults per iteration {:.2} ms CPU ({:.2} M v-it/s, ratio to laplacian {:.3}), per call \
-                 (hold) {:.1} ms CPU",
+                "{name:<10} defaults per iteration {:.2} ms CPU ({:.2} M v-it/s, ratio to laplacian {:.3}), the hold \
+                 {:.1} ms CPU per call",
                 per_iteration * 1e3,
                 n as f64 / per_iteration / 1e6,
                 lap / k as f64 / per_iteration,

@@ -63,50 +63,86 @@ impl<T> Scatter<T> {
 }
 
 impl<const K: usize> Scatter<[Real; K]> {
-    /// Read component `c` of entry `i` (what this pass's task wrote there in an earlier pass).
+    /// The entries at `ids` (what this pass's task wrote there in an earlier pass) as `[component][lane]`.
     ///
     /// # Safety
-    /// As [`Scatter::write_component`]: no other task writes or reads entry `i` during this pass.
+    /// As [`Scatter::write_rows`]: no other task writes or reads these entries during this pass.
     #[inline(always)]
-    pub unsafe fn read_component(self, i: u32, c: usize) -> Real {
-        debug_assert!((i as usize) < self.len && c < K);
-        // SAFETY: `[Real; K]` is K contiguous `Real`; in bounds and exclusive by the caller's contract.
-        unsafe { self.ptr.cast::<Real>().add(K * i as usize + c).read() }
+    pub unsafe fn read_rows(self, ids: &Lanes<u32>) -> [Lanes<Real>; K] {
+        let mut rows = [[0.0 as Real; K]; LANES];
+        for l in 0..LANES {
+            debug_assert!((ids[l] as usize) < self.len);
+            // SAFETY: in bounds and exclusive by the caller's contract.
+            rows[l] = unsafe { self.ptr.add(ids[l] as usize).read() };
+        }
+        transpose(&rows)
     }
 
-    /// Write component `c` of entry `i`.
+    /// Write entry `ids[l]` = `v[·][l]` for every lane, one whole entry per store.
+    ///
+    /// # Safety
+    /// As [`Scatter::write`] for every id (plan indices, checked by `relax_planned`).
+    #[inline(always)]
+    pub unsafe fn write_rows(self, ids: &Lanes<u32>, v: &[Lanes<Real>; K]) {
+        for l in 0..LANES {
+            debug_assert!((ids[l] as usize) < self.len);
+            let mut row = [0.0 as Real; K];
+            for c in 0..K {
+                row[c] = v[c][l];
+            }
+            // SAFETY: by the caller's contract.
+            unsafe { self.ptr.add(ids[l] as usize).write(row) };
+        }
+    }
+}
+
+/// `[component][lane]` of per-lane rows.
+#[inline(always)]
+fn transpose<const K: usize>(rows: &Lanes<[Real; K]>) -> [Lanes<Real>; K] {
+    let mut out = [[0.0 as Real; LANES]; K];
+    for c in 0..K {
+        for l in 0..LANES {
+            out[c][l] = rows[l][c];
+        }
+    }
+    out
+}
+
+/// The entries of `data` at `ids` as `[component][lane]`: one whole-entry load per lane, transposed in registers
+/// (cheaper than a gather per component where gathers are slow, as on AMD Zen: measured on the 100k limb, the
+/// defaults' iteration −20 %).
+///
+/// # Safety
+/// Every id is below `data.len()` (plan indices, checked by `relax_planned`).
+#[inline(always)]
+unsafe fn rows_at<const K: usize>(data: &[[Real; K]], ids: &Lanes<u32>) -> [Lanes<Real>; K] {
+    let mut rows = [[0.0 as Real; K]; LANES];
+    for l in 0..LANES {
+        debug_assert!((ids[l] as usize) < data.len());
+        // SAFETY: by the caller's contract.
+        rows[l] = unsafe { *data.get_unchecked(ids[l] as usize) };
+    }
+    transpose(&rows)
+}
+
+/// Flat coordinates as points (`[x, y, z]` each).
+#[inline(always)]
+fn as_points(x: &[f64]) -> &[[f64; 3]] {
+    debug_assert!(x.len() % 3 == 0);
+    // SAFETY: `[f64; 3]` has the layout of three contiguous f64; `x.len() / 3` whole points.
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<[f64; 3]>(), x.len() / 3) }
+}
+
+impl Scatter<DVec3> {
+    /// Write point `i` (one whole point per store).
     ///
     /// # Safety
     /// As [`Scatter::write`]; `i` below the length (plan indices, checked by `relax_planned`).
     #[inline(always)]
-    pub unsafe fn write_component(self, i: u32, c: usize, value: Real) {
-        debug_assert!((i as usize) < self.len && c < K);
-        // SAFETY: `[Real; K]` is K contiguous `Real`; in bounds by the caller's contract.
-        unsafe { self.ptr.cast::<Real>().add(K * i as usize + c).write(value) }
-    }
-}
-
-/// Component `c` of entry `i` of an array of `[Real; K]`, read as one flat slice (a gather-friendly index).
-///
-/// # Safety
-/// `i` is below `data.len()` (plan indices, checked by `relax_planned`).
-#[inline(always)]
-unsafe fn component<const K: usize>(data: &[[Real; K]], i: u32, c: usize) -> Real {
-    debug_assert!((i as usize) < data.len() && c < K);
-    // SAFETY: `[Real; K]` is K contiguous `Real`; in bounds by the caller's contract.
-    unsafe { *data.as_ptr().cast::<Real>().add(K * i as usize + c) }
-}
-
-impl Scatter<DVec3> {
-    /// Write coordinate `c` of point `i`.
-    ///
-    /// # Safety
-    /// As [`Scatter::write`].
-    #[inline(always)]
-    pub unsafe fn write_coord(self, i: u32, c: usize, value: f64) {
-        debug_assert!((i as usize) < self.len && c < 3);
-        // SAFETY: `DVec3` is `repr(C)` of three f64; in bounds by the plan's indices (checked by `relax_planned`).
-        unsafe { self.ptr.cast::<f64>().add(3 * i as usize + c).write(value) }
+    pub unsafe fn write_point(self, i: u32, value: [f64; 3]) {
+        debug_assert!((i as usize) < self.len);
+        // SAFETY: `DVec3` is `repr(C)` of three f64; in bounds by the caller's contract.
+        unsafe { self.ptr.cast::<[f64; 3]>().add(i as usize).write(value) }
     }
 }
 
@@ -170,28 +206,11 @@ pub(crate) fn flat(points: &[DVec3]) -> &[f64] {
     unsafe { std::slice::from_raw_parts(points.as_ptr().cast::<f64>(), 3 * points.len()) }
 }
 
-/// Coordinate `c` of point `i` in a flat coordinate slice.
-///
-/// # Safety
-/// `3 i + c` is in bounds: plan indices are below the point count, which `relax_planned` checks.
-#[inline(always)]
-unsafe fn coord(x: &[f64], i: u32, c: usize) -> f64 {
-    debug_assert!(3 * i as usize + c < x.len());
-    // SAFETY: by the caller's contract.
-    unsafe { *x.get_unchecked(3 * i as usize + c) }
-}
-
 /// Positions of a block's centres, `[component][lane]`.
 #[inline(always)]
 fn centers<const N: usize>(b: &Block<N>, x: &[f64]) -> [Lanes<f64>; 3] {
-    let mut c = [[0.0; LANES]; 3];
-    for d in 0..3 {
-        for l in 0..LANES {
-            // SAFETY: plan indices are below the point count (checked by `relax_planned`).
-            c[d][l] = unsafe { coord(x, b.center[l], d) };
-        }
-    }
-    c
+    // SAFETY: plan indices are below the point count (checked by `relax_planned`).
+    unsafe { rows_at(as_points(x), &b.center) }
 }
 
 /// Spokes of a block: centres in f64 and `e[k][component][lane]` in the kernels' precision.
@@ -200,10 +219,11 @@ fn gather<const N: usize>(b: &Block<N>, x: &[f64]) -> ([Lanes<f64>; 3], [[Lanes<
     let c = centers(b, x);
     let mut e = [[[0.0 as Real; LANES]; 3]; N];
     for k in 0..N {
+        // SAFETY: as in `centers`.
+        let p = unsafe { rows_at(as_points(x), &b.ring[k]) };
         for d in 0..3 {
             for l in 0..LANES {
-                // SAFETY: as in `centers`.
-                e[k][d][l] = (unsafe { coord(x, b.ring[k][l], d) } - c[d][l]) as Real;
+                e[k][d][l] = (p[d][l] - c[d][l]) as Real;
             }
         }
     }
@@ -481,12 +501,11 @@ fn write_lanes(
         let s2 = if ok[l] { s2 } else { 0.0 };
         tally.longest[l] = if s2 > tally.longest[l] { s2 } else { tally.longest[l] };
     }
-    for c in 0..3 {
-        for l in 0..LANES {
-            // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass (an exact-path
-            // overwrite happens later in the same task).
-            unsafe { out.y.write_coord(center[l], c, x[c][l] + step[c][l]) };
-        }
+    for l in 0..LANES {
+        let y = [x[0][l] + step[0][l], x[1][l] + step[1][l], x[2][l] + step[2][l]];
+        // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass (an exact-path
+        // overwrite happens later in the same task).
+        unsafe { out.y.write_point(center[l], y) };
     }
     for l in 0..LANES {
         if !ok[l] {
@@ -574,17 +593,10 @@ fn store_state<const N: usize>(
     ok: &Lanes<bool>,
     fallback: &mut Vec<u32>,
 ) {
-    for c in 0..4 {
-        for l in 0..LANES {
-            // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass.
-            unsafe { out.rotation.write_component(b.center[l], c, q[c][l]) };
-        }
-    }
-    for c in 0..3 {
-        for l in 0..LANES {
-            // SAFETY: as above.
-            unsafe { out.laplacian.write_component(b.center[l], c, v[c][l]) };
-        }
+    // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass.
+    unsafe {
+        out.rotation.write_rows(&b.center, q);
+        out.laplacian.write_rows(&b.center, v);
     }
     for l in 0..LANES {
         if !ok[l] {
@@ -598,27 +610,10 @@ fn store_state<const N: usize>(
 #[inline(always)]
 fn smoothed_block<const N: usize>(b: &Block<N>, p: &Params, state: &State, out: &Outputs, tally: &mut Tally) {
     let x = centers(b, p.x);
-    let mut own = [[0.0 as Real; LANES]; 4];
-    let mut nq = [[[0.0 as Real; LANES]; 4]; N];
-    let mut v = [[0.0 as Real; LANES]; 3];
     // SAFETY (all reads below): plan indices are below the point count, the state's length (`relax_planned`).
-    for c in 0..4 {
-        for l in 0..LANES {
-            own[c][l] = unsafe { component(state.rotation, b.center[l], c) };
-        }
-    }
-    for c in 0..3 {
-        for l in 0..LANES {
-            v[c][l] = unsafe { component(state.laplacian, b.center[l], c) };
-        }
-    }
-    for k in 0..N {
-        for c in 0..4 {
-            for l in 0..LANES {
-                nq[k][c][l] = unsafe { component(state.rotation, b.ring[k][l], c) };
-            }
-        }
-    }
+    let own = unsafe { rows_at(state.rotation, &b.center) };
+    let v = unsafe { rows_at(state.laplacian, &b.center) };
+    let nq = unsafe { ring_quats(state.rotation, b) };
     let n0 = input_normals(b, p);
     let mut d = [[0.0 as Real; LANES]; 3];
     let mut ok = [false; LANES];
@@ -931,13 +926,8 @@ fn fit_state_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, x: &[f64], ou
     let (v, n, frame_ok) = laplacians_and_normals(&e, &b.weight);
     let c = covariance(&e, fb, &n, &b.rest_n);
     let (c_ok, inv_scale) = covariance_ok(&c);
-    let mut start = [[0.0 as Real; LANES]; 4];
-    for k in 0..4 {
-        for l in 0..LANES {
-            // SAFETY: lane `l` is the only reader and writer of vertex `center[l]` in this pass.
-            start[k][l] = unsafe { out.rotation.read_component(b.center[l], k) };
-        }
-    }
+    // SAFETY: lane `l` is the only reader and writer of vertex `center[l]` in this pass.
+    let start = unsafe { out.rotation.read_rows(&b.center) };
     let (mut q, warm) = polar_warm(&c, &c_ok, &start);
     let mut fit_ok = warm;
     if !warm.iter().zip(&c_ok).all(|(&w, &o)| w | !o) {
@@ -956,37 +946,17 @@ fn fit_state_block<const N: usize>(b: &Block<N>, fb: &FitBlock<N>, x: &[f64], ou
     store_state(b, out, &q, &v, &ok, fallback);
 }
 
-/// Quaternions `[component][lane]` of a rotation array at `ids`.
-///
-/// # Safety
-/// As [`component`] for every id.
-#[inline(always)]
-unsafe fn quats_at(q: &[[Real; 4]], ids: &Lanes<u32>) -> [Lanes<Real>; 4] {
-    let mut out = [[0.0 as Real; LANES]; 4];
-    for c in 0..4 {
-        for l in 0..LANES {
-            // SAFETY: by the caller's contract.
-            out[c][l] = unsafe { component(q, ids[l], c) };
-        }
-    }
-    out
-}
-
 /// The quaternions of a block's ring neighbours, `[spoke][component][lane]` (plain loops: an `array::from_fn` over the
 /// spokes is not inlined into the kernels' target-feature clones, and its gathers then run without them).
 ///
 /// # Safety
-/// As [`component`] for every ring id.
+/// As [`rows_at`] for every ring id.
 #[inline(always)]
 unsafe fn ring_quats<const N: usize>(q: &[[Real; 4]], b: &Block<N>) -> [[Lanes<Real>; 4]; N] {
     let mut out = [[[0.0 as Real; LANES]; 4]; N];
     for k in 0..N {
-        for c in 0..4 {
-            for l in 0..LANES {
-                // SAFETY: by the caller's contract.
-                out[k][c][l] = unsafe { component(q, b.ring[k][l], c) };
-            }
-        }
+        // SAFETY: by the caller's contract.
+        out[k] = unsafe { rows_at(q, &b.ring[k]) };
     }
     out
 }
@@ -1008,7 +978,7 @@ fn dot4(a: [Real; 4], b: [Real; 4]) -> Real {
 #[inline(always)]
 fn smooth_block<const N: usize>(b: &Block<N>, own: &[[Real; 4]], out: &Scatter<[Real; 4]>) {
     // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
-    let o = unsafe { quats_at(own, &b.center) };
+    let o = unsafe { rows_at(own, &b.center) };
     let nq = unsafe { ring_quats(own, b) };
     let mut r = [[0.0 as Real; LANES]; 4];
     for l in 0..LANES {
@@ -1030,12 +1000,8 @@ fn smooth_block<const N: usize>(b: &Block<N>, own: &[[Real; 4]], out: &Scatter<[
             r[c][l] = if has { smoothed } else { 0.0 };
         }
     }
-    for c in 0..4 {
-        for l in 0..LANES {
-            // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass.
-            unsafe { out.write_component(b.center[l], c, r[c][l]) };
-        }
-    }
+    // SAFETY: lane `l` of this block is the only writer of vertex `center[l]` in this pass.
+    unsafe { out.write_rows(&b.center, &r) };
 }
 
 /// The spoke transfer's update of a block (`stabilise::spokes::spoke_update`): each rest spoke `ê_k` carried by
@@ -1053,14 +1019,9 @@ fn spoke_block<const N: usize>(
 ) {
     let x = centers(b, p.x);
     // SAFETY (reads): plan indices are below the point count, the state's length (`relax_planned`).
-    let own = unsafe { quats_at(rotations, &b.center) };
+    let own = unsafe { rows_at(rotations, &b.center) };
     let nq = unsafe { ring_quats(rotations, b) };
-    let mut v = [[0.0 as Real; LANES]; 3];
-    for c in 0..3 {
-        for l in 0..LANES {
-            v[c][l] = unsafe { component(laplacians, b.center[l], c) };
-        }
-    }
+    let v = unsafe { rows_at(laplacians, &b.center) };
     let n0 = input_normals(b, p);
     let (lo, hi) = crate::stabilise::spokes::SPOKE_AGREEMENT;
     let (lo, inv_width) = (lo as Real, 1.0 / (hi - lo) as Real);
