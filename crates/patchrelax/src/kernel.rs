@@ -1061,6 +1061,25 @@ fn spoke_block<const N: usize>(
     write_lanes(p, out, &b.center, &x, &d, &ok, tally);
 }
 
+/// How many blocks ahead the entry points prefetch the plan's block records (each pass streams them: 228 B per
+/// vertex at valence 4 for the spoke transfer's passes, more than the state they gather).
+const PREFETCH_BLOCKS: usize = 2;
+
+/// Ask the CPU to bring `*r` into the cache (a hint: no effect on results; a no-op off x86-64).
+#[inline(always)]
+fn prefetch<T>(r: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let p = (r as *const T).cast::<i8>();
+        for offset in (0..std::mem::size_of::<T>()).step_by(64) {
+            // SAFETY: `_mm_prefetch` (SSE, part of x86-64) only hints; the address is inside `*r`.
+            unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.add(offset)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = r;
+}
+
 /// Entry points, one per kernel, generic over the valence and compiled per CPU feature level.
 macro_rules! entry {
     ($name:ident, $body:ident, ($($arg:ident: $ty:ty),*)) => {
@@ -1070,7 +1089,10 @@ macro_rules! entry {
             "aarch64+neon"
         ))]
         pub(crate) fn $name<const N: usize>(blocks: &[Block<N>], $($arg: $ty),*) {
-            for b in blocks {
+            for (i, b) in blocks.iter().enumerate() {
+                if let Some(ahead) = blocks.get(i + PREFETCH_BLOCKS) {
+                    prefetch(ahead);
+                }
                 $body(b, $($arg),*);
             }
         }
@@ -1091,7 +1113,11 @@ macro_rules! fit_entry {
             "aarch64+neon"
         ))]
         pub(crate) fn $name<const N: usize>(blocks: &[Block<N>], fits: &[FitBlock<N>], $($arg: $ty),*) {
-            for (b, f) in blocks.iter().zip(fits) {
+            for (i, (b, f)) in blocks.iter().zip(fits).enumerate() {
+                if let (Some(ahead), Some(fit_ahead)) = (blocks.get(i + PREFETCH_BLOCKS), fits.get(i + PREFETCH_BLOCKS)) {
+                    prefetch(ahead);
+                    prefetch(fit_ahead);
+                }
                 $body(b, f, $($arg),*);
             }
         }
