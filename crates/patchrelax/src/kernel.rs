@@ -128,7 +128,7 @@ unsafe fn rows_at<const K: usize>(data: &[[Real; K]], ids: &Lanes<u32>) -> [Lane
 /// Flat coordinates as points (`[x, y, z]` each).
 #[inline(always)]
 fn as_points(x: &[f64]) -> &[[f64; 3]] {
-    debug_assert!(x.len() % 3 == 0);
+    debug_assert!(x.len().is_multiple_of(3));
     // SAFETY: `[f64; 3]` has the layout of three contiguous f64; `x.len() / 3` whole points.
     unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<[f64; 3]>(), x.len() / 3) }
 }
