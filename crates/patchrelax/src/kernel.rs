@@ -761,8 +761,8 @@ const WARM_STEPS: usize = 8;
 /// quaternions `[x, y, z, w]` as `[component][lane]`): Newton's method for the maximum of `tr(Rᵀ C)` over rotations,
 /// whose maximiser is the orthogonal polar factor of `C` (det C > 0), the same rotation [`polar_cold`] computes.
 /// With `M = R₀ᵀ C = S + [a]×` (`S` symmetric), the step `R ← R₀ exp([ω]×)` solves `(tr S · I − S) ω = 2a`; it
-/// converges quadratically, so from a rotation a few degrees off it takes 2–3 steps where the polar iteration from
-/// `C/‖C‖` takes 6–8. A lane stops when a step turns `R` by less than the polar iteration's threshold
+/// converges quadratically, so from the last iteration's rotation it needs fewer steps than the polar iteration from
+/// `C/‖C‖` (6–8). A lane stops when a step turns `R` by less than the polar iteration's threshold
 /// (`‖ΔR‖²_F ≈ 2|ω|² < `[`STOP_CHANGE2`]). The Hessian `tr S · I − S` is positive definite only near the maximum
 /// (at the other critical points of `tr(Rᵀ C)` it is indefinite), so a lane counts as converged (`done`) only when it
 /// was at every step: a lane whose start is too far, or that does not settle in [`WARM_STEPS`], is not `done` and
