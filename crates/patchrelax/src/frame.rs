@@ -87,6 +87,50 @@ pub fn fit_rotation(c: DMat3) -> DMat3 {
     horn_rotation(c)
 }
 
+/// Newton steps of [`fit_rotation_near`] before it falls back to [`fit_rotation`].
+const NEAR_STEPS: usize = 8;
+
+/// [`fit_rotation`] from a rotation `start` near the answer (a neighbouring patch's fit): Newton's method for the
+/// maximum of `tr(Rᵀ C)` over rotations, whose maximiser is the orthogonal polar factor of `C` when `det C > 0`.
+/// With `M = R₀ᵀ C = S + [a]×` (`S` symmetric) the step `R ← R₀ exp([ω]×)` solves `(tr S · I − S) ω = 2a`; that
+/// Hessian is positive definite only near the maximum (indefinite at the other critical points), so the answer is
+/// taken only when it was at every step and a step turned `R` by less than `fit_rotation`'s threshold; otherwise
+/// (a far start, a reflection or rank-deficient `C`, no convergence in [`NEAR_STEPS`]) the cold `fit_rotation`.
+/// The same rotation as `fit_rotation` to round-off, in one to three steps from a close start.
+pub fn fit_rotation_near(c: DMat3, start: DQuat) -> DQuat {
+    let scale = c.to_cols_array().iter().map(|x| x * x).sum::<f64>().sqrt();
+    let cold = || DQuat::from_mat3(&fit_rotation(c)).normalize();
+    if scale == 0.0 || !scale.is_finite() || c.determinant() <= 1e-9 * scale * scale * scale || !start.is_finite() {
+        return cold();
+    }
+    let mut q = start.normalize();
+    for _ in 0..NEAR_STEPS {
+        let m = DMat3::from_quat(q).transpose() * c;
+        let (mx, my, mz) = (m.x_axis, m.y_axis, m.z_axis); // columns: m.col(j)[i] = M_ij
+        let tr = mx.x + my.y + mz.z;
+        let h = DMat3::from_cols(
+            DVec3::new(tr - mx.x, -0.5 * (my.x + mx.y), -0.5 * (mz.x + mx.z)),
+            DVec3::new(-0.5 * (mx.y + my.x), tr - my.y, -0.5 * (mz.y + my.z)),
+            DVec3::new(-0.5 * (mx.z + mz.x), -0.5 * (my.z + mz.y), tr - mz.z),
+        );
+        // 2a: the skew part of M, (M₂₁ − M₁₂, M₀₂ − M₂₀, M₁₀ − M₀₁).
+        let g = DVec3::new(my.z - mz.y, mz.x - mx.z, mx.y - my.x);
+        let minor = h.x_axis.x * h.y_axis.y - h.y_axis.x * h.x_axis.y;
+        let det = h.determinant();
+        if !(h.x_axis.x > 0.0 && minor > 0.0 && det > 1e-12 * scale * scale * scale) {
+            return cold();
+        }
+        let omega = h.inverse() * g;
+        let turn2 = 2.0 * omega.length_squared();
+        let v = 0.5 * omega;
+        q = (q * DQuat::from_xyzw(v.x, v.y, v.z, 1.0)).normalize();
+        if turn2 < 1e-20 {
+            return q;
+        }
+    }
+    cold()
+}
+
 /// Horn's (1987) closed-form rotation: the unit quaternion of the largest eigenvalue of his symmetric 4×4 matrix.
 fn horn_rotation(c: DMat3) -> DMat3 {
     // S_ab = Σ source_a target_b = C[b][a] (row b, column a) = c.col(a)[b].
@@ -155,6 +199,30 @@ fn largest_eigenvector4(mut a: [[f64; 4]; 4]) -> [f64; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fit_from_a_near_rotation_is_the_cold_fit() {
+        let mut seed = 3u64;
+        let mut rand = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..500 {
+            let r = DQuat::from_xyzw(rand(), rand(), rand(), rand()).normalize();
+            let noise = DMat3::from_cols_array(&std::array::from_fn(|_| 0.3 * rand()));
+            let c = DMat3::from_quat(r) * DMat3::from_diagonal(DVec3::new(3.0, 2.0, 1.0) + 0.5 * rand()) + noise;
+            let cold = fit_rotation(c);
+            for angle in [0.0, 0.05, 0.3, 1.5, 3.0] {
+                let start = r * DQuat::from_axis_angle(DVec3::new(rand(), rand(), rand()).normalize(), angle);
+                let near = DMat3::from_quat(fit_rotation_near(c, start));
+                let err = (near - cold).to_cols_array().iter().map(|x| x.abs()).fold(0.0, f64::max);
+                assert!(err < 1e-12, "angle {angle}: {err}");
+            }
+        }
+        // A reflection: the cold fit's Horn branch, a proper rotation.
+        let reflected = fit_rotation_near(DMat3::from_diagonal(DVec3::new(1.0, 1.0, -1.0)), DQuat::IDENTITY);
+        assert!((DMat3::from_quat(reflected).determinant() - 1.0).abs() < 1e-12);
+    }
 
     fn spokes() -> Vec<DVec3> {
         vec![

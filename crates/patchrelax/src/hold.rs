@@ -14,10 +14,10 @@
 //! Every iteration then ends with `y_i ← y_i + a_i (t_i − y_i)` (`accelerate::Advance`): held parts are boundary
 //! conditions of the joints between them, and the iteration has a limit that keeps the pose.
 
-use crate::frame::fit_rotation;
+use crate::frame::{fit_rotation, fit_rotation_near};
 use crate::settings::Attachment;
 use crate::stencil::Stencils;
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 
 /// Edge rings of the patch whose best rotation measures a vertex's rigidity.
@@ -189,20 +189,13 @@ fn rigid_hold_fitted(
     }
     // Targets of the vertices that may be held (the eroded weights only shrink), from a fit over the larger patch
     // weighted by each patch vertex's rigidity, so the joint does not pull on it.
-    let targets: Vec<DVec3> = (0..n)
-        .into_par_iter()
-        .with_min_len(256)
-        .map_init(
-            || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
-            |scratch, i| {
-                if rigidity[i] == 0.0 {
-                    return pose[i];
-                }
-                gather_patch_within(stencils, i, p.target_rings, Some(&rigidity), scratch);
-                patch_fit(rest, pose, &scratch.patch, Some(&rigidity), false).1
-            },
-        )
-        .collect();
+    let targets: Vec<DVec3> = per_vertex(n, |scratch, warm, i| {
+        if rigidity[i] == 0.0 {
+            return pose[i];
+        }
+        gather_patch_within(stencils, i, p.target_rings, Some(&rigidity), scratch);
+        patch_fit(rest, pose, &scratch.patch, Some(&rigidity), false, warm).1
+    });
     let mut weights = rigidity;
     for _ in 0..p.erosion {
         weights = erode(stencils, &weights);
@@ -232,21 +225,35 @@ fn rigidities_where(
     patch_fit: PatchFit,
     wanted: Option<&[bool]>,
 ) -> Vec<f64> {
-    let n = stencils.len();
-    (0..n)
-        .into_par_iter()
-        .with_min_len(256)
-        .map_init(
-            || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
-            |scratch, i| {
-                if wanted.is_some_and(|w| !w[i]) {
-                    return 0.0;
-                }
-                gather_patch(stencils, i, rings, scratch);
-                1.0 - smoothstep(p.rigid, p.deformed, patch_fit(rest, pose, &scratch.patch, None, true).0)
-            },
-        )
-        .collect()
+    per_vertex(stencils.len(), |scratch, warm, i| {
+        if wanted.is_some_and(|w| !w[i]) {
+            return 0.0;
+        }
+        gather_patch(stencils, i, rings, scratch);
+        1.0 - smoothstep(p.rigid, p.deformed, patch_fit(rest, pose, &scratch.patch, None, true, warm).0)
+    })
+}
+
+/// Vertices per task of the patch loops: each task keeps one [`Scratch`] and fits its vertices in order, each
+/// rotation started from the one before it (neighbouring patches turn alike). Fixed, so the results do not depend
+/// on the thread count.
+const PATCH_TASK: usize = 4096;
+
+/// `f(scratch, warm, i)` for every vertex `i < n`, in tasks of [`PATCH_TASK`] vertices; `warm` carries the last
+/// fitted rotation from one vertex to the next within a task.
+fn per_vertex<T: Copy + Default + Send + Sync>(
+    n: usize,
+    f: impl Fn(&mut Scratch, &mut Option<DQuat>, usize) -> T + Sync,
+) -> Vec<T> {
+    let mut out = vec![T::default(); n];
+    out.par_chunks_mut(PATCH_TASK).enumerate().for_each(|(c, part)| {
+        let mut scratch = Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 };
+        let mut warm = None;
+        for (k, o) in part.iter_mut().enumerate() {
+            *o = f(&mut scratch, &mut warm, c * PATCH_TASK + k);
+        }
+    });
+    out
 }
 
 /// Each weight replaced by the smallest over the vertex and its ring.
@@ -296,8 +303,8 @@ fn gather_patch_within(stencils: &Stencils, i: usize, rings: usize, rigidity: Op
 }
 
 /// A patch fit: rest points, pose points, the patch (its vertex first), optional weights, whether the residual is
-/// wanted; returns the relative residual (0 when not wanted) and the first vertex's target.
-type PatchFit = fn(&[DVec3], &[DVec3], &[u32], Option<&[f64]>, bool) -> (f64, DVec3);
+/// wanted, a rotation near the answer to start from (replaced by the fitted one); returns the relative residual (0 when not wanted) and the first vertex's target.
+type PatchFit = fn(&[DVec3], &[DVec3], &[u32], Option<&[f64]>, bool, &mut Option<DQuat>) -> (f64, DVec3);
 
 /// The best rotation of the rest patch onto the posed patch (about their centroids), each patch vertex weighted by
 /// `weights` (all 1 without): the residual relative to the rest patch's RMS radius (when `residual`, else 0), and
@@ -307,7 +314,14 @@ type PatchFit = fn(&[DVec3], &[DVec3], &[u32], Option<&[f64]>, bool) -> (f64, DV
 /// moments are of the patch's size, whatever the mesh's distance from the origin), centred afterwards, and the
 /// residual from them, `Σ w|ã|² + Σ w|b̃|² − 2 tr(R Cᵀ)`. The results agree with the centred three-pass sums to
 /// round-off (tested to 1e-9 against them).
-fn patch_fit(rest: &[DVec3], pose: &[DVec3], patch: &[u32], weights: Option<&[f64]>, residual: bool) -> (f64, DVec3) {
+fn patch_fit(
+    rest: &[DVec3],
+    pose: &[DVec3],
+    patch: &[u32],
+    weights: Option<&[f64]>,
+    residual: bool,
+    warm: &mut Option<DQuat>,
+) -> (f64, DVec3) {
     let i = patch[0] as usize;
     let (r0, p0) = (rest[i], pose[i]);
     let (mut m, mut sa, mut sb, mut saa, mut sbb) = (0.0, DVec3::ZERO, DVec3::ZERO, 0.0, 0.0);
@@ -332,7 +346,12 @@ fn patch_fit(rest: &[DVec3], pose: &[DVec3], patch: &[u32], weights: Option<&[f6
     if radius2 <= 0.0 {
         return (f64::INFINITY, p0);
     }
-    let rotation = fit_rotation(c);
+    let q = match *warm {
+        Some(start) => fit_rotation_near(c, start),
+        None => DQuat::from_mat3(&fit_rotation(c)).normalize(),
+    };
+    *warm = Some(q);
+    let rotation = DMat3::from_quat(q);
     let target = rotation * (-c0) + c1 + p0;
     if !residual {
         return (0.0, target);
@@ -361,6 +380,7 @@ mod tests {
         patch: &[u32],
         weights: Option<&[f64]>,
         residual: bool,
+        _warm: &mut Option<DQuat>,
     ) -> (f64, DVec3) {
         let i = patch[0] as usize;
         let w = |j: u32| weights.map_or(1.0, |w| w[j as usize]);
