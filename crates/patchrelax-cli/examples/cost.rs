@@ -8,21 +8,9 @@ use glam::DVec3;
 use patchrelax::baselines::{SmoothParams, smooth_uniform};
 use patchrelax::clock::cpu_seconds;
 use patchrelax::{Rest, RestSettings, Settings, Stencils, relax};
+use patchrelax_meshgen::{Wrap, quad_grid};
 use patchrelax_scenes::limb::limb_with_points;
 use patchrelax_scenes::scenario::DEFAULT_SEED;
-
-/// Quads of a `cols × rows` lattice, wrapping when asked (as the criterion bench's meshes).
-fn lattice(cols: usize, rows: usize, wrap: bool) -> (Vec<i32>, Vec<i32>) {
-    let (qc, qr) = if wrap { (cols, rows) } else { (cols - 1, rows - 1) };
-    let v = |c: usize, r: usize| ((r % rows) * cols + c % cols) as i32;
-    let mut indices = Vec::with_capacity(4 * qc * qr);
-    for r in 0..qr {
-        for c in 0..qc {
-            indices.extend_from_slice(&[v(c, r), v(c + 1, r), v(c + 1, r + 1), v(c, r + 1)]);
-        }
-    }
-    (vec![4; qc * qr], indices)
-}
 
 /// Seeded jitter in [−a, a)³.
 fn jitter(seed: &mut u64, a: f64) -> DVec3 {
@@ -43,7 +31,7 @@ struct Case {
 
 fn torus() -> Case {
     let (nu, nv) = (400, 250);
-    let (counts, indices) = lattice(nu, nv, true);
+    let patchrelax_meshgen::Topology { counts, indices } = quad_grid(nu, nv, Wrap::Both);
     let mut seed = 0x5eed;
     let edge = std::f64::consts::TAU / nv as f64;
     let at = |u: usize, v: usize, twist: f64| {
@@ -58,7 +46,7 @@ fn torus() -> Case {
 
 fn grid() -> Case {
     let n = 1000;
-    let (counts, indices) = lattice(n, n, false);
+    let patchrelax_meshgen::Topology { counts, indices } = quad_grid(n, n, Wrap::Open);
     let mut seed = 0xbeef;
     let at = |i: usize| DVec3::new((i % n) as f64, (i / n) as f64, 0.0);
     let rest: Vec<DVec3> = (0..n * n).map(|i| at(i) + jitter(&mut seed, 0.05)).collect();
