@@ -234,8 +234,8 @@ fn rigidities_where(
     })
 }
 
-/// Vertices per task of the patch loops: each task keeps one [`Scratch`] and fits its vertices in order, each
-/// rotation started from the one before it (neighbouring patches turn alike). Fixed, so the results do not depend
+/// Vertices per task of the patch loops: each task fits its vertices in order, each rotation started from the one
+/// before it (neighbouring patches turn alike). Fixed, so the results do not depend
 /// on the thread count.
 const PATCH_TASK: usize = 4096;
 
@@ -246,13 +246,17 @@ fn per_vertex<T: Copy + Default + Send + Sync>(
     f: impl Fn(&mut Scratch, &mut Option<DQuat>, usize) -> T + Sync,
 ) -> Vec<T> {
     let mut out = vec![T::default(); n];
-    out.par_chunks_mut(PATCH_TASK).enumerate().for_each(|(c, part)| {
-        let mut scratch = Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 };
-        let mut warm = None;
-        for (k, o) in part.iter_mut().enumerate() {
-            *o = f(&mut scratch, &mut warm, c * PATCH_TASK + k);
-        }
-    });
+    // One scratch per worker's run of tasks (its marks are per-vertex stamps, so reusing it changes nothing), not
+    // one per task: a task's scratch is as long as the mesh.
+    out.par_chunks_mut(PATCH_TASK).enumerate().for_each_init(
+        || Scratch { mark: vec![0; n], patch: Vec::new(), stamp: 0 },
+        |scratch, (c, part)| {
+            let mut warm = None;
+            for (k, o) in part.iter_mut().enumerate() {
+                *o = f(scratch, &mut warm, c * PATCH_TASK + k);
+            }
+        },
+    );
     out
 }
 
